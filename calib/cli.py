@@ -1,0 +1,60 @@
+"""The ``calib`` command line: one front door, one sub-command module per job.
+
+Each module in :data:`COMMAND_MODULES` exposes ``register(subparsers)``; the parser it adds sets
+``func(args) -> int``. A :class:`~model.errors.CalibError` becomes one line on stderr and exit 2.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+
+from model.errors import CalibError
+
+COMMAND_MODULES = (
+    "calib.commands.reference",
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="calib", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).register(sub)
+    return parser
+
+
+
+def emit(args: argparse.Namespace, document: dict, text: str) -> None:
+    """Print ``document`` as one JSON document when ``--json`` was given, else ``text``."""
+    if getattr(args, "json", False):
+        print(json.dumps(document, indent=2, default=_json_default))
+    else:
+        print(text)
+
+
+def _json_default(obj):
+    import numpy as np
+
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse already printed its one-line usage error
+        return 2 if exc.code else 0
+    try:
+        return int(args.func(args) or 0)
+    except CalibError as exc:
+        print(f"calib: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("calib: interrupted", file=sys.stderr)
+        return 130

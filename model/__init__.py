@@ -1,0 +1,1 @@
+"""The physics: friction laws, the thesis's reference models, solvers and linear stability."""
