@@ -1,0 +1,11 @@
+"""Time integration of a :class:`~model.reference.system.LinearFrictionSystem`.
+
+* :func:`simulate_regularized`: a smooth friction law, stiff implicit integrator with the exact
+  Jacobian (analytic ``dmu_dv``).
+* :func:`simulate_switch`: the switch law of eq. (2.4), event-driven: exact stick and slip phases,
+  transitions located by root finding, no regularization.
+"""
+from model.solve.event_driven import simulate_switch
+from model.solve.regularized import simulate_regularized
+
+__all__ = ["simulate_regularized", "simulate_switch"]
