@@ -17,6 +17,7 @@ import time
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 from model.errors import EvaluationFailure, InputError
 from model.friction import SwitchLaw
@@ -69,7 +70,19 @@ class _Equations:
 
         return f
 
-    def events(self, mode):
+    def relative_acceleration(self, t, y, mode):
+        """d v_rel / dt in a slip phase (m/s^2)."""
+        n = self.n
+        return float(self.s.w @ self.rhs(mode)(t, y)[n:] + self.s.surface_acceleration(t))
+
+    def events(self, mode, accel_sign=0.0):
+        """Terminal events of a phase.
+
+        In slip there are two: ``v_rel = 0`` (the end of the slip) and ``dv_rel/dt = 0`` (an extremum
+        of ``v_rel``). Stopping at every extremum makes ``v_rel`` monotone inside each integration
+        segment, so a shallow re-stick (``v_rel`` dipping through zero within one step) cannot be
+        stepped over. ``accel_sign`` is the sign of ``dv_rel/dt`` just after the segment start.
+        """
         n = self.n
         if mode == STICK:
             def upper(t, y):
@@ -85,8 +98,12 @@ class _Equations:
         def crossing(t, y):
             return self.v_rel(t, y[n:])
 
+        def extremum(t, y):
+            return self.relative_acceleration(t, y, mode)
+
         crossing.terminal, crossing.direction = True, -mode
-        return [crossing]
+        extremum.terminal, extremum.direction = True, -accel_sign
+        return [crossing, extremum]
 
     def project_on_stick(self, t, y):
         """Velocity closest (in the kinetic metric) to ``y``'s with ``v_rel = 0``."""
@@ -100,6 +117,13 @@ class _Equations:
         if prefer_stick and abs(F) <= self.capacity:
             return STICK
         return SLIP_POS if F > 0 else SLIP_NEG
+
+
+def _shortest_period(system: LinearFrictionSystem) -> float:
+    """Shortest undamped period (s) of the free and of the stuck system: a cap on the step size."""
+    omega2 = np.linalg.eigvals(np.linalg.solve(system.M, system.K)).real
+    omega_max = np.sqrt(max(omega2.max(), 1e-300))
+    return 2 * np.pi / omega_max if omega_max > 0 else np.inf
 
 
 def simulate_switch(system: LinearFrictionSystem, law: SwitchLaw, t_end: float, t_eval=None,
@@ -135,6 +159,9 @@ def simulate_switch(system: LinearFrictionSystem, law: SwitchLaw, t_end: float, 
     if mode == STICK:
         y = eq.project_on_stick(t, y)
     ts, ys, modes, events = [], [], [], []
+    n = system.n_dof
+    max_step = _shortest_period(system) / 8
+    accel_sign = float(mode)
     start = time.perf_counter()
     while t < t_end:
         if len(events) > max_events:
@@ -142,11 +169,16 @@ def simulate_switch(system: LinearFrictionSystem, law: SwitchLaw, t_end: float, 
                                     "(chattering contact)")
         chunk = t_eval[(t_eval >= t) & (t_eval <= t_end)]
         sol = solve_ivp(eq.rhs(mode), (t, t_end), y, method=method, rtol=rtol, atol=atol,
-                        events=eq.events(mode), dense_output=True)
+                        events=eq.events(mode, accel_sign), dense_output=True, max_step=max_step)
         if sol.status == -1:
             raise EvaluationFailure(f"{method} failed in a {'stick' if mode == STICK else 'slip'} phase at "
                                     f"t = {sol.t[-1]:.6g} s: {sol.message}")
         t_next = float(sol.t[-1])
+        crossed = mode != STICK and sol.status == 1 and sol.t_events[0].size == 0 \
+            and mode * eq.v_rel(t_next, sol.y[n:, -1]) < 0
+        if crossed:  # v_rel went through zero inside the step that ended at the extremum: v_rel is
+            # monotone between the segment start and that extremum, so the root is unique there
+            t_next = brentq(lambda s: eq.v_rel(s, sol.sol(s)[n:]), t, t_next, xtol=1e-15, rtol=1e-15)
         inside = chunk[chunk < t_next] if sol.status == 1 else chunk
         if inside.size:
             ts.append(inside)
@@ -154,7 +186,10 @@ def simulate_switch(system: LinearFrictionSystem, law: SwitchLaw, t_end: float, 
             modes.append(np.full(inside.size, mode))
         if sol.status != 1:
             break
-        t, y = t_next, sol.y[:, -1].copy()
+        t, y = t_next, (sol.sol(t_next) if crossed else sol.y[:, -1]).copy()
+        if mode != STICK and sol.t_events[0].size == 0 and not crossed:   # an extremum of v_rel: same phase goes on
+            accel_sign = -accel_sign if accel_sign else -np.sign(eq.relative_acceleration(t - 1e-9, y, mode))
+            continue
         if mode == STICK:
             F = eq.stick_force(t, y[:system.n_dof], y[system.n_dof:])
             mode = SLIP_POS if F > 0 else SLIP_NEG
@@ -162,12 +197,11 @@ def simulate_switch(system: LinearFrictionSystem, law: SwitchLaw, t_end: float, 
         else:
             y = eq.project_on_stick(t, y)
             mode = eq.mode_at(t, y)
-            if mode == STICK:
-                events.append((t, "stick"))
-            else:
-                events.append((t, "reversal"))
+            events.append((t, "stick" if mode == STICK else "reversal"))
+        if mode != STICK:
+            a = eq.relative_acceleration(t, y, mode)
+            accel_sign = np.sign(a) if abs(a) > 1e-12 * max(1.0, abs(eq.capacity)) else float(mode)
     wall = time.perf_counter() - start
-    n = system.n_dof
     T = np.concatenate(ts)
     Y = np.concatenate(ys)
     M = np.concatenate(modes)
