@@ -448,7 +448,8 @@ def bifurcation_map(build_system: Callable[[float], LinearFrictionSystem], law, 
             k = min(max(k, 0), len(p) - 2)
             better = _refine(build_system, law, v_rel0, c, float(p[k]), float(p[k + 1]), zero_tol)
             better = better or c
-            duplicate = any(r.kind == "hopf" and better.kind == "hopf" and r.direction == better.direction
+            # the Im < 0 twin of a pair, or a branch swap at a double root, refines to the same point
+            duplicate = any(r.kind == better.kind and r.direction == better.direction
                             and math.isclose(r.parameter, better.parameter, rel_tol=1e-9) for r in refined)
             if not duplicate:
                 refined.append(better)
