@@ -6,7 +6,9 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import brentq
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import brentq, linear_sum_assignment
 
 from model.errors import InputError
 from model.friction import ExponentialLaw, LuGreLaw, SwitchLaw
@@ -219,3 +221,28 @@ def test_bad_sweeps_and_laws_are_rejected_with_one_clear_message():
         linearize_sliding(sdof_system(), LuGreLaw(), 1e-3)
     with pytest.raises(InputError, match="normal_force: must be a finite force > 0 N, got -1.0"):
         negative_damping_criterion(0.0, CASE_A, 1e-3, -1.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(1, 5), seed=st.integers(0, 2 ** 32 - 1))
+def test_quadratic_eigenvalues_equal_the_state_matrix_eigenvalues(n, seed):
+    """Synthetic truth: for invertible M the QEP is the standard problem of A = [[0, I], [-M^-1 K, -M^-1 C]]."""
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(n, n))
+    M = a @ a.T + n * np.eye(n)                      # SPD mass
+    C = rng.normal(size=(n, n)) * 5.0                # any damping (non-symmetric: friction makes it so)
+    b = rng.normal(size=(n, n))
+    K = (b @ b.T + 0.1 * np.eye(n)) * 1e3            # SPD stiffness
+    modes = quadratic_eigenvalues(M, C, K)
+    minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ K, -minv @ C]])
+    reference = np.linalg.eigvals(A)
+    scale = np.abs(reference).max()
+    # pair the two sets one-to-one (min-cost assignment); both solvers are backward stable and these
+    # random problems are moderately conditioned: 1e-8 of the spectral radius.
+    distance = np.abs(modes.eigenvalues[:, None] - reference[None, :])
+    rows, cols = linear_sum_assignment(distance)
+    assert len(rows) == 2 * n and distance[rows, cols].max() < 1e-8 * scale
+    assert not modes.infinite.any() and not modes.rigid_body.any()
+    for lam, x in zip(modes.eigenvalues, modes.eigenvectors.T):
+        assert residual(M, C, K, lam, x) < 1e-12
