@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from model.errors import InputError
-from model.friction import AdamsStepLaw, GaussianStribeckLaw
+from model.friction import AdamsStepLaw, GaussianStribeckLaw, SwitchLaw
 from model.reference import (
     SDOF_CASE_A_FRICTION,
     SDOF_CASE_A_SWITCH,
@@ -89,7 +89,10 @@ def _law(model: str, friction: str):
     if friction == "regularized":
         return SDOF_CASE_A_FRICTION if model == "sdof" else THESIS_3DOF_FRICTION
     if friction == "switch":
-        return SDOF_CASE_A_SWITCH
+        # SDOF: Case A's 0.5 -> 0.4 (section 2.2.1); 3-DOF: the code's mag = 0.402 and fr = 1.25 read as
+        # mu_k = mag, mu_s = fr * mag (the regularized curve itself only peaks at 1.187 * mag)
+        return SDOF_CASE_A_SWITCH if model == "sdof" else SwitchLaw(mu_s=THESIS_3DOF_FRICTION.fr * THESIS_3DOF_FRICTION.mag,
+                                                                    mu_k=THESIS_3DOF_FRICTION.mag)
     return GaussianStribeckLaw() if friction == "stribeck" else AdamsStepLaw()
 
 
@@ -132,9 +135,10 @@ def run(args: argparse.Namespace) -> int:
         crit = negative_damping_criterion(float(system.C[0, 0]), law, v_rel0, system.normal_force)
         doc["negative_damping_criterion"] = {
             "gamma_n_s_per_m": crit.gamma, "friction_damping_n_s_per_m": crit.friction_damping,
-            "effective_damping_n_s_per_m": crit.effective_damping, "unstable": crit.unstable}
+            "effective_damping_n_s_per_m": crit.effective_damping, "unstable": crit.unstable,
+            "marginal": crit.marginal}
         lines.append(f"  eq. (2.5): gamma + N dmu/dv_rel = {crit.effective_damping:+.5g} N s/m -> "
-                     f"{'unstable' if crit.unstable else 'stable'}")
+                     f"{'unstable' if crit.unstable else 'marginal' if crit.marginal else 'stable'}")
 
     plots = Path(args.plot) if args.plot else None
     if plots:

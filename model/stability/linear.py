@@ -87,12 +87,15 @@ class QuadraticModes:
 class CriterionResult:
     """Eq. (2.5) with an unambiguous sign, for ``m x'' + gamma x' + k x = mu(v - x') N``.
 
-    effective_damping N s/m = gamma + N * dmu/dv_rel(v_rel0); unstable iff it is < 0.
+    effective_damping N s/m = gamma + N * dmu/dv_rel(v_rel0); unstable iff it is < 0, marginal iff it
+    is exactly 0 (e.g. the thesis's undamped SDOF at the belt speed 1 m/s, where the law is flat to
+    machine precision: linear theory says nothing there).
     friction_damping N s/m = N * dmu/dv_rel(v_rel0) (negative on a falling curve).
     """
 
     effective_damping: float
     unstable: bool
+    marginal: bool
     friction_damping: float
     dmu_dv_rel: float
     gamma: float
@@ -269,6 +272,6 @@ def negative_damping_criterion(gamma: float, law, v_rel0: float, normal_force: f
     slope = _slope(law, v_rel0)
     friction_damping = normal_force * slope
     effective = float(gamma) + friction_damping
-    return CriterionResult(effective_damping=effective, unstable=bool(effective < 0),
+    return CriterionResult(effective_damping=effective, unstable=bool(effective < 0), marginal=bool(effective == 0),
                            friction_damping=friction_damping, dmu_dv_rel=slope, gamma=float(gamma),
                            v_rel0=float(v_rel0), normal_force=float(normal_force))

@@ -246,3 +246,13 @@ def test_quadratic_eigenvalues_equal_the_state_matrix_eigenvalues(n, seed):
     assert not modes.infinite.any() and not modes.rigid_body.any()
     for lam, x in zip(modes.eigenvalues, modes.eigenvectors.T):
         assert residual(M, C, K, lam, x) < 1e-12
+
+
+def test_thesis_sdof_sliding_at_belt_speed_is_marginal():
+    """Section 2.2.1: v = 1 m/s lies where the Case A law is flat (mu' underflows), so the undamped
+    linearization is a pure +-i sqrt(k/m) pair: stick-slip there is not a linear instability."""
+    crit = negative_damping_criterion(0.0, CASE_A, 1.0, N_SDOF)
+    assert crit.marginal and not crit.unstable
+    modes = sliding_eigenvalues(sdof_with_damping(0.0), CASE_A, 1.0)
+    np.testing.assert_allclose(modes.eigenvalues, [-1j * math.sqrt(K_SDOF / M_SDOF), 1j * math.sqrt(K_SDOF / M_SDOF)],
+                               rtol=1e-12)
