@@ -57,13 +57,12 @@ class BifurcationMap:
     crossings: tuple[RealPartCrossing, ...]
     parameter_name: str = "parameter"
 
+
 def _track(eigs: list[np.ndarray], rigid: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """Order each row's eigenvalues to follow branches (min-cost assignment on |lambda_k - lambda_k+1|)."""
     width = max(len(e) for e in eigs)
     pad = lambda a, fill: np.concatenate([a, np.full(width - len(a), fill)])  # noqa: E731
-    out = np.array([pad(eigs[0], np.nan + 0j)])
-    out_rigid = np.array([pad(rigid[0], False)])
-    rows, rrows = [out[0]], [out_rigid[0]]
+    rows, rrows = [pad(eigs[0], np.nan + 0j)], [pad(rigid[0], False)]
     for e, r in zip(eigs[1:], rigid[1:]):
         e, r = pad(e, np.nan + 0j), pad(r, False)
         prev = rows[-1]
