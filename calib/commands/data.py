@@ -1,0 +1,245 @@
+"""``calib data show|spectrum|generate``, ``calib ods``, ``calib wire-id``: rig measurements.
+
+Values given on the command line carry their unit (``--pressure "8 bar"``, ``--speed 4mm/s``);
+a bare number means the SI unit named in the option's help. Every command takes ``--json``.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from model.errors import InputError
+from model.units import to_si
+
+
+def _q(text, unit: str, element: str) -> float:
+    """A quantity from the command line: '8 bar', '8bar' or a bare number in ``unit``."""
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return to_si(text, unit, element=element)
+
+
+def _common(p, dataset=True):
+    if dataset:
+        p.add_argument("dataset", help="dataset directory (dataset.toml + signals.parquet)")
+        p.add_argument("--partial", action="store_true",
+                       help="accept a dataset without all 30 channels of Table 3.1 (e.g. an Appendix C import)")
+    p.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
+    p.add_argument("--plot", metavar="DIR", help="write PNG plots to DIR")
+
+
+def register(subparsers) -> None:
+    data = subparsers.add_parser("data", help="rig datasets: show, spectrum, generate",
+                                 description=__doc__.splitlines()[0])
+    sub = data.add_subparsers(dest="data_command", required=True)
+
+    show = sub.add_parser("show", help="channels, duration, operating condition, stick-slip, quick look")
+    _common(show)
+    show.set_defaults(func=run_show)
+
+    spec = sub.add_parser("spectrum", help="Hann amplitude spectrum of one channel and its peaks")
+    _common(spec)
+    spec.add_argument("--channel", default="a1z", help="channel name (default a1z)")
+    spec.add_argument("--t-start", help="window start (s), default the record start")
+    spec.add_argument("--t-end", help="window end (s), default the record end")
+    spec.add_argument("--f-max", default="200 Hz", help="upper end of the peak search and plot (Hz)")
+    spec.add_argument("--no-filter", action="store_true", help="skip the 20-4000 Hz band-pass")
+    spec.set_defaults(func=run_spectrum)
+
+    gen = sub.add_parser("generate", help="write a synthetic dataset (or, later, a rig simulation)")
+    gen.add_argument("rig", nargs="?", help="rig model file (needs the rig simulation, not available yet)")
+    gen.add_argument("--synthetic", action="store_true", help="modal synthesis with two thesis-like modes")
+    gen.add_argument("--pressure", default="8 bar", help="brake pressure (Pa), default 8 bar")
+    gen.add_argument("--speed", default="4 mm/s", help="ramp speed (m/s), default 4 mm/s")
+    gen.add_argument("--stick-slip", default="3.49 Hz", help="stick-slip frequency (Hz), synthetic only")
+    gen.add_argument("--duration", default="6 s", help="record length (s)")
+    gen.add_argument("--seed", type=int, default=0, help="noise and jitter seed")
+    gen.add_argument("--out", required=True, help="output dataset directory")
+    gen.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
+    gen.set_defaults(func=run_generate)
+
+    ods = subparsers.add_parser("ods", help="operating deflection shape at a frequency (Appendix C, Fig. 4.6)")
+    _common(ods)
+    ods.add_argument("--freq", required=True, help="frequency (Hz), e.g. 25")
+    ods.add_argument("--t-start", help="window start (s)")
+    ods.add_argument("--t-end", help="window end (s)")
+    ods.add_argument("--snap", default="0", help="snap to the largest peak within +- this (Hz)")
+    ods.add_argument("--plane", choices=("xy", "xz", "yz"), help="plane of the rigid-motion fit (default: auto)")
+    ods.set_defaults(func=run_ods)
+
+    wire = subparsers.add_parser("wire-id", help="wire stiffness and damping of section 4.2, eq. (4.10)")
+    wire.add_argument("--f-a", default="26.5 Hz", help="resonance of take A (Hz)")
+    wire.add_argument("--f0", "--f-b", dest="f_b", default="39.4 Hz", help="resonance of take B (Hz)")
+    wire.add_argument("--f1", default="38.5 Hz", help="lower half-power point of take B (Hz)")
+    wire.add_argument("--f2", default="40.7 Hz", help="upper half-power point of take B (Hz)")
+    wire.add_argument("--mass", default="10 kg", help="suspended mass (kg)")
+    wire.add_argument("--length-b", default="0.33 m", help="wire length of take B (m)")
+    wire.add_argument("--length-a", help="wire length of take A (m), if known: fits a series compliance")
+    wire.add_argument("--length", default="0.57 m", help="rig wire length to evaluate (m)")
+    wire.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
+    wire.set_defaults(func=run_wire)
+
+
+def _load(args):
+    from calib.data.dataset import load_dataset
+
+    return load_dataset(args.dataset, require_all_channels=not args.partial)
+
+
+def _plot_dir(args) -> Path | None:
+    if not getattr(args, "plot", None):
+        return None
+    d = Path(args.plot)
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def run_show(args) -> int:
+    from calib.cli import emit
+    from calib.data.processing import stick_slip_from_rod_force
+
+    ds = _load(args)
+    ss = stick_slip_from_rod_force(ds).summary() if "F" in ds.channel_names else None
+    doc = {"dataset": str(args.dataset), "n_samples": ds.n_samples, "sample_rate_hz": ds.sample_rate,
+           "duration_s": ds.duration, "start_time_s": ds.start_time,
+           "condition": {"brake_pressure_pa": ds.condition.brake_pressure, "ramp_speed_m_per_s": ds.condition.ramp_speed},
+           "channels": [{"name": c.name, "quantity": c.quantity, "coupling": c.coupling, "placement": c.placement,
+                         "position_m": c.position.tolist(), "direction": c.direction.tolist(),
+                         "rms_si": float(np.sqrt(np.mean(ds.column(c.name) ** 2)))} for c in ds.channels],
+           "provenance": ds.provenance, "stick_slip": ss, "plots": []}
+    d = _plot_dir(args)
+    if d:
+        from calib.data.plots import plot_quick_look
+
+        doc["plots"].append(str(plot_quick_look(ds, d / "quick_look.png")))
+    lines = [f"{args.dataset}: {ds.n_samples} samples at {ds.sample_rate:g} Hz ({ds.duration:.4g} s), "
+             f"{ds.condition.brake_pressure / 1e5:g} bar, {ds.condition.ramp_speed * 1e3:g} mm/s",
+             f"channels ({len(ds.channels)}): {' '.join(ds.channel_names)}"]
+    if ss:
+        lines.append(f"stick-slip from F: {ss['frequency_hz']:.4g} Hz, {ss['n_cycles']} cycles"
+                     if ss["has_stick_slip"] else f"stick-slip from F: none ({ss['reason']})")
+    lines += [f"provenance {k}: {v}" for k, v in ds.provenance.items()] + [f"plot: {p}" for p in doc["plots"]]
+    emit(args, doc, "\n".join(lines))
+    return 0
+
+
+def _window(args):
+    t0 = None if args.t_start is None else _q(args.t_start, "s", "--t-start")
+    t1 = None if args.t_end is None else _q(args.t_end, "s", "--t-end")
+    return t0, t1
+
+
+def run_spectrum(args) -> int:
+    from calib.cli import emit
+    from calib.data.processing import amplitude_spectrum, bandpass, spectral_peaks, time_window
+
+    ds = _load(args)
+    x = ds.column(args.channel)[time_window(ds, *_window(args))]
+    if not args.no_filter:
+        x = bandpass(x, ds.sample_rate, high_hz=min(4000.0, 0.45 * ds.sample_rate))
+    sp = amplitude_spectrum(x, ds.sample_rate, channels=(args.channel,))
+    f_max = _q(args.f_max, "Hz", "--f-max")
+    peaks = spectral_peaks(sp.frequency_hz, sp.amplitude[:, 0], n=8, f_min=sp.resolution_hz, f_max=f_max)
+    doc = {"channel": args.channel, "unit": "SI", "resolution_hz": sp.resolution_hz,
+           "peaks": [{"frequency_hz": p.frequency_hz, "amplitude_si": p.amplitude} for p in peaks], "plots": []}
+    d = _plot_dir(args)
+    if d:
+        from calib.data.plots import plot_spectrum
+
+        unit = {"acceleration": "m/s²", "force": "N", "pressure": "Pa", "position": "m"}[ds.info(args.channel).quantity]
+        doc["plots"].append(str(plot_spectrum(sp, d / f"spectrum_{args.channel}.png", f_max=f_max, peaks=peaks,
+                                              unit=unit)))
+    text = [f"{args.channel}: resolution {sp.resolution_hz:.4g} Hz, peaks:"]
+    text += [f"  {p.frequency_hz:9.3f} Hz  {p.amplitude:.4g}" for p in peaks] + [f"plot: {p}" for p in doc["plots"]]
+    emit(args, doc, "\n".join(text))
+    return 0
+
+
+def run_ods(args) -> int:
+    from calib.cli import emit
+    from calib.data.ods import animation_frames, operating_deflection_shape
+
+    ds = _load(args)
+    plane = tuple(args.plane) if args.plane else None
+    res = operating_deflection_shape(ds, _q(args.freq, "Hz", "--freq"), t_start=_window(args)[0],
+                                     t_end=_window(args)[1], snap_to_peak_hz=_q(args.snap, "Hz", "--snap"),
+                                     plane=plane)
+    frames = animation_frames(res)
+    doc = res.summary()
+    doc["animation_frames_m"] = frames.tolist()
+    doc["plots"] = []
+    d = _plot_dir(args)
+    if d:
+        from calib.data.plots import plot_ods
+
+        doc["plots"].append(str(plot_ods(res, frames, d / f"ods_{res.frequency_hz:.3g}Hz.png")))
+    m = res.motion
+    text = [f"ODS at {res.frequency_hz:.4g} Hz (asked {res.requested_frequency_hz:g}, resolution "
+            f"{res.resolution_hz:.3g} Hz): {m.kind} in {''.join(m.plane)}, rotation ratio {m.rotation_ratio:.3g}, "
+            f"rigid fraction {m.rigid_fraction:.3f}, complexity {res.complexity:.3g}"]
+    if m.pivot is not None:
+        text.append(f"pivot ({m.plane[0]}, {m.plane[1]}) = ({m.pivot[0]:.4f}, {m.pivot[1]:.4f}) m")
+    for s, u in zip(res.sensors, res.displacement):
+        text.append(f"  {s}: |u| = " + ", ".join(f"{abs(v):.3e}" for v in u) + " m")
+    text += [f"plot: {p}" for p in doc["plots"]]
+    emit(args, {k: v for k, v in doc.items()}, "\n".join(text))
+    return 0
+
+
+def run_wire(args) -> int:
+    from calib.cli import emit
+    from calib.data.wire import static_friction_from_torque, wire_damping, wire_from_two_resonances
+
+    length_a = None if args.length_a is None else _q(args.length_a, "m", "--length-a")
+    k = wire_from_two_resonances(_q(args.f_a, "Hz", "--f-a"), _q(args.f_b, "Hz", "--f-b"),
+                                 mass=_q(args.mass, "kg", "--mass"), length_b=_q(args.length_b, "m", "--length-b"),
+                                 length_a=length_a)
+    c = wire_damping(_q(args.f1, "Hz", "--f1"), _q(args.f2, "Hz", "--f2"), k.frequency_b_hz, stiffness=k)
+    length = _q(args.length, "m", "--length")
+    doc = {"omega_b_rad_per_s": k.omega_b, "k_a_n_per_m": k.k_a, "k_b_n_per_m": k.k_b,
+           "axial_stiffness_n": k.axial_stiffness, "implied_length_a_m": k.length_a,
+           "series_compliance_m_per_n": k.series_compliance, "eta_0": c.eta,
+           "gamma_coefficient_ns_per_m_sqrt_m": c.gamma_coefficient,
+           "printed_gamma_coefficient_without_mass": c.printed_coefficient,
+           "length_m": length, "k_n_per_m": k.stiffness(length), "gamma_ns_per_m": c.damping(length),
+           "mu_s_eq_4_10": static_friction_from_torque()}
+    text = "\n".join([
+        f"omega_0,B = {k.omega_b:.2f} rad/s, k_B = {k.k_b:.4g} N/m, k_A = {k.k_a:.4g} N/m",
+        f"k L = A E = {k.axial_stiffness:.4g} N  (eq. 4.5: k_x = {k.axial_stiffness:.3g} / L_x)"
+        + ("" if length_a else f"; take A implies L_A = {k.length_a:.4f} m"),
+        f"eta_0 = {c.eta:.5f}; gamma_x = {c.gamma_coefficient:.2f} L_x^-0.5 N s/m "
+        f"(printed 25.08 is eta*sqrt(AE) = {c.printed_coefficient:.2f}: the mass is missing)",
+        f"at L = {length:g} m: k = {k.stiffness(length):.4g} N/m, gamma = {c.damping(length):.4g} N s/m",
+        f"eq. 4.10 static friction mu_s = {doc['mu_s_eq_4_10']:.4f} (printed 0.34)"])
+    emit(args, doc, text)
+    return 0
+
+
+def run_generate(args) -> int:
+    from calib.cli import emit
+    from calib.data.dataset import OperatingCondition, save_dataset
+    from calib.data.synthetic import generate_synthetic
+
+    condition = OperatingCondition(_q(args.pressure, "Pa", "--pressure"), _q(args.speed, "m/s", "--speed"))
+    if args.rig is not None and args.synthetic:
+        raise InputError("calib data generate", "takes either a RIG file or --synthetic", args.rig,
+                         "drop one of them")
+    if args.rig is not None:
+        raise InputError("calib data generate RIG", "needs the rig simulation, which is not available yet", args.rig,
+                         "use --synthetic for a modal-synthesis dataset until the rig model lands")
+    if not args.synthetic:
+        raise InputError("calib data generate", "needs a RIG file or --synthetic", None, "add --synthetic")
+    ds, truth = generate_synthetic(stick_slip_frequency=_q(args.stick_slip, "Hz", "--stick-slip"),
+                                   duration=_q(args.duration, "s", "--duration"), condition=condition, seed=args.seed)
+    sidecar = save_dataset(ds, args.out)
+    doc = {"dataset": str(Path(args.out)), "sidecar": str(sidecar), "n_samples": ds.n_samples,
+           "sample_rate_hz": ds.sample_rate, "true_stick_slip_frequency_hz": truth.stick_slip_frequency_hz,
+           "modes": [{"name": m.name, "frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio}
+                     for m in truth.modes]}
+    emit(args, doc, f"wrote {sidecar} ({ds.n_samples} samples, true stick-slip "
+                    f"{truth.stick_slip_frequency_hz:.4g} Hz, modes "
+                    + ", ".join(f"{m.frequency_hz:g} Hz" for m in truth.modes) + ")")
+    return 0

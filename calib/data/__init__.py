@@ -1,0 +1,1 @@
+"""Rig measurements: dataset format, importers, processing of thesis chapter 4, virtual sensors."""

@@ -1,0 +1,369 @@
+"""A rig measurement on disk: Parquet signals + a TOML sidecar, validated on load.
+
+Layout of a dataset directory (documented in ``docs/dataset.md``)::
+
+    DIR/dataset.toml      sidecar: sample rate, operating condition, provenance, one table per channel
+    DIR/signals.parquet   column ``t`` (s) and one float64 column per channel, in the sidecar's unit
+
+Inside the program everything is SI (m/s^2, Pa, N, m, s); units are converted on load with
+:func:`model.units.to_si`. Every rule broken by a file raises one :class:`~model.errors.InputError`
+naming the element, the rule, the value, the fix and ``file:line`` where there is one.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pint
+
+from calib.data.channels import CHANNEL_NAMES, DC_CHANNELS, SI_UNITS, sensor_of
+from model.errors import InputError, UnitError
+from model.units import registry, to_si
+
+FORMAT = "creepgroan-rig-dataset"
+FORMAT_VERSION = 1
+SIDECAR = "dataset.toml"
+SIGNALS = "signals.parquet"
+DEFAULT_SAMPLE_RATE_HZ = 12_500.0  # Appendix C: fs = 12500
+_COUPLINGS = ("AC", "DC")
+_DT_RTOL = 1e-6
+
+
+@dataclass(frozen=True)
+class ChannelInfo:
+    """One channel. position : (3,) m and direction : (3,) unit vector, both in the rig frame."""
+
+    name: str
+    quantity: str
+    unit: str
+    coupling: str
+    sensor: str
+    placement: str
+    position: np.ndarray
+    direction: np.ndarray
+
+
+@dataclass(frozen=True)
+class OperatingCondition:
+    """brake_pressure Pa, ramp_speed m/s (hydraulic cylinder contraction speed)."""
+
+    brake_pressure: float
+    ramp_speed: float
+
+
+@dataclass(frozen=True)
+class RigDataset:
+    """A measured or simulated rig run.
+
+    signals : (n_samples, n_channels) in SI units, columns in the order of ``channels``;
+    sample_rate Hz; start_time s (time of the first sample).
+    """
+
+    signals: np.ndarray
+    channels: tuple[ChannelInfo, ...]
+    sample_rate: float
+    condition: OperatingCondition
+    provenance: dict = field(default_factory=dict)
+    start_time: float = 0.0
+
+    @property
+    def n_samples(self) -> int:
+        return self.signals.shape[0]
+
+    @property
+    def duration(self) -> float:
+        return self.n_samples / self.sample_rate
+
+    @property
+    def time(self) -> np.ndarray:
+        """(n_samples,) s."""
+        return self.start_time + np.arange(self.n_samples) / self.sample_rate
+
+    @property
+    def channel_names(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.channels)
+
+    def index(self, name: str) -> int:
+        try:
+            return self.channel_names.index(name)
+        except ValueError:
+            raise InputError("channel", "must be one of the dataset's channels", name,
+                             f"choose from {', '.join(self.channel_names)}") from None
+
+    def column(self, name: str) -> np.ndarray:
+        """(n_samples,) SI values of channel ``name``."""
+        return self.signals[:, self.index(name)]
+
+    def info(self, name: str) -> ChannelInfo:
+        return self.channels[self.index(name)]
+
+
+# ----------------------------------------------------------------------------- saving
+def _quote(s: str) -> str:
+    return '"' + str(s).replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _sidecar_text(ds: RigDataset) -> str:
+    lines = [f"format = {_quote(FORMAT)}", f"format_version = {FORMAT_VERSION}",
+             f"signals = {_quote(SIGNALS)}", f'sample_rate = "{ds.sample_rate!r} Hz"',
+             f"n_samples = {ds.n_samples}", f'start_time = "{ds.start_time!r} s"', "",
+             "[condition]", f'brake_pressure = "{ds.condition.brake_pressure!r} Pa"',
+             f'ramp_speed = "{ds.condition.ramp_speed!r} m/s"', "", "[provenance]"]
+    lines += [f"{k} = {_quote(v)}" for k, v in ds.provenance.items()]
+    for c in ds.channels:
+        pos = ", ".join(f'"{float(v)!r} m"' for v in c.position)
+        direction = ", ".join(repr(float(v)) for v in c.direction)
+        lines += ["", f"[channels.{c.name}]", f"quantity = {_quote(c.quantity)}",
+                  f"unit = {_quote(SI_UNITS[c.quantity])}", f"coupling = {_quote(c.coupling)}",
+                  f"sensor = {_quote(c.sensor)}", f"placement = {_quote(c.placement)}",
+                  f"position = [{pos}]", f"direction = [{direction}]"]
+    return "\n".join(lines) + "\n"
+
+
+def save_dataset(ds: RigDataset, directory: str | Path) -> Path:
+    """Write ``ds`` to ``directory`` (created if needed) in SI units; returns the sidecar path."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    columns = {"t": pa.array(ds.time)}
+    for i, c in enumerate(ds.channels):
+        columns[c.name] = pa.array(np.ascontiguousarray(ds.signals[:, i], dtype=float))
+    pq.write_table(pa.table(columns), directory / SIGNALS)
+    sidecar = directory / SIDECAR
+    sidecar.write_text(_sidecar_text(ds))
+    return sidecar
+
+
+# ----------------------------------------------------------------------------- loading
+class _Source:
+    """The sidecar text, to point errors at ``file:line``."""
+
+    def __init__(self, path: Path, text: str):
+        self.path, self.lines = path, text.splitlines()
+
+    def at(self, *needles: str) -> str:
+        """``file:line`` of the first line containing all ``needles`` in order of search."""
+        start = 0
+        for needle in needles:
+            for k in range(start, len(self.lines)):
+                if needle in self.lines[k]:
+                    start = k
+                    break
+            else:
+                return str(self.path)
+        return f"{self.path}:{start + 1}"
+
+
+def _quantity(text, unit, element, src: _Source, *needles):
+    try:
+        return to_si(text, unit, element=element, source=src.at(*needles))
+    except UnitError:
+        raise
+    except Exception:  # pint parse failures that to_si does not catch
+        raise UnitError(element, f"must be a quantity in {unit}", text,
+                        f'write it as "<number> {unit}"', src.at(*needles)) from None
+
+
+def _require(table: dict, key: str, element: str, src: _Source, *needles, kind=None):
+    if key not in table:
+        raise InputError(element, f"required key '{key}' is missing", None,
+                         f"add {key} = ... to the sidecar", src.at(*needles))
+    value = table[key]
+    if kind is not None and not isinstance(value, kind):
+        raise InputError(f"{element}.{key}", f"must be a {kind.__name__}", value,
+                         f"write {key} as a {kind.__name__}", src.at(*needles, f"{key}"))
+    return value
+
+
+def _unit_factor(name: str, quantity: str, unit, src: _Source) -> float:
+    where = src.at(f"[channels.{name}]", "unit")
+    si = SI_UNITS[quantity]
+    if not isinstance(unit, str) or not unit.strip():
+        raise UnitError(f"channel '{name}'", "unit must be a non-empty string", unit,
+                        f'write unit = "{si}"', where)
+    try:
+        registry().parse_units(unit)
+    except (pint.errors.UndefinedUnitError, Exception):
+        raise UnitError(f"channel '{name}'", f"unit must be a known unit of {quantity}", unit,
+                        f'use e.g. "{si}" (standard gravity is "g0", not "g")', where) from None
+    try:
+        return to_si(f"1 {unit}", si, element=f"channel '{name}'", source=where)
+    except UnitError:
+        raise UnitError(f"channel '{name}'", f"unit must be a unit of {quantity} ({si})", unit,
+                        f'give the {quantity} in {si} or an equivalent unit', where) from None
+
+
+def _vector(value, element, unit, src, *needles, unit_required=True) -> np.ndarray:
+    if not isinstance(value, list) or len(value) != 3:
+        raise InputError(element, "must be a list of 3 values (x, y, z in the rig frame)", value,
+                         'write e.g. ["1450 mm", "700 mm", "600 mm"]' if unit_required else "write e.g. [1, 0, 0]",
+                         src.at(*needles))
+    if unit_required:
+        return np.array([_quantity(v, unit, element, src, *needles) for v in value])
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+        raise InputError(element, "must be 3 numbers", value, "write e.g. [1, 0, 0]", src.at(*needles))
+    return np.asarray(value, dtype=float)
+
+
+def _channel(name: str, table, src: _Source) -> tuple[ChannelInfo, float]:
+    needle = f"[channels.{name}]"
+    if name not in CHANNEL_NAMES:
+        raise InputError(f"channel '{name}'", "is not a channel of Table 3.1", name,
+                         "use a1x..a9z, p, F or x", src.at(needle))
+    if not isinstance(table, dict):
+        raise InputError(f"channel '{name}'", "must be a table", table, f"write [channels.{name}]",
+                         src.at(needle))
+    expected = "acceleration" if name not in DC_CHANNELS else DC_CHANNELS[name][0]
+    quantity = _require(table, "quantity", f"channel '{name}'", src, needle, kind=str)
+    if quantity != expected:
+        raise InputError(f"channel '{name}'", f"quantity must be '{expected}'", quantity,
+                         f'write quantity = "{expected}"', src.at(needle, "quantity"))
+    factor = _unit_factor(name, quantity, _require(table, "unit", f"channel '{name}'", src, needle), src)
+    coupling = _require(table, "coupling", f"channel '{name}'", src, needle)
+    if coupling not in _COUPLINGS:
+        raise InputError(f"channel '{name}'", "coupling must be 'AC' or 'DC'", coupling,
+                         'write coupling = "AC" (accelerometers) or "DC"', src.at(needle, "coupling"))
+    position = _vector(_require(table, "position", f"channel '{name}'", src, needle),
+                       f"channel '{name}' position", "m", src, needle, "position")
+    direction = _vector(_require(table, "direction", f"channel '{name}'", src, needle),
+                        f"channel '{name}' direction", None, src, needle, "direction", unit_required=False)
+    norm = float(np.linalg.norm(direction))
+    if not math.isfinite(norm) or norm < 1e-9:
+        raise InputError(f"channel '{name}' direction", "must be a non-zero vector", direction.tolist(),
+                         "give the sensing axis in the rig frame, e.g. [1, 0, 0]", src.at(needle, "direction"))
+    info = ChannelInfo(name=name, quantity=quantity, unit=table["unit"], coupling=coupling,
+                       sensor=str(table.get("sensor", sensor_of(name))),
+                       placement=str(table.get("placement", "")), position=position,
+                       direction=direction / norm)
+    return info, factor
+
+
+def _read_sidecar(path: Path):
+    if path.is_dir():
+        path = path / SIDECAR
+    if not path.is_file():
+        raise InputError("dataset", "sidecar file not found", str(path),
+                         f"a dataset is a directory with {SIDECAR} and {SIGNALS}; "
+                         "create it with `calib data generate` or an importer")
+    text = path.read_text(errors="replace")
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"sidecar {path.name}", "must be valid TOML", str(exc),
+                         "fix the syntax at the position given", str(path)) from None
+    return path, _Source(path, text), doc
+
+
+def _read_signals(path: Path, src: _Source):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    if not path.is_file():
+        raise InputError("signals", "file named by the sidecar not found", str(path),
+                         "put the Parquet file next to the sidecar or fix 'signals ='", src.at("signals"))
+    try:
+        return pq.read_table(path)
+    except (pa.ArrowException, OSError) as exc:
+        raise InputError("signals", "must be a readable Parquet file", f"{path.name}: {exc}",
+                         "re-export the signals (the file is corrupt or not Parquet)", str(path)) from None
+
+
+def _column(table, name: str, path: Path) -> np.ndarray:
+    import pyarrow as pa
+
+    col = table.column(name)
+    if not (pa.types.is_floating(col.type) or pa.types.is_integer(col.type)):
+        raise InputError(f"channel '{name}'", "must be a numeric column", str(col.type),
+                         "store the signal as float64", str(path))
+    if col.null_count:
+        raise InputError(f"channel '{name}'", "must not have missing values", f"{col.null_count} nulls",
+                         "fill or cut the gap before saving", str(path))
+    values = col.to_numpy().astype(float)
+    bad = ~np.isfinite(values)
+    if bad.any():
+        first = int(np.flatnonzero(bad)[0])
+        raise InputError(f"channel '{name}'", "must be finite (no NaN or inf)",
+                         f"{int(bad.sum())} non-finite samples, first at row {first}",
+                         "interpolate or cut the bad samples", str(path))
+    return values
+
+
+def load_dataset(path: str | Path, *, expected_sample_rate: float | None = None,
+                 require_all_channels: bool = True) -> RigDataset:
+    """Load and validate a dataset directory (or its ``dataset.toml``).
+
+    Parameters
+    ----------
+    path : dataset directory or sidecar file
+    expected_sample_rate : Hz; when given, a dataset at another rate is an error
+    require_all_channels : every channel of Table 3.1 must be present (default)
+
+    Raises
+    ------
+    InputError
+        one per broken rule, see ``docs/dataset.md`` for the list.
+    """
+    sidecar, src, doc = _read_sidecar(Path(path))
+    fmt = doc.get("format")
+    if fmt != FORMAT:
+        raise InputError("format", f"must be '{FORMAT}'", fmt, f'write format = "{FORMAT}"', src.at("format"))
+    version = doc.get("format_version")
+    if version != FORMAT_VERSION:
+        raise InputError("format_version", f"must be {FORMAT_VERSION}", version,
+                         f"write format_version = {FORMAT_VERSION}", src.at("format_version"))
+    fs = _quantity(_require(doc, "sample_rate", "dataset", src), "Hz", "sample_rate", src, "sample_rate")
+    if not (math.isfinite(fs) and fs > 0):
+        raise InputError("sample_rate", "must be > 0 Hz", doc["sample_rate"], 'write e.g. "12.5 kHz"',
+                         src.at("sample_rate"))
+    if expected_sample_rate is not None and abs(fs - expected_sample_rate) > 1e-9 * expected_sample_rate:
+        raise InputError("sample_rate", f"must be {expected_sample_rate:g} Hz for this analysis", f"{fs:g} Hz",
+                         "resample the measurement or pass the rate it was recorded at", src.at("sample_rate"))
+    n_declared = _require(doc, "n_samples", "dataset", src, kind=int)
+    start = _quantity(doc.get("start_time", "0 s"), "s", "start_time", src, "start_time")
+    cond = _require(doc, "condition", "dataset", src, kind=dict)
+    condition = OperatingCondition(
+        brake_pressure=_quantity(_require(cond, "brake_pressure", "condition", src, "[condition]"), "Pa",
+                                 "condition.brake_pressure", src, "brake_pressure"),
+        ramp_speed=_quantity(_require(cond, "ramp_speed", "condition", src, "[condition]"), "m/s",
+                             "condition.ramp_speed", src, "ramp_speed"))
+    provenance = doc.get("provenance", {})
+    if not isinstance(provenance, dict):
+        raise InputError("provenance", "must be a table", provenance, "write [provenance]", src.at("provenance"))
+    channel_tables = _require(doc, "channels", "dataset", src, kind=dict)
+    infos, factors = [], []
+    for name, table in channel_tables.items():
+        info, factor = _channel(name, table, src)
+        infos.append(info)
+        factors.append(factor)
+    if require_all_channels:
+        missing = [c for c in CHANNEL_NAMES if c not in channel_tables]
+        if missing:
+            raise InputError("channels", "every channel of Table 3.1 must be described", ", ".join(missing),
+                             "add a [channels.NAME] table for each missing channel", str(sidecar))
+    signals_path = sidecar.parent / str(doc.get("signals", SIGNALS))
+    table = _read_signals(signals_path, src)
+    for info in infos:
+        if info.name not in table.column_names:
+            raise InputError(f"channel '{info.name}'", "is described in the sidecar but has no column in the signals",
+                             f"columns: {', '.join(table.column_names)}", "add the column or remove the table",
+                             src.at(f"[channels.{info.name}]"))
+    if table.num_rows != n_declared:
+        raise InputError("signals", "must have n_samples rows", f"{table.num_rows} rows, n_samples = {n_declared}",
+                         "fix n_samples or re-export the signals (truncated file?)", src.at("n_samples"))
+    if n_declared < 2:
+        raise InputError("n_samples", "must be at least 2", n_declared, "record a longer run", src.at("n_samples"))
+    if "t" in table.column_names:
+        t = _column(table, "t", signals_path)
+        dt = np.diff(t)
+        if np.max(np.abs(dt * fs - 1.0)) > _DT_RTOL:
+            raise InputError("sample_rate", "must match the time column of the signals",
+                             f"sidecar {fs:g} Hz, time column {1 / np.median(dt):.6g} Hz",
+                             "fix sample_rate (or resample to a uniform grid)", src.at("sample_rate"))
+    data = np.column_stack([_column(table, c.name, signals_path) * k for c, k in zip(infos, factors)])
+    return RigDataset(signals=data, channels=tuple(infos), sample_rate=fs, condition=condition,
+                      provenance={str(k): str(v) for k, v in provenance.items()}, start_time=start)

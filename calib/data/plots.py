@@ -1,0 +1,88 @@
+"""PNG plots of datasets, spectra and ODS (matplotlib, Agg backend)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+# lines between sensor pairs as Appendix C draws them (1-2, 4-3, 5-6, 7-8)
+_PAIRS = ((0, 1), (3, 2), (4, 5), (6, 7))
+
+
+def _figure(*args, **kwargs):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt, plt.figure(*args, **kwargs)
+
+
+def plot_quick_look(dataset, path: str | Path, channels=("F", "x", "p", "a1x", "a1z")) -> Path:
+    """Time histories of a few channels (thesis Fig. 4.1), one panel each."""
+    present = [c for c in channels if c in dataset.channel_names]
+    plt, fig = _figure(figsize=(9, 1.8 * max(len(present), 1) + 0.6))
+    t = dataset.time
+    for k, name in enumerate(present, 1):
+        ax = fig.add_subplot(len(present), 1, k)
+        info = dataset.info(name)
+        ax.plot(t, dataset.column(name), lw=0.6)
+        ax.set_ylabel(f"{name} [{ {'acceleration': 'm/s²', 'pressure': 'Pa', 'force': 'N', 'position': 'm'}[info.quantity] }]")
+        ax.grid(alpha=0.3)
+    fig.axes[-1].set_xlabel("t [s]") if fig.axes else None
+    fig.suptitle(f"{dataset.condition.brake_pressure / 1e5:g} bar, {dataset.condition.ramp_speed * 1e3:g} mm/s")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_spectrum(spectrum, path: str | Path, *, f_max: float = 200.0, peaks=(), unit="m/s²") -> Path:
+    """Amplitude spectra of the spectrum's channels up to ``f_max`` (thesis Fig. 4.2/4.3)."""
+    plt, fig = _figure(figsize=(9, 4))
+    ax = fig.add_subplot(1, 1, 1)
+    sel = spectrum.frequency_hz <= f_max
+    for j in range(spectrum.amplitude.shape[1]):
+        label = spectrum.channels[j] if j < len(spectrum.channels) else None
+        ax.semilogy(spectrum.frequency_hz[sel], np.abs(spectrum.amplitude[sel, j]), lw=0.7, label=label)
+    for p in peaks:
+        ax.axvline(p.frequency_hz, color="k", lw=0.5, ls=":")
+    ax.set_xlabel("f [Hz]")
+    ax.set_ylabel(f"amplitude [{unit}]")
+    ax.grid(alpha=0.3, which="both")
+    if spectrum.channels:
+        ax.legend(fontsize=7, ncol=4)
+    ax.set_title(f"Hann, amplitude-correct, resolution {spectrum.resolution_hz:.3g} Hz")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_ods(result, frames: np.ndarray, path: str | Path) -> Path:
+    """Sensor positions and the deflected shape at a few phases, pivot marked with '*' (Fig. 4.6)."""
+    plt, fig = _figure(figsize=(7, 6))
+    ax = fig.add_subplot(1, 1, 1, projection="3d")
+    p = result.positions
+    ax.scatter(p[:, 0], p[:, 1], p[:, 2], color="0.6", s=12, label="rest")
+    for k in range(0, frames.shape[0], max(1, frames.shape[0] // 4)):
+        q = frames[k]
+        ax.scatter(q[:, 0], q[:, 1], q[:, 2], s=14)
+        for a, b in _PAIRS:
+            if b < q.shape[0]:
+                ax.plot(q[[a, b], 0], q[[a, b], 1], q[[a, b], 2], color="0.5", lw=0.8)
+    for i, s in enumerate(result.sensors):
+        ax.text(p[i, 0], p[i, 1], p[i, 2] + 0.02, s[1:], fontsize=8)
+    m = result.motion
+    if m.pivot is not None:
+        axes = {"x": 0, "y": 1, "z": 2}
+        point = p.mean(axis=0).copy()
+        point[axes[m.plane[0]]], point[axes[m.plane[1]]] = m.pivot
+        ax.scatter([point[0]], [point[1]], [point[2]], marker="*", s=160, color="r", label="pivot")
+    ax.set_xlabel("x [m]"), ax.set_ylabel("y [m]"), ax.set_zlabel("z [m]")
+    ax.set_title(f"ODS at {result.frequency_hz:.3g} Hz: {m.kind}")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
