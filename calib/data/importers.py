@@ -30,6 +30,15 @@ from model.units import to_si
 _HEADER = re.compile(r"^\s*([A-Za-z0-9_]+)\s*(?:[\[(]\s*([^\])]+?)\s*[\])])?\s*$")
 
 
+def _factor(unit: str, si: str, element: str, source: str | None = None) -> float:
+    """SI factor of ``unit``; errors name the unit as written."""
+    try:
+        return to_si(f"1 {unit}", si, element=element, source=source)
+    except InputError as exc:
+        raise type(exc)(element, f"unit must be a unit compatible with {si}", unit,
+                        f"give it in {si} or an equivalent unit", source) from None
+
+
 def read_matrix(path: str | Path) -> np.ndarray:
     """Whitespace-separated numeric matrix (``dlmread``): (n_rows, n_columns)."""
     path = Path(path)
@@ -123,11 +132,11 @@ def import_appendix_c(accelerations: str | Path, coordinates: str | Path, *, con
     dirs = {c: _direction(codes[i]) for i, c in enumerate(names[:n_acc])}
     chans = tuple(c for c in default_channels(pos, dirs) if c.name in names)
     data = m[:, :len(names)].copy()
-    factor = to_si(f"1 {acceleration_unit}", "m/s^2", element="acceleration_unit")
+    factor = _factor(acceleration_unit, "m/s^2", "acceleration_unit")
     data[:, :n_acc] *= factor
     if len(names) == 30:
         for j, (name, unit) in enumerate(zip(("p", "F", "x"), dc_units)):
-            data[:, 27 + j] *= to_si(f"1 {unit}", SI_UNITS[chans[27 + j].quantity], element=f"{name} unit")
+            data[:, 27 + j] *= _factor(unit, SI_UNITS[chans[27 + j].quantity], f"{name} unit")
     prov = {"source": f"Appendix C import of {Path(accelerations).name} + {Path(coordinates).name}",
             "positions": "from the coordinates sheet"}
     return build_dataset(data, sample_rate=sample_rate, condition=condition, channels=chans, provenance=prov)
@@ -171,7 +180,7 @@ def import_csv(path: str | Path, *, condition: OperatingCondition, sample_rate: 
         if unit is None:
             raise InputError("csv header", "every column needs its unit in brackets", name,
                              f"write '{name} [{si}]'", f"{path}:1")
-        cols[name] = data[:, j] * to_si(f"1 {unit}", si, element=f"column '{name}'", source=f"{path}:1")
+        cols[name] = data[:, j] * _factor(unit, si, f"column '{name}'", f"{path}:1")
     if "t" in cols:
         dt = np.diff(cols["t"])
         rate = 1.0 / float(np.mean(dt))

@@ -1,0 +1,79 @@
+"""`calib data ...`, `calib ods`, `calib wire-id` through calib.cli.main (JSON and exit codes)."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from calib import cli
+
+
+@pytest.fixture(autouse=True)
+def only_data_commands(monkeypatch):
+    # the other command modules are built on other branches; test this one through the real main()
+    monkeypatch.setattr(cli, "COMMAND_MODULES", ("calib.commands.data",))
+
+
+def _run(capsys, *argv):
+    code = cli.main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_generate_show_spectrum_ods_json(tmp_path, capsys):
+    out = tmp_path / "syn"
+    code, text, _ = _run(capsys, "data", "generate", "--synthetic", "--duration", "3 s", "--seed", "4",
+                         "--pressure", "8bar", "--speed", "4mm/s", "--out", str(out), "--json")
+    assert code == 0
+    gen = json.loads(text)
+    assert gen["sample_rate_hz"] == 12500.0 and gen["n_samples"] == 37500
+    code, text, _ = _run(capsys, "data", "show", str(out), "--json", "--plot", str(tmp_path / "png"))
+    show = json.loads(text)
+    assert code == 0 and len(show["channels"]) == 30
+    assert show["condition"] == {"brake_pressure_pa": 8e5, "ramp_speed_m_per_s": pytest.approx(4e-3)}
+    # stick-slip of the generated rod force: within the 3 s record's resolution (0.33 Hz)
+    assert abs(show["stick_slip"]["frequency_hz"] - gen["true_stick_slip_frequency_hz"]) <= 1 / 3.0
+    assert (tmp_path / "png" / "quick_look.png").stat().st_size > 10_000
+    code, text, _ = _run(capsys, "data", "spectrum", str(out), "--channel", "a1x", "--json")
+    spec = json.loads(text)
+    assert code == 0 and spec["resolution_hz"] == pytest.approx(1 / 3.0)
+    code, text, _ = _run(capsys, "ods", str(out), "--freq", "41", "--json", "--plot", str(tmp_path / "png"))
+    ods = json.loads(text)
+    assert code == 0 and ods["kind"] == "rotational" and ods["frequency_hz"] == pytest.approx(41.0, abs=1 / 3.0)
+    assert np.asarray(ods["animation_frames_m"]).shape == (24, 8, 3)
+    assert any(p.endswith(".png") for p in ods["plots"])
+
+
+def test_wire_id_json_carries_printed_and_corrected_values(capsys):
+    code, text, _ = _run(capsys, "wire-id", "--json")
+    doc = json.loads(text)
+    assert code == 0
+    assert doc["axial_stiffness_n"] == pytest.approx(2.0224e5, rel=1e-4)       # eq. (4.5)
+    assert doc["printed_gamma_coefficient_without_mass"] == pytest.approx(25.08, rel=2e-3)  # eq. (4.9) as printed
+    assert doc["gamma_coefficient_ns_per_m_sqrt_m"] == pytest.approx(79.41, abs=0.01)      # corrected
+    assert doc["k_n_per_m"] == pytest.approx(3.548e5, rel=1e-3)                 # at 0.57 m
+    assert doc["mu_s_eq_4_10"] == pytest.approx(0.3277, abs=1e-4)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["data", "generate", "RIG", "--pressure", "8bar", "--speed", "4mm/s", "--out", "X"],
+     "calib data generate RIG: needs the rig simulation, which is not available yet"),
+    (["data", "generate", "--out", "X"], "needs a RIG file or --synthetic"),
+    (["data", "generate", "--synthetic", "--pressure", "8 m", "--out", "X"], "--pressure: unit must be compatible with Pa"),
+    (["data", "show", "/nonexistent/ds"], "dataset: sidecar file not found"),
+    (["wire-id", "--f1", "41", "--f2", "40.7"], "half-power points: must satisfy f1 < f0 < f2"),
+])
+def test_errors_exit_2_with_one_line(capsys, argv, message):
+    code, _, err = _run(capsys, *argv)
+    assert code == 2
+    assert message in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_ods_frequency_errors(tmp_path, capsys):
+    out = tmp_path / "syn"
+    _run(capsys, "data", "generate", "--synthetic", "--duration", "1 s", "--out", str(out))
+    code, _, err = _run(capsys, "ods", str(out), "--freq", "9000")
+    assert code == 2 and "frequency: must be below Nyquist (6250 Hz)" in err
+    code, _, err = _run(capsys, "data", "spectrum", str(out), "--channel", "a10z")
+    assert code == 2 and "channel: must be one of the dataset's channels" in err
