@@ -363,6 +363,9 @@ def analyze_force(t, force, *, transient=None, min_cycles: int = 2, settle_toler
     -------
     StickSlipResult, with ``slip_velocity_amplitude`` None and ``force_drop`` in N. Stick
     intervals run from the trough after a drop to the next peak; slip from the peak to the trough.
+    The frequency is that of the velocity analysis of the same run, but the ratio is not: a
+    spring force keeps rising briefly after slip starts (the mass still moves forward), so on the
+    Octave SDOF reference the force gives stick:slip 3.48 where ``|v_rel| < 5e-4 m/s`` gives 3.01.
     """
     t, f = _check_series(t, force, "force")
     transient = _check_transient(transient, t)
