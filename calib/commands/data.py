@@ -102,14 +102,22 @@ def run_show(args) -> int:
     from calib.data.processing import stick_slip_from_rod_force
 
     ds = _load(args)
+    from calib.data.processing import static_friction
+
     ss = stick_slip_from_rod_force(ds).summary() if "F" in ds.channel_names else None
+    mu = None
+    if ss and ss["has_stick_slip"] and "p" in ds.channel_names:
+        sf = static_friction(ds)
+        mu = {"mu_s_mean_peak": sf.mu_s_mean_peak, "mu_s_max": sf.mu_s_max,
+              "mean_peak_force_n": float(np.mean(sf.peak_forces)), "pressure_pa": sf.pressure,
+              "geometry": "thesis section 4.3.2: r_p 30 mm, r_d 0.18 m, r_e 0.137 m"}
     doc = {"dataset": str(args.dataset), "n_samples": ds.n_samples, "sample_rate_hz": ds.sample_rate,
            "duration_s": ds.duration, "start_time_s": ds.start_time,
            "condition": {"brake_pressure_pa": ds.condition.brake_pressure, "ramp_speed_m_per_s": ds.condition.ramp_speed},
            "channels": [{"name": c.name, "quantity": c.quantity, "coupling": c.coupling, "placement": c.placement,
                          "position_m": c.position.tolist(), "direction": c.direction.tolist(),
                          "rms_si": float(np.sqrt(np.mean(ds.column(c.name) ** 2)))} for c in ds.channels],
-           "provenance": ds.provenance, "stick_slip": ss, "plots": []}
+           "provenance": ds.provenance, "stick_slip": ss, "static_friction_eq_4_10": mu, "plots": []}
     d = _plot_dir(args)
     if d:
         from calib.data.plots import plot_quick_look
@@ -121,6 +129,9 @@ def run_show(args) -> int:
     if ss:
         lines.append(f"stick-slip from F: {ss['frequency_hz']:.4g} Hz, {ss['n_cycles']} cycles"
                      if ss["has_stick_slip"] else f"stick-slip from F: none ({ss['reason']})")
+    if mu:
+        lines.append(f"static friction (eq. 4.10): mu_s = {mu['mu_s_mean_peak']:.4f} at the mean peak force "
+                     f"{mu['mean_peak_force_n']:.5g} N, {mu['mu_s_max']:.4f} at the largest")
     lines += [f"provenance {k}: {v}" for k, v in ds.provenance.items()] + [f"plot: {p}" for p in doc["plots"]]
     emit(args, doc, "\n".join(lines))
     return 0
@@ -152,6 +163,13 @@ def run_spectrum(args) -> int:
         unit = {"acceleration": "m/s²", "force": "N", "pressure": "Pa", "position": "m"}[ds.info(args.channel).quantity]
         doc["plots"].append(str(plot_spectrum(sp, d / f"spectrum_{args.channel}.png", f_max=f_max, peaks=peaks,
                                               unit=unit)))
+        from calib.data.plots import plot_spectrogram
+        from calib.data.processing import spectrogram
+
+        seg = min(1.0, 0.25 * x.size / ds.sample_rate)
+        doc["plots"].append(str(plot_spectrogram(spectrogram(x, ds.sample_rate, segment_s=seg),
+                                                 d / f"spectrogram_{args.channel}.png", f_max=f_max,
+                                                 title=f"{args.channel}, Hann {seg:.3g} s segments")))
     text = [f"{args.channel}: resolution {sp.resolution_hz:.4g} Hz, peaks:"]
     text += [f"  {p.frequency_hz:9.3f} Hz  {p.amplitude:.4g}" for p in peaks] + [f"plot: {p}" for p in doc["plots"]]
     emit(args, doc, "\n".join(text))

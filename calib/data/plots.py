@@ -86,3 +86,21 @@ def plot_ods(result, frames: np.ndarray, path: str | Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def plot_spectrogram(sg, path: str | Path, *, f_max: float = 200.0, title: str = "") -> Path:
+    """Amplitude spectrogram (dB re the maximum) up to ``f_max``."""
+    plt, fig = _figure(figsize=(9, 4))
+    ax = fig.add_subplot(1, 1, 1)
+    sel = sg.frequency_hz <= f_max
+    a = sg.amplitude[sel]
+    db = 20 * np.log10(np.maximum(a, 1e-12 * a.max()) / a.max())
+    mesh = ax.pcolormesh(sg.time_s, sg.frequency_hz[sel], db, shading="auto", vmin=-60, vmax=0)
+    fig.colorbar(mesh, ax=ax, label="dB re max")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("f [Hz]")
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

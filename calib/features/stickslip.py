@@ -310,8 +310,9 @@ def analyze_relative_velocity(t, v_rel, stick_tolerance, *, position=None, trans
     window = (t >= onsets[0]) & (t <= onsets[-1])
     peaks, disp = [], []
     for t_a, t_b in zip(onsets[:-1], onsets[1:]):
-        cyc = (t >= t_a) & (t <= t_b)
-        peaks.append(np.max(a[cyc & ~mask]) if np.any(cyc & ~mask) else 0.0)
+        cyc = slice(np.searchsorted(t, t_a), np.searchsorted(t, t_b, side="right"))
+        slipping = a[cyc][~mask[cyc]]
+        peaks.append(np.max(slipping) if slipping.size else 0.0)
         if position is not None:
             disp.append(0.5 * (np.max(position[cyc]) - np.min(position[cyc])))
     mean_period = float(np.mean(periods))
@@ -385,7 +386,7 @@ def analyze_force(t, force, *, transient=None, min_cycles: int = 2, settle_toler
     # phases inside each crossing-to-crossing span: trough (stick onset), then peak (slip onset)
     troughs, peaks = [], []
     for c_a, c_b in zip(crossings[:-1], crossings[1:]):
-        idx = np.flatnonzero((t >= c_a) & (t < c_b))
+        idx = np.arange(np.searchsorted(t, c_a), np.searchsorted(t, c_b))
         if idx.size < 2:
             continue
         i_tr = idx[np.argmin(f[idx])]

@@ -35,9 +35,14 @@ def test_generate_show_spectrum_ods_json(tmp_path, capsys):
     # stick-slip of the generated rod force: within the 3 s record's resolution (0.33 Hz)
     assert abs(show["stick_slip"]["frequency_hz"] - gen["true_stick_slip_frequency_hz"]) <= 1 / 3.0
     assert (tmp_path / "png" / "quick_look.png").stat().st_size > 10_000
-    code, text, _ = _run(capsys, "data", "spectrum", str(out), "--channel", "a1x", "--json")
+    # generator: 1100 N peaks at 8 bar -> eq. (4.10) 1100*0.18/(2 pi 0.03^2 8e5 0.137) = 0.3195
+    assert show["static_friction_eq_4_10"]["mu_s_mean_peak"] == pytest.approx(0.3195, rel=3e-3)
+    code, text, _ = _run(capsys, "data", "spectrum", str(out), "--channel", "a1x", "--json",
+                         "--plot", str(tmp_path / "png"))
     spec = json.loads(text)
     assert code == 0 and spec["resolution_hz"] == pytest.approx(1 / 3.0)
+    assert len(spec["plots"]) == 2 and all((tmp_path / "png" / p).exists() for p in
+                                           ("spectrum_a1x.png", "spectrogram_a1x.png"))
     code, text, _ = _run(capsys, "ods", str(out), "--freq", "41", "--json", "--plot", str(tmp_path / "png"))
     ods = json.loads(text)
     assert code == 0 and ods["kind"] == "rotational" and ods["frequency_hz"] == pytest.approx(41.0, abs=1 / 3.0)

@@ -83,3 +83,18 @@ def test_bad_band_and_order_are_input_errors():
         bandpass(np.zeros(100), 8000.0, high_hz=4000.0)
     with pytest.raises(InputError, match="band-pass order must be even"):
         bandpass(np.zeros(100), FS, order=7)
+
+
+def test_static_friction_of_a_run_reproduces_eq_4_10():
+    from calib.data.dataset import OperatingCondition
+    from calib.data.processing import static_friction
+    from calib.data.synthetic import generate_synthetic
+
+    # rod force peaks at 1100 N, p = 7.8e5 Pa: eq. (4.10) gives 0.3277 (see test_wire)
+    ds, _ = generate_synthetic(seed=3, duration=3.0, force_high=1100.0, condition=OperatingCondition(7.8e5, 4e-3))
+    sf = static_friction(ds)
+    # sampled peaks of a 1100 N ramp with 1 N noise: within 0.3 % (one sample of a 2.8 kN/s ramp
+    # is 0.2 N; the peak sample carries the noise)
+    assert sf.mu_s_mean_peak == pytest.approx(0.3277, rel=3e-3)
+    assert sf.pressure == pytest.approx(7.8e5, rel=1e-5)
+    assert sf.peak_forces.size >= 8
