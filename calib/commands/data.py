@@ -155,7 +155,17 @@ def run_spectrum(args) -> int:
     f_max = _q(args.f_max, "Hz", "--f-max")
     peaks = spectral_peaks(sp.frequency_hz, sp.amplitude[:, 0], n=8, f_min=sp.resolution_hz, f_max=f_max)
     doc = {"channel": args.channel, "unit": "SI", "resolution_hz": sp.resolution_hz,
-           "peaks": [{"frequency_hz": p.frequency_hz, "amplitude_si": p.amplitude} for p in peaks], "plots": []}
+           "peaks": [{"frequency_hz": p.frequency_hz, "amplitude_si": p.amplitude} for p in peaks], "plots": [],
+           "resonances_from_rod_force_frf": None}
+    acc = {f"{s}{a}" for s in ("a1", "a2", "a3", "a4", "a5", "a6", "a7", "a8") for a in "xyz"}
+    if "F" in ds.channel_names and acc <= set(ds.channel_names) and ds.duration >= 1.0:
+        from calib.data.frf import frf_resonances
+
+        t0, t1 = _window(args)
+        frf = frf_resonances(ds, segment_s=min(2.6, 0.5 * ds.duration), f_max=f_max, t_start=t0, t_end=t1)
+        doc["resonances_from_rod_force_frf"] = {
+            "resolution_hz": frf.resolution_hz, "frequencies_hz": [p.frequency_hz for p in frf.peaks],
+            "note": "H1 FRF rod force F -> a1..a8: peaks at resonances, not at stick-slip harmonics"}
     d = _plot_dir(args)
     if d:
         from calib.data.plots import plot_spectrum
@@ -171,7 +181,12 @@ def run_spectrum(args) -> int:
                                                  d / f"spectrogram_{args.channel}.png", f_max=f_max,
                                                  title=f"{args.channel}, Hann {seg:.3g} s segments")))
     text = [f"{args.channel}: resolution {sp.resolution_hz:.4g} Hz, peaks:"]
-    text += [f"  {p.frequency_hz:9.3f} Hz  {p.amplitude:.4g}" for p in peaks] + [f"plot: {p}" for p in doc["plots"]]
+    text += [f"  {p.frequency_hz:9.3f} Hz  {p.amplitude:.4g}" for p in peaks]
+    res = doc["resonances_from_rod_force_frf"]
+    if res:
+        text.append(f"resonances from the F -> acceleration FRF (resolution {res['resolution_hz']:.3g} Hz): "
+                    + ", ".join(f"{f:.2f} Hz" for f in res["frequencies_hz"]))
+    text += [f"plot: {p}" for p in doc["plots"]]
     emit(args, doc, "\n".join(text))
     return 0
 

@@ -41,6 +41,11 @@ def test_generate_show_spectrum_ods_json(tmp_path, capsys):
                          "--plot", str(tmp_path / "png"))
     spec = json.loads(text)
     assert code == 0 and spec["resolution_hz"] == pytest.approx(1 / 3.0)
+    # the two generator modes (25, 41 Hz) from the FRF, within its resolution (2^14-sample
+    # segments of the 3 s record: 0.76 Hz)
+    res = spec["resonances_from_rod_force_frf"]
+    for f in (25.0, 41.0):
+        assert min(abs(np.asarray(res["frequencies_hz"]) - f)) <= res["resolution_hz"]
     assert len(spec["plots"]) == 2 and all((tmp_path / "png" / p).exists() for p in
                                            ("spectrum_a1x.png", "spectrogram_a1x.png"))
     code, text, _ = _run(capsys, "ods", str(out), "--freq", "41", "--json", "--plot", str(tmp_path / "png"))

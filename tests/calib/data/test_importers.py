@@ -53,9 +53,20 @@ def test_coordinates_sheet_errors(tmp_path):
     _, coords = _appendix_c_files(tmp_path, codes)
     with pytest.raises(InputError, match=r"coords.csv:4\): direction code must be \+-1, \+-2 or \+-3"):
         read_coordinates(coords)
-    with pytest.raises(InputError, match="a spreadsheet needs openpyxl|spreadsheets are read via their CSV export"):
-        (tmp_path / "c.xls").write_bytes(b"x")
+    (tmp_path / "c.xls").write_bytes(b"x")
+    with pytest.raises(InputError, match=r"coordinates: old .xls workbooks cannot be read, got 'c.xls'; save the sheet as CSV"):
         read_coordinates(tmp_path / "c.xls")
+
+
+def test_xlsx_coordinates_when_openpyxl_is_installed(tmp_path):
+    openpyxl = pytest.importorskip("openpyxl")
+    codes = [-3, 1, 2] + [1, 2, 3] * 7
+    _, coords = _appendix_c_files(tmp_path, codes)
+    wb = openpyxl.Workbook()
+    for row in coords.read_text().splitlines():
+        wb.active.append([float(c) if c.lstrip("-").replace(".", "").isdigit() else (c or None) for c in row.split(",")])
+    wb.save(tmp_path / "coords.xlsx")
+    np.testing.assert_array_equal(read_coordinates(tmp_path / "coords.xlsx")[0], read_coordinates(coords)[0])
 
 
 def test_matrix_errors(tmp_path):
