@@ -35,7 +35,8 @@ import numpy as np
 
 from model.errors import InputError
 
-_NO_CYCLES = "fewer than {need} complete stick-slip cycles after the transient (found {n})"
+_NO_CYCLES = ("fewer than {need} complete stick-slip cycles after the transient (found {n}; "
+              "{total} in the whole signal)")
 
 
 @dataclass(frozen=True)
@@ -304,7 +305,7 @@ def analyze_relative_velocity(t, v_rel, stick_tolerance, *, position=None, trans
         elif values[-1] and stick_on.size + slip_on.size <= 2:
             why = "the contact ends stuck after at most one slip"
         else:
-            why = _NO_CYCLES.format(need=min_cycles, n=n)
+            why = _NO_CYCLES.format(need=min_cycles, n=n, total=max(stick_on.size - 1, 0))
         return _empty_result("relative_velocity", f"no sustained stick-slip: {why}", start, stick, slip)
     periods, ratio, spread = _cycle_statistics(onsets, stick, slip)
     window = (t >= onsets[0]) & (t <= onsets[-1])
@@ -400,7 +401,8 @@ def analyze_force(t, force, *, transient=None, min_cycles: int = 2, settle_toler
     n = max(onsets.size - 1, 0)
     dt = float(np.median(np.diff(t)))
     if n < min_cycles:
-        return _empty_result("force", f"no sustained stick-slip: {_NO_CYCLES.format(need=min_cycles, n=n)}",
+        why = _NO_CYCLES.format(need=min_cycles, n=n, total=max(crossings.size - 1, 0))
+        return _empty_result("force", f"no sustained stick-slip: {why}",
                              start, stick, slip)
     periods = np.diff(onsets)
     if np.median(periods) < min_samples_per_cycle * dt:

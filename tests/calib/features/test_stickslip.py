@@ -247,3 +247,18 @@ def test_bad_input_gets_one_clear_message():
         analyze_force(t, t, transient=5.0)
     with pytest.raises(InputError, match=r"t: must be strictly increasing"):
         analyze_force(t[::-1], t)
+
+
+def test_octave_3dof_run_has_no_sustained_stick_slip():
+    """Appendix B 3-DOF as printed: three slips during the ramp, then the disc runs away."""
+    t, v_rel = np.loadtxt(Path(__file__).parents[2] / "data" / "octave_3dof" / "vrel_0.1_0.4s.csv",
+                          delimiter=",", skiprows=1).T
+    r = analyze_relative_velocity(t, v_rel, 1e-3)     # ssmetrics.m: stick := |v_rel| < 1 mm/s
+    assert not r.has_stick_slip and r.frequency_hz is None
+    assert r.reason == ("no sustained stick-slip: fewer than 2 complete stick-slip cycles after the "
+                        "transient (found 0; 1 in the whole signal)")
+    # octave_summary.txt: onsets as the first sample of the new state on the 1e-5 s grid; ours are
+    # interpolated on the 1e-4 s grid of the extract: they must fall in the same 1e-4 s interval
+    np.testing.assert_allclose(r.stick_intervals[:, 0], [0.147081, 0.168122], atol=1e-4)
+    np.testing.assert_allclose(r.slip_intervals[:, 0], [0.138521, 0.158992], atol=1e-4)
+    np.testing.assert_allclose(r.stick_intervals[:, 1], [0.158992, 0.176322], atol=1e-4)
