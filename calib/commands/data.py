@@ -22,6 +22,27 @@ def _q(text, unit: str, element: str) -> float:
         return to_si(text, unit, element=element)
 
 
+def _clean(obj):
+    """JSON-safe copy: numpy to Python, non-finite floats to None (JSON has no NaN/inf)."""
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _clean(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        return float(obj) if np.isfinite(obj) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    return obj
+
+
+def _emit(args, doc, text):
+    from calib.cli import emit
+
+    emit(args, _clean(doc), text)
+
+
 def _common(p, dataset=True):
     if dataset:
         p.add_argument("dataset", help="dataset directory (dataset.toml + signals.parquet)")
@@ -98,7 +119,6 @@ def _plot_dir(args) -> Path | None:
 
 
 def run_show(args) -> int:
-    from calib.cli import emit
     from calib.data.processing import stick_slip_from_rod_force
 
     ds = _load(args)
@@ -133,7 +153,7 @@ def run_show(args) -> int:
         lines.append(f"static friction (eq. 4.10): mu_s = {mu['mu_s_mean_peak']:.4f} at the mean peak force "
                      f"{mu['mean_peak_force_n']:.5g} N, {mu['mu_s_max']:.4f} at the largest")
     lines += [f"provenance {k}: {v}" for k, v in ds.provenance.items()] + [f"plot: {p}" for p in doc["plots"]]
-    emit(args, doc, "\n".join(lines))
+    _emit(args, doc, "\n".join(lines))
     return 0
 
 
@@ -144,7 +164,6 @@ def _window(args):
 
 
 def run_spectrum(args) -> int:
-    from calib.cli import emit
     from calib.data.processing import amplitude_spectrum, bandpass, spectral_peaks, time_window
 
     ds = _load(args)
@@ -187,12 +206,11 @@ def run_spectrum(args) -> int:
         text.append(f"resonances from the F -> acceleration FRF (resolution {res['resolution_hz']:.3g} Hz): "
                     + ", ".join(f"{f:.2f} Hz" for f in res["frequencies_hz"]))
     text += [f"plot: {p}" for p in doc["plots"]]
-    emit(args, doc, "\n".join(text))
+    _emit(args, doc, "\n".join(text))
     return 0
 
 
 def run_ods(args) -> int:
-    from calib.cli import emit
     from calib.data.ods import animation_frames, operating_deflection_shape
 
     ds = _load(args)
@@ -218,12 +236,11 @@ def run_ods(args) -> int:
     for s, u in zip(res.sensors, res.displacement):
         text.append(f"  {s}: |u| = " + ", ".join(f"{abs(v):.3e}" for v in u) + " m")
     text += [f"plot: {p}" for p in doc["plots"]]
-    emit(args, {k: v for k, v in doc.items()}, "\n".join(text))
+    _emit(args, doc, "\n".join(text))
     return 0
 
 
 def run_wire(args) -> int:
-    from calib.cli import emit
     from calib.data.wire import static_friction_from_torque, wire_damping, wire_from_two_resonances
 
     length_a = None if args.length_a is None else _q(args.length_a, "m", "--length-a")
@@ -247,12 +264,11 @@ def run_wire(args) -> int:
         f"(printed 25.08 is eta*sqrt(AE) = {c.printed_coefficient:.2f}: the mass is missing)",
         f"at L = {length:g} m: k = {k.stiffness(length):.4g} N/m, gamma = {c.damping(length):.4g} N s/m",
         f"eq. 4.10 static friction mu_s = {doc['mu_s_eq_4_10']:.4f} (printed 0.34)"])
-    emit(args, doc, text)
+    _emit(args, doc, text)
     return 0
 
 
 def run_generate(args) -> int:
-    from calib.cli import emit
     from calib.data.dataset import OperatingCondition, save_dataset
     from calib.data.synthetic import generate_synthetic
 
@@ -272,7 +288,7 @@ def run_generate(args) -> int:
            "sample_rate_hz": ds.sample_rate, "true_stick_slip_frequency_hz": truth.stick_slip_frequency_hz,
            "modes": [{"name": m.name, "frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio}
                      for m in truth.modes]}
-    emit(args, doc, f"wrote {sidecar} ({ds.n_samples} samples, true stick-slip "
+    _emit(args, doc, f"wrote {sidecar} ({ds.n_samples} samples, true stick-slip "
                     f"{truth.stick_slip_frequency_hz:.4g} Hz, modes "
                     + ", ".join(f"{m.frequency_hz:g} Hz" for m in truth.modes) + ")")
     return 0

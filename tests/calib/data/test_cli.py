@@ -87,3 +87,14 @@ def test_ods_frequency_errors(tmp_path, capsys):
     assert code == 2 and "frequency: must be below Nyquist (6250 Hz)" in err
     code, _, err = _run(capsys, "data", "spectrum", str(out), "--channel", "a10z")
     assert code == 2 and "channel: must be one of the dataset's channels" in err
+
+
+def test_json_has_no_nan_even_without_stick_slip(tmp_path, capsys):
+    out = tmp_path / "short"
+    # 0.2 s: shorter than one stick-slip cycle, the truth frequency is undefined
+    code, text, _ = _run(capsys, "data", "generate", "--synthetic", "--duration", "0.2 s", "--out", str(out), "--json")
+    assert code == 0 and "NaN" not in text and json.loads(text)["true_stick_slip_frequency_hz"] is None
+    code, text, _ = _run(capsys, "data", "show", str(out), "--json")
+    doc = json.loads(text)
+    assert doc["stick_slip"]["has_stick_slip"] is False and doc["stick_slip"]["frequency_hz"] is None
+    assert "NaN" not in text and "Infinity" not in text
