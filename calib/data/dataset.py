@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -174,9 +175,10 @@ def _require(table: dict, key: str, element: str, src: _Source, *needles, kind=N
         raise InputError(element, f"required key '{key}' is missing", None,
                          f"add {key} = ... to the sidecar", src.at(*needles))
     value = table[key]
-    if kind is not None and not isinstance(value, kind):
-        raise InputError(f"{element}.{key}", f"must be a {kind.__name__}", value,
-                         f"write {key} as a {kind.__name__}", src.at(*needles, f"{key}"))
+    if kind is not None and (not isinstance(value, kind) or isinstance(value, bool)):
+        what = {int: "an integer", dict: "a table", str: "a string"}.get(kind, kind.__name__)
+        raise InputError(f"{element}.{key}", f"must be {what}", value, f"write {key} as {what}",
+                         src.at(*needles, f"{key}"))
     return value
 
 
@@ -352,6 +354,11 @@ def load_dataset(path: str | Path, *, expected_sample_rate: float | None = None,
             raise InputError(f"channel '{info.name}'", "is described in the sidecar but has no column in the signals",
                              f"columns: {', '.join(table.column_names)}", "add the column or remove the table",
                              src.at(f"[channels.{info.name}]"))
+    described = {c.name for c in infos} | {"t"}
+    extra = [c for c in table.column_names if c not in described]
+    if extra:
+        warnings.warn(f"{signals_path}: columns without a [channels.NAME] table are ignored: {', '.join(extra)}",
+                      stacklevel=2)
     if table.num_rows != n_declared:
         raise InputError("signals", "must have n_samples rows", f"{table.num_rows} rows, n_samples = {n_declared}",
                          "fix n_samples or re-export the signals (truncated file?)", src.at("n_samples"))

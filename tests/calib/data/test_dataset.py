@@ -1,4 +1,4 @@
-"""Dataset format: round trip, and one clear message per malformed dataset (corpus of 22)."""
+"""Dataset format: round trip, and one clear message per malformed dataset (corpus of 24)."""
 from __future__ import annotations
 
 import re
@@ -134,6 +134,8 @@ CORPUS = [
     ("pressure without pressure unit", _edit_toml('brake_pressure = "800000.0 Pa"', 'brake_pressure = "8 m"'),
      "condition.brake_pressure (FILE:9): unit must be compatible with Pa, got '8 m'"),
     ("wrong quantity", _edit_toml('quantity = "force"', 'quantity = "torque"'), "channel 'F' (FILE:"),
+    ("n_samples not an integer", _edit_toml("n_samples = 2500", "n_samples = 2500.5"),
+     "dataset.n_samples (FILE:5): must be an integer, got 2500.5"),
 ]
 
 
@@ -174,5 +176,15 @@ def test_partial_dataset_needs_the_flag(small_dataset_dir, tmp_path):
     _remove_block("a9x")(small_dataset_dir)
     with pytest.raises(InputError, match="every channel of Table 3.1 must be described, got 'a9x'"):
         load_dataset(small_dataset_dir)
-    ds = load_dataset(small_dataset_dir, require_all_channels=False)
+    with pytest.warns(UserWarning, match="ignored: a9x"):   # its column is still in the Parquet file
+        ds = load_dataset(small_dataset_dir, require_all_channels=False)
     assert "a9x" not in ds.channel_names and len(ds.channels) == 29
+
+
+def test_undescribed_extra_column_is_ignored_with_a_warning(small_dataset_dir):
+    path = small_dataset_dir / "signals.parquet"
+    table = pq.read_table(path)
+    pq.write_table(table.append_column("temperature", pa.array(np.zeros(table.num_rows))), path)
+    with pytest.warns(UserWarning, match="columns without a \\[channels.NAME\\] table are ignored: temperature"):
+        ds = load_dataset(small_dataset_dir)
+    assert "temperature" not in ds.channel_names
