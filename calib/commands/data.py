@@ -89,6 +89,7 @@ def register(subparsers) -> None:
     ods.add_argument("--t-end", help="window end (s)")
     ods.add_argument("--snap", default="0", help="snap to the largest peak within +- this (Hz)")
     ods.add_argument("--plane", choices=("xy", "xz", "yz"), help="plane of the rigid-motion fit (default: auto)")
+    ods.add_argument("--animate", action="store_true", help="with --plot: also write an animated GIF")
     ods.set_defaults(func=run_ods)
 
     wire = subparsers.add_parser("wire-id", help="wire stiffness and damping of section 4.2, eq. (4.10)")
@@ -227,6 +228,10 @@ def run_ods(args) -> int:
         from calib.data.plots import plot_ods
 
         doc["plots"].append(str(plot_ods(res, frames, d / f"ods_{res.frequency_hz:.3g}Hz.png")))
+        if args.animate:
+            from calib.data.plots import animate_ods
+
+            doc["plots"].append(str(animate_ods(res, frames, d / f"ods_{res.frequency_hz:.3g}Hz.gif")))
     m = res.motion
     text = [f"ODS at {res.frequency_hz:.4g} Hz (asked {res.requested_frequency_hz:g}, resolution "
             f"{res.resolution_hz:.3g} Hz): {m.kind} in {''.join(m.plane)}, rotation ratio {m.rotation_ratio:.3g}, "

@@ -104,3 +104,30 @@ def plot_spectrogram(sg, path: str | Path, *, f_max: float = 200.0, title: str =
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def animate_ods(result, frames: np.ndarray, path: str | Path, fps: int = 12) -> Path:
+    """Animated GIF of the ODS frames (Appendix C's commented-out movie), pairs joined as in its plot."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    plt, fig = _figure(figsize=(6, 5))
+    ax = fig.add_subplot(1, 1, 1, projection="3d")
+    lo, hi = frames.min(axis=(0, 1)), frames.max(axis=(0, 1))
+    pad = 0.05 * (hi - lo).max()
+
+    def draw(k):
+        ax.cla()
+        q = frames[k]
+        ax.scatter(q[:, 0], q[:, 1], q[:, 2], color="k", s=14)
+        for a, b in _PAIRS:
+            if b < q.shape[0]:
+                ax.plot(q[[a, b], 0], q[[a, b], 1], q[[a, b], 2], color="0.5")
+        ax.set_xlim(lo[0] - pad, hi[0] + pad), ax.set_ylim(lo[1] - pad, hi[1] + pad)
+        ax.set_zlim(lo[2] - pad, hi[2] + pad)
+        ax.set_title(f"ODS {result.frequency_hz:.3g} Hz ({result.motion.kind}), frame {k + 1}/{frames.shape[0]}")
+        return []
+
+    anim = FuncAnimation(fig, draw, frames=frames.shape[0])
+    anim.save(str(path), writer=PillowWriter(fps=fps))
+    plt.close(fig)
+    return Path(path)

@@ -137,7 +137,8 @@ def analyze_relative_velocity(t, v_rel, stick_tolerance, *, position=None, trans
     ----------
     t : (n,) s, strictly increasing
     v_rel : (n,) m/s (or rad/s), relative velocity at the contact
-    stick_tolerance : m/s, stick is ``|v_rel| < stick_tolerance``
+    stick_tolerance : m/s, stick is ``|v_rel| < stick_tolerance``; choose it above the noise
+        (>= 3x its rms) or noise in stick is read as slip
     position : (n,) m, optional; gives the displacement amplitude and the phase plot
     transient : s, optional; discard everything before ``t[0] + transient`` (default: discard
         the first cycle and then cycles until the periods settle, see the module docstring)

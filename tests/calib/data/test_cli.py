@@ -48,11 +48,12 @@ def test_generate_show_spectrum_ods_json(tmp_path, capsys):
         assert min(abs(np.asarray(res["frequencies_hz"]) - f)) <= res["resolution_hz"]
     assert len(spec["plots"]) == 2 and all((tmp_path / "png" / p).exists() for p in
                                            ("spectrum_a1x.png", "spectrogram_a1x.png"))
-    code, text, _ = _run(capsys, "ods", str(out), "--freq", "41", "--json", "--plot", str(tmp_path / "png"))
+    code, text, _ = _run(capsys, "ods", str(out), "--freq", "41", "--json", "--plot", str(tmp_path / "png"),
+                         "--animate")
     ods = json.loads(text)
     assert code == 0 and ods["kind"] == "rotational" and ods["frequency_hz"] == pytest.approx(41.0, abs=1 / 3.0)
     assert np.asarray(ods["animation_frames_m"]).shape == (24, 8, 3)
-    assert any(p.endswith(".png") for p in ods["plots"])
+    assert any(p.endswith(".png") for p in ods["plots"]) and any(p.endswith(".gif") for p in ods["plots"])
 
 
 def test_wire_id_json_carries_printed_and_corrected_values(capsys):
