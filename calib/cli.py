@@ -15,6 +15,7 @@ from model.errors import CalibError
 COMMAND_MODULES = (
     "calib.commands.reference",
     "calib.commands.stability",
+    "calib.commands.data",
 )
 
 
