@@ -50,7 +50,7 @@ class _Source:
         for i in range(start + 1, len(self.lines)):
             if self.lines[i].lstrip().startswith("["):
                 break
-            if pat.search(self.lines[i]):
+            if pat.search(self.lines[i].split("#", 1)[0]):
                 return f"{self.path}:{i + 1}"
         return f"{self.path}:{start + 1}"
 
@@ -235,7 +235,8 @@ class _Builder:
             raise InputError(f"{h}.modes", "must be >= 0", modes, "give the number of retained modes", self.src.line(h, "modes"))
         return S.FlexBody(n, mat, self.q(t, "mass", "kg", h, positive=True), modes,
                           self.q(t, "stiffness_damping", "s", h, required=False, default="0 s", nonneg=True),
-                          nodes, tuple(members), self.src.line(h))
+                          nodes, tuple(members), self.src.line(h),
+                          float(self.q(t, "stiffness_scale", "", h, required=False, default=1.0, positive=True)))
 
     def endpoint(self, value, header, key):
         loc = self.src.line(header, key)

@@ -54,7 +54,9 @@ class FlexBody:
     """Flexible body: beam model + Craig-Bampton settings.
 
     ``mass`` (kg) is the part mass the beam model is scaled to; ``modes`` the number of retained
-    fixed-interface modes; ``stiffness_damping`` beta (s) in C = beta*K.
+    fixed-interface modes; ``stiffness_damping`` beta (s) in C = beta*K; ``stiffness_scale`` (-)
+    multiplies the beam model's stiffness: the estimated effective stiffness of the beam-frame
+    idealisation of a cast or forged part (1 = beam theory of the given sections).
     """
     name: str
     material: str
@@ -64,6 +66,7 @@ class FlexBody:
     nodes: tuple[tuple[str, Vec3], ...]
     members: tuple[Member, ...]
     source: str = ""
+    stiffness_scale: float = 1.0
 
     def node(self, name: str) -> Vec3:
         return dict(self.nodes)[name]

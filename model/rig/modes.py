@@ -1,0 +1,175 @@
+"""Complex modal analysis of a compiled rig, mode A/B labels by shape, and MAC tracking.
+
+Frequencies are undamped natural frequencies |lambda|/(2 pi) and damping ratios -Re(lambda)/|lambda|,
+the two columns ADAMS prints in Table 6.1. Filtered out, as the thesis does for its rows 1-15:
+overdamped (real) eigenvalues and near-rigid modes below ``f_min_hz``.
+
+Labels (Table 4.1, sec. 4.3.1): the shape at the corner sensors (caliper a1/a2, carrier a3/a4, knuckle
+a5/a6) is fitted by an in-plane rigid motion (u_x, u_z, rotation about the axle y). Mode A
+("translational") is the mode whose fitted motion is mostly a translation along the wire (x); mode
+B ("rotational, with a pivot") the mode whose fitted motion is mostly a rotation about a pivot near
+the corner. The scores are the fraction of the corner motion explained by that part of the fit.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from model.errors import EvaluationFailure, InputError
+
+CORNER_SENSORS = ("a1", "a2", "a3", "a4", "a5", "a6")
+
+
+@dataclass(frozen=True, eq=False)
+class Mode:
+    """One oscillatory mode. shape : (n_channels,) complex sensor displacement, unit norm, largest
+    entry real; pivot : (3,) m, the point the fitted in-plane rotation turns about (nan if none)."""
+    number: int
+    frequency_hz: float
+    damped_frequency_hz: float
+    damping_ratio: float
+    eigenvalue: complex
+    shape: np.ndarray
+    translation_score: float
+    rotation_score: float
+    pivot: np.ndarray
+    label: str
+
+
+@dataclass(frozen=True, eq=False)
+class ModalResult:
+    """Modes of one state, ascending frequency; mode_a / mode_b index into ``modes`` (None: not found).
+    n_overdamped, n_rigid count the filtered eigenvalue pairs/roots."""
+    state: str
+    modes: tuple[Mode, ...]
+    channels: tuple[str, ...]
+    n_overdamped: int
+    n_rigid: int
+    mode_a: int | None
+    mode_b: int | None
+
+    def labelled(self, label: str) -> Mode:
+        idx = {"A": self.mode_a, "B": self.mode_b}[label]
+        if idx is None:
+            raise EvaluationFailure(f"no mode {label} found in the {self.state} state")
+        return self.modes[idx]
+
+
+@dataclass(frozen=True, eq=False)
+class TrackResult:
+    mode: Mode
+    index: int
+    mac: float
+    second_mac: float
+
+
+def mac(a: np.ndarray, b: np.ndarray) -> float:
+    """Modal assurance criterion |a^H b|^2 / (|a|^2 |b|^2) of two complex shapes."""
+    return float(abs(np.vdot(a, b)) ** 2 / (np.vdot(a, a).real * np.vdot(b, b).real))
+
+
+def complex_modes(state) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (2n,) 1/s and eigenvectors (n, 2n) of M x'' + C x' + K x = 0 (state-space, dense)."""
+    n = state.n
+    Minv = np.linalg.inv(state.M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ state.K, -Minv @ state.C]])
+    lam, V = sla.eig(A)
+    return lam, V[:n]
+
+
+def _planar_fit(shape: np.ndarray, channels, sensor_points: dict) -> tuple[float, float, np.ndarray]:
+    """Fit u = t + theta * (dz, -dx) to the corner sensors' (x, z) motion; returns scores and pivot."""
+    idx = {c: i for i, c in enumerate(channels)}
+    pts, u = [], []
+    for s in CORNER_SENSORS:
+        if f"{s}.x" in idx:
+            pts.append(sensor_points[s])
+            u.append([shape[idx[f"{s}.x"]], shape[idx[f"{s}.z"]]])
+    pts = np.array(pts)
+    u = np.array(u)
+    # rotate the complex shape to its most real phase, then use the real part
+    flat = u.ravel()
+    phase = 0.5 * np.angle(np.sum(flat ** 2))
+    u = (u * np.exp(-1j * phase)).real
+    c = pts.mean(axis=0)
+    d = pts - c
+    rows, rhs = [], []
+    for k in range(len(pts)):
+        rows += [[1, 0, d[k, 2]], [0, 1, -d[k, 0]]]
+        rhs += [u[k, 0], u[k, 1]]
+    A, b = np.array(rows), np.array(rhs)
+    tx, tz, th = np.linalg.lstsq(A, b, rcond=None)[0]
+    total = b @ b
+    if total == 0:
+        return 0.0, 0.0, np.full(3, np.nan)
+    rho2 = np.mean(d[:, 0] ** 2 + d[:, 2] ** 2)
+    trans = len(pts) * tx ** 2 / total
+    rot = len(pts) * th ** 2 * rho2 / total
+    pivot = np.full(3, np.nan) if abs(th) < 1e-12 else c + np.array([tz / th, 0.0, -tx / th])
+    return float(trans), float(rot), pivot
+
+
+def modes(model, state: str = "stick", f_min_hz: float = 1.0, f_max_hz: float | None = None,
+          label_band_hz: tuple[float, float] = (10.0, 150.0)) -> ModalResult:
+    """Complex modes of ``model``'s ``state`` ('stick', 'slip' or 'free'), filtered and labelled."""
+    if state not in ("stick", "slip", "free"):
+        raise InputError("modes state", "must be 'stick', 'slip' or 'free'", state, "choose one of them")
+    st = getattr(model, state)
+    lam, X = complex_modes(st)
+    f = np.abs(lam) / (2 * np.pi)
+    zeta = np.where(np.abs(lam) > 0, -lam.real / np.maximum(np.abs(lam), 1e-300), 1.0)
+    osc = np.abs(lam.imag) > 1e-9 * np.maximum(np.abs(lam), 1.0)
+    n_over = int(np.sum(~osc & (f >= f_min_hz)))
+    n_rigid = int(np.sum(f < f_min_hz) // 1)
+    keep = osc & (lam.imag > 0) & (f >= f_min_hz) & (zeta < 1.0)
+    if f_max_hz is not None:
+        keep &= f <= f_max_hz
+    order = np.flatnonzero(keep)[np.argsort(f[keep])]
+    points = {s.name: np.array(s.at) for s in model.spec.sensors.values()}
+    out = []
+    for k, i in enumerate(order):
+        y = st.sensors @ X[:, i]
+        nrm = np.linalg.norm(y)
+        y = y / nrm if nrm > 0 else y
+        j = int(np.argmax(np.abs(y)))
+        y = y * np.exp(-1j * np.angle(y[j])) if nrm > 0 else y
+        tr, rot, piv = _planar_fit(y, model.sensor_channels, points)
+        out.append(Mode(k + 1, float(f[i]), float(abs(lam[i].imag) / (2 * np.pi)), float(zeta[i]), complex(lam[i]), y,
+                        tr, rot, piv, ""))
+    band = [k for k, m in enumerate(out) if label_band_hz[0] <= m.frequency_hz <= label_band_hz[1]]
+    a = max(band, key=lambda k: out[k].translation_score, default=None)
+    b = max((k for k in band if k != a), key=lambda k: out[k].rotation_score, default=None)
+    if a is not None and out[a].translation_score < 0.5:
+        a = None
+    if b is not None and out[b].rotation_score < 0.5:
+        b = None
+    lab = list(out)
+    for k, name in ((a, "A"), (b, "B")):
+        if k is not None:
+            m = lab[k]
+            lab[k] = Mode(m.number, m.frequency_hz, m.damped_frequency_hz, m.damping_ratio, m.eigenvalue, m.shape,
+                          m.translation_score, m.rotation_score, m.pivot, name)
+    return ModalResult(state, tuple(lab), tuple(model.sensor_channels), n_over, n_rigid, a, b)
+
+
+def track(result: ModalResult, reference_shape: np.ndarray, threshold: float = 0.8) -> TrackResult:
+    """The mode of ``result`` best matching ``reference_shape`` (n_channels,) by MAC.
+
+    Raises :class:`~model.errors.EvaluationFailure` when no mode reaches ``threshold``, so that a
+    calibration never silently follows a different mode.
+    """
+    if len(reference_shape) != len(result.channels):
+        raise InputError("reference shape", f"must have {len(result.channels)} channels", len(reference_shape),
+                         "use a shape from a ModalResult of the same rig")
+    if not result.modes:
+        raise EvaluationFailure(f"no oscillatory modes in the {result.state} state to track")
+    macs = np.array([mac(reference_shape, m.shape) for m in result.modes])
+    order = np.argsort(macs)[::-1]
+    best = int(order[0])
+    second = float(macs[order[1]]) if len(order) > 1 else 0.0
+    if macs[best] < threshold:
+        raise EvaluationFailure(f"mode tracking: best MAC {macs[best]:.3f} (mode at {result.modes[best].frequency_hz:.2f} Hz) "
+                                f"is below the threshold {threshold}; the reference mode is lost")
+    return TrackResult(result.modes[best], best, float(macs[best]), second)

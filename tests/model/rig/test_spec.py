@@ -1,0 +1,86 @@
+"""The rig file against the thesis's tables, and the loader's error messages."""
+import numpy as np
+import pytest
+
+from model.errors import InputError, UnitError
+from model.rig.load import load_rig, packaged_rig
+
+# Table 5.1 (ADAMS names -> rig names; PART_10/11 are the ghost connectors)
+TABLE_5_1 = ["caliper", "outer_back_plate", "inner_back_plate", "pad_outer", "pad_inner", "disc", "con1", "con2",
+             "con3", "uca", "tierod", "knuckle", "lca", "bjb", "fork", "piston", "ghost_1", "ghost_2"]
+TABLE_5_2_JOINTS = ["JOINT_FIX_PO_OBP", "JOINT_FIX_PI_IBP", "JOINT_TRANS_CALI_PIST", "JOINT_FIX_PIST_IBP",
+                    "JOINT_FIX_CALI_OBP", "JOINT_9", "JOINT_10", "JOINT_11", "JOINT_12", "JOINT_13", "JOINT_14",
+                    "JOINT_17", "JOINT_23", "JOINT_24", "JOINT_25", "JOINT_26", "JOINT_27", "JOINT_28", "JOINT_29",
+                    "JOINT_30"]
+
+
+def _write(tmp_path, old, new):
+    text = packaged_rig().read_text()
+    assert old in text
+    p = tmp_path / "rig.toml"
+    p.write_text(text.replace(old, new, 1))
+    return p, text.replace(old, new, 1).splitlines()
+
+
+def test_every_component_and_connection_of_tables_5_1_and_5_2(spec_nominal):
+    bodies = set(spec_nominal.rigid) | set(spec_nominal.flex)
+    assert set(TABLE_5_1) <= bodies
+    assert set(TABLE_5_2_JOINTS) == set(spec_nominal.joints)
+    assert sorted(b.label for b in spec_nominal.bushings.values()) == [f"BUSHING_{i}" for i in range(1, 6)]
+    assert sorted(c.label for c in spec_nominal.contacts.values()) == ["CONTACT_FRIC_INNER", "CONTACT_FRIC_OUTER"]
+    assert spec_nominal.wire.name == "SPRING_2" and "SPRING_1" in spec_nominal.springs
+    assert spec_nominal.chamber.name == "SFORCE_CHAMBER"
+    # Table 3.1: nine triaxial accelerometers
+    assert sorted(spec_nominal.sensors) == [f"a{i}" for i in range(1, 10)]
+
+
+def test_values_the_thesis_gives(spec_nominal):
+    s = spec_nominal
+    assert s.springs["SPRING_1"].k == pytest.approx(63.8e3)      # 63.8 N/mm, sec. 5.2.2
+    assert s.springs["SPRING_1"].c == pytest.approx(11.2e3)      # 11.2 Ns/mm, sec. 5.2.2
+    assert s.wire.k == pytest.approx(2.02e5 / 0.57)              # eq. (4.5) at L = 0.57 m
+    assert s.wire.c == pytest.approx(25.08 / np.sqrt(0.57))      # eq. (4.9) as printed
+    assert s.chamber.force == pytest.approx(2200.0)              # sec. 5.2.2
+    assert s.drive.speed == pytest.approx(4e-3)                  # 4 mm/s, sec. 5.2.4
+    assert s.contact_law.k == pytest.approx(1e5 * 1e6)           # 1e5 N/mm^2 in N/m^2 (see rig file)
+    assert (s.friction.mu_s, s.friction.mu_d) == (0.34, 0.26)    # sec. 5.2.3
+    assert (s.friction.v_s, s.friction.v_d) == pytest.approx((0.06e-3, 1.8e-3))
+    assert s.bushing_values("B4").k[:3] == pytest.approx((4.4e6, 1.08e6, 0.5e6))   # Table 5.4
+
+
+def test_table_5_4_and_6_2_rotational_stiffness_are_the_same_numbers(spec_nominal, spec_calibrated):
+    # Evidence for the unit reading: Table 5.4 (N*mm/rad) = Table 6.2 (N*mm/deg) within the 4 printed digits
+    for b in spec_nominal.bushings:
+        nom = np.array(spec_nominal.bushing_values(b).k[3:])
+        cal = np.array(spec_calibrated.bushing_values(b).k[3:])
+        assert nom == pytest.approx(cal, rel=1e-3)
+
+
+def test_contact_stiffness_unit_follows_the_exponent(tmp_path):
+    p, lines = _write(tmp_path, 'k = "1e5 N/mm^2"', 'k = "1e5 N/mm"')
+    line = next(i for i, ln in enumerate(lines, 1) if ln.startswith('k = "1e5 N/mm"'))
+    with pytest.raises(UnitError) as err:
+        load_rig(p)
+    assert str(err.value) == (f"contact_law.k ({p}:{line}): unit must be compatible with N/m^2, got '1e5 N/mm'; "
+                              "give it in N/m^2 or an equivalent unit")
+
+
+def test_negative_bushing_stiffness_names_the_bushing_and_line(tmp_path):
+    p, lines = _write(tmp_path, 'B3 = { k = "(45000, 45000, 1500) N/mm"', 'B3 = { k = "(45000, -45000, 1500) N/mm"')
+    line = next(i for i, ln in enumerate(lines, 1) if "-45000" in ln)
+    with pytest.raises(InputError) as err:
+        load_rig(p)
+    assert str(err.value).startswith(f"bushing 'B3' (nominal) ({p}:{line}): k.y must be >= 0 N/m")
+
+
+def test_unknown_endpoint_is_reported_with_its_line(tmp_path):
+    p, lines = _write(tmp_path, 'b = "knuckle.steer"', 'b = "knuckle.stear"')
+    line = next(i for i, ln in enumerate(lines, 1) if "knuckle.stear" in ln)
+    with pytest.raises(InputError) as err:
+        load_rig(p)
+    assert f"joint.JOINT_11.b ({p}:{line}): node must be one of" in str(err.value)
+
+
+def test_unknown_bushing_set_is_an_input_error():
+    with pytest.raises(InputError, match="bushings"):
+        load_rig("thesis", "calibrated-by-me")
