@@ -108,7 +108,9 @@ class StaticState:
 @dataclass(frozen=True, eq=False)
 class RigModel:
     """Compiled rig (frozen). ``full_names`` (n_full,) label the full coordinates; ``disc_spin`` is the
-    row (n_free,) giving the disc spin about its axle relative to the knuckle (rad) = z[0]."""
+    row (n_free,) giving the disc spin about its axle relative to the knuckle (rad) = z[0];
+    ``rigid_groups`` maps each merged rigid group (named after its heaviest member) to its members;
+    ``cb`` holds the Craig-Bampton bodies (their FE models and reduction bases)."""
     spec: S.RigSpec
     full_names: tuple[str, ...]
     free: LinearState
@@ -123,6 +125,7 @@ class RigModel:
     sensor_channels: tuple[str, ...]
     friction_law: object
     cb: dict
+    rigid_groups: dict
     truncated_hz: float | None = None
 
 
@@ -226,15 +229,25 @@ def compile_rig(spec: S.RigSpec, overrides: dict | None = None, augmentations=()
     dj = spec.joints[spec.drive.joint]
     rows.append((np.array(dj.axis) @ (L.point(dj.b, dj.at) - L.point(dj.a, dj.at))[:3])[None, :])
     T = _null(np.vstack(rows), n)
-    # disc spin (relative to the knuckle, about the revolute axis) as the first free coordinate
+    # disc spin (relative to the knuckle, about the revolute axis) as the first free coordinate: its
+    # column is the pure spin of the disc (everything else at rest); the other columns span the
+    # motions with zero relative spin
     rev = _disc_joint(spec)
-    spin_full = np.array(rev.axis) @ (L.point(rev.b, rev.at) - L.point(rev.a, rev.at))[3:]
-    if rev.a == spec.contacts[next(iter(spec.contacts))].disc:
+    disc = spec.contacts[next(iter(spec.contacts))].disc
+    axis = np.array(rev.axis)
+    spin_full = axis @ (L.point(rev.b, rev.at) - L.point(rev.a, rev.at))[3:]
+    if rev.a == disc:
         spin_full = -spin_full
-    s = spin_full @ T
-    if np.linalg.norm(s) < 1e-12:
-        raise InputError(f"joint '{rev.name}'", "disc spin must be free after the constraints", 0.0, "check the joints of the disc", rev.source)
-    T = T @ np.column_stack([s / (s @ s), sla.null_space(s[None, :])])
+    g = groups[owner[disc]]
+    e_spin = np.zeros(n)
+    o = L.offset[g.name]
+    e_spin[o:o + 3] = np.cross(axis, g.com - np.array(rev.at))
+    e_spin[o + 3:o + 6] = axis
+    t = T.T @ e_spin
+    if np.linalg.norm(T @ t - e_spin) > 1e-9 or abs(spin_full @ e_spin - 1) > 1e-9:
+        raise InputError(f"joint '{rev.name}'", "the disc must be free to spin about the revolute axis", rev.axis,
+                         "check the joints that hold the disc", rev.source)
+    T = T @ np.column_stack([t, sla.null_space((spin_full @ T)[None, :])])
     nf = T.shape[1]
     Mf, Kf, Cf = T.T @ M @ T, T.T @ K @ T, T.T @ C @ T
     g_wire_f = g_wire @ T
@@ -293,7 +306,8 @@ def compile_rig(spec: S.RigSpec, overrides: dict | None = None, augmentations=()
     drive = DriveDescriptor(np.array(spec.wire.a_at), e_w, g_wire_f, spec.wire.k, spec.wire.c, spec.drive.speed, float(s0),
                             spec.wire.preload)
     return RigModel(spec, tuple(L.names), free, stick, slip, Ts, lock, tuple(contacts), drive, static,
-                    np.eye(nf)[0], channels, law, cb, truncate_hz)
+                    np.eye(nf)[0], channels, law, cb,
+                    {k: v.members for k, v in groups.items()}, truncate_hz)
 
 
 def _disc_joint(spec: S.RigSpec) -> S.Joint:
