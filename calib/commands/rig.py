@@ -1,0 +1,64 @@
+"""``calib modes RIG``: the stick-state (or slip-state) mode table of a rig, with mode A/B labels.
+
+RIG is a path to a rig TOML file or the name of a packaged rig (``thesis``). ``--set PATH=VALUE``
+overrides any parameter addressed by a path (see :mod:`model.rig.params`), e.g.
+``--set bushing.B3.k.z="900 N/mm"``; a bare number is SI.
+"""
+from __future__ import annotations
+
+import argparse
+
+from model.errors import InputError
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("modes", help="complex modes of a rig with mode A/B labels",
+                              description=__doc__.splitlines()[0])
+    p.add_argument("rig", help="rig TOML path or packaged rig name ('thesis')")
+    p.add_argument("--bushings", default="nominal", help="bushing set: nominal | thesis-calibrated (default nominal)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
+                   help="parameter override, repeatable (e.g. body.caliper.mass='3 kg')")
+    p.add_argument("--state", default="stick", choices=("stick", "slip", "free"), help="linearisation (default stick)")
+    p.add_argument("--max-frequency", type=float, default=200.0, metavar="HZ", help="list modes up to this frequency")
+    p.add_argument("--json", action="store_true", help="print one JSON document")
+    p.set_defaults(func=run_modes)
+
+
+def parse_overrides(items: list[str]) -> dict[str, str]:
+    out = {}
+    for item in items:
+        path, sep, value = item.partition("=")
+        if not sep or not path.strip() or not value.strip():
+            raise InputError("--set", "must be PATH=VALUE", item, 'write e.g. --set bushing.B3.k.z="900 N/mm"')
+        value = value.strip().strip("'\"")
+        try:
+            out[path.strip()] = float(value)
+        except ValueError:
+            out[path.strip()] = value
+    return out
+
+
+def run_modes(args: argparse.Namespace) -> int:
+    from calib.cli import emit
+    from model.rig.compile import compile_rig
+    from model.rig.load import load_rig
+    from model.rig.modes import modes
+
+    spec = load_rig(args.rig, args.bushings)
+    model = compile_rig(spec, parse_overrides(args.overrides))
+    result = modes(model, args.state, f_max_hz=args.max_frequency)
+    rows = [{"mode": m.number, "frequency_hz": m.frequency_hz, "damped_frequency_hz": m.damped_frequency_hz,
+             "damping_ratio": m.damping_ratio, "label": m.label, "translation_score": m.translation_score,
+             "rotation_score": m.rotation_score, "pivot_m": [None if x != x else x for x in m.pivot]}
+            for m in result.modes]
+    doc = {"rig": spec.path, "bushings": spec.bushing_set, "state": result.state, "overrides": parse_overrides(args.overrides),
+           "n_overdamped_filtered": result.n_overdamped, "n_rigid_filtered": result.n_rigid, "modes": rows}
+    lines = [f"{spec.name} ({spec.bushing_set} bushings), {result.state} state: "
+             f"{len(rows)} modes <= {args.max_frequency:g} Hz; filtered {result.n_overdamped} overdamped, {result.n_rigid} rigid",
+             f"{'mode':>4} {'f [Hz]':>9} {'zeta':>8} {'trans':>6} {'rot':>6}  label"]
+    for r in rows:
+        label = {"A": "A (translational)", "B": "B (rotational)"}.get(r["label"], "")
+        lines.append(f"{r['mode']:>4} {r['frequency_hz']:9.2f} {r['damping_ratio']:8.4f} {r['translation_score']:6.2f} "
+                     f"{r['rotation_score']:6.2f}  {label}")
+    emit(args, doc, "\n".join(lines))
+    return 0
