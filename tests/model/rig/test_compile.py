@@ -96,3 +96,33 @@ def test_truncation_keeps_the_low_modes(spec_calibrated, model_calibrated):
     # modal truncation of the undamped problem keeps those modes exactly, up to the round-off of
     # eigh on matrices spanning ~12 decades of stiffness (observed 3e-9)
     assert f_t == pytest.approx(f_full[f_full < 400.0], rel=1e-7)
+
+
+def test_slip_linearisation_is_the_derivative_of_the_friction_force(spec_calibrated):
+    # eq. (2.9): C_slip - C_free and K_slip - K_free must equal -dQ/dz' and -dQ/dz of the nonlinear pad
+    # friction force Q = -sum mu(|v|) N(z, z') v/|v| . [w; r], v = (v0 + w z', r z'); checked by central
+    # finite differences at a slip speed on the falling branch of eq. (5.2) (mu' != 0)
+    m = compile_rig(spec_calibrated, {"friction.slip_speed": "1.0 mm/s"})
+    v0 = 1.0e-3
+    law = m.friction_law
+
+    def Q(z, zd):
+        out = np.zeros_like(z)
+        for c in m.contacts:
+            vw, vr = v0 + c.w @ zd, c.r @ zd
+            speed = np.hypot(vw, vr)
+            N = c.normal_force + c.k_n * (c.g @ z) + c.c_n * (c.g @ zd)
+            out -= float(law.mu(speed)) * N * (vw * c.w + vr * c.r) / speed
+        return out
+
+    rng = np.random.default_rng(3)
+    n = m.free.n
+    zero = np.zeros(n)
+    for _ in range(3):
+        d = rng.standard_normal(n)
+        hv = 1e-9 / np.linalg.norm(d)          # m/s scale well inside the smooth branch
+        hz = 1e-9 / np.linalg.norm(d)
+        dC = -(Q(zero, hv * d) - Q(zero, -hv * d)) / (2 * hv)
+        dK = -(Q(hz * d, zero) - Q(-hz * d, zero)) / (2 * hz)
+        assert dC == pytest.approx((m.slip.C - m.free.C) @ d, rel=1e-5, abs=1e-6 * np.abs(dC).max())
+        assert dK == pytest.approx((m.slip.K - m.free.K) @ d, rel=1e-5, abs=1e-6 * np.abs(dK).max())
