@@ -129,8 +129,9 @@ def modes(model, state: str = "stick", f_min_hz: float = 1.0, f_max_hz: float | 
     order = np.flatnonzero(keep)[np.argsort(f[keep])]
     points = {s.name: np.array(s.at) for s in model.spec.sensors.values()}
     out = []
+    Y = st.sensors @ X[:, order]
     for k, i in enumerate(order):
-        y = st.sensors @ X[:, i]
+        y = Y[:, k]
         nrm = np.linalg.norm(y)
         y = y / nrm if nrm > 0 else y
         j = int(np.argmax(np.abs(y)))
