@@ -49,7 +49,7 @@ def anchor_frequencies(spec, overrides: dict, references: dict | None = None, th
 
 
 def fit_anchor(spec, paths: list[str], lower: list[float], upper: list[float], targets: dict | None = None,
-               prior: float = 0.05, max_nfev: int = 60) -> AnchorFit:
+               prior: float = 0.05, max_nfev: int = 60, jac: str = "3-point") -> AnchorFit:
     """Fit ``paths`` (bounded by ``lower``/``upper``, SI) so the stick modes A/B hit ``targets`` (Hz)."""
     targets = THESIS_TARGETS_HZ if targets is None else targets
     start = {p: get_parameter(spec, p)[0] for p in paths}
@@ -68,7 +68,7 @@ def fit_anchor(spec, paths: list[str], lower: list[float], upper: list[float], t
         return np.r_[[np.log(f[k] / targets[k]) for k in ("A", "B")], prior * (x - x0)]
 
     sol = least_squares(residual, np.clip(x0, lo + 1e-9, hi - 1e-9), bounds=(lo, hi), x_scale=1.0, diff_step=1e-3,
-                        max_nfev=max_nfev, method="trf", jac="3-point")
+                        max_nfev=max_nfev, method="trf", jac=jac)
     values = dict(zip(paths, np.exp(sol.x)))
     f, _, macs = anchor_frequencies(spec, values, refs)
     ok = all(abs(f[k] / targets[k] - 1) <= 0.05 for k in targets)
