@@ -65,7 +65,7 @@ def test_states_are_positive_definite_and_stick_removes_the_locks(model_calibrat
         w2 = sla.eigh(0.5 * (st.K + st.K.T), st.M, eigvals_only=True)
         assert w2.min() > 0
     assert np.abs(m.lock_rows @ m.stick_from_free).max() < 1e-9
-    # the locks are redundant (both pads hang on one caliper assembly): 4 rows remove 4 - 2 = ... DOFs
+    # the 4 lock rows are partly redundant (both pads hang on one caliper assembly): they remove their rank
     assert m.free.n - m.stick.n == np.linalg.matrix_rank(m.lock_rows, tol=1e-9)
 
 

@@ -68,11 +68,15 @@ def test_tracking_follows_a_mode_and_refuses_a_lost_one(spec_calibrated, model_c
         track(r, odd[:5])
 
 
-def test_slip_state_has_the_disc_free(model_calibrated):
-    # slip: the disc spins on the wire (k_w r_d^2 against its inertia), stick: locked to the caliper,
-    # so the slip state has one more oscillating coordinate
-    assert model_calibrated.slip.n == model_calibrated.stick.n + (model_calibrated.free.n - model_calibrated.stick.n)
+def test_locking_the_pads_can_only_raise_frequencies(model_calibrated):
+    # stick = free + tangential locks: by constraint interlacing the k-th undamped frequency of the
+    # stick state is >= the k-th of the free state; the slip state keeps the disc free of the caliper
+    import scipy.linalg as sla
+    f_free = np.sqrt(sla.eigh(model_calibrated.free.K, model_calibrated.free.M, eigvals_only=True))
+    f_stick = np.sqrt(sla.eigh(model_calibrated.stick.K, model_calibrated.stick.M, eigvals_only=True))
+    assert np.all(f_stick >= f_free[:len(f_stick)] * (1 - 1e-9))
+    assert f_stick[:10].sum() > f_free[:10].sum()
     rs = modes(model_calibrated, "slip")
-    assert len(rs.modes) > 0
+    assert rs.labelled("A").frequency_hz != modes(model_calibrated).labelled("A").frequency_hz
     with pytest.raises(InputError):
         modes(model_calibrated, "sliding")
