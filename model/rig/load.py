@@ -6,6 +6,7 @@ searching the text for the element's table header (``[bushing.B3]``) and then th
 """
 from __future__ import annotations
 
+import difflib
 import re
 import tomllib
 from importlib import resources
@@ -117,6 +118,33 @@ def unit_direction(text, element: str, source: str) -> S.Vec3:
 class _Builder:
     def __init__(self, doc: dict, src: _Source):
         self.doc, self.src = doc, src
+        self._check_keys()
+
+    def _unknown(self, table: dict, kind: str, header: str):
+        for key in table:
+            if key not in S.FILE_KEYS[kind]:
+                close = difflib.get_close_matches(key, sorted(S.FILE_KEYS[kind]), n=1)
+                hint = f"did you mean '{close[0]}'?" if close else f"allowed: {', '.join(sorted(S.FILE_KEYS[kind]))}"
+                where = self.src.line(header, key) if header else self.src.line(key)
+                raise InputError(f"[{header}]" if header else "rig file", "unknown key", key, hint, where)
+
+    def _check_keys(self):
+        d = self.doc
+        self._unknown(d, "", "")
+        for kind in ("rig", "wire", "chamber", "drive", "contact_law", "friction"):
+            if isinstance(d.get(kind), dict):
+                self._unknown(d[kind], kind, kind)
+        for kind in ("material", "rigid", "flex", "joint", "bushing", "spring", "contact", "sensor"):
+            for name, t in d.get(kind, {}).items():
+                if isinstance(t, dict):
+                    self._unknown(t, kind, f"{kind}.{name}")
+                    if kind == "flex":
+                        for m in t.get("members", []):
+                            self._unknown(m, "member", f"flex.{name}")
+        for sname, tab in d.get("bushing_set", {}).items():
+            for b, t in tab.items():
+                if isinstance(t, dict):
+                    self._unknown(t, "bushing_set", f"bushing_set.{sname}.{b}")
 
     def _get(self, table: dict, key: str, header: str, required: bool = True, default=None):
         if key not in table:

@@ -18,6 +18,28 @@ JOINT_TYPES = ("fixed", "spherical", "revolute", "cylindrical", "translational")
 SECTION_KINDS = {"round": ("d",), "tube": ("d", "t"), "rect": ("b", "h"), "box": ("b", "h", "t")}
 BUSHING_AXES = ("x", "y", "z", "rx", "ry", "rz")
 
+# keys the rig file may use, per table kind ("" = top level); anything else is an error
+FILE_KEYS = {
+    "": {"rig", "material", "rigid", "flex", "joint", "bushing", "bushing_set", "spring", "wire", "chamber", "drive",
+         "contact", "contact_law", "friction", "sensor"},
+    "rig": {"name", "source"},
+    "material": {"E", "nu", "density"},
+    "rigid": {"mass", "com", "inertia"},
+    "flex": {"material", "mass", "modes", "stiffness_damping", "stiffness_scale", "nodes", "members"},
+    "member": {"from", "to", "section", "d", "t", "b", "h", "up", "elements"},
+    "joint": {"type", "a", "b", "at", "axis"},
+    "bushing": {"name", "a", "b", "at", "z_axis", "x_axis"},
+    "bushing_set": {"k", "kr", "c", "cr"},
+    "spring": {"a", "b", "a_at", "b_at", "k", "c"},
+    "wire": {"name", "a", "a_at", "b", "length", "stiffness_coefficient", "damping_coefficient", "preload"},
+    "chamber": {"name", "a", "b", "direction", "force", "pressure", "piston_radius"},
+    "drive": {"joint", "speed"},
+    "contact": {"name", "pad", "disc", "at", "normal"},
+    "contact_law": {"k", "exponent", "c_max", "penetration_depth"},
+    "friction": {"law", "mu_s", "mu_d", "v_s", "v_d", "slip_speed"},
+    "sensor": {"placement", "signals", "body", "at", "axes"},
+}
+
 
 @dataclass(frozen=True)
 class Material:

@@ -84,3 +84,12 @@ def test_unknown_endpoint_is_reported_with_its_line(tmp_path):
 def test_unknown_bushing_set_is_an_input_error():
     with pytest.raises(InputError, match="bushings"):
         load_rig("thesis", "calibrated-by-me")
+
+
+def test_a_misspelt_key_is_not_silently_ignored(tmp_path):
+    p, lines = _write(tmp_path, 'stiffness_scale = 0.2717', 'stifness_scale = 0.2717')
+    line = next(i for i, ln in enumerate(lines, 1) if ln.startswith("stifness_scale"))
+    with pytest.raises(InputError) as err:
+        load_rig(p)
+    assert str(err.value) == (f"[flex.knuckle] ({p}:{line}): unknown key, got 'stifness_scale'; "
+                              "did you mean 'stiffness_scale'?")
