@@ -97,7 +97,14 @@ class DriveDescriptor:
 @dataclass(frozen=True, eq=False)
 class StaticState:
     """Static configuration: z (n_free,), q (n_full,), forces on the free coordinates f (n_free,),
-    pad tangential (circumferential, radial) forces on the pads (n_contacts, 2) N, wire tension N."""
+    pad tangential (circumferential, radial) forces on the pads (n_contacts, 2) N, wire tension N.
+
+    The pads' SUM is exact (disc moment balance: T r_d / r_e); the split between them is set by the
+    loop disc - hub - knuckle - guide pins - caliper/piston - pads and is very uneven in this rig file
+    (about +2.65 / -1.34 x T: the beam-frame knuckle twists between hub and carrier pins, tilting
+    the caliper against the disc). A pad-level stick-slip simulation will see the inner pad reach
+    mu_s N first (first_pad break-away ~280 N in :func:`model.rig.statics.breakaway_wire_force`).
+    """
     z: np.ndarray
     q: np.ndarray
     f: np.ndarray
