@@ -20,6 +20,7 @@ def register(subparsers) -> None:
                    help="parameter override, repeatable (e.g. body.caliper.mass='3 kg')")
     p.add_argument("--state", default="stick", choices=("stick", "slip", "free"), help="linearisation (default stick)")
     p.add_argument("--max-frequency", type=float, default=200.0, metavar="HZ", help="list modes up to this frequency")
+    p.add_argument("--plot", metavar="PNG", help="write the mode A/B shapes (side view) to this PNG file")
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.set_defaults(func=run_modes)
 
@@ -60,5 +61,9 @@ def run_modes(args: argparse.Namespace) -> int:
         label = {"A": "A (translational)", "B": "B (rotational)"}.get(r["label"], "")
         lines.append(f"{r['mode']:>4} {r['frequency_hz']:9.2f} {r['damping_ratio']:8.4f} {r['translation_score']:6.2f} "
                      f"{r['rotation_score']:6.2f}  {label}")
+    if args.plot:
+        from model.rig.plots import plot_mode_shapes
+        doc["plot"] = str(plot_mode_shapes(model, result, args.plot))
+        lines.append(f"plot: {doc['plot']}")
     emit(args, doc, "\n".join(lines))
     return 0

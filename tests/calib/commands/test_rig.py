@@ -37,3 +37,10 @@ def test_bad_override_is_one_clear_error():
         _run(["modes", "thesis", "--set", "body.calliper.mass=5"])
     with pytest.raises(InputError, match="must be PATH=VALUE"):
         _run(["modes", "thesis", "--set", "body.caliper.mass"])
+
+
+def test_modes_plot_writes_a_png(tmp_path, capsys):
+    out = tmp_path / "modes.png"
+    assert _run(["modes", "thesis", "--bushings", "thesis-calibrated", "--plot", str(out), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["plot"] == str(out) and out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
