@@ -16,6 +16,7 @@ COMMAND_MODULES = (
     "calib.commands.reference",
     "calib.commands.stability",
     "calib.commands.data",
+    "calib.commands.rig",
 )
 
 
