@@ -5,7 +5,6 @@ a bare number means the SI unit named in the option's help. Every command takes 
 """
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np

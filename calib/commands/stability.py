@@ -15,26 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
+from calib.commands._reference_common import LAWS, MODELS, UNITS, canonical, law_for, parse_overrides, quantity
 from model.errors import InputError
-from model.friction import AdamsStepLaw, GaussianStribeckLaw, SwitchLaw
-from model.reference import (
-    SDOF_CASE_A_FRICTION,
-    SDOF_CASE_A_SWITCH,
-    THESIS_3DOF_FRICTION,
-    SdofParameters,
-    ThreeDofParameters,
-    sdof_system,
-    three_dof_system,
-    with_overrides,
-)
-from model.reference.models import ALIASES
+from model.reference import with_overrides
 from model.units import to_si
-
-MODELS = {"sdof": (SdofParameters, sdof_system), "3dof": (ThreeDofParameters, three_dof_system)}
-LAWS = ("regularized", "switch", "stribeck", "adams")
-# SI unit of each reference-model parameter, for parsing the values given on the command line.
-UNITS = {"v": "m/s", "m": "kg", "m1": "kg", "m2": "kg", "m3": "kg", "k": "N/m", "k1": "N/m", "k3": "N/m",
-         "c1": "N*s/m", "c3": "N*s/m", "N": "N", "F_e": "N", "ramp_time": "s", "ramp_period": "s"}
 
 
 def register(subparsers) -> None:
@@ -60,42 +44,6 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _canonical(model: str, name: str) -> str:
-    params_type = MODELS[model][0]
-    key = ALIASES.get(name, name) if params_type is ThreeDofParameters else name
-    known = {f.name for f in fields(params_type)}
-    if key not in known:
-        raise InputError(f"parameter '{name}'", f"must be one of {sorted(known)}", name,
-                         f"use a parameter of the {model} model")
-    return key
-
-
-def _quantity(model: str, name: str, text: str) -> float:
-    key = _canonical(model, name)
-    return to_si(text, UNITS[key], element=f"parameter '{name}'")
-
-
-def _parse_overrides(model: str, items: list[str]) -> dict[str, float]:
-    out = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip():
-            raise InputError("--set", "must look like NAME=VALUE with a unit", item, 'write e.g. --set k3="6000 N/mm"')
-        out[_canonical(model, name.strip())] = _quantity(model, name.strip(), value)
-    return out
-
-
-def _law(model: str, friction: str):
-    if friction == "regularized":
-        return SDOF_CASE_A_FRICTION if model == "sdof" else THESIS_3DOF_FRICTION
-    if friction == "switch":
-        # SDOF: Case A's 0.5 -> 0.4 (section 2.2.1); 3-DOF: the code's mag = 0.402 and fr = 1.25 read as
-        # mu_k = mag, mu_s = fr * mag (the regularized curve itself only peaks at 1.187 * mag)
-        return SDOF_CASE_A_SWITCH if model == "sdof" else SwitchLaw(mu_s=THESIS_3DOF_FRICTION.fr * THESIS_3DOF_FRICTION.mag,
-                                                                    mu_k=THESIS_3DOF_FRICTION.mag)
-    return GaussianStribeckLaw() if friction == "stribeck" else AdamsStepLaw()
-
-
 def _mode_rows(modes) -> list[dict]:
     return [{"real_part_per_s": None if modes.infinite[j] else float(lam.real),
              "imag_part_rad_per_s": None if modes.infinite[j] else float(lam.imag),
@@ -110,8 +58,8 @@ def run(args: argparse.Namespace) -> int:
     from model.stability import negative_damping_criterion, sliding_eigenvalues
 
     params_type, builder = MODELS[args.model]
-    params = with_overrides(params_type(), _parse_overrides(args.model, args.set))
-    law = _law(args.model, args.friction)
+    params = with_overrides(params_type(), parse_overrides(args.model, args.set))
+    law = law_for(args.model, args.friction)
     v_rel0 = to_si(args.v_rel0, "m/s", element="--v-rel0")
     system = builder(params)
     modes = sliding_eigenvalues(system, law, v_rel0)
@@ -186,8 +134,8 @@ def _sweep(args, params, builder, law, v_rel0):
                          'add e.g. --from "1000 N/mm" --to "10000 N/mm"')
     if args.n < 2:
         raise InputError("--n", "must be >= 2", args.n, "use e.g. --n 60")
-    key = _canonical(args.model, args.sweep)
-    lo, hi = _quantity(args.model, args.sweep, args.sweep_from), _quantity(args.model, args.sweep, args.sweep_to)
+    key = canonical(args.model, args.sweep)
+    lo, hi = quantity(args.model, args.sweep, args.sweep_from), quantity(args.model, args.sweep, args.sweep_to)
     if args.spacing == "log":
         if not (lo > 0 and hi > 0):
             raise InputError("--from/--to", "must be > 0 for --spacing log", (lo, hi), "use --spacing linear")

@@ -128,13 +128,15 @@ def _shortest_period(system: LinearFrictionSystem) -> float:
 
 def simulate_switch(system: LinearFrictionSystem, law: SwitchLaw, t_end: float, t_eval=None,
                     rtol: float = 1e-10, atol: float = 1e-12, method: str = "DOP853",
-                    max_events: int = 200_000) -> Trajectory:
+                    max_events: int = 200_000, event_samples: bool = True) -> Trajectory:
     """Integrate ``system`` with the switch ``law`` from 0 to ``t_end`` s, event by event.
 
     Parameters
     ----------
     t_eval : (n_steps,) s output times (default 20 001 evenly spaced)
     rtol, atol : tolerances of the explicit integrator used inside each smooth phase
+    event_samples : also output a sample at every transition (so that a later analysis of the
+        sampled ``v_rel`` sees the exact stick/slip instants); False keeps exactly ``t_eval``
 
     Returns
     -------
@@ -158,7 +160,7 @@ def simulate_switch(system: LinearFrictionSystem, law: SwitchLaw, t_end: float, 
     mode = eq.mode_at(t, y) if abs(v_rel0) < 1e-12 else (SLIP_POS if v_rel0 > 0 else SLIP_NEG)
     if mode == STICK:
         y = eq.project_on_stick(t, y)
-    ts, ys, modes, events = [], [], [], []
+    ts, ys, modes, events, at_event = [], [], [], [], []
     n = system.n_dof
     max_step = _shortest_period(system) / 8
     accel_sign = float(mode)
@@ -180,10 +182,15 @@ def simulate_switch(system: LinearFrictionSystem, law: SwitchLaw, t_end: float, 
             # monotone between the segment start and that extremum, so the root is unique there
             t_next = brentq(lambda s: eq.v_rel(s, sol.sol(s)[n:]), t, t_next, xtol=1e-15, rtol=1e-15)
         inside = chunk[chunk < t_next] if sol.status == 1 else chunk
+        transition = sol.status == 1 and (crossed or sol.t_events[0].size > 0 or mode == STICK)
+        if event_samples and transition:
+            inside = np.append(inside, t_next)  # the transition itself, exactly located
         if inside.size:
             ts.append(inside)
             ys.append(sol.sol(inside).T)
             modes.append(np.full(inside.size, mode))
+            at_event.append(np.zeros(inside.size, bool))
+            at_event[-1][-1] = event_samples and transition
         if sol.status != 1:
             break
         t, y = t_next, (sol.sol(t_next) if crossed else sol.y[:, -1]).copy()
@@ -210,6 +217,6 @@ def simulate_switch(system: LinearFrictionSystem, law: SwitchLaw, t_end: float, 
     F = np.empty(T.size)
     for i, (ti, xi, vi, mi) in enumerate(zip(T, x, v, M)):
         F[i] = eq.stick_force(ti, xi, vi) if mi == STICK else eq.slip_force(ti, vi, mi)
-    v_rel = np.where(M == STICK, 0.0, v_rel)
+    v_rel = np.where((M == STICK) | np.concatenate(at_event), 0.0, v_rel)  # exact 0 at stick and transitions
     return Trajectory(t=T, x=x, v=v, v_rel=v_rel, friction_force=F, stick=M == STICK, dof_names=system.dof_names,
                       events=events, solver=f"event-driven/{method}", wall_time_s=wall, n_rhs=eq.calls)
