@@ -1,0 +1,52 @@
+"""Models the calibration service can drive, behind one protocol, found through an explicit registry.
+
+A model is anything with named parameters that computes named features:
+
+- ``name`` : registry key; ``parameters`` : :class:`~calib.parameters.ParameterSpace` of every path
+  the model exposes (nominal values and default bounds, SI);
+- ``features`` : ``{feature_name: SI unit}`` it can compute;
+- ``evaluate(values) -> {feature_name: float}`` for a partial ``{path: SI value}`` (paths not given
+  keep their nominal value), raising :class:`~model.errors.EvaluationFailure` when it cannot;
+- optionally ``symbolic_features(values) -> {feature_name: casadi expression}`` for the features it
+  can express symbolically (used by the casadi/IPOPT optimizer for exact derivatives).
+"""
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+from calib.parameters import ParameterSpace
+from model.errors import InputError
+
+
+@runtime_checkable
+class CalibrationModel(Protocol):
+    name: str
+
+    @property
+    def parameters(self) -> ParameterSpace: ...
+
+    @property
+    def features(self) -> dict[str, str]: ...
+
+    def evaluate(self, values: dict[str, float]) -> dict[str, float]: ...
+
+
+def _three_dof(parameter_set: str, options: dict):
+    from calib.models.three_dof import ThreeDofModel
+
+    return ThreeDofModel.from_parameter_set(parameter_set, options)
+
+
+# name -> factory(parameter_set, options) -> CalibrationModel. "rig" joins when the rig model lands.
+MODELS = {
+    "3dof": _three_dof,
+}
+
+
+def build_model(name: str, parameter_set: str = "thesis", options: dict | None = None,
+                source: str | None = None) -> CalibrationModel:
+    """Instantiate the registered model ``name`` with its ``parameter_set``."""
+    if name not in MODELS:
+        raise InputError(f"model '{name}'", f"must be one of {sorted(MODELS)}", name,
+                         "choose a registered model", source)
+    return MODELS[name](parameter_set, dict(options or {}))

@@ -1,0 +1,193 @@
+"""The 3-DOF reference drivetrain (eq. 2.8) as a calibration model.
+
+Features are cheap, deterministic and respond to the parameters (the printed 3-DOF has no sustained
+stick-slip: the disc runs away after 0.18 s, see the Octave reference README, so a stick-slip
+frequency would not be a feature of this model):
+
+- ``stick_mode_{1,2}_frequency`` Hz, ``stick_mode_{1,2}_damping_ratio`` -: undamped natural
+  frequencies and modal damping ratios (``phi' C phi / (2 omega)``, mass-normalized ``phi``) of the
+  stick state, where disc m2 and brake m3 move as one body of mass ``m2 + m3`` held by k1 (to m1)
+  and k3 (to ground). This is what ADAMS's Table 6.1 lists for the rig (undamped frequency, ratio).
+- ``slip_drivetrain_frequency`` Hz: the m1-m2 mode of the slip state, ``sqrt(k1 (1/m1 + 1/m2))``.
+- ``slip_brake_frequency`` Hz: the m3 mode of the slip state, ``sqrt(k3/m3)`` (the 88 Hz the Octave
+  run shows m3 ringing at after run-away).
+- ``slip_brake_damping_ratio`` -: damping ratio of the brake mode of the slip state linearized at
+  the sliding speed ``reference_sliding_speed`` (eq. 2.9: ``C + N dmu/dv w w'``), from the quadratic
+  eigenproblem. Default 2 mm/s: with the thesis's friction law the slope there gives a small
+  negative ratio (about -0.01, the instability that drives stick-slip); at 1 mm/s the negative
+  slope is so steep that the mode is overdamped (no oscillation, reported as a failed evaluation).
+- ``peak_friction_force`` N: ``N * max_v mu(v)``, the break-away force (the 3-DOF's counterpart of
+  the rig's static friction, eq. 4.10).
+
+Parameters: m1, m2, m3 kg; k1, k3 N/m; c1, c3 N s/m; N N; friction.mag, friction.fr (the exponential
+law of Appendix B). Default bounds: nominal /10 .. x10 on a log scale; mag 0.1..1, fr 1..2 (linear).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+from scipy.linalg import eig, eigh
+
+from calib.parameters import Parameter, ParameterSpace
+from model.errors import EvaluationFailure, InputError
+from model.reference import THESIS_3DOF_FRICTION, ThreeDofParameters, with_overrides
+from model.units import to_si
+
+UNITS = {"m1": "kg", "m2": "kg", "m3": "kg", "k1": "N/m", "k3": "N/m", "c1": "N*s/m", "c3": "N*s/m",
+         "N": "N", "friction.mag": "dimensionless", "friction.fr": "dimensionless"}
+
+FEATURES = {
+    "stick_mode_1_frequency": "Hz", "stick_mode_2_frequency": "Hz",
+    "stick_mode_1_damping_ratio": "dimensionless", "stick_mode_2_damping_ratio": "dimensionless",
+    "slip_drivetrain_frequency": "Hz", "slip_brake_frequency": "Hz",
+    "slip_brake_damping_ratio": "dimensionless", "peak_friction_force": "N",
+}
+SYMBOLIC_FEATURES = ("stick_mode_1_frequency", "stick_mode_2_frequency", "stick_mode_1_damping_ratio",
+                     "stick_mode_2_damping_ratio", "slip_drivetrain_frequency", "slip_brake_frequency")
+OPTIONS = {"reference_sliding_speed": "m/s"}
+PARAMETER_SETS = ("thesis",)
+
+
+def _default_space(base: ThreeDofParameters, law) -> ParameterSpace:
+    params = []
+    for name in ("m1", "m2", "m3", "k1", "k3", "c1", "c3", "N"):
+        v = getattr(base, name)
+        params.append(Parameter(name, UNITS[name], v, v / 10, v * 10, "log"))
+    params.append(Parameter("friction.mag", "dimensionless", law.mag, 0.1, 1.0, "lin"))
+    params.append(Parameter("friction.fr", "dimensionless", law.fr, 1.0, 2.0, "lin"))
+    return ParameterSpace(tuple(params))
+
+
+def quadratic_eigenvalues(M, C, K):
+    """Eigenvalues (2n,) 1/s and right eigenvectors (n, 2n) of ``(M s^2 + C s + K) x = 0``.
+
+    Companion (first-order) form ``A z = s B z`` with ``z = [x, s x]``; kept private and small so the
+    shared ``model.stability.quadratic_eigenvalues`` can replace it.
+    """
+    n = M.shape[0]
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-K, -C]])
+    B = np.block([[np.eye(n), np.zeros((n, n))], [np.zeros((n, n)), M]])
+    s, z = eig(A, B)
+    return s, z[:n]
+
+
+def stick_closed_form(m1, m23, k1, k3, c1, c3, sqrt):
+    """Closed-form undamped frequencies (Hz) and modal damping ratios of the 2-DOF stick state.
+
+    ``det(K - lam M) = m1 m23 lam^2 - (k1 m23 + (k1 + k3) m1) lam + k1 k3``; mode shape
+    ``phi = [k1, k1 - lam m1]``. Works for floats (``sqrt=math.sqrt``) and casadi (``sqrt=casadi.sqrt``).
+    Returns ((f1, f2), (zeta1, zeta2)), mode 1 the lower.
+    """
+    A = m1 * m23
+    B = k1 * m23 + (k1 + k3) * m1
+    disc = sqrt(B * B - 4 * A * k1 * k3)
+    freqs, zetas = [], []
+    for lam in ((B - disc) / (2 * A), (B + disc) / (2 * A)):
+        omega = sqrt(lam)
+        p1, p2 = k1, k1 - lam * m1
+        modal_mass = m1 * p1 * p1 + m23 * p2 * p2
+        modal_damping = c1 * (p1 - p2) * (p1 - p2) + c3 * p2 * p2
+        freqs.append(omega / (2 * math.pi))
+        zetas.append(modal_damping / (2 * omega * modal_mass))
+    return tuple(freqs), tuple(zetas)
+
+
+@dataclass(frozen=True)
+class ThreeDofModel:
+    """Adapter of :func:`model.reference.three_dof_system` to :class:`calib.models.CalibrationModel`."""
+
+    base: ThreeDofParameters
+    law: object
+    reference_sliding_speed: float = 2e-3
+    name: str = "3dof"
+
+    @classmethod
+    def from_parameter_set(cls, parameter_set: str, options: dict) -> "ThreeDofModel":
+        if parameter_set not in PARAMETER_SETS:
+            raise InputError("model.parameter_set", f"the 3dof model has {PARAMETER_SETS}", parameter_set,
+                             'use parameter_set = "thesis"')
+        unknown = sorted(set(options) - set(OPTIONS))
+        if unknown:
+            raise InputError("model.options", f"the 3dof model knows {sorted(OPTIONS)}", unknown,
+                             "remove the unknown option")
+        kwargs = {k: to_si(v, OPTIONS[k], element=f"model.options.{k}") for k, v in options.items()}
+        if kwargs.get("reference_sliding_speed", 1.0) <= 0:
+            raise InputError("model.options.reference_sliding_speed", "must be > 0 m/s",
+                             options["reference_sliding_speed"], "give a positive sliding speed")
+        return cls(ThreeDofParameters(), THESIS_3DOF_FRICTION, **kwargs)
+
+    @property
+    def parameters(self) -> ParameterSpace:
+        return _default_space(self.base, self.law)
+
+    @property
+    def features(self) -> dict[str, str]:
+        return dict(FEATURES)
+
+    def _resolve(self, values: dict[str, float]):
+        unknown = sorted(set(values) - set(UNITS))
+        if unknown:
+            raise InputError("3dof parameters", f"must be among {sorted(UNITS)}", unknown, "use a known path")
+        mech = {k: v for k, v in values.items() if not k.startswith("friction.")}
+        fric = {k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("friction.")}
+        try:
+            params = with_overrides(self.base, mech)
+            law = replace(self.law, **fric)
+            for f in fields(params):
+                if not math.isfinite(getattr(params, f.name)):
+                    raise EvaluationFailure(f"parameter {f.name} is not finite")
+        except InputError as exc:  # an optimizer stepped outside the physical range
+            raise EvaluationFailure(f"invalid parameters: {exc}") from None
+        return params, law
+
+    def evaluate(self, values: dict[str, float]) -> dict[str, float]:
+        p, law = self._resolve(values)
+        if min(p.m1, p.m2, p.m3, p.k1, p.k3) <= 0:
+            raise EvaluationFailure("masses and stiffnesses must be > 0")
+        out = {}
+        Ms = np.diag([p.m1, p.m2 + p.m3])
+        Ks = np.array([[p.k1, -p.k1], [-p.k1, p.k1 + p.k3]])
+        Cs = np.array([[p.c1, -p.c1], [-p.c1, p.c1 + p.c3]])
+        lam, phi = eigh(Ks, Ms)  # mass-normalized modes, ascending
+        for i in range(2):
+            omega = math.sqrt(lam[i])
+            out[f"stick_mode_{i + 1}_frequency"] = omega / (2 * math.pi)
+            out[f"stick_mode_{i + 1}_damping_ratio"] = float(phi[:, i] @ Cs @ phi[:, i]) / (2 * omega)
+        lam_d = eigh(np.array([[p.k1, -p.k1], [-p.k1, p.k1]]), np.diag([p.m1, p.m2]), eigvals_only=True)
+        out["slip_drivetrain_frequency"] = math.sqrt(lam_d[-1]) / (2 * math.pi)
+        out["slip_brake_frequency"] = math.sqrt(p.k3 / p.m3) / (2 * math.pi)
+        out["slip_brake_damping_ratio"] = self._slip_brake_damping(p, law)
+        out["peak_friction_force"] = p.N * law.peak()[1]
+        return out
+
+    def _slip_brake_damping(self, p: ThreeDofParameters, law) -> float:
+        w = np.array([0.0, 1.0, -1.0])
+        M = np.diag([p.m1, p.m2, p.m3])
+        K = np.array([[p.k1, -p.k1, 0.0], [-p.k1, p.k1, 0.0], [0.0, 0.0, p.k3]])
+        C = np.array([[p.c1, -p.c1, 0.0], [-p.c1, p.c1, 0.0], [0.0, 0.0, p.c3]])
+        C = C + p.N * float(law.dmu_dv(self.reference_sliding_speed)) * np.outer(w, w)
+        s, x = quadratic_eigenvalues(M, C, K)
+        share = np.abs(x[2]) / np.maximum(np.linalg.norm(x, axis=0), 1e-300)
+        candidates = [i for i in range(len(s)) if s[i].imag > 0 and share[i] > 0.5]
+        if not candidates:
+            raise EvaluationFailure(
+                f"slip brake mode not found: no oscillatory eigenvalue dominated by x3 at "
+                f"{self.reference_sliding_speed * 1e3:g} mm/s (overdamped by the friction slope)")
+        i = max(candidates, key=lambda j: share[j])
+        return float(-s[i].real / abs(s[i]))
+
+    def symbolic_features(self, values: dict) -> dict:
+        """Casadi expressions of :data:`SYMBOLIC_FEATURES` for symbolic ``values`` (others nominal)."""
+        import casadi
+
+        get = lambda name: values.get(name, getattr(self.base, name))  # noqa: E731
+        (f1, f2), (z1, z2) = stick_closed_form(get("m1"), get("m2") + get("m3"), get("k1"), get("k3"),
+                                               get("c1"), get("c3"), casadi.sqrt)
+        return {
+            "stick_mode_1_frequency": f1, "stick_mode_2_frequency": f2,
+            "stick_mode_1_damping_ratio": z1, "stick_mode_2_damping_ratio": z2,
+            "slip_drivetrain_frequency": casadi.sqrt(get("k1") * (1 / get("m1") + 1 / get("m2"))) / (2 * math.pi),
+            "slip_brake_frequency": casadi.sqrt(get("k3") / get("m3")) / (2 * math.pi),
+        }

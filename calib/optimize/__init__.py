@@ -1,0 +1,172 @@
+"""One front door for every optimizer: ``calibrate(problem, method, study=..., budget=...)``.
+
+Methods (explicit registry :data:`METHODS`), each writing every evaluation to the Optuna ``study``:
+
+- ``least_squares``: scipy trust-region reflective on the residual vector, bounds, log parameters in
+  ln-coordinates, multi-start (nominal first, then a seeded Latin hypercube);
+- ``optuna-tpe``, ``optuna-cmaes``, ``optuna-random``: Optuna samplers on the chi-square cost;
+- ``optuna-gp``: Optuna's GP sampler (needs ``torch``; refused with a clear message without it);
+- ``optuna-nsga2``: NSGA-II on one objective per target group (Pareto front, e.g. modes vs stick-slip);
+- ``casadi``: IPOPT on the residuals the model expresses symbolically, exact derivatives.
+
+Non-convergence, an exhausted budget or Ctrl-C are data in :class:`CalibrationResult` (``status``),
+not exceptions. With a prior (``problem.prior.weight > 0``) the answer is the minimum-change solution
+toward nominal, and ``result.regularization`` says so.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import optuna
+
+from calib.objective import Evaluation, Problem
+from model.errors import InputError
+
+
+@dataclass(frozen=True)
+class CalibrationResult:
+    """Same fields for every method.
+
+    best_values : {path: SI} every path (free and tied); best_x : (n_free,) internal coordinates;
+    best_features : {feature: SI}; best_residuals : (n_targets,) -; pareto_front : list of
+    {"values": {path: SI}, "group_costs": {group: chi2}} (empty unless NSGA-II).
+    """
+
+    method: str
+    status: str
+    message: str
+    best_values: dict
+    best_x: tuple
+    best_cost: float
+    best_features: dict
+    best_residuals: tuple
+    n_evaluations_run: int
+    n_evaluations_total: int
+    n_failed_total: int
+    regularization: str
+    pareto_front: list = field(default_factory=list)
+
+
+def _least_squares(problem, recorder, settings, seed, workers):
+    from calib.optimize.scipy_ls import run
+
+    return run(problem, recorder, settings, seed)
+
+
+def _optuna(kind):
+    def runner(problem, recorder, settings, seed, workers):
+        from calib.optimize.optuna_methods import run
+
+        return run(kind, problem, recorder, settings, seed, workers)
+    return runner
+
+
+def _casadi(problem, recorder, settings, seed, workers):
+    from calib.optimize.casadi_ipopt import run
+
+    return run(problem, recorder, settings, seed)
+
+
+# name -> (runner, allowed settings, pareto)
+METHODS = {
+    "least_squares": (_least_squares, {"multi_start", "ftol", "xtol", "gtol", "diff_step"}, False),
+    "optuna-tpe": (_optuna("tpe"), {"n_startup_trials", "multivariate"}, False),
+    "optuna-cmaes": (_optuna("cmaes"), {"n_startup_trials", "sigma0", "popsize"}, False),
+    "optuna-random": (_optuna("random"), set(), False),
+    "optuna-gp": (_optuna("gp"), {"n_startup_trials"}, False),
+    "optuna-nsga2": (_optuna("nsga2"), {"population_size", "mutation_prob", "crossover_prob"}, True),
+    "casadi": (_casadi, {"tol", "max_iter"}, False),
+}
+
+
+def is_pareto(method: str) -> bool:
+    return METHODS[method][2]
+
+
+def check_settings(method: str, settings: dict, problem: Problem) -> None:
+    """Reject unknown settings and methods this problem cannot use (before anything is stored)."""
+    if method not in METHODS:
+        raise InputError("optimizer.method", f"must be one of {sorted(METHODS)}", method, "choose a registered method")
+    unknown = sorted(set(settings) - METHODS[method][1])
+    if unknown:
+        raise InputError(f"optimizer.settings for {method}", f"allowed keys are {sorted(METHODS[method][1])}", unknown,
+                         "remove or rename the setting")
+    for key, value in settings.items():
+        if isinstance(value, bool) and key != "multivariate":
+            raise InputError(f"optimizer.settings.{key}", "must be a number", value, "give a number")
+        if key in {"multi_start", "n_startup_trials", "popsize", "population_size", "max_iter"} and (
+                not isinstance(value, int) or value < 1 and key != "n_startup_trials" or value < 0):
+            raise InputError(f"optimizer.settings.{key}", "must be a positive integer", value, f"write {key} = 4")
+    if is_pareto(method) and len(problem.targets.group_names) < 2:
+        raise InputError(f"method {method}", "needs targets in at least two groups (one objective each)",
+                         list(problem.targets.group_names), 'give targets group = "modes" / "stick_slip" ...')
+    if method == "optuna-gp":
+        try:
+            import torch  # noqa: F401
+        except ImportError:
+            raise InputError("method optuna-gp", "needs the torch package (Optuna's GPSampler uses it)",
+                             "torch not installed", "pip install torch, or use optuna-tpe / optuna-cmaes") from None
+    if method == "casadi":
+        sym = getattr(problem.model, "symbolic_features", None)
+        if sym is None:
+            raise InputError(f"method casadi with model '{problem.model.name}'", "needs a model with symbolic features",
+                             "no symbolic_features", "use least_squares or an Optuna method")
+        from calib.optimize.casadi_ipopt import symbolic_names
+
+        missing = [f for f, w in zip(problem.targets.features, problem.targets.weights)
+                   if w > 0 and f not in symbolic_names(problem)]
+        if missing:
+            raise InputError("method casadi", "every fitted target needs a symbolic feature", missing,
+                             "set their weight to 0, use targets.use, or choose least_squares")
+
+
+def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.Study, budget: int, seed: int = 0,
+              settings: dict | None = None, workers: int = 1, progress: bool = False) -> CalibrationResult:
+    """Run ``method`` on ``problem`` until ``budget`` evaluations are stored in ``study`` in total.
+
+    Evaluations already in ``study`` (a resumed run) count toward ``budget`` and prefill the cache.
+    """
+    from calib.optimize._recorder import Recorder
+
+    settings = dict(settings or {})
+    check_settings(method, settings, problem)
+    runner, _, pareto = METHODS[method]
+    recorder = Recorder(problem, study, method, budget, pareto, progress)
+    status, message = "budget_exhausted", ""
+    try:
+        if recorder.remaining > 0:
+            status, message = runner(problem, recorder, settings, seed, workers)
+        else:
+            message = "budget already used"
+    except KeyboardInterrupt:
+        status, message = "interrupted", "stopped by Ctrl-C; resume continues from the stored trials"
+    finally:
+        recorder.close()
+    return _result(problem, method, status, message, recorder, pareto)
+
+
+def _result(problem, method, status, message, recorder, pareto) -> CalibrationResult:
+    evals = [e for e in recorder.cache.values() if e.ok]
+    n_failed = sum(1 for e in recorder.cache.values() if not e.ok)
+    best: Evaluation | None = min(evals, key=lambda e: e.cost) if evals else None
+    if problem.prior.weight > 0:
+        reg = (f"minimum-change solution: prior toward nominal with weight {problem.prior.weight:g} and relative "
+               f"width {problem.prior.relative_sigma:g} added {len(problem.space)} residuals")
+    else:
+        reg = "none: plain weighted least squares (parameters the targets cannot determine are not pinned)"
+    front = []
+    if pareto and evals:
+        groups = problem.targets.group_names
+        pts = np.array([[e.group_costs[g] for g in groups] for e in evals])
+        for i, e in enumerate(evals):
+            dominated = np.any(np.all(pts <= pts[i], axis=1) & np.any(pts < pts[i], axis=1))
+            if not dominated:
+                front.append({"values": dict(e.values), "group_costs": dict(e.group_costs)})
+    if best is None:
+        return CalibrationResult(method, "failed" if status != "interrupted" else status,
+                                 message or "no successful evaluation", {}, (), float("nan"), {}, (),
+                                 recorder.n_new, recorder.n_done, n_failed, reg, front)
+    return CalibrationResult(method, status, message, dict(best.values), tuple(best.x), best.cost,
+                             dict(best.features), tuple(best.residuals), recorder.n_new, recorder.n_done, n_failed,
+                             reg, front)

@@ -1,0 +1,61 @@
+"""Evaluation cache, budget and storage writes shared by every optimizer adapter."""
+from __future__ import annotations
+
+import math
+
+from tqdm import tqdm
+
+from calib.objective import Evaluation, Problem, cache_key, evaluate_point
+from calib.storage import add_evaluation, count_evaluations, stored_evaluations
+
+
+class BudgetExhausted(Exception):
+    """Raised inside an objective when the study's total budget of evaluations is used up."""
+
+
+class Recorder:
+    """Per-run helper: cached evaluations (keyed by the internal vector), the budget and progress.
+
+    ``evaluate`` is for methods outside Optuna's loop (it writes the trial); ``note`` is for Optuna
+    samplers, whose trial Optuna writes itself.
+    """
+
+    def __init__(self, problem: Problem, study, method: str, budget: int, pareto: bool = False,
+                 progress: bool = False):
+        self.problem, self.study, self.method, self.budget, self.pareto = problem, study, method, budget, pareto
+        self.cache = {cache_key(e.x): e for e in stored_evaluations(study, problem)}
+        self.n_before = count_evaluations(study)
+        self.n_done = self.n_before
+        self.n_new = 0
+        self.best = min((e.cost for e in self.cache.values() if e.ok), default=math.inf)
+        self.bar = tqdm(total=budget, initial=min(self.n_done, budget), disable=not progress,
+                        desc=f"{study.study_name} [{method}]", unit="eval", leave=True)
+
+    @property
+    def remaining(self) -> int:
+        return max(0, self.budget - self.n_done)
+
+    def evaluate(self, x) -> Evaluation:
+        key = cache_key(x)
+        if key in self.cache:
+            return self.cache[key]
+        if self.n_done >= self.budget:
+            raise BudgetExhausted()
+        ev = evaluate_point(self.problem, x)
+        add_evaluation(self.study, ev, self.problem, self.pareto, self.method)
+        self.cache[key] = ev
+        self.note(ev, cached=True)
+        return ev
+
+    def note(self, ev: Evaluation, cached: bool = False) -> None:
+        if not cached:
+            self.cache[cache_key(ev.x)] = ev
+        self.n_done += 1
+        self.n_new += 1
+        if ev.ok and ev.cost < self.best:
+            self.best = ev.cost
+        self.bar.update(1)
+        self.bar.set_postfix(best=f"{self.best:.4g}")
+
+    def close(self) -> None:
+        self.bar.close()

@@ -1,0 +1,241 @@
+"""Study definitions (``studies/*.toml``), validated on load with messages that point to the line.
+
+::
+
+    [study]
+    name = "three_dof_recovery"          # letters, digits, _ and -
+    description = "..."
+    seed = 7
+    storage = "sqlite:///out/studies.db" # optional; default CALIB_STORAGE or sqlite:///out/studies.db
+
+    [model]
+    name = "3dof"                        # a key of calib.models.MODELS
+    parameter_set = "thesis"
+    options = { reference_sliding_speed = "2 mm/s" }
+
+    [targets]
+    file = "../targets/three_dof_synthetic.toml"   # relative to this file
+    use = ["stick_mode_1_frequency"]               # optional subset (target names)
+
+    [[parameters]]
+    path = "k1"
+    bounds = ["1e6 N/m", "1e8 N/m"]
+    scale = "log"                        # optional, default from the model
+    nominal = "1.5e7 N/m"                # optional, default from the model
+
+    [ties]                               # follower = leader
+    "bushing.B2.k.z" = "bushing.B1.k.z"
+
+    [regularization]                     # minimum-change solutions
+    weight = 0.01                        # lambda; 0 = off
+    relative_sigma = "50 percent"
+
+    [optimizer]
+    method = "least_squares"             # a key of calib.optimize.METHODS
+    n_trials = 200                       # budget: evaluations in total, across resumes
+    settings = { multi_start = 3 }       # passed to the method, checked by it
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from calib.models import build_model
+from calib.objective import Prior, Problem
+from calib.parameters import SCALES, Parameter, ParameterSpace
+from calib.targets import bind_targets, load_targets
+from calib.tomlsource import check_keys, read_toml
+from model.errors import CalibError, InputError
+from model.units import to_si
+
+DEFAULT_STORAGE = "sqlite:///out/studies.db"
+_NAME = re.compile(r"^[A-Za-z0-9_\-]{1,80}$")
+_TOP = {"study", "model", "targets", "parameters", "ties", "regularization", "optimizer"}
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """A validated study definition; ``problem`` is ready to optimize."""
+
+    name: str
+    description: str
+    path: str
+    text: str
+    seed: int
+    storage: str
+    model_name: str
+    method: str
+    n_trials: int
+    settings: dict
+    problem: Problem
+    targets_path: str
+    objective_groups: tuple = field(default_factory=tuple)
+
+
+def storage_url(url: str | None, element: str = "storage", source: str | None = None) -> str:
+    """Validate a SQLAlchemy URL (default: ``$CALIB_STORAGE`` or :data:`DEFAULT_STORAGE`)."""
+    url = url or os.environ.get("CALIB_STORAGE") or DEFAULT_STORAGE
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError
+
+    try:
+        make_url(url)
+    except ArgumentError:
+        raise InputError(element, "must be a SQLAlchemy URL", url,
+                         'write e.g. "sqlite:///out/studies.db" or "postgresql://host/db"', source) from None
+    return url
+
+
+def _int(value, element, source, minimum):
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise InputError(element, f"must be an integer >= {minimum}", value, f"write e.g. {element.split('.')[-1]} = {max(minimum, 1)}", source)
+    return value
+
+
+def load_study(path, n_trials: int | None = None, storage: str | None = None, text: str | None = None) -> StudySpec:
+    """Read, validate and assemble a study. Nothing is written anywhere."""
+    from calib.optimize import METHODS, check_settings
+
+    data, smap = read_toml(path)
+    where = smap.where
+    check_keys(data, _TOP, {"study", "model", "targets", "parameters", "optimizer"}, f"study file '{path}'", where())
+    for table in ("study", "model", "targets", "optimizer", "ties", "regularization"):
+        if table in data and not isinstance(data[table], dict):
+            raise InputError(f"[{table}]", "must be a table", data[table], f"write [{table}] with its keys", where(table))
+
+    st = data["study"]
+    check_keys(st, {"name", "description", "seed", "storage"}, {"name"}, "[study]", where("study"))
+    name = st["name"]
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise InputError("study.name", "must be 1-80 letters, digits, '_' or '-'", name, 'write e.g. name = "my_study"',
+                         where("study", "name"))
+    seed = _int(st.get("seed", 0), "study.seed", where("study", "seed"), 0)
+    url = storage_url(storage or st.get("storage"), "study.storage", where("study", "storage"))
+
+    md = data["model"]
+    check_keys(md, {"name", "parameter_set", "options"}, {"name"}, "[model]", where("model"))
+    try:
+        model = build_model(md["name"], md.get("parameter_set", "thesis"), md.get("options", {}), where("model", "name"))
+    except InputError as exc:
+        if exc.source:
+            raise
+        raise InputError(exc.element, exc.rule, exc.value, exc.fix, where("model")) from None
+
+    tg = data["targets"]
+    check_keys(tg, {"file", "use"}, {"file"}, "[targets]", where("targets"))
+    if not isinstance(tg["file"], str):
+        raise InputError("targets.file", "must be a path string", tg["file"], 'write file = "../targets/x.toml"',
+                         where("targets", "file"))
+    targets_path = (Path(path).parent / tg["file"]).resolve()
+    if not targets_path.is_file():
+        raise InputError("targets.file", "must name an existing file (relative to the study file)", tg["file"],
+                         "check the path", where("targets", "file"))
+    target_set = load_targets(targets_path)
+    use = tg.get("use")
+    if use is not None and (not isinstance(use, list) or not all(isinstance(u, str) for u in use)):
+        raise InputError("targets.use", "must be a list of target names", use, 'write use = ["a", "b"]',
+                         where("targets", "use"))
+    bound = bind_targets(target_set, model.features, use, where("targets", "use"))
+
+    space = _parameters(data["parameters"], data.get("ties", {}), model, where)
+    prior = _prior(data.get("regularization", {}), where)
+
+    op = data["optimizer"]
+    check_keys(op, {"method", "n_trials", "settings", "objectives"}, {"method", "n_trials"}, "[optimizer]", where("optimizer"))
+    method = op["method"]
+    if method not in METHODS:
+        raise InputError("optimizer.method", f"must be one of {sorted(METHODS)}", method, "choose a registered method",
+                         where("optimizer", "method"))
+    budget = _int(op["n_trials"], "optimizer.n_trials", where("optimizer", "n_trials"), 1)
+    if n_trials is not None:
+        budget = _int(n_trials, "--n-trials", None, 1)
+    settings = op.get("settings", {})
+    if not isinstance(settings, dict):
+        raise InputError("optimizer.settings", "must be a table", settings, "write settings = { key = value }",
+                         where("optimizer", "settings"))
+    problem = Problem(model, space, bound, prior)
+    try:
+        check_settings(method, settings, problem)
+    except InputError as exc:
+        raise InputError(exc.element, exc.rule, exc.value, exc.fix, where("optimizer", "settings")) from None
+    if text is None:
+        text = Path(path).read_text(encoding="utf-8")
+    return StudySpec(name, str(st.get("description", "")), str(Path(path).resolve()), text, seed, url, md["name"],
+                     method, budget, dict(settings), problem, str(targets_path), bound.group_names)
+
+
+def _parameters(rows, ties, model, where) -> ParameterSpace:
+    if not isinstance(rows, list) or not rows or not all(isinstance(r, dict) for r in rows):
+        raise InputError("[[parameters]]", "must be a non-empty array of tables", rows, "add [[parameters]] entries",
+                         where("parameters"))
+    catalog = model.parameters
+    params = []
+    for i, row in enumerate(rows):
+        loc = where("parameters", i)
+        check_keys(row, {"path", "bounds", "scale", "nominal"}, {"path", "bounds"}, f"parameter #{i + 1}", loc)
+        path = row["path"]
+        if path not in catalog.paths:
+            raise InputError(f"parameter '{path}'", f"must be a path of model '{model.name}': {list(catalog.paths)}",
+                             path, "use one of the model's parameter paths", where("parameters", i, "path"))
+        base = catalog[path]
+        b = row["bounds"]
+        bloc = where("parameters", i, "bounds")
+        if not isinstance(b, list) or len(b) != 2:
+            raise InputError(f"parameter '{path}' bounds", "must be a list of two quantities", b,
+                             f'write bounds = ["<low> {base.unit}", "<high> {base.unit}"]', bloc)
+        lo, hi = (to_si(v, base.unit, element=f"parameter '{path}' bounds", source=bloc) for v in b)
+        scale = row.get("scale", base.scale)
+        if scale not in SCALES:
+            raise InputError(f"parameter '{path}' scale", f"must be one of {SCALES}", scale, 'write scale = "log"',
+                             where("parameters", i, "scale"))
+        nominal = base.nominal
+        if "nominal" in row:
+            nominal = to_si(row["nominal"], base.unit, element=f"parameter '{path}' nominal",
+                            source=where("parameters", i, "nominal"))
+        try:
+            p = Parameter(path, base.unit, nominal, lo, hi, scale)
+        except InputError as exc:
+            raise InputError(exc.element, exc.rule, exc.value, exc.fix, loc) from None
+        if not lo <= nominal <= hi:
+            raise InputError(f"parameter '{path}'", f"nominal {nominal:g} {base.unit} must lie within the bounds",
+                             (lo, hi), "widen the bounds or give a nominal inside them", bloc)
+        params.append(p)
+    if not isinstance(ties, dict) or not all(isinstance(v, str) for v in ties.values()):
+        raise InputError("[ties]", "must map follower path = \"leader path\"", ties, 'write "b" = "a"', where("ties"))
+    for follower in ties:
+        if follower not in catalog.paths:
+            raise InputError(f"tie '{follower}'", f"must be a path of model '{model.name}'", follower,
+                             "use one of the model's parameter paths", where("ties", follower))
+    try:
+        return ParameterSpace(tuple(params), dict(ties))
+    except InputError as exc:
+        raise InputError(exc.element, exc.rule, exc.value, exc.fix, where("ties") if ties else where("parameters")) from None
+
+
+def _prior(table, where) -> Prior:
+    check_keys(table, {"weight", "relative_sigma", "toward"}, set(), "[regularization]", where("regularization"))
+    if table.get("toward", "nominal") != "nominal":
+        raise InputError("regularization.toward", "only 'nominal' is supported", table["toward"], 'write toward = "nominal"',
+                         where("regularization", "toward"))
+    weight = table.get("weight", 0.0)
+    if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not (weight >= 0 and math.isfinite(weight)):
+        raise InputError("regularization.weight", "must be a finite number >= 0", weight, "use e.g. 0.01, or 0 for off",
+                         where("regularization", "weight"))
+    rel = to_si(table.get("relative_sigma", "50 percent"), "dimensionless", element="regularization.relative_sigma",
+                source=where("regularization", "relative_sigma"))
+    if not rel > 0:
+        raise InputError("regularization.relative_sigma", "must be > 0", table.get("relative_sigma"),
+                         'use e.g. "50 percent"', where("regularization", "relative_sigma"))
+    return Prior(float(weight), rel)
+
+
+def reload_study(spec_text: str, spec_path: str, n_trials: int | None = None, storage: str | None = None) -> StudySpec:
+    """Re-validate a study from the text stored with it (used by ``resume``); falls back to the file."""
+    p = Path(spec_path)
+    if not p.is_file():
+        raise CalibError(f"study file '{spec_path}' (stored with the study) no longer exists; resume needs it "
+                         "for its targets and model")
+    return load_study(p, n_trials=n_trials, storage=storage)
