@@ -14,6 +14,7 @@ from model.errors import CalibError
 
 COMMAND_MODULES = (
     "calib.commands.reference",
+    "calib.commands.study",
 )
 
 

@@ -29,7 +29,7 @@ class Recorder:
         self.n_new = 0
         self.best = min((e.cost for e in self.cache.values() if e.ok), default=math.inf)
         self.bar = tqdm(total=budget, initial=min(self.n_done, budget), disable=not progress,
-                        desc=f"{study.study_name} [{method}]", unit="eval", leave=True)
+                        desc=f"{study.study_name} [{method}]", unit="eval", leave=True, mininterval=0.5)
 
     @property
     def remaining(self) -> int:
@@ -55,7 +55,7 @@ class Recorder:
         if ev.ok and ev.cost < self.best:
             self.best = ev.cost
         self.bar.update(1)
-        self.bar.set_postfix(best=f"{self.best:.4g}")
+        self.bar.set_postfix(best=f"{self.best:.4g}", refresh=False)
 
     def close(self) -> None:
         self.bar.close()

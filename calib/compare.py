@@ -1,0 +1,82 @@
+"""Calibrated vs nominal (and any other parameter set) for every parameter of the model.
+
+A parameter-set file gives further columns::
+
+    [parameter_set]
+    name = "thesis_table_6_2"
+    [parameters]
+    k1 = "2.1e6 N/m"          # units checked against the model's (N/mm vs N/m, N s/mm, N/rad ...)
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from calib.objective import Problem
+from calib.tomlsource import check_keys, read_toml
+from model.errors import EvaluationFailure, InputError
+from model.units import to_si
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """``parameters``: one row per model path {path, unit, nominal, calibrated, ratio, change_percent,
+    free, <label>: value}; ``targets``: one row per target {name, feature, unit, target, uncertainty,
+    value_<set>, residual_<set>} for sets nominal, calibrated and every further label."""
+
+    labels: tuple
+    parameters: list
+    targets: list
+
+    def to_dict(self) -> dict:
+        return {"sets": list(self.labels), "parameters": self.parameters, "targets": self.targets}
+
+
+def load_parameter_set(path, model) -> tuple[str, dict]:
+    """Read a parameter-set TOML into ``(name, {path: SI value})``, units checked per line."""
+    data, smap = read_toml(path)
+    check_keys(data, {"parameter_set", "parameters"}, {"parameters"}, f"parameter set '{path}'", smap.where())
+    head = data.get("parameter_set", {})
+    table = data["parameters"]
+    catalog = model.parameters
+    out = {}
+    for key, value in table.items():
+        if key not in catalog.paths:
+            raise InputError(f"parameter '{key}'", f"must be a path of model '{model.name}'", key,
+                             f"use one of {list(catalog.paths)}", smap.where("parameters", key))
+        out[key] = to_si(value, catalog[key].unit, element=f"parameter '{key}'", source=smap.where("parameters", key))
+    return str(head.get("name", path)), out
+
+
+def compare(problem: Problem, calibrated: dict, others: dict | None = None) -> Comparison:
+    """Compare ``calibrated`` ({path: SI}) with nominal and ``others`` ({label: {path: SI}})."""
+    others = dict(others or {})
+    catalog = problem.model.parameters
+    nominal = catalog.nominal()
+    sets = {"nominal": {}, "calibrated": dict(calibrated)}
+    sets.update(others)
+    rows = []
+    free = set(problem.space.all_paths)
+    for p in catalog.parameters:
+        nom = nominal[p.path]
+        cal = calibrated.get(p.path, nom)
+        row = {"path": p.path, "unit": p.unit, "free": p.path in free, "nominal": nom, "calibrated": cal,
+               "ratio": cal / nom if nom else math.nan, "change_percent": 100 * (cal - nom) / nom if nom else math.nan}
+        for label, values in others.items():
+            row[label] = values.get(p.path, nom)
+        rows.append(row)
+    t = problem.targets
+    target_rows = [{"name": n, "feature": f, "unit": u, "target": y, "uncertainty": s, "weight": w}
+                   for n, f, u, y, s, w in zip(t.names, t.features, t.units, t.values, t.sigmas, t.weights)]
+    for label, values in sets.items():
+        try:
+            features, failure = problem.model.evaluate(dict(values)), None
+        except EvaluationFailure as exc:
+            features, failure = {}, exc.reason
+        for row in target_rows:
+            value = features.get(row["feature"])
+            row[f"value_{label}"] = value
+            row[f"residual_{label}"] = None if value is None else (value - row["target"]) / row["uncertainty"]
+            if failure:
+                row[f"failure_{label}"] = failure
+    return Comparison(tuple(sets), rows, target_rows)

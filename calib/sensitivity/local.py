@@ -1,0 +1,123 @@
+"""Local sensitivity and identifiability at one parameter point (nominal, or a study's optimum).
+
+- normalized sensitivity ``S_ij = (p_j / f_i) df_i/dp_j`` (central differences in the internal
+  coordinates; on a log scale ``p df/dp = df/d(ln p)``);
+- the weighted Jacobian ``J_ij = sqrt(w_i)/sigma_i * df_i/du_j`` of the normalized residuals (targets
+  with weight > 0) and its singular values, condition number and numerical rank;
+- null directions (right singular vectors with ``s_k < rank_tol * s_max``) and the parameters that
+  load them: those the targets cannot determine;
+- collinearity index of every parameter subset of size 2..3 (Brun et al. 2001:
+  ``gamma_K = 1 / sqrt(min eig(S_K' S_K))``, columns scaled to unit length; above ~10-20 the subset
+  is practically not identifiable);
+- linearized 95 % confidence intervals from ``(J'J)^+`` (log parameters: ``p exp(+-1.96 sigma_u)``);
+  infinite along null directions.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from calib.objective import Problem, evaluate_point
+from model.errors import EvaluationFailure
+
+Z95 = 1.959963984540054
+
+
+@dataclass(frozen=True)
+class LocalResult:
+    """paths (n_p,), targets (n_t,); sensitivity (n_t, n_p) -; weighted_jacobian (n_fit, n_p) per
+    internal unit; singular_values (min(n_fit, n_p),); null_directions: list of {path: loading};
+    ci_low/ci_high (n_p,) SI; collinearity: list of (paths, gamma) sorted high to low."""
+
+    at: str
+    paths: tuple
+    values: dict
+    targets: tuple
+    features: dict
+    sensitivity: np.ndarray
+    weighted_jacobian: np.ndarray
+    singular_values: np.ndarray
+    condition_number: float
+    rank: int
+    null_directions: list
+    undetermined: tuple
+    collinearity: list
+    ci_low: np.ndarray
+    ci_high: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {"method": "local", "at": self.at, "parameters": list(self.paths), "values_si": self.values,
+                "targets": list(self.targets), "features_si": self.features,
+                "normalized_sensitivity": self.sensitivity.tolist(),
+                "singular_values": self.singular_values.tolist(), "condition_number": self.condition_number,
+                "rank": self.rank, "null_directions": self.null_directions, "undetermined": list(self.undetermined),
+                "collinearity": [{"parameters": list(k), "gamma": g} for k, g in self.collinearity],
+                "ci95_low_si": self.ci_low.tolist(), "ci95_high_si": self.ci_high.tolist()}
+
+
+def _features(problem: Problem, x) -> np.ndarray:
+    ev = evaluate_point(problem, x)
+    if not ev.ok:
+        raise EvaluationFailure(f"sensitivity at {problem.space.with_values(x)}: {ev.failure}")
+    return np.array([ev.features[f] for f in problem.targets.features])
+
+
+def analyze(problem: Problem, x=None, step: float = 1e-5, rank_tol: float = 1e-6, at: str = "nominal",
+            null_loading: float = 0.3) -> LocalResult:
+    """Local analysis at internal ``x`` (n_free,) (default: nominal)."""
+    space = problem.space
+    x = space.as_vector(space.nominal()) if x is None else np.asarray(x, dtype=float)
+    f0 = _features(problem, x)
+    n = len(x)
+    D = np.zeros((len(f0), n))  # df/du
+    for j in range(n):
+        h = step * max(1.0, abs(x[j]))
+        e = np.zeros(n)
+        e[j] = h
+        D[:, j] = (_features(problem, x + e) - _features(problem, x - e)) / (2 * h)
+    values = space.with_values(x)
+    S = np.zeros_like(D)
+    for j, p in enumerate(space.parameters):
+        scale = 1.0 if p.scale == "log" else values[p.path]
+        S[:, j] = D[:, j] * scale / np.where(f0 != 0, f0, np.nan)
+    t = problem.targets
+    fit = np.array([w > 0 for w in t.weights])
+    W = np.array([math.sqrt(w) / s for w, s in zip(t.weights, t.sigmas)])
+    J = (W[:, None] * D)[fit]
+    _, sv, Vt = np.linalg.svd(J, full_matrices=True)
+    smax = sv[0] if sv.size else 0.0
+    rank = int(np.sum(sv > rank_tol * smax)) if smax > 0 else 0
+    cond = float(sv[0] / sv[-1]) if sv.size == n and sv[-1] > 0 else math.inf
+    null = Vt[rank:]
+    null_dirs = [{p: float(v) for p, v in zip(space.paths, row) if abs(v) > 1e-3} for row in null]
+    undetermined = tuple(p for j, p in enumerate(space.paths) if null.size and np.max(np.abs(null[:, j])) > null_loading)
+    cov = np.linalg.pinv(J.T @ J, rcond=rank_tol ** 2)
+    std = np.sqrt(np.clip(np.diag(cov), 0, None))
+    std[[p in undetermined for p in space.paths]] = math.inf
+    lo, hi = np.zeros(n), np.zeros(n)
+    for j, p in enumerate(space.parameters):
+        v = values[p.path]
+        if p.scale == "log":
+            lo[j], hi[j] = v * math.exp(-Z95 * std[j]), v * math.exp(Z95 * std[j]) if math.isfinite(std[j]) else math.inf
+        else:
+            lo[j], hi[j] = v - Z95 * std[j], v + Z95 * std[j]
+    return LocalResult(at, space.paths, values, t.names, dict(zip(t.names, f0.tolist())), S, J, sv, cond, rank,
+                       null_dirs, undetermined, collinearity(S[fit], space.paths), lo, hi)
+
+
+def collinearity(S: np.ndarray, paths, max_size: int = 3) -> list:
+    """Collinearity index of every subset of 2..max_size columns of ``S`` (n_fit, n_p), sorted descending."""
+    norms = np.linalg.norm(S, axis=0)
+    out = []
+    for k in range(2, min(max_size, S.shape[1]) + 1):
+        for idx in itertools.combinations(range(S.shape[1]), k):
+            if np.any(norms[list(idx)] == 0):
+                out.append((tuple(paths[i] for i in idx), math.inf))
+                continue
+            Sk = S[:, idx] / norms[list(idx)]
+            lam = np.linalg.eigvalsh(Sk.T @ Sk)[0]
+            out.append((tuple(paths[i] for i in idx), float(1 / math.sqrt(lam)) if lam > 1e-300 else math.inf))
+    return sorted(out, key=lambda kv: -kv[1])
