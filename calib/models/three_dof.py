@@ -13,9 +13,11 @@ frequency would not be a feature of this model):
   run shows m3 ringing at after run-away).
 - ``slip_brake_damping_ratio`` -: damping ratio of the brake mode of the slip state linearized at
   the sliding speed ``reference_sliding_speed`` (eq. 2.9: ``C + N dmu/dv w w'``), from the quadratic
-  eigenproblem. Default 2 mm/s: with the thesis's friction law the slope there gives a small
-  negative ratio (about -0.01, the instability that drives stick-slip); at 1 mm/s the negative
-  slope is so steep that the mode is overdamped (no oscillation, reported as a failed evaluation).
+  eigenproblem. Default 2 mm/s, where the thesis's law gives about -0.0106 (the negative slope
+  that drives stick-slip). The value is not monotonic in the speed (measured: +0.0099 at 0.1 mm/s,
+  -0.11 at 1.6 mm/s, +0.0046 above 3 mm/s): very steep slopes lock x2 and x3 together through the
+  negative dashpot, so the reference speed is part of the feature's definition. A brake mode that is
+  not oscillatory is reported as a failed evaluation.
 - ``peak_friction_force`` N: ``N * max_v mu(v)``, the break-away force (the 3-DOF's counterpart of
   the rig's static friction, eq. 4.10).
 

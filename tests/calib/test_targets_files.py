@@ -1,0 +1,58 @@
+"""The shipped target files: they load, say what the thesis says, and the synthetic one is reproducible."""
+import math
+from pathlib import Path
+
+import pytest
+
+from calib.models import build_model
+from calib.targets import load_targets
+from model.units import to_si
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _by_name(path):
+    return {t.name: t for t in load_targets(ROOT / path).targets}
+
+
+def test_rig_targets_are_the_thesis_numbers():
+    t = _by_name("targets/rig_4mms_8bar.toml")
+    # section 6.1 (3.49 Hz), Table 4.1 (25 Hz translational, 41 Hz rotational), eq. (4.10) 0.34,
+    # section 4.3.2 / Fig. 4.1 (1100 N): exact transcriptions
+    assert to_si(t["stick_slip_frequency"].value, "Hz") == 3.49
+    assert to_si(t["ods_mode_a"].value, "Hz") == 25.0 and to_si(t["ods_mode_b"].value, "Hz") == 41.0
+    assert to_si(t["static_friction"].value, "dimensionless") == 0.34
+    assert to_si(t["peak_rod_force"].value, "N") == 1100.0
+    # the ODS uncertainty includes the 1.8 s window's resolution 1/1.8 s (Appendix C: t = 4 .. 5.8 s)
+    assert to_si(t["ods_mode_a"].uncertainty, "Hz") >= 1 / 1.8
+
+
+def test_eq_4_10_recomputed_differs_from_printed_value():
+    # eq. (4.10) with the printed inputs: 0.5 * F r_d / (pi r_p^2 p r_e) = 0.328 (the thesis prints 0.34);
+    # the target file's uncertainty (0.02) must cover that gap
+    mu = 0.5 * 1100 * 0.18 / (math.pi * 0.03 ** 2 * 7.8e5 * 0.137)
+    assert mu == pytest.approx(0.328, abs=5e-4)
+    sigma = to_si(_by_name("targets/rig_4mms_8bar.toml")["static_friction"].uncertainty, "dimensionless")
+    assert abs(0.34 - mu) < sigma
+
+
+def test_adams_targets_are_table_6_1():
+    t = _by_name("targets/thesis_adams.toml")
+    # Table 6.1 modes 17 and 19 (undamped natural frequency), section 6.1 (3.61 Hz, stick:slip 9:1)
+    assert to_si(t["adams_mode_17"].value, "Hz") == 31.066
+    assert to_si(t["adams_mode_19"].value, "Hz") == 49.364
+    assert to_si(t["stick_slip_frequency"].value, "Hz") == 3.61
+    assert to_si(t["stick_fraction"].value, "dimensionless") == 0.9
+    # two sigma stays below the 2.45 Hz gap between modes 18 (46.913 Hz) and 19
+    assert 2 * to_si(t["adams_mode_19"].uncertainty, "Hz") < 49.364 - 46.913
+
+
+def test_synthetic_targets_reproduce_the_model_at_the_stated_truth():
+    ts = load_targets(ROOT / "targets/three_dof_synthetic.toml")
+    model = build_model("3dof")
+    units = model.parameters.units()
+    truth = {k: to_si(v, units[k]) for k, v in ts.provenance["truth"].items()}
+    features = model.evaluate(truth)
+    for t in ts.targets:
+        # written with repr() from the same evaluation: agreement to round-off (1e-9 relative)
+        assert to_si(t.value, model.features[t.feature]) == pytest.approx(features[t.feature], rel=1e-9), t.name
