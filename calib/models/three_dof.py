@@ -65,14 +65,19 @@ def _default_space(base: ThreeDofParameters, law) -> ParameterSpace:
 def quadratic_eigenvalues(M, C, K):
     """Eigenvalues (2n,) 1/s and right eigenvectors (n, 2n) of ``(M s^2 + C s + K) x = 0``.
 
-    Companion (first-order) form ``A z = s B z`` with ``z = [x, s x]``; kept private and small so the
-    shared ``model.stability.quadratic_eigenvalues`` can replace it.
+    Companion (first-order) form ``A z = s B z`` with ``z = [x, s x]``, after scaling time by
+    ``w0 = sqrt(|K|/|M|)`` (``s = w0 * sigma``) so that all blocks are of order one: unscaled, the
+    round-off of ``eig`` (eps * |K|/|M|, here ~1e-9 1/s) shows up in finite-difference derivatives of a
+    damping ratio. Kept private and small so the shared ``model.stability.quadratic_eigenvalues``
+    can replace it.
     """
     n = M.shape[0]
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-K, -C]])
+    w0 = math.sqrt(np.linalg.norm(K) / np.linalg.norm(M))
+    Ks, Cs = K / w0 ** 2, C / w0
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Ks, -Cs]])
     B = np.block([[np.eye(n), np.zeros((n, n))], [np.zeros((n, n)), M]])
-    s, z = eig(A, B)
-    return s, z[:n]
+    sigma, z = eig(A, B)
+    return w0 * sigma, z[:n]
 
 
 def stick_closed_form(m1, m23, k1, k3, c1, c3, sqrt):
