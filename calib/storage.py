@@ -104,14 +104,22 @@ def count_evaluations(study: optuna.Study) -> int:
 
 
 def mark_interrupted(study: optuna.Study) -> list[dict]:
-    """Mark trials left RUNNING (by a crash) as FAIL; returns their params (to retry them)."""
+    """Trials a crash left RUNNING become FAIL (flagged ``interrupted``); those and trials failed by
+    Ctrl-C (FAIL without a ``failure_reason``) are returned once, to retry them. Their numbers are kept
+    in the study attribute ``retried_trial_numbers`` (a finished trial's attributes cannot change)."""
     retry = []
+    done = set(study.user_attrs.get("retried_trial_numbers", []))
     storage = study._storage  # Optuna has no public API to fail a stale trial of another process
-    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-        storage.set_trial_user_attr(t._trial_id, "interrupted", True)
-        storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.FAIL)):
+        if "failure_reason" in t.user_attrs or t.number in done:
+            continue
+        if t.state == TrialState.RUNNING:
+            storage.set_trial_user_attr(t._trial_id, "interrupted", True)
+            storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+        done.add(t.number)
         if t.params:
             retry.append(dict(t.params))
+    study.set_user_attr("retried_trial_numbers", sorted(done))
     return retry
 
 
@@ -168,7 +176,7 @@ def trials_table(study: optuna.Study) -> list[dict]:
     for t in study.get_trials(deepcopy=False):
         rows.append({"number": t.number, "state": t.state.name, "values": t.values, "params": t.params,
                      "failure_reason": t.user_attrs.get("failure_reason"),
-                     "interrupted": bool(t.user_attrs.get("interrupted", False)),
+                     "interrupted": t.number in set(study.user_attrs.get("retried_trial_numbers", [])),
                      "method": t.user_attrs.get("method")})
     return rows
 
@@ -189,7 +197,7 @@ def summary(study: optuna.Study) -> dict:
             "n_evaluations": sum(1 for t in trials if is_evaluation(t)),
             "n_complete": sum(1 for t in trials if t.state == TrialState.COMPLETE),
             "n_failed_evaluations": sum(1 for t in trials if t.state == TrialState.FAIL and "failure_reason" in t.user_attrs),
-            "n_interrupted": sum(1 for t in trials if t.user_attrs.get("interrupted")),
+            "n_interrupted": len(study.user_attrs.get("retried_trial_numbers", [])),
             "n_running": sum(1 for t in trials if t.state == TrialState.RUNNING),
             "best_cost": float(np.sum(best.values)) if best else None,
             "best_params_si": dict(best.params) if best else None,

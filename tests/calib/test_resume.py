@@ -1,0 +1,143 @@
+"""Stored studies survive SIGKILL, Ctrl-C and budget splits: nothing lost, nothing duplicated."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+
+import optuna
+import pytest
+from optuna.trial import TrialState
+
+from calib.objective import Problem
+from calib.optimize import calibrate
+from calib.runner import resume_study, run_study
+from calib.storage import count_evaluations, mark_interrupted, open_storage
+from calib.study_spec import load_study
+from tests.calib.conftest import cli_command, small_study
+
+MODES = ["stick_mode_1_frequency", "stick_mode_2_frequency", "slip_drivetrain_frequency", "slip_brake_frequency"]
+
+
+@pytest.fixture(autouse=True)
+def _quiet():
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+
+
+def _snapshot(study):
+    return {t.number: (t.params, t.values) for t in study.get_trials(states=(TrialState.COMPLETE,))}
+
+
+def test_sigkill_mid_run_then_resume_keeps_every_trial(tmp_path):
+    budget = 150
+    path = small_study(tmp_path, name="killed", method="optuna-tpe", n_trials=budget, use=MODES)
+    url = f"sqlite:///{tmp_path / 'kill.db'}"
+    proc = subprocess.Popen(cli_command("study", "run", str(path), "--storage", url, "--no-progress"),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    storage = None
+    deadline = time.monotonic() + 60
+    try:
+        while time.monotonic() < deadline:
+            time.sleep(0.05)
+            if not (tmp_path / "kill.db").exists():
+                continue
+            try:
+                storage = storage or open_storage(url, create=False)
+                n = len(optuna.load_study(study_name="killed", storage=storage).get_trials(
+                    deepcopy=False, states=(TrialState.COMPLETE,)))
+            except (KeyError, Exception):  # study row not written yet / db locked for a moment
+                continue
+            if n >= 10:
+                break
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL, "the run must have been killed mid-way"
+    study = optuna.load_study(study_name="killed", storage=open_storage(url, create=False))
+    before = _snapshot(study)
+    assert 10 <= len(before) < budget
+    running = [t.params for t in study.get_trials(states=(TrialState.RUNNING,)) if t.params]
+
+    resumed, result = resume_study("killed", url)
+    after = _snapshot(resumed)
+    for number, record in before.items():
+        assert after[number] == record  # kept unchanged
+    assert count_evaluations(resumed) == budget
+    complete = [tuple(sorted(p.items())) for p, _ in after.values()]
+    assert len(complete) == len(set(complete)), "no trial duplicated"
+    assert len(after) == budget  # no failed evaluations in this problem: every evaluation complete
+    for params in running:  # a trial the kill interrupted is failed, flagged and run again
+        assert tuple(sorted(params.items())) in set(complete)
+    assert result.status == "budget_exhausted"
+
+
+def test_running_trial_is_marked_failed_and_retried(tmp_path):
+    spec = load_study(small_study(tmp_path, name="stale", method="optuna-random", n_trials=12, use=MODES),
+                      storage=f"sqlite:///{tmp_path / 's.db'}")
+    study, _ = run_study(spec)
+    assert count_evaluations(study) == 12
+    stale = study.ask({p.path: optuna.distributions.FloatDistribution(p.lower, p.upper, log=True)
+                       for p in spec.problem.space.parameters})  # a trial a crash would leave RUNNING
+    params = dict(stale.params)
+    retry = mark_interrupted(study)
+    assert retry == [params]
+    t = study.trials[stale.number]
+    assert t.state == TrialState.FAIL and t.user_attrs["interrupted"] is True
+    assert mark_interrupted(study) == []  # retried once, not on every resume
+
+
+def test_least_squares_split_budget_equals_one_run(tmp_path):
+    url = f"sqlite:///{tmp_path / 'ls.db'}"
+    path = small_study(tmp_path, name="split", n_trials=25, parameters=("k1", "k3", "m3"), use=MODES)
+    study, first = run_study(load_study(path, storage=url))
+    assert first.status == "budget_exhausted" and count_evaluations(study) == 25
+    study, second = resume_study("split", url, n_trials=200)
+    # deterministic trf path replayed from the cache: the 25 stored points are not evaluated again
+    params = [tuple(sorted(t.params.items())) for t in study.trials]
+    assert len(params) == len(set(params)) == second.n_evaluations_total
+    reference = load_study(small_study(tmp_path, name="whole", n_trials=200, parameters=("k1", "k3", "m3"), use=MODES),
+                           storage=url)
+    _, whole = run_study(reference)
+    assert second.n_evaluations_total == whole.n_evaluations_total
+    assert second.best_cost == pytest.approx(whole.best_cost, abs=1e-12)
+
+
+def test_ctrl_c_stops_cleanly_and_resume_finishes(tmp_path):
+    spec = load_study(small_study(tmp_path, name="ctrlc", method="optuna-tpe", n_trials=30, use=MODES),
+                      storage=f"sqlite:///{tmp_path / 'c.db'}")
+
+    class Interrupting:
+        name, parameters, features = spec.problem.model.name, spec.problem.model.parameters, spec.problem.model.features
+        calls = 0
+
+        def evaluate(self, values):
+            Interrupting.calls += 1
+            if Interrupting.calls == 8:
+                raise KeyboardInterrupt
+            return spec.problem.model.evaluate(values)
+
+    study = optuna.create_study(storage=open_storage(spec.storage), study_name="ctrlc")
+    pb = Problem(Interrupting(), spec.problem.space, spec.problem.targets)
+    result = calibrate(pb, "optuna-tpe", study=study, budget=30, seed=1)
+    assert result.status == "interrupted" and count_evaluations(study) == 7
+    result = calibrate(spec.problem, "optuna-tpe", study=study, budget=30, seed=1)
+    assert count_evaluations(study) == 30 and result.status == "budget_exhausted"
+    assert study.user_attrs["retried_trial_numbers"] == [7]  # the trial Ctrl-C hit, retried once
+
+
+def test_resume_refuses_a_changed_study_file(tmp_path, cli):
+    url = f"sqlite:///{tmp_path / 'r.db'}"
+    path = small_study(tmp_path, name="changed", n_trials=5, use=MODES)
+    run_study(load_study(path, storage=url))
+    path.write_text(path.read_text().replace("seed = 5", "seed = 6"))
+    code, _, err = cli("study", "resume", "changed", "--storage", url, "--no-progress")
+    assert code == 2 and "changed since the study began" in err
+
+
+def test_run_refuses_an_existing_study_name(tmp_path, cli):
+    url = f"sqlite:///{tmp_path / 'e.db'}"
+    path = small_study(tmp_path, name="twice", n_trials=5, use=MODES)
+    assert cli("study", "run", str(path), "--storage", url, "--no-progress")[0] == 0
+    code, _, err = cli("study", "run", str(path), "--storage", url, "--no-progress")
+    assert code == 2 and "calib study resume twice" in err
