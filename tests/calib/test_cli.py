@@ -1,0 +1,78 @@
+"""The study CLI end to end on a small 3-DOF study, with --json documents in SI."""
+import json
+from pathlib import Path
+
+import pytest
+
+from tests.calib.conftest import small_study
+
+MODES = ["stick_mode_1_frequency", "stick_mode_2_frequency", "slip_drivetrain_frequency", "slip_brake_frequency"]
+
+
+@pytest.fixture
+def stored(tmp_path, cli):
+    url = f"sqlite:///{tmp_path / 'cli.db'}"
+    path = small_study(tmp_path, name="cli_study", n_trials=60, parameters=("k1", "k3", "m3"), use=MODES)
+    code, out, err = cli("study", "run", str(path), "--storage", url, "--no-progress", "--json")
+    assert code == 0, err
+    return url, json.loads(out), tmp_path
+
+
+def test_run_json_reports_the_recovered_values(stored):
+    _, doc, _ = stored
+    # synthetic truth of targets/three_dof_synthetic.toml: k1 x1.5 of the thesis's 1.5006e6 N/m
+    assert doc["best_values"]["k1"] == pytest.approx(2250900.360144057, rel=1e-6)
+    assert doc["study"]["n_evaluations"] == doc["n_evaluations_total"]
+
+
+def test_status_list_compare(stored, cli):
+    url, _, _ = stored
+    code, out, _ = cli("study", "status", "cli_study", "--storage", url, "--json")
+    status = json.loads(out)["studies"][0]
+    assert code == 0 and status["method"] == "least_squares" and status["budget_n_trials"] == 60
+    code, out, _ = cli("study", "list", "--storage", url, "--json")
+    assert [s["study"] for s in json.loads(out)["studies"]] == ["cli_study"]
+    code, out, _ = cli("compare", "cli_study", "--storage", url, "--json")
+    rows = {r["path"]: r for r in json.loads(out)["parameters"]}
+    assert rows["k3"]["ratio"] == pytest.approx(0.7, rel=1e-6)  # truth k3 x0.7
+    assert rows["m1"]["ratio"] == 1.0 and rows["m1"]["free"] is False
+
+
+def test_compare_against_parameter_set_file(stored, cli):
+    url, _, tmp = stored
+    f = tmp / "set.toml"
+    f.write_text('[parameter_set]\nname = "stiff"\n[parameters]\nk1 = "3000 N/mm"\n')
+    code, out, err = cli("compare", "cli_study", "--storage", url, "--against", str(f), "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert "stiff" in doc["sets"]
+    k1 = next(r for r in doc["parameters"] if r["path"] == "k1")
+    assert k1["stiff"] == 3.0e6  # 3000 N/mm in SI
+    f.write_text('[parameters]\nk1 = "3000 kg"\n')
+    code, _, err = cli("compare", "cli_study", "--storage", url, "--against", str(f))
+    assert code == 2 and "set.toml:2" in err
+
+
+def test_report_writes_self_contained_html_and_markdown(stored, cli):
+    url, _, tmp = stored
+    code, out, err = cli("report", "cli_study", "--storage", url, "--out", str(tmp / "rep"), "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    html = Path(doc["html"]).read_text()
+    assert html.count("data:image/png;base64,") == 3 and "<table>" in html
+    md = Path(doc["markdown"]).read_text()
+    assert "## Identifiability" in md and "All fitted targets are met" in md
+
+
+def test_sensitivity_command(cli, tmp_path):
+    path = small_study(tmp_path, name="sens", parameters=("k1", "k3", "m3"), use=MODES)
+    code, out, _ = cli("sensitivity", str(path), "--json")
+    doc = json.loads(out)
+    assert code == 0 and doc["rank"] == 3 and doc["method"] == "local"
+    code, out, _ = cli("sensitivity", str(path), "--method", "morris", "--samples", "4", "--json")
+    assert code == 0 and len(json.loads(out)["mu_star"]) == 4
+
+
+def test_status_of_missing_storage_is_an_error(cli, tmp_path):
+    code, _, err = cli("study", "status", "--storage", f"sqlite:///{tmp_path / 'none.db'}")
+    assert code == 2 and "no such database file" in err and not (tmp_path / "none.db").exists()
