@@ -65,12 +65,15 @@ def trial_values(evaluation: Evaluation, problem: Problem, pareto: bool) -> list
     return [evaluation.cost]
 
 
-def evaluation_attrs(evaluation: Evaluation) -> dict:
-    attrs = {"features": evaluation.features, "residuals": list(evaluation.residuals),
-             "prior_residuals": list(evaluation.prior_residuals), "cost": evaluation.cost}
+def evaluation_attrs(evaluation: Evaluation, method: str) -> dict:
+    """User attributes of one evaluation: a single ``evaluation`` record (one storage row per trial:
+    Optuna writes one row per attribute) and, for a failure, ``failure_reason``."""
     if not evaluation.ok:
-        attrs = {"failure_reason": evaluation.failure}
-    return attrs
+        return {"failure_reason": evaluation.failure,
+                "evaluation": {"method": method, "x_internal": [float(v) for v in evaluation.x]}}
+    return {"evaluation": {"method": method, "x_internal": [float(v) for v in evaluation.x],
+                           "features": evaluation.features, "residuals": list(evaluation.residuals),
+                           "prior_residuals": list(evaluation.prior_residuals), "cost": evaluation.cost}}
 
 
 def clipped_params(evaluation: Evaluation, problem: Problem) -> dict[str, float]:
@@ -82,9 +85,7 @@ def clipped_params(evaluation: Evaluation, problem: Problem) -> dict[str, float]
 
 def add_evaluation(study: optuna.Study, evaluation: Evaluation, problem: Problem, pareto: bool, method: str) -> None:
     """Record an evaluation made outside Optuna's ask/tell loop as a finished trial."""
-    attrs = evaluation_attrs(evaluation)
-    attrs["method"] = method
-    attrs["x_internal"] = list(evaluation.x)
+    attrs = evaluation_attrs(evaluation, method)
     if evaluation.ok:
         trial = create_trial(params=clipped_params(evaluation, problem), distributions=distributions(problem),
                              values=trial_values(evaluation, problem, pareto), user_attrs=attrs)
@@ -157,9 +158,9 @@ def stored_evaluations(study: optuna.Study, problem: Problem) -> list[Evaluation
     for t in study.get_trials(deepcopy=False):
         if not is_evaluation(t) or any(p not in t.params for p in problem.space.paths):
             continue
-        x = t.user_attrs.get("x_internal") or problem.space.as_vector(problem.space.expand(t.params))
+        ua = t.user_attrs.get("evaluation", {})
+        x = ua.get("x_internal") or problem.space.as_vector(problem.space.expand(t.params))
         if t.state == TrialState.COMPLETE:
-            ua = t.user_attrs
             groups = dict(zip(problem.targets.group_names, t.values)) if len(t.values) > 1 else {}
             out.append(Evaluation(tuple(x), problem.space.expand(t.params), ua.get("features", {}),
                                   tuple(ua.get("residuals", [])), tuple(ua.get("prior_residuals", [])),
@@ -177,7 +178,7 @@ def trials_table(study: optuna.Study) -> list[dict]:
         rows.append({"number": t.number, "state": t.state.name, "values": t.values, "params": t.params,
                      "failure_reason": t.user_attrs.get("failure_reason"),
                      "interrupted": t.number in set(study.user_attrs.get("retried_trial_numbers", [])),
-                     "method": t.user_attrs.get("method")})
+                     "method": t.user_attrs.get("evaluation", {}).get("method")})
     return rows
 
 

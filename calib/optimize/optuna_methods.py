@@ -47,9 +47,7 @@ def run(kind, problem, recorder, settings, seed, workers):
                 for p in space.parameters}
         x = space.as_vector(space.expand(free))
         ev = evaluate_point(problem, x)
-        trial.set_user_attr("method", recorder.method)
-        trial.set_user_attr("x_internal", [float(v) for v in x])
-        for key, value in evaluation_attrs(ev).items():
+        for key, value in evaluation_attrs(ev, recorder.method).items():
             trial.set_user_attr(key, value)
         recorder.note(ev)
         if not ev.ok:
