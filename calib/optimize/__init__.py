@@ -6,6 +6,7 @@ Methods (explicit registry :data:`METHODS`), each writing every evaluation to th
   ln-coordinates, multi-start (nominal first, then a seeded Latin hypercube);
 - ``optuna-tpe``, ``optuna-cmaes``, ``optuna-random``: Optuna samplers on the chi-square cost;
 - ``optuna-gp``: Optuna's GP sampler (needs ``torch``; refused with a clear message without it);
+- ``gp``: Gaussian-process expected improvement with scikit-learn (no torch needed);
 - ``optuna-nsga2``: NSGA-II on one objective per target group (Pareto front, e.g. modes vs stick-slip);
 - ``casadi``: IPOPT on the residuals the model expresses symbolically, exact derivatives.
 
@@ -62,6 +63,12 @@ def _optuna(kind):
     return runner
 
 
+def _gp(problem, recorder, settings, seed, workers):
+    from calib.optimize.gp_bayes import run
+
+    return run(problem, recorder, settings, seed)
+
+
 def _casadi(problem, recorder, settings, seed, workers):
     from calib.optimize.casadi_ipopt import run
 
@@ -75,6 +82,7 @@ METHODS = {
     "optuna-cmaes": (_optuna("cmaes"), {"n_startup_trials", "sigma0", "popsize"}, False),
     "optuna-random": (_optuna("random"), set(), False),
     "optuna-gp": (_optuna("gp"), {"n_startup_trials"}, False),
+    "gp": (_gp, {"n_startup_trials", "n_candidates"}, False),
     "optuna-nsga2": (_optuna("nsga2"), {"population_size", "mutation_prob", "crossover_prob"}, True),
     "casadi": (_casadi, {"tol", "max_iter"}, False),
 }
@@ -95,7 +103,7 @@ def check_settings(method: str, settings: dict, problem: Problem) -> None:
     for key, value in settings.items():
         if isinstance(value, bool) and key != "multivariate":
             raise InputError(f"optimizer.settings.{key}", "must be a number", value, "give a number")
-        if key in {"multi_start", "n_startup_trials", "popsize", "population_size", "max_iter"} and (
+        if key in {"multi_start", "n_startup_trials", "popsize", "population_size", "max_iter", "n_candidates"} and (
                 not isinstance(value, int) or value < 1 and key != "n_startup_trials" or value < 0):
             raise InputError(f"optimizer.settings.{key}", "must be a positive integer", value, f"write {key} = 4")
     if is_pareto(method) and len(problem.targets.group_names) < 2:

@@ -85,6 +85,7 @@ def test_casadi_ipopt_recovers_from_symbolic_modal_residuals():
     # on a +-factor-3 box with 0.5 % target uncertainties; a wrong optimum is off by 0.3 or more.
     ("optuna-cmaes", 250, 0.02),
     ("optuna-tpe", 200, 0.08),
+    ("gp", 25, 0.02),  # GP expected improvement needs far fewer evaluations on a smooth 2-D problem
 ])
 def test_optuna_samplers_recover_stick_and_slip_stiffness(method, budget, tol):
     pb = problem(("k1", "k3"), MODES, spread=3.0)
@@ -93,6 +94,7 @@ def test_optuna_samplers_recover_stick_and_slip_stiffness(method, budget, tol):
     assert sens.rank == 2
     assert err < tol, (err, result.best_values)
     assert len(study.trials) == budget
+    assert all(t.user_attrs["evaluation"]["method"] == method for t in study.trials)
 
 
 def test_nsga2_front_contains_the_truth_region():
