@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sqlite3
 import subprocess
 import time
 
@@ -34,26 +35,22 @@ def test_sigkill_mid_run_then_resume_keeps_every_trial(tmp_path):
     path = small_study(tmp_path, name="killed", method="optuna-tpe", n_trials=budget, use=MODES)
     url = f"sqlite:///{tmp_path / 'kill.db'}"
     proc = subprocess.Popen(cli_command("study", "run", str(path), "--storage", url, "--no-progress"),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    storage = None
-    deadline = time.monotonic() + 60
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
     try:
-        while time.monotonic() < deadline:
+        while time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.05)
-            if not (tmp_path / "kill.db").exists():
-                continue
-            try:
-                storage = storage or open_storage(url, create=False)
-                n = len(optuna.load_study(study_name="killed", storage=storage).get_trials(
-                    deepcopy=False, states=(TrialState.COMPLETE,)))
-            except (KeyError, Exception):  # study row not written yet / db locked for a moment
+            try:  # read-only peek with plain sqlite3: never takes part in the schema set-up of the run
+                with sqlite3.connect(f"file:{tmp_path / 'kill.db'}?mode=ro", uri=True, timeout=1) as db:
+                    n = db.execute("SELECT count(*) FROM trials WHERE state = 'COMPLETE'").fetchone()[0]
+            except sqlite3.Error:
                 continue
             if n >= 10:
                 break
         os.kill(proc.pid, signal.SIGKILL)
     finally:
-        proc.wait(timeout=30)
-    assert proc.returncode == -signal.SIGKILL, "the run must have been killed mid-way"
+        _, err = proc.communicate(timeout=30)
+    assert proc.returncode == -signal.SIGKILL, f"the run must have been killed mid-way: {err}"
     study = optuna.load_study(study_name="killed", storage=open_storage(url, create=False))
     before = _snapshot(study)
     assert 10 <= len(before) < budget
