@@ -11,7 +11,8 @@ from calib.cli import emit
 def _quiet_optuna() -> None:
     import optuna
 
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    # failed evaluations are recorded with their reason; Optuna's per-trial warnings would repeat them
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
 
 

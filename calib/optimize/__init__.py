@@ -16,6 +16,7 @@ toward nominal, and ``result.regularization`` says so.
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -140,6 +141,8 @@ def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.
     settings = dict(settings or {})
     check_settings(method, settings, problem)
     runner, _, pareto = METHODS[method]
+    if workers > 1 and not method.startswith("optuna-"):
+        warnings.warn(f"method {method} evaluates sequentially; workers={workers} ignored", stacklevel=2)
     recorder = Recorder(problem, study, method, budget, pareto, progress)
     status, message = "budget_exhausted", ""
     try:

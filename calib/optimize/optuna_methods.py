@@ -8,6 +8,8 @@ A trial left RUNNING by a crash is marked FAIL and enqueued again (``calib.stora
 """
 from __future__ import annotations
 
+import math
+
 import optuna
 
 from calib.objective import evaluate_point
@@ -50,8 +52,8 @@ def run(kind, problem, recorder, settings, seed, workers):
         for key, value in evaluation_attrs(ev, recorder.method).items():
             trial.set_user_attr(key, value)
         recorder.note(ev)
-        if not ev.ok:
-            raise EvaluationFailure(ev.failure)
+        if not ev.ok:  # NaN makes Optuna store the trial as FAIL (the reason is in its user attributes)
+            return [math.nan] * len(study.directions) if recorder.pareto else math.nan
         return trial_values(ev, problem, recorder.pareto)
 
     study.optimize(objective, n_trials=recorder.remaining, n_jobs=max(1, workers), catch=(EvaluationFailure,),

@@ -76,3 +76,30 @@ def test_sensitivity_command(cli, tmp_path):
 def test_status_of_missing_storage_is_an_error(cli, tmp_path):
     code, _, err = cli("study", "status", "--storage", f"sqlite:///{tmp_path / 'none.db'}")
     assert code == 2 and "no such database file" in err and not (tmp_path / "none.db").exists()
+
+
+def test_pareto_study_with_two_workers_and_its_report(tmp_path, cli):
+    url = f"sqlite:///{tmp_path / 'p.db'}"
+    path = small_study(tmp_path, name="pareto", method="optuna-nsga2", n_trials=40, use=MODES,
+                       settings="settings = { population_size = 8 }")
+    code, out, err = cli("study", "run", str(path), "--storage", url, "--workers", "2", "--no-progress", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["study"]["n_evaluations"] == 40  # the budget is exact with parallel workers
+    assert doc["pareto_front"]  # groups "stick" and "slip" of the synthetic targets
+    code, out, err = cli("report", "pareto", "--storage", url, "--out", str(tmp_path / "r"), "--json")
+    assert code == 0, err
+    assert Path(json.loads(out)["html"]).read_text().count("data:image/png;base64,") == 4  # + Pareto front
+
+
+def test_failed_evaluations_leave_no_traceback_on_stderr(tmp_path, cli):
+    # failures forced by a linear k1 range that includes negative stiffness (the model reports
+    # 'masses and stiffnesses must be > 0'): recorded, counted in the budget, no traceback
+    path = small_study(tmp_path, name="fails", method="optuna-random", n_trials=15, use=MODES)
+    text = path.read_text().replace('bounds = ["3e5 N/m", "1.5e7 N/m"]', 'bounds = ["-1.5e7 N/m", "1.5e7 N/m"]\nscale = "lin"')
+    path.write_text(text)
+    code, out, err = cli("study", "run", str(path), "--storage", f"sqlite:///{tmp_path / 'f.db'}", "--no-progress",
+                         "--json")
+    doc = json.loads(out)
+    assert code == 0 and "Traceback" not in err
+    assert doc["n_failed_total"] > 0 and doc["study"]["n_evaluations"] == 15
