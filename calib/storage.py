@@ -9,7 +9,6 @@ A trial left RUNNING by a crash is marked FAIL with ``interrupted = True`` on re
 """
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -203,7 +202,3 @@ def summary(study: optuna.Study) -> dict:
             "best_cost": float(np.sum(best.values)) if best else None,
             "best_params_si": dict(best.params) if best else None,
             "spec_path": study.user_attrs.get("spec_path")}
-
-
-def dumps(obj) -> str:
-    return json.dumps(obj, default=float)

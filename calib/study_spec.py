@@ -48,7 +48,7 @@ from calib.objective import Prior, Problem
 from calib.parameters import SCALES, Parameter, ParameterSpace
 from calib.targets import bind_targets, load_targets
 from calib.tomlsource import check_keys, read_toml
-from model.errors import CalibError, InputError
+from model.errors import InputError
 from model.units import to_si
 
 DEFAULT_STORAGE = "sqlite:///out/studies.db"
@@ -230,12 +230,3 @@ def _prior(table, where) -> Prior:
         raise InputError("regularization.relative_sigma", "must be > 0", table.get("relative_sigma"),
                          'use e.g. "50 percent"', where("regularization", "relative_sigma"))
     return Prior(float(weight), rel)
-
-
-def reload_study(spec_text: str, spec_path: str, n_trials: int | None = None, storage: str | None = None) -> StudySpec:
-    """Re-validate a study from the text stored with it (used by ``resume``); falls back to the file."""
-    p = Path(spec_path)
-    if not p.is_file():
-        raise CalibError(f"study file '{spec_path}' (stored with the study) no longer exists; resume needs it "
-                         "for its targets and model")
-    return load_study(p, n_trials=n_trials, storage=storage)

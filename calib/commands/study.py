@@ -62,7 +62,9 @@ def register(subparsers) -> None:
     sen.add_argument("--method", choices=("local", "morris", "sobol"), default="local")
     sen.add_argument("--samples", type=int, help="morris trajectories / sobol base samples")
     sen.add_argument("--seed", type=int, default=0)
-    _common(sen, storage=False)
+    sen.add_argument("--at", default="nominal", help="local method: 'nominal' or the name of a stored study "
+                                                    "(its best trial)")
+    _common(sen)
     sen.set_defaults(func=_sensitivity)
 
     rep = subparsers.add_parser("report", help="HTML + Markdown report of a stored study")
@@ -204,8 +206,18 @@ def _sensitivity(args) -> int:
     _check_positive(args.samples, "--samples")
     spec = load_study(args.study_file)
     if args.method == "local":
-        res = local.analyze(spec.problem)
-        lines = [f"local sensitivity of {spec.name} at nominal: rank {res.rank}/{len(res.paths)}, "
+        x, at = None, "nominal"
+        if args.at != "nominal":
+            args.name = args.at
+            _, stored, best = _load_stored(args)
+            if stored.problem.space.paths != spec.problem.space.paths:
+                from model.errors import InputError
+
+                raise InputError(f"--at {args.at}", "the stored study must free the same parameters",
+                                 list(stored.problem.space.paths), "use the study's own file")
+            x, at = spec.problem.space.as_vector(best), f"best trial of {args.at}"
+        res = local.analyze(spec.problem, x, at=at)
+        lines = [f"local sensitivity of {spec.name} at {at}: rank {res.rank}/{len(res.paths)}, "
                  f"condition number {res.condition_number:.4g}",
                  "singular values: " + ", ".join(f"{s:.4g}" for s in res.singular_values),
                  "not determined by the targets: " + (", ".join(res.undetermined) or "none")]

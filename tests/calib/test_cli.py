@@ -73,6 +73,15 @@ def test_sensitivity_command(cli, tmp_path):
     assert code == 0 and len(json.loads(out)["mu_star"]) == 4
 
 
+def test_sensitivity_at_a_stored_optimum(stored, cli):
+    url, _, tmp = stored
+    code, out, err = cli("sensitivity", str(tmp / "cli_study.toml"), "--at", "cli_study", "--storage", url, "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["at"] == "best trial of cli_study"
+    assert doc["values_si"]["k3"] == pytest.approx(2.1e6, rel=1e-6)  # truth k3 x0.7 of 3e6 N/m
+
+
 def test_status_of_missing_storage_is_an_error(cli, tmp_path):
     code, _, err = cli("study", "status", "--storage", f"sqlite:///{tmp_path / 'none.db'}")
     assert code == 2 and "no such database file" in err and not (tmp_path / "none.db").exists()
