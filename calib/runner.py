@@ -36,6 +36,15 @@ def resume_spec(name: str, url: str | None = None, n_trials: int | None = None) 
     if current != text:
         raise CalibError(f"study '{name}': {path} changed since the study began; restore it or run it as a new "
                          f"study under another [study] name")
+    tpath, ttext = study.user_attrs.get("targets_path"), study.user_attrs.get("targets_text")
+    if tpath is not None:
+        try:
+            tcurrent = open(tpath, encoding="utf-8").read()
+        except OSError:
+            tcurrent = None
+        if tcurrent != ttext:
+            raise CalibError(f"study '{name}': its target file {tpath} is gone or changed since the study began; "
+                             f"restore it or run a new study under another [study] name")
     budget = n_trials if n_trials is not None else study.user_attrs.get("n_trials")
     spec = load_spec(path, n_trials=budget, storage=url)
     return study, spec

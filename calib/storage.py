@@ -132,6 +132,8 @@ def create_study(storage, spec, problem: Problem, pareto: bool) -> optuna.Study:
     study = optuna.create_study(storage=storage, study_name=spec.name, directions=directions(problem, pareto))
     study.set_user_attr("spec_path", spec.path)
     study.set_user_attr("spec_text", spec.text)
+    study.set_user_attr("targets_path", spec.targets_path)
+    study.set_user_attr("targets_text", Path(spec.targets_path).read_text(encoding="utf-8"))
     study.set_user_attr("method", spec.method)
     study.set_user_attr("n_trials", spec.n_trials)
     study.set_user_attr("seed", spec.seed)

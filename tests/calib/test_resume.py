@@ -138,3 +138,27 @@ def test_run_refuses_an_existing_study_name(tmp_path, cli):
     assert cli("study", "run", str(path), "--storage", url, "--no-progress")[0] == 0
     code, _, err = cli("study", "run", str(path), "--storage", url, "--no-progress")
     assert code == 2 and "calib study resume twice" in err
+
+
+def test_ctrl_c_in_a_subprocess_exits_130_and_resumes(tmp_path):
+    budget = 400
+    path = small_study(tmp_path, name="sigint", method="optuna-random", n_trials=budget, use=MODES)
+    url = f"sqlite:///{tmp_path / 'i.db'}"
+    proc = subprocess.Popen(cli_command("study", "run", str(path), "--storage", url, "--no-progress", "--json"),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+        try:
+            with sqlite3.connect(f"file:{tmp_path / 'i.db'}?mode=ro", uri=True, timeout=1) as db:
+                if db.execute("SELECT count(*) FROM trials WHERE state = 'COMPLETE'").fetchone()[0] >= 10:
+                    break
+        except sqlite3.Error:
+            continue
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    assert '"status": "interrupted"' in out  # the result is still printed, as data
+    study, result = resume_study("sigint", url)
+    assert count_evaluations(study) == budget
