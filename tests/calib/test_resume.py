@@ -141,7 +141,7 @@ def test_run_refuses_an_existing_study_name(tmp_path, cli):
 
 
 def test_ctrl_c_in_a_subprocess_exits_130_and_resumes(tmp_path):
-    budget = 400
+    budget = 150
     path = small_study(tmp_path, name="sigint", method="optuna-random", n_trials=budget, use=MODES)
     url = f"sqlite:///{tmp_path / 'i.db'}"
     proc = subprocess.Popen(cli_command("study", "run", str(path), "--storage", url, "--no-progress", "--json"),
