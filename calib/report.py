@@ -1,8 +1,8 @@
 """Study reports: a self-contained HTML file (PNG figures embedded as base64) and a Markdown summary.
 
 Figures: convergence history (cost per evaluation and best so far), normalized residuals at nominal
-and at the optimum, local sensitivity heatmaps (nominal and optimum), the Pareto front of NSGA-II
-studies. Tables: parameters (nominal, calibrated, ratio, change, 95 % linearized interval), targets,
+and at the optimum, local sensitivity heatmaps (nominal and optimum), mode shapes before and after
+(models with ``mode_shapes(values)``), the Pareto front of NSGA-II studies. Tables: parameters (nominal, calibrated, ratio, change, 95 % linearized interval), targets,
 identifiability (rank, condition number, undetermined parameters, most collinear subsets).
 """
 from __future__ import annotations
@@ -115,6 +115,34 @@ def _pareto(study) -> bytes | None:
     return _png(fig)
 
 
+def _mode_shapes(model, sets: dict) -> bytes | None:
+    """Mode shapes per state for each parameter set, if the model offers ``mode_shapes(values)``."""
+    if not hasattr(model, "mode_shapes"):
+        return None
+    shapes = {label: model.mode_shapes(values) for label, values in sets.items()}
+    states = list(next(iter(shapes.values())))
+    n_cols = max(len(shapes[next(iter(shapes))][s][0]) for s in states)
+    fig, axes = plt.subplots(len(states), n_cols, figsize=(3.2 * n_cols, 2.6 * len(states)), squeeze=False,
+                             layout="constrained")
+    for r, state in enumerate(states):
+        for c in range(n_cols):
+            ax = axes[r, c]
+            freqs0, _, dofs = shapes[next(iter(shapes))][state]
+            if c >= len(freqs0):
+                ax.axis("off")
+                continue
+            width = 0.8 / len(shapes)
+            for k, (label, sh) in enumerate(shapes.items()):
+                f, phi, dofs = sh[state]
+                ax.bar(np.arange(len(dofs)) + (k - (len(shapes) - 1) / 2) * width, phi[:, c], width,
+                       label=f"{label}: {f[c]:.2f} Hz")
+            ax.set_xticks(range(len(dofs)), dofs, fontsize=8)
+            ax.axhline(0, color="k", lw=0.5)
+            ax.set_title(f"{state} mode {c + 1}", fontsize=9)
+            ax.legend(fontsize=7)
+    return _png(fig)
+
+
 def _table_md(header, rows) -> str:
     out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
@@ -153,6 +181,9 @@ def write_report(study, spec, out_dir) -> ReportFiles:
     opt = sens_ok[-1]
     figures = {"convergence": _convergence(study), "residuals": _residuals(comparison),
                "sensitivity": _heatmaps(sens_ok)}
+    shapes = _mode_shapes(problem.model, {"nominal": {}, "calibrated": calibrated})
+    if shapes:
+        figures["mode_shapes"] = shapes
     pareto = _pareto(study)
     if pareto:
         figures["pareto_front"] = pareto

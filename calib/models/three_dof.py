@@ -169,6 +169,24 @@ class ThreeDofModel:
         out["peak_friction_force"] = p.N * law.peak()[1]
         return out
 
+    def mode_shapes(self, values: dict[str, float]) -> dict:
+        """Undamped modes per state: ``{state: (frequencies (n_modes,) Hz, shapes (n_dof, n_modes) -, dof names)}``.
+
+        Stick: the 2-DOF (m1; m2+m3 locked). Slip: the full 3-DOF without friction stiffness, rigid
+        drivetrain mode dropped. Shapes are scaled to unit maximum magnitude.
+        """
+        p, _ = self._resolve(values)
+        Ms = np.diag([p.m1, p.m2 + p.m3])
+        Ks = np.array([[p.k1, -p.k1], [-p.k1, p.k1 + p.k3]])
+        lam_s, phi_s = eigh(Ks, Ms)
+        M = np.diag([p.m1, p.m2, p.m3])
+        K = np.array([[p.k1, -p.k1, 0.0], [-p.k1, p.k1, 0.0], [0.0, 0.0, p.k3]])
+        lam, phi = eigh(K, M)
+        keep = lam > 1e-9 * lam.max()
+        norm = lambda v: v / v[np.argmax(np.abs(v), axis=0), np.arange(v.shape[1])]  # noqa: E731
+        return {"stick": (np.sqrt(lam_s) / (2 * math.pi), norm(phi_s), ("x1", "x2 = x3")),
+                "slip": (np.sqrt(lam[keep]) / (2 * math.pi), norm(phi[:, keep]), ("x1", "x2", "x3"))}
+
     def _slip_brake_damping(self, p: ThreeDofParameters, law) -> float:
         w = np.array([0.0, 1.0, -1.0])
         M = np.diag([p.m1, p.m2, p.m3])

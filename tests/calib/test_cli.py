@@ -59,7 +59,7 @@ def test_report_writes_self_contained_html_and_markdown(stored, cli):
     assert code == 0, err
     doc = json.loads(out)
     html = Path(doc["html"]).read_text()
-    assert html.count("data:image/png;base64,") == 3 and "<table>" in html
+    assert html.count("data:image/png;base64,") == 4 and "<table>" in html  # convergence, residuals, heatmaps, modes
     md = Path(doc["markdown"]).read_text()
     assert "## Identifiability" in md and "All fitted targets are met" in md
 
@@ -98,7 +98,7 @@ def test_pareto_study_with_two_workers_and_its_report(tmp_path, cli):
     assert doc["pareto_front"]  # groups "stick" and "slip" of the synthetic targets
     code, out, err = cli("report", "pareto", "--storage", url, "--out", str(tmp_path / "r"), "--json")
     assert code == 0, err
-    assert Path(json.loads(out)["html"]).read_text().count("data:image/png;base64,") == 4  # + Pareto front
+    assert Path(json.loads(out)["html"]).read_text().count("data:image/png;base64,") == 5  # + Pareto front
 
 
 def test_failed_evaluations_leave_no_traceback_on_stderr(tmp_path, cli):

@@ -86,3 +86,15 @@ def test_unknown_option_and_parameter_set():
 def test_unknown_model_is_named():
     with pytest.raises(InputError, match=r"model 'rig'.*must be one of \['3dof'\]"):
         build_model("rig")
+
+
+def test_mode_shapes_agree_with_features(model):
+    values = {"k1": 2.2e6, "m3": 11.0}
+    f = model.evaluate(values)
+    shapes = model.mode_shapes(values)
+    assert shapes["stick"][0] == pytest.approx([f["stick_mode_1_frequency"], f["stick_mode_2_frequency"]], rel=1e-12)
+    # slip: drivetrain (x1 against x2, x3 still) and brake (x3 alone) modes, ascending
+    freqs, phi, _ = shapes["slip"]
+    assert sorted(freqs) == pytest.approx(sorted([f["slip_drivetrain_frequency"], f["slip_brake_frequency"]]), rel=1e-12)
+    brake = int(np.argmin(np.abs(freqs - f["slip_brake_frequency"])))
+    assert phi[:, brake] == pytest.approx([0.0, 0.0, 1.0], abs=1e-12)
