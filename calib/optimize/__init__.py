@@ -136,7 +136,7 @@ def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.
 
     Evaluations already in ``study`` (a resumed run) count toward ``budget`` and prefill the cache.
     """
-    from calib.optimize._recorder import Recorder
+    from calib.optimize._recorder import Recorder, StopRequested, stop_on_sigint
 
     settings = dict(settings or {})
     check_settings(method, settings, problem)
@@ -146,11 +146,14 @@ def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.
     recorder = Recorder(problem, study, method, budget, pareto, progress)
     status, message = "budget_exhausted", ""
     try:
-        if recorder.remaining > 0:
-            status, message = runner(problem, recorder, settings, seed, workers)
-        else:
-            message = "budget already used"
-    except KeyboardInterrupt:
+        with stop_on_sigint(recorder):
+            if recorder.remaining > 0:
+                status, message = runner(problem, recorder, settings, seed, workers)
+            else:
+                message = "budget already used"
+        if recorder.stop_requested:
+            status, message = "interrupted", "stopped by Ctrl-C; resume continues from the stored trials"
+    except (KeyboardInterrupt, StopRequested):
         status, message = "interrupted", "stopped by Ctrl-C; resume continues from the stored trials"
     finally:
         recorder.close()

@@ -1,7 +1,10 @@
 """Evaluation cache, budget and storage writes shared by every optimizer adapter."""
 from __future__ import annotations
 
+import contextlib
 import math
+import signal
+import threading
 
 from tqdm import tqdm
 
@@ -11,6 +14,31 @@ from calib.storage import add_evaluation, count_evaluations, stored_evaluations
 
 class BudgetExhausted(Exception):
     """Raised inside an objective when the study's total budget of evaluations is used up."""
+
+
+class StopRequested(Exception):
+    """Raised inside an objective after Ctrl-C was pressed once (see :func:`stop_on_sigint`)."""
+
+
+@contextlib.contextmanager
+def stop_on_sigint(recorder: "Recorder"):
+    """First Ctrl-C: ask the run to stop at the next evaluation boundary (storage stays consistent;
+    a KeyboardInterrupt inside Optuna's own storage calls can leave it in a bad state). Second
+    Ctrl-C: the usual KeyboardInterrupt. Only in the main thread (signals cannot be caught elsewhere)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        if recorder.stop_requested:
+            raise KeyboardInterrupt
+        recorder.stop_requested = True
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 class Recorder:
@@ -27,6 +55,7 @@ class Recorder:
         self.n_before = count_evaluations(study)
         self.n_done = self.n_before
         self.n_new = 0
+        self.stop_requested = False
         self.best = min((e.cost for e in self.cache.values() if e.ok), default=math.inf)
         self.bar = tqdm(total=budget, initial=min(self.n_done, budget), disable=not progress,
                         desc=f"{study.study_name} [{method}]", unit="eval", leave=True, mininterval=0.5)
@@ -36,6 +65,8 @@ class Recorder:
         return max(0, self.budget - self.n_done)
 
     def evaluate(self, x) -> Evaluation:
+        if self.stop_requested:
+            raise StopRequested()
         key = cache_key(x)
         if key in self.cache:
             return self.cache[key]

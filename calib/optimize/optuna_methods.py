@@ -56,6 +56,10 @@ def run(kind, problem, recorder, settings, seed, workers):
             return [math.nan] * len(study.directions) if recorder.pareto else math.nan
         return trial_values(ev, problem, recorder.pareto)
 
+    def stop_if_asked(study, _trial):
+        if recorder.stop_requested:
+            study.stop()  # Optuna's clean stop: after the trial that just finished
+
     study.optimize(objective, n_trials=recorder.remaining, n_jobs=max(1, workers), catch=(EvaluationFailure,),
-                   gc_after_trial=False, show_progress_bar=False)
+                   callbacks=[stop_if_asked], gc_after_trial=False, show_progress_bar=False)
     return "budget_exhausted", f"{kind} sampler ran to the budget"

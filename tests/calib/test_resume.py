@@ -140,9 +140,11 @@ def test_run_refuses_an_existing_study_name(tmp_path, cli):
     assert code == 2 and "calib study resume twice" in err
 
 
-def test_ctrl_c_in_a_subprocess_exits_130_and_resumes(tmp_path):
+@pytest.mark.parametrize("method,settings", [("optuna-random", ""),
+                                             ("least_squares", "settings = { multi_start = 30 }")])
+def test_ctrl_c_in_a_subprocess_exits_130_and_resumes(tmp_path, method, settings):
     budget = 150
-    path = small_study(tmp_path, name="sigint", method="optuna-random", n_trials=budget, use=MODES)
+    path = small_study(tmp_path, name="sigint", method=method, n_trials=budget, use=MODES, settings=settings)
     url = f"sqlite:///{tmp_path / 'i.db'}"
     proc = subprocess.Popen(cli_command("study", "run", str(path), "--storage", url, "--no-progress", "--json"),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -160,5 +162,12 @@ def test_ctrl_c_in_a_subprocess_exits_130_and_resumes(tmp_path):
     assert proc.returncode == 130, err
     assert "Traceback" not in err
     assert '"status": "interrupted"' in out  # the result is still printed, as data
+    before = _snapshot(optuna.load_study(study_name="sigint", storage=open_storage(url, create=False)))
     study, result = resume_study("sigint", url)
-    assert count_evaluations(study) == budget
+    after = _snapshot(study)
+    assert all(after[n] == rec for n, rec in before.items())
+    if method == "least_squares":  # deterministic starts: stops when the 30 starts are done or at the budget
+        params = [tuple(sorted(t.params.items())) for t in study.trials]
+        assert len(params) == len(set(params))
+    else:
+        assert count_evaluations(study) == budget
