@@ -81,6 +81,17 @@ def _check_positive(value, name):
         raise InputError(name, "must be >= 1", value, f"give {name} 1 or more")
 
 
+def _finite(obj):
+    """JSON has no NaN/inf: such numbers become null."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
+
+
 def _result_doc(study, result) -> dict:
     from dataclasses import asdict
 
@@ -88,7 +99,7 @@ def _result_doc(study, result) -> dict:
 
     doc = asdict(result)
     doc["study"] = summary(study)
-    return doc
+    return _finite(doc)
 
 
 def _result_text(study, result) -> str:
@@ -195,7 +206,7 @@ def _compare(args) -> int:
         vals = "".join(f" {'failed' if r[f'value_{lab}'] is None else format(r[f'value_{lab}'], '12.5g'):>12s}"
                        for lab in c.labels)
         lines.append(f"{r['name']:28s} {r['target']:12.5g} {r['uncertainty']:10.3g}{vals}")
-    emit(args, {"study": study.study_name, **c.to_dict()}, "\n".join(lines))
+    emit(args, _finite({"study": study.study_name, **c.to_dict()}), "\n".join(lines))
     return 0
 
 
@@ -237,7 +248,7 @@ def _sensitivity(args) -> int:
         lines = [f"Sobol total indices ST ({res.n_evaluations} evaluations, {res.n_failed} failed):",
                  " " * 28 + "".join(f"{p:>14s}" for p in res.paths)]
         lines += [f"{n:28s}" + "".join(f"{v:14.3f}" for v in row) for n, row in zip(res.targets, res.ST)]
-    emit(args, {"study_file": spec.path, **res.to_dict()}, "\n".join(lines))
+    emit(args, _finite({"study_file": spec.path, **res.to_dict()}), "\n".join(lines))
     return 0
 
 

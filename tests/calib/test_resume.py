@@ -171,3 +171,19 @@ def test_ctrl_c_in_a_subprocess_exits_130_and_resumes(tmp_path, method, settings
         assert len(params) == len(set(params))
     else:
         assert count_evaluations(study) == budget
+
+
+def test_resumed_samplers_do_not_replay_their_start_up(tmp_path):
+    from calib.optimize.optuna_methods import make_sampler
+
+    pb = load_study(small_study(tmp_path, name="s", use=MODES)).problem
+    fresh = make_sampler("tpe", pb, {"n_startup_trials": 10}, seed=5, n_done=0)
+    resumed = make_sampler("tpe", pb, {"n_startup_trials": 10}, seed=5, n_done=7)
+    late = make_sampler("tpe", pb, {"n_startup_trials": 10}, seed=5, n_done=40)
+    # Optuna stores no sampler state: the start-up phase left is max(0, 10 - n_done), and the random
+    # stream is re-seeded with the trial count so resumed draws differ from the first run's
+    assert (fresh._n_startup_trials, resumed._n_startup_trials, late._n_startup_trials) == (10, 3, 0)
+    a = fresh._rng.rng.random()
+    b = resumed._rng.rng.random()
+    assert a != b
+

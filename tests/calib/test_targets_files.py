@@ -56,3 +56,15 @@ def test_synthetic_targets_reproduce_the_model_at_the_stated_truth():
     for t in ts.targets:
         # written with repr() from the same evaluation: agreement to round-off (1e-9 relative)
         assert to_si(t.value, model.features[t.feature]) == pytest.approx(features[t.feature], rel=1e-9), t.name
+
+
+def test_adams_modes_are_far_from_the_rig_modes():
+    # the thesis calls its model's modes equivalent (section 6.2), yet Table 6.1's modes 17/19
+    # (31.066, 49.364 Hz) sit 10 and 13 rig sigmas above ODS modes A/B (25, 41 Hz, sigma 0.63 Hz):
+    # a model fitted to thesis_adams.toml cannot meet rig_4mms_8bar.toml's mode targets
+    rig = _by_name("targets/rig_4mms_8bar.toml")
+    adams = _by_name("targets/thesis_adams.toml")
+    sigma = to_si(rig["ods_mode_a"].uncertainty, "Hz")
+    gap_a = to_si(adams["adams_mode_17"].value, "Hz") - to_si(rig["ods_mode_a"].value, "Hz")
+    gap_b = to_si(adams["adams_mode_19"].value, "Hz") - to_si(rig["ods_mode_b"].value, "Hz")
+    assert gap_a / sigma > 9 and gap_b / sigma > 13
