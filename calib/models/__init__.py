@@ -8,7 +8,9 @@ A model is anything with named parameters that computes named features:
 - ``evaluate(values) -> {feature_name: float}`` for a partial ``{path: SI value}`` (paths not given
   keep their nominal value), raising :class:`~model.errors.EvaluationFailure` when it cannot;
 - optionally ``symbolic_features(values) -> {feature_name: casadi expression}`` for the features it
-  can express symbolically (used by the casadi/IPOPT optimizer for exact derivatives).
+  can express symbolically (used by the casadi/IPOPT optimizer for exact derivatives), and
+  ``mode_shapes(values) -> {state: (frequencies Hz, shapes (n_dof, n_modes), dof names)}`` (plotted
+  before/after in reports).
 """
 from __future__ import annotations
 
