@@ -20,6 +20,11 @@ frequency would not be a feature of this model):
   not oscillatory is reported as a failed evaluation.
 - ``peak_friction_force`` N: ``N * max_v mu(v)``, the break-away force (the 3-DOF's counterpart of
   the rig's static friction, eq. 4.10).
+- with ``options = { time_domain = true }`` also ``breakaway_time`` s: the first slip onset
+  (``|v_rel|`` above 1 mm/s, the Octave reference's definition) of the Appendix B run integrated by
+  ``model.solve.regularized.simulate_regularized`` up to ``simulation_end`` (default 0.2 s); the
+  Octave reference gives 0.138521 s (this gives 0.1386 s, measured with the lead's solver, ~65 ms per
+  evaluation instead of ~1 ms).
 
 Parameters: m1, m2, m3 kg; k1, k3 N/m; c1, c3 N s/m; N N; friction.mag, friction.fr (the exponential
 law of Appendix B). Default bounds: nominal /10 .. x10 on a log scale; mag 0.1..1, fr 1..2 (linear).
@@ -48,7 +53,8 @@ FEATURES = {
 }
 SYMBOLIC_FEATURES = ("stick_mode_1_frequency", "stick_mode_2_frequency", "stick_mode_1_damping_ratio",
                      "stick_mode_2_damping_ratio", "slip_drivetrain_frequency", "slip_brake_frequency")
-OPTIONS = {"reference_sliding_speed": "m/s"}
+OPTIONS = {"reference_sliding_speed": "m/s", "time_domain": None, "simulation_end": "s"}
+TIME_DOMAIN_FEATURES = {"breakaway_time": "s"}
 PARAMETER_SETS = ("thesis",)
 
 
@@ -108,6 +114,8 @@ class ThreeDofModel:
     base: ThreeDofParameters
     law: object
     reference_sliding_speed: float = 2e-3
+    time_domain: bool = False
+    simulation_end: float = 0.2
     name: str = "3dof"
 
     @classmethod
@@ -119,7 +127,19 @@ class ThreeDofModel:
         if unknown:
             raise InputError("model.options", f"the 3dof model knows {sorted(OPTIONS)}", unknown,
                              "remove the unknown option")
-        kwargs = {k: to_si(v, OPTIONS[k], element=f"model.options.{k}") for k, v in options.items()}
+        kwargs = {k: to_si(v, OPTIONS[k], element=f"model.options.{k}") for k, v in options.items()
+                  if OPTIONS[k] is not None}
+        if "time_domain" in options:
+            if not isinstance(options["time_domain"], bool):
+                raise InputError("model.options.time_domain", "must be true or false", options["time_domain"],
+                                 "write time_domain = true")
+            if options["time_domain"]:
+                try:
+                    import model.solve.regularized  # noqa: F401
+                except ImportError:
+                    raise InputError("model.options.time_domain", "needs model.solve.regularized, which is not "
+                                     "installed here", True, "set time_domain = false") from None
+            kwargs["time_domain"] = options["time_domain"]
         if kwargs.get("reference_sliding_speed", 1.0) <= 0:
             raise InputError("model.options.reference_sliding_speed", "must be > 0 m/s",
                              options["reference_sliding_speed"], "give a positive sliding speed")
@@ -131,7 +151,7 @@ class ThreeDofModel:
 
     @property
     def features(self) -> dict[str, str]:
-        return dict(FEATURES)
+        return {**FEATURES, **(TIME_DOMAIN_FEATURES if self.time_domain else {})}
 
     def _resolve(self, values: dict[str, float]):
         unknown = sorted(set(values) - set(UNITS))
@@ -167,7 +187,20 @@ class ThreeDofModel:
         out["slip_brake_frequency"] = math.sqrt(p.k3 / p.m3) / (2 * math.pi)
         out["slip_brake_damping_ratio"] = self._slip_brake_damping(p, law)
         out["peak_friction_force"] = p.N * law.peak()[1]
+        if self.time_domain:
+            out["breakaway_time"] = self._breakaway_time(p, law)
         return out
+
+    def _breakaway_time(self, p: ThreeDofParameters, law) -> float:
+        from model.reference import three_dof_system
+        from model.solve.regularized import simulate_regularized
+
+        t_eval = np.linspace(0.0, self.simulation_end, int(self.simulation_end * 1e4) + 1)  # 0.1 ms grid
+        traj = simulate_regularized(three_dof_system(p), law, self.simulation_end, t_eval=t_eval, stick_tolerance=1e-3)
+        slips = [t for t, kind in traj.events if kind == "slip"]
+        if not slips:
+            raise EvaluationFailure(f"no break-away before {self.simulation_end:g} s")
+        return float(slips[0])
 
     def mode_shapes(self, values: dict[str, float]) -> dict:
         """Undamped modes per state: ``{state: (frequencies (n_modes,) Hz, shapes (n_dof, n_modes) -, dof names)}``.

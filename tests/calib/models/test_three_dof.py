@@ -98,3 +98,16 @@ def test_mode_shapes_agree_with_features(model):
     assert sorted(freqs) == pytest.approx(sorted([f["slip_drivetrain_frequency"], f["slip_brake_frequency"]]), rel=1e-12)
     brake = int(np.argmin(np.abs(freqs - f["slip_brake_frequency"])))
     assert phi[:, brake] == pytest.approx([0.0, 0.0, 1.0], abs=1e-12)
+
+
+def test_breakaway_time_matches_octave_reference():
+    pytest.importorskip("model.solve.regularized")
+    m = build_model("3dof", options={"time_domain": True})
+    # octave_summary.txt: breakaway_t = 0.138521 s (first |v_rel| > 1 mm/s, ode15s at RelTol 1e-7);
+    # tolerance 2 output steps of the 0.1 ms grid the event is read from
+    assert m.evaluate({})["breakaway_time"] == pytest.approx(0.138521, abs=2e-4)
+
+
+def test_time_domain_option_is_checked():
+    with pytest.raises(InputError, match="must be true or false"):
+        build_model("3dof", options={"time_domain": "yes"})
