@@ -106,7 +106,9 @@ def _result_text(study, result) -> str:
     lines = [f"study {study.study_name}: {result.status} ({result.method}) - {result.message}",
              f"evaluations: {result.n_evaluations_run} this run, {result.n_evaluations_total} in total, "
              f"{result.n_failed_total} failed", f"best chi-square cost: {result.best_cost:.6g}",
-             f"regularization: {result.regularization}"]
+             f"regularization: {result.regularization}",
+             f"stored in {study._storage._backend.url if hasattr(study._storage, '_backend') else 'the storage'}"
+             f" as study '{study.study_name}'"]
     lines += [f"  {k} = {v:.6g}" for k, v in result.best_values.items()]
     return "\n".join(lines)
 
