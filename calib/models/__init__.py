@@ -39,9 +39,16 @@ def _three_dof(parameter_set: str, options: dict):
     return ThreeDofModel.from_parameter_set(parameter_set, options)
 
 
-# name -> factory(parameter_set, options) -> CalibrationModel. "rig" joins when the rig model lands.
+def _rig(parameter_set: str, options: dict):
+    from calib.models.rig import RigCalibrationModel
+
+    return RigCalibrationModel.from_parameter_set(parameter_set, options)
+
+
+# name -> factory(parameter_set, options) -> CalibrationModel
 MODELS = {
     "3dof": _three_dof,
+    "rig": _rig,
 }
 
 

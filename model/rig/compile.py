@@ -167,6 +167,41 @@ def _null(A: np.ndarray, n: int) -> np.ndarray:
     return sla.null_space(A, rcond=1e-10)
 
 
+@dataclass(frozen=True, eq=False)
+class Structure:
+    """What :func:`compile_rig` computes that does not depend on bushing, contact-law or friction values.
+
+    Mf, Kf_rest, Cf_rest : (n_free, n_free) free-coordinate matrices without the bushings and the
+    pad contacts; bushing_rows : {bushing: (6, n_free)} relative motion of the bushing's two ends in
+    its own frame per free coordinate (K += rows^T diag(k) rows); contact_geometry : per contact
+    (spec contact, point, normal, direction, w, r, g); lock : (2 n_contacts, n_free) tangential pad
+    rows; Ts : (n_free, n_stick) stick coordinates; f : (n_free,) N chamber force + wire preload;
+    g_wire : (n_free,), e_w : (3,) wire direction; sensors_full : (n_channels, n_full).
+    """
+    spec: S.RigSpec
+    augmentations: tuple
+    full_names: tuple
+    T: np.ndarray
+    Mf: np.ndarray
+    Kf_rest: np.ndarray
+    Cf_rest: np.ndarray
+    bushing_rows: dict
+    contact_geometry: tuple
+    lock: np.ndarray
+    Ts: np.ndarray
+    f: np.ndarray
+    g_wire: np.ndarray
+    e_w: np.ndarray
+    sensors_full: np.ndarray
+    cb: dict
+    rigid_groups: dict
+
+
+def structure_paths() -> tuple[str, ...]:
+    """Path prefixes whose values :func:`finish` takes from its spec (all others live in the Structure)."""
+    return ("bushing.", "contact_law.", "friction.")
+
+
 def compile_rig(spec: S.RigSpec, overrides: dict | None = None, augmentations=(), truncate_hz: float | None = None,
                 modes: int | str | None = None) -> RigModel:
     """Compile ``spec`` (+ ``overrides`` {path: value}, + ``augmentations``) into a :class:`RigModel`.
@@ -174,8 +209,13 @@ def compile_rig(spec: S.RigSpec, overrides: dict | None = None, augmentations=()
     ``modes`` overrides every flexible body's retained mode count (``"all"``: exact, unreduced FE);
     ``truncate_hz`` keeps, per state, only the undamped modes below that frequency.
     """
-    augmentations = tuple(augmentations)
     spec = with_values(spec, overrides or {})
+    return finish(compile_structure(spec, augmentations, modes), spec, truncate_hz)
+
+
+def compile_structure(spec: S.RigSpec, augmentations=(), modes: int | str | None = None) -> Structure:
+    """The value-independent part of :func:`compile_rig` (reused while only :func:`structure_paths` change)."""
+    augmentations = tuple(augmentations)
     _check_augmentations(spec, augmentations)
     groups, owner = merge_rigid(spec)
     extra = [a.body for a in augmentations if isinstance(a, PointMass)]
@@ -203,13 +243,11 @@ def compile_rig(spec: S.RigSpec, overrides: dict | None = None, augmentations=()
             at = a.at if a.at is not None else (spec.endpoint_position(a.body) or spec.rigid[a.body].com)
             P = L.point(a.body, at)[:3]
             M += a.mass * P.T @ P
+    bushing_B = {}
     for b in spec.bushings.values():
-        vals = spec.bushing_values(b.name)
         R = np.reshape(b.frame, (3, 3))
         D = L.point(b.b, b.at) - L.point(b.a, b.at)
-        B = np.vstack([R.T @ D[:3], R.T @ D[3:]])
-        K += B.T @ np.diag(vals.k) @ B
-        C += B.T @ np.diag(vals.c) @ B
+        bushing_B[b.name] = np.vstack([R.T @ D[:3], R.T @ D[3:]])
     for s in spec.springs.values():
         e = np.array(s.b_at) - np.array(s.a_at)
         e /= np.linalg.norm(e)
@@ -259,7 +297,6 @@ def compile_rig(spec: S.RigSpec, overrides: dict | None = None, augmentations=()
     Mf, Kf, Cf = T.T @ M @ T, T.T @ K @ T, T.T @ C @ T
     g_wire_f = g_wire @ T
     # contacts: geometry rows in free coordinates
-    law = _friction_law(spec, augmentations)
     torque_sign = np.sign(np.array(rev.axis) @ np.cross(np.array(spec.wire.a_at) - np.array(rev.at), e_w))
     cgeo = []
     for c in spec.contacts.values():
@@ -272,8 +309,29 @@ def compile_rig(spec: S.RigSpec, overrides: dict | None = None, augmentations=()
         cgeo.append((c, p, nrm, direction, direction @ Drel, rhat @ Drel, -(nrm @ Drel)))
     lock = np.vstack([np.vstack([w, r]) for _, _, _, _, w, r, _ in cgeo])
     Ts = _null(lock, nf)
-    # static equilibrium (stick): chamber force + wire preload, Newton on the power-law contacts
     f = _chamber_force(spec, L) @ T + spec.wire.preload * g_wire_f
+    return Structure(spec, augmentations, tuple(L.names), T, Mf, Kf, Cf, {k: B @ T for k, B in bushing_B.items()},
+                     tuple(cgeo), lock, Ts, f, g_wire_f, e_w, _sensor_rows(spec, L), cb,
+                     {k: v.members for k, v in groups.items()})
+
+
+def finish(st: Structure, spec: S.RigSpec, truncate_hz: float | None = None) -> RigModel:
+    """Complete ``st`` with the bushing, contact-law and friction values of ``spec`` into a :class:`RigModel`.
+
+    ``spec`` must differ from ``st.spec`` only in :func:`structure_paths` (not checked here: the
+    callers, :func:`compile_rig` and the calibration adapter, guarantee it).
+    """
+    augmentations = st.augmentations
+    T, Ts, lock, f, g_wire_f, e_w = st.T, st.Ts, st.lock, st.f, st.g_wire, st.e_w
+    nf = T.shape[1]
+    Mf, Kf, Cf = st.Mf, st.Kf_rest.copy(), st.Cf_rest.copy()
+    for name, U in st.bushing_rows.items():
+        vals = spec.bushing_values(name)
+        Kf += U.T @ np.diag(vals.k) @ U
+        Cf += U.T @ np.diag(vals.c) @ U
+    law = _friction_law(spec, augmentations)
+    cgeo = st.contact_geometry
+    # static equilibrium (stick): chamber force + wire preload, Newton on the power-law contacts
     Kst = Kf - spec.wire.k * np.outer(g_wire_f, g_wire_f)   # preload applied as a force (slider free to settle)
     z, pen = _static(spec, Ts, Kst, f, [geo[6] for geo in cgeo])
     law_c = spec.contact_law
@@ -301,7 +359,7 @@ def compile_rig(spec: S.RigSpec, overrides: dict | None = None, augmentations=()
         Cs += cd.normal_force * dmu * np.outer(cd.w, cd.w) + mu0 * cd.normal_force / v0 * np.outer(cd.r, cd.r)
         Cs += mu0 * cd.c_n * np.outer(cd.w, cd.g)
         Ks += mu0 * cd.k_n * np.outer(cd.w, cd.g)
-    S_full = _sensor_rows(spec, L)
+    S_full = st.sensors_full
     channels = tuple(f"{sn}.{ax}" for sn in spec.sensors for ax in ("x", "y", "z"))
     names_f = ("disc.spin",) + tuple(f"z{i}" for i in range(1, nf))
     free = LinearState("free", Mf, Cf, Kf, T, S_full @ T, names_f)
@@ -309,12 +367,11 @@ def compile_rig(spec: S.RigSpec, overrides: dict | None = None, augmentations=()
     stick = LinearState("stick", Ts.T @ Mf @ Ts, Ts.T @ Cf @ Ts, Ts.T @ Kf @ Ts, T @ Ts, S_full @ T @ Ts,
                         tuple(f"zs{i}" for i in range(Ts.shape[1])))
     if truncate_hz is not None:
-        free, stick, slip = (_truncate(st, truncate_hz) for st in (free, stick, slip))
+        free, stick, slip = (_truncate(st_, truncate_hz) for st_ in (free, stick, slip))
     drive = DriveDescriptor(np.array(spec.wire.a_at), e_w, g_wire_f, spec.wire.k, spec.wire.c, spec.drive.speed, float(s0),
                             spec.wire.preload)
-    return RigModel(spec, tuple(L.names), free, stick, slip, Ts, lock, tuple(contacts), drive, static,
-                    np.eye(nf)[0], channels, law, cb,
-                    {k: v.members for k, v in groups.items()}, truncate_hz)
+    return RigModel(spec, st.full_names, free, stick, slip, Ts, lock, tuple(contacts), drive, static,
+                    np.eye(nf)[0], channels, law, st.cb, st.rigid_groups, truncate_hz)
 
 
 def _disc_joint(spec: S.RigSpec) -> S.Joint:

@@ -1,0 +1,245 @@
+"""The compiled rig model (issue 3) as a calibration model: bushings, contact and estimated quantities.
+
+Parameters are paths into the rig description (:mod:`model.rig.params`), SI:
+
+- ``bushing.B<i>.k.<x|y|z>`` N/m, ``bushing.B<i>.k.<rx|ry|rz>`` N*m/rad, ``bushing.B<i>.c.<...>``
+  N*s/m, N*m*s/rad, for the five bushings of Table 5.2 (the active set: ``parameter_set`` =
+  ``"nominal"`` (Table 5.4) or ``"thesis-calibrated"`` (Table 6.2)). Default bounds 0.3 .. 3 x the
+  set's value, log scale.
+- contact: ``friction.mu_s``, ``friction.mu_d`` (eq. 5.2, lin, 0.1 .. 0.8 and 0.05 .. 0.8),
+  ``friction.v_s``, ``friction.v_d`` m/s (log, /10 .. x10), ``contact_law.k`` N/m^e and
+  ``contact_law.c_max`` N*s/m (eq. 5.1, log, /10 .. x10).
+- estimated quantities (the thesis gives none of them; the rig file estimates them and fits some to
+  the ADAMS modes): ``body.<b>.mass`` kg of every body, ``body.disc.inertia.yy`` kg*m^2,
+  ``flex.<b>.stiffness_scale`` - of every flexible body. Default bounds 0.5 .. 2 x, log.
+
+Features (all of the stick state, pads locked to the disc, as ADAMS's Table 6.1):
+
+- ``mode_a_frequency``, ``mode_b_frequency`` Hz and ``mode_a_damping_ratio``,
+  ``mode_b_damping_ratio`` -: undamped natural frequency |lambda|/(2 pi) and damping ratio of the
+  modes found by MAC against mode A / mode B *at nominal* (the shapes of :func:`model.rig.modes.modes`'s
+  labels at the parameter set's values, corner and arm sensors). A mode whose best MAC is below
+  ``mac_threshold`` (default 0.7), or A and B landing on the same mode, is an
+  :class:`~model.errors.EvaluationFailure` with the reason: a calibration never silently follows
+  another mode.
+- ``static_friction_coefficient`` -: the peak of the friction law, ``law.peak()`` (eq. 5.2: mu_s).
+- with ``options = { time_domain = true }``: ``stick_slip_frequency`` Hz, ``stick_slip_ratio`` -
+  (stick duration / slip duration), ``stick_fraction`` -, ``peak_rod_force`` N from the driven
+  simulation :func:`model.rig.simulate.simulate_rig` (see :mod:`calib.models.rig_time`).
+
+Evaluations run with BLAS limited to one thread (``threadpoolctl``): the matrices are ~160 x 160,
+where OpenBLAS's threads cost more than they give (measured on 2 loaded cores: compile 1.9 s ->
+0.05 s, complex modes 1.5 s -> 0.04 s). Compiled structure is reused between evaluations that only
+change bushing, contact-law and friction values (:mod:`model.rig.compile` ``compile_structure`` /
+``finish``); any other path recompiles from the spec.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from calib.parameters import Parameter, ParameterSpace
+from model.errors import EvaluationFailure, InputError
+from model.rig import spec as S
+from model.rig.compile import compile_rig, compile_structure, finish, structure_paths
+from model.rig.load import load_rig
+from model.rig.modes import mac, modes, track
+from model.rig.params import get_parameter, with_values
+from model.units import to_si
+
+PARAMETER_SETS = ("nominal", "thesis-calibrated")
+MODAL_FEATURES = {"mode_a_frequency": "Hz", "mode_b_frequency": "Hz", "mode_a_damping_ratio": "dimensionless",
+                  "mode_b_damping_ratio": "dimensionless", "static_friction_coefficient": "dimensionless"}
+TIME_DOMAIN_FEATURES = {"stick_slip_frequency": "Hz", "stick_slip_ratio": "dimensionless",
+                        "stick_fraction": "dimensionless", "peak_rod_force": "N"}
+# option -> SI unit (None: not a quantity)
+OPTIONS = {"rig": None, "time_domain": None, "mac_threshold": None, "truncate_hz": "Hz", "duration": "s",
+           "transient": "s"}
+DEFAULT_MAC_THRESHOLD = 0.7
+
+
+def _unit_label(unit: str) -> str:
+    return "dimensionless" if unit in ("", "-") else unit
+
+
+def default_space(spec: S.RigSpec) -> ParameterSpace:
+    """Every calibratable path of ``spec`` with its default bounds (module docstring)."""
+    params = []
+
+    def add(path, lo_factor, hi_factor, scale="log", lo=None, hi=None):
+        v, unit = get_parameter(spec, path)
+        params.append(Parameter(path, _unit_label(unit), v, v * lo_factor if lo is None else lo,
+                                v * hi_factor if hi is None else hi, scale))
+
+    for b in spec.bushings:
+        for kc in ("k", "c"):
+            for ax in S.BUSHING_AXES:
+                add(f"bushing.{b}.{kc}.{ax}", 0.3, 3.0)
+    add("friction.mu_s", 0, 0, "lin", 0.1, 0.8)
+    add("friction.mu_d", 0, 0, "lin", 0.05, 0.8)
+    for p in ("friction.v_s", "friction.v_d", "contact_law.k", "contact_law.c_max"):
+        add(p, 0.1, 10.0)
+    for name in list(spec.rigid) + list(spec.flex):
+        add(f"body.{name}.mass", 0.5, 2.0)
+    add("body.disc.inertia.yy", 0.5, 2.0)
+    for name in spec.flex:
+        add(f"flex.{name}.stiffness_scale", 0.5, 2.0)
+    return ParameterSpace(tuple(params))
+
+
+@dataclass(frozen=True, eq=False)
+class RigCalibrationModel:
+    """Adapter of :func:`model.rig.compile.compile_rig` + :func:`model.rig.modes.modes` to
+    :class:`calib.models.CalibrationModel` (see the module docstring).
+
+    reference_shapes : {"A"|"B": (n_channels,) complex} stick-state sensor shapes at nominal.
+    """
+
+    spec: S.RigSpec
+    parameter_set: str
+    reference_shapes: dict
+    reference_frequencies_hz: dict
+    mac_threshold: float = DEFAULT_MAC_THRESHOLD
+    truncate_hz: float | None = None
+    time_domain: bool = False
+    duration: float = 3.0
+    transient: float = 1.0
+    name: str = "rig"
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def from_parameter_set(cls, parameter_set: str, options: dict) -> "RigCalibrationModel":
+        if parameter_set not in PARAMETER_SETS:
+            raise InputError("model.parameter_set", f"the rig model has the bushing sets {PARAMETER_SETS}", parameter_set,
+                             'use parameter_set = "nominal" or "thesis-calibrated"')
+        unknown = sorted(set(options) - set(OPTIONS))
+        if unknown:
+            raise InputError("model.options", f"the rig model knows {sorted(OPTIONS)}", unknown, "remove the unknown option")
+        kw = {k: to_si(v, OPTIONS[k], element=f"model.options.{k}") for k, v in options.items() if OPTIONS[k]}
+        for k in ("truncate_hz", "duration", "transient"):
+            if k in kw and not kw[k] > 0:
+                raise InputError(f"model.options.{k}", "must be > 0", options[k], "give a positive quantity")
+        if "transient" in kw and kw["transient"] >= kw.get("duration", 3.0):
+            raise InputError("model.options.transient", "must be shorter than the duration", options["transient"],
+                             "shorten the transient or lengthen the duration")
+        if "time_domain" in options:
+            if not isinstance(options["time_domain"], bool):
+                raise InputError("model.options.time_domain", "must be true or false", options["time_domain"],
+                                 "write time_domain = true")
+            kw["time_domain"] = options["time_domain"]
+        if "mac_threshold" in options:
+            t = options["mac_threshold"]
+            if isinstance(t, bool) or not isinstance(t, (int, float)) or not 0 < t < 1:
+                raise InputError("model.options.mac_threshold", "must be a number in (0, 1)", t, "use e.g. 0.7")
+            kw["mac_threshold"] = float(t)
+        rig = options.get("rig", "thesis")
+        if not isinstance(rig, str):
+            raise InputError("model.options.rig", "must be a rig file path or a packaged rig name", rig, 'write rig = "thesis"')
+        return cls.from_spec(load_rig(rig, bushings=parameter_set), **kw)
+
+    @classmethod
+    def from_spec(cls, spec: S.RigSpec, **kw) -> "RigCalibrationModel":
+        """The adapter for a loaded spec; reference shapes A/B from the spec's own (nominal) values."""
+        truncate = kw.get("truncate_hz")
+        with threadpool_limits(1):
+            r = modes(compile_rig(spec, truncate_hz=truncate))
+        refs, freqs = {}, {}
+        for label in ("A", "B"):
+            try:
+                m = r.labelled(label)
+            except EvaluationFailure as exc:
+                raise InputError(f"rig '{spec.name}'", f"needs a mode {label} at its nominal values to track",
+                                 exc.reason, "check the rig file (bushings, masses)", spec.path) from None
+            refs[label], freqs[label] = m.shape, m.frequency_hz
+        return cls(spec, spec.bushing_set, refs, freqs, **kw)
+
+    # -- protocol --------------------------------------------------------------------------------
+    @property
+    def parameters(self) -> ParameterSpace:
+        if "space" not in self._cache:
+            self._cache["space"] = default_space(self.spec)
+        return self._cache["space"]
+
+    @property
+    def features(self) -> dict[str, str]:
+        return {**MODAL_FEATURES, **(TIME_DOMAIN_FEATURES if self.time_domain else {})}
+
+    def compiled(self, values: dict):
+        """The compiled :class:`~model.rig.compile.RigModel` at ``values`` ({path: SI}).
+
+        Reuses the compiled structure when every changed path is a bushing, contact-law or friction
+        value (``model.rig.compile.structure_paths``); out-of-range values are an EvaluationFailure.
+        """
+        unknown = sorted(set(values) - set(self.parameters.paths))
+        if unknown:
+            raise InputError("rig parameters", "must be paths of the rig calibration model", unknown,
+                             "see calib.models.rig.default_space for the paths")
+        if not all(math.isfinite(float(v)) for v in values.values()):
+            raise EvaluationFailure(f"non-finite parameter values: { {k: v for k, v in values.items() if not math.isfinite(float(v))} }")
+        nominal = self.parameters.nominal()
+        changed = {k: float(v) for k, v in values.items() if float(v) != nominal[k]}
+        try:
+            spec = with_values(self.spec, changed)
+        except InputError as exc:   # an optimizer stepped outside the physical range
+            raise EvaluationFailure(f"invalid parameters: {exc}") from None
+        structural = [p for p in changed if not p.startswith(structure_paths())]
+        if structural:
+            return compile_rig(spec, truncate_hz=self.truncate_hz)
+        if "structure" not in self._cache:
+            self._cache["structure"] = compile_structure(self.spec)
+        return finish(self._cache["structure"], spec, truncate_hz=self.truncate_hz)
+
+    def tracked_modes(self, values: dict) -> dict:
+        """{"A"|"B": TrackResult} of the stick state at ``values``, by MAC against the nominal shapes."""
+        with threadpool_limits(1):
+            result = modes(self.compiled(values), "stick")
+        found = {}
+        for label, ref in self.reference_shapes.items():
+            try:
+                found[label] = track(result, ref, self.mac_threshold)
+            except EvaluationFailure as exc:
+                raise EvaluationFailure(f"mode {label} (nominal {self.reference_frequencies_hz[label]:.2f} Hz): "
+                                        f"{exc.reason}") from None
+        if found["A"].index == found["B"].index:
+            m = found["A"].mode
+            raise EvaluationFailure(f"modes A and B both track to the mode at {m.frequency_hz:.2f} Hz "
+                                    f"(MAC {found['A'].mac:.3f} / {found['B'].mac:.3f}); the two shapes merged")
+        return found
+
+    def evaluate(self, values: dict[str, float]) -> dict[str, float]:
+        found = self.tracked_modes(values)
+        out = {"mode_a_frequency": found["A"].mode.frequency_hz, "mode_b_frequency": found["B"].mode.frequency_hz,
+               "mode_a_damping_ratio": found["A"].mode.damping_ratio,
+               "mode_b_damping_ratio": found["B"].mode.damping_ratio}
+        nominal = self.parameters.nominal()
+        fr = {k.split(".", 1)[1]: float(values.get(k, nominal[k])) for k in nominal if k.startswith("friction.")}
+        from model.friction.laws import AdamsStepLaw
+
+        out["static_friction_coefficient"] = float(AdamsStepLaw(**fr).peak()[1])
+        if self.time_domain:
+            from calib.models.rig_time import time_domain_features
+
+            with threadpool_limits(1):
+                out.update(time_domain_features(self.compiled(values), self.duration, self.transient))
+        return out
+
+    def mode_shapes(self, values: dict) -> dict:
+        """Stick-state modes A and B at the corner/arm sensors: ``{"stick": (freqs (2,) Hz, shapes
+        (n_channels, 2) real part after phase alignment, channel names)}`` (plotted in reports)."""
+        found = self.tracked_modes(values)
+        shapes = np.column_stack([found[k].mode.shape.real for k in ("A", "B")])
+        freqs = np.array([found[k].mode.frequency_hz for k in ("A", "B")])
+        return {"stick": (freqs, shapes / np.max(np.abs(shapes), axis=0), self._channels())}
+
+    def _channels(self):
+        if "channels" not in self._cache:
+            self._cache["channels"] = tuple(f"{s}.{a}" for s in self.spec.sensors for a in ("x", "y", "z"))
+        return self._cache["channels"]
+
+    def shape_mac(self, values: dict) -> dict:
+        """MAC of the tracked A/B shapes at ``values`` against the nominal ones."""
+        found = self.tracked_modes(values)
+        return {k: mac(self.reference_shapes[k], found[k].mode.shape) for k in found}
