@@ -10,6 +10,7 @@ from __future__ import annotations
 import base64
 import html
 import io
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +24,7 @@ from optuna.trial import TrialState  # noqa: E402
 
 from calib.compare import compare  # noqa: E402
 from calib.sensitivity import local  # noqa: E402
+from calib.sensitivity.statements import check_claim, unmet_targets  # noqa: E402
 from calib.storage import best_trial, summary  # noqa: E402
 from model.errors import CalibError, EvaluationFailure  # noqa: E402
 
@@ -32,6 +34,7 @@ class ReportFiles:
     html: str
     markdown: str
     figures: tuple
+    data: str = ""
 
 
 def _png(fig) -> bytes:
@@ -209,10 +212,10 @@ def write_report(study, spec, out_dir) -> ReportFiles:
              "Parameters the targets cannot determine: " + (", ".join(opt.undetermined) or "none") + ".",
              "Most collinear subsets (gamma > 20 is practically unidentifiable): " +
              "; ".join(f"{'+'.join(k)}: {g:.3g}" for k, g in opt.collinearity[:3]) + "."]
-    unmet = [r["name"] for r in comparison.targets if r["weight"] > 0 and r.get("residual_calibrated") is not None
-             and abs(r["residual_calibrated"]) > 1]
+    unmet = unmet_targets(problem, opt)
     verdict = ("All fitted targets are met within their uncertainties." if not unmet else
-               "Targets not met within one uncertainty: " + ", ".join(unmet) + ".")
+               "Targets not met within one uncertainty: " + ", ".join(u.name for u in unmet) +
+               " (see 'Why targets are not met').")
     lines = [f"# Calibration report: {study.study_name}", "", spec.description, "",
              f"Model `{spec.model_name}`, method `{info['method']}`, {info['n_evaluations']} evaluations "
              f"(budget {info['budget_n_trials']}), {info['n_failed_evaluations']} failed, "
@@ -221,6 +224,20 @@ def write_report(study, spec, out_dir) -> ReportFiles:
              f"Regularization: {last.get('regularization', '')}.", "", verdict, "",
              f"Best chi-square cost: {_g(info['best_cost'])}.", "", "## Parameters", "", _table_md(pheader, prow), "",
              "## Targets", "", _table_md(theader, trow), "", "## Identifiability", ""] + [f"- {s}" for s in ident]
+    why = [u.statement for u in unmet]
+    claims = []
+    for path, moves, still, text in getattr(problem.model, "claims", lambda: ())():
+        for at, values in (("nominal", problem.space.nominal()), ("optimum", calibrated)):
+            try:
+                c = check_claim(problem.model, values, path, moves, still, text, problem.targets)
+                claims.append({"at": at, **c.to_dict()})
+            except EvaluationFailure as exc:
+                claims.append({"at": at, "claim": text, "parameter": path, "confirmed": None,
+                               "statement": f"claim check failed: {exc.reason}"})
+    if why:
+        lines += ["", "## Why targets are not met", ""] + [f"- {s}" for s in why]
+    if claims:
+        lines += ["", "## Claims checked", ""] + [f"- at {c['at']}: {c['statement']}" for c in claims]
     lines += ["", "## Figures", ""] + [f"![{n}]({Path(p).name})" for n, p in zip(figures, paths)]
     md = out / f"{study.study_name}.md"
     md.write_text("\n".join(lines) + "\n", encoding="utf-8")
@@ -230,6 +247,10 @@ def write_report(study, spec, out_dir) -> ReportFiles:
             + "".join(f"<p>{html.escape(s)}</p>" for s in lines[4:11] if s)
             + "<h2>Parameters</h2>" + _table_html(pheader, prow) + "<h2>Targets</h2>" + _table_html(theader, trow)
             + "<h2>Identifiability</h2><ul>" + "".join(f"<li>{html.escape(s)}</li>" for s in ident) + "</ul>"
+            + ("<h2>Why targets are not met</h2><ul>" + "".join(f"<li>{html.escape(s)}</li>" for s in why) + "</ul>"
+               if why else "")
+            + ("<h2>Claims checked</h2><ul>" + "".join(f"<li>at {html.escape(c['at'])}: {html.escape(c['statement'])}</li>"
+                                                     for c in claims) + "</ul>" if claims else "")
             + "<h2>Figures</h2>" + imgs)
     style = ("body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse;font-size:12px}"
              "td,th{border:1px solid #ccc;padding:2px 6px}img{max-width:100%}")
@@ -237,4 +258,21 @@ def write_report(study, spec, out_dir) -> ReportFiles:
            f"<style>{style}</style></head><body>{body}</body></html>"
     h = out / f"{study.study_name}.html"
     h.write_text(page, encoding="utf-8")
-    return ReportFiles(str(h), str(md), tuple(paths))
+    doc = {"study": study.study_name, "verdict": verdict, "unmet_targets": [u.to_dict() for u in unmet],
+           "claims": claims, "sensitivity": [r.to_dict() for r in sens_ok], "comparison": comparison.to_dict()}
+    js = out / f"{study.study_name}.json"
+    js.write_text(json.dumps(_finite_json(doc), indent=1, default=float), encoding="utf-8")
+    return ReportFiles(str(h), str(md), tuple(paths), str(js))
+
+
+def _finite_json(obj):
+    """NaN/inf -> null, numpy arrays -> lists (JSON has neither)."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, np.ndarray):
+        return _finite_json(obj.tolist())
+    if isinstance(obj, dict):
+        return {str(k): _finite_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite_json(v) for v in obj]
+    return obj

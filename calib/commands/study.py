@@ -259,6 +259,6 @@ def _report(args) -> int:
 
     study, spec, _ = _load_stored(args)
     files = write_report(study, spec, args.out)
-    emit(args, {"study": study.study_name, "html": files.html, "markdown": files.markdown,
-                "figures": list(files.figures)}, f"wrote {files.html} and {files.markdown}")
+    emit(args, {"study": study.study_name, "html": files.html, "markdown": files.markdown, "data_json": files.data,
+                "figures": list(files.figures)}, f"wrote {files.html}, {files.markdown} and {files.data}")
     return 0

@@ -226,6 +226,13 @@ class RigCalibrationModel:
                 out.update(time_domain_features(self.compiled(values), self.duration, self.transient))
         return out
 
+    def claims(self) -> tuple:
+        """Claims of the thesis about this model's parameters, checked by
+        :func:`calib.sensitivity.statements.check_claim` in reports: (path, moves, still, claim)."""
+        return (("bushing.B3.k.z", ("mode_b_frequency",), ("mode_a_frequency", "stick_slip_frequency"),
+                 "thesis sec. 6.3: a stiffness change in Bushing_3's z direction moves mode B (ADAMS mode 19) "
+                 "but neither mode A (mode 17) nor the stick-slip cycles"),)
+
     def mode_shapes(self, values: dict) -> dict:
         """Stick-state modes A and B at the corner/arm sensors: ``{"stick": (freqs (2,) Hz, shapes
         (n_channels, 2) real part after phase alignment, channel names)}`` (plotted in reports)."""
