@@ -21,7 +21,7 @@ from model.units import to_si
 @dataclass(frozen=True)
 class Comparison:
     """``parameters``: one row per model path {path, unit, nominal, calibrated, ratio, change_percent,
-    free, <label>: value}; ``targets``: one row per target {name, feature, unit, target, uncertainty,
+    free, <label>: value, <label>_ratio, <label>_change_percent (against nominal)}; ``targets``: one row per target {name, feature, unit, target, uncertainty,
     value_<set>, residual_<set>} for sets nominal, calibrated and every further label."""
 
     labels: tuple
@@ -63,7 +63,10 @@ def compare(problem: Problem, calibrated: dict, others: dict | None = None) -> C
         row = {"path": p.path, "unit": p.unit, "free": p.path in free, "nominal": nom, "calibrated": cal,
                "ratio": cal / nom if nom else math.nan, "change_percent": 100 * (cal - nom) / nom if nom else math.nan}
         for label, values in others.items():
-            row[label] = values.get(p.path, nom)
+            v = values.get(p.path, nom)
+            row[label] = v
+            row[f"{label}_ratio"] = v / nom if nom else math.nan
+            row[f"{label}_change_percent"] = 100 * (v - nom) / nom if nom else math.nan
         rows.append(row)
     t = problem.targets
     target_rows = [{"name": n, "feature": f, "unit": u, "target": y, "uncertainty": s, "weight": w}

@@ -197,15 +197,17 @@ def _compare(args) -> int:
         others[label] = values
     c = compare(spec.problem, calibrated, others)
     labels = [lab for lab in c.labels if lab not in ("nominal", "calibrated")]
-    lines = [f"{'parameter':14s} {'unit':14s} {'nominal':>12s} {'calibrated':>12s} {'ratio':>8s} {'change %':>9s}"
-             + "".join(f" {lab:>12s}" for lab in labels)]
+    width = max([14] + [len(r["path"]) for r in c.parameters])
+    lines = [f"{'parameter':{width}s} {'unit (SI)':14s} {'nominal':>12s} {'calibrated':>12s} {'ratio':>8s} {'change %':>9s}"
+             + "".join(f" {lab:>16s} {'ratio':>8s} {'change %':>9s}" for lab in labels)]
     for r in c.parameters:
-        lines.append(f"{r['path']:14s} {r['unit']:14s} {r['nominal']:12.5g} {r['calibrated']:12.5g} {r['ratio']:8.4f} "
-                     f"{r['change_percent']:9.2f}" + "".join(f" {r[lab]:12.5g}" for lab in labels))
+        lines.append(f"{r['path']:{width}s} {r['unit']:14s} {r['nominal']:12.5g} {r['calibrated']:12.5g} {r['ratio']:8.4f} "
+                     f"{r['change_percent']:9.2f}" + "".join(f" {r[lab]:16.5g} {r[f'{lab}_ratio']:8.4f} "
+                                                            f"{r[f'{lab}_change_percent']:9.2f}" for lab in labels))
     lines.append("")
-    lines.append(f"{'target':28s} {'target':>12s} {'sigma':>10s}" + "".join(f" {lab:>12s}" for lab in c.labels))
+    lines.append(f"{'target':28s} {'target':>12s} {'sigma':>10s}" + "".join(f" {lab:>16s}" for lab in c.labels))
     for r in c.targets:
-        vals = "".join(f" {'failed' if r[f'value_{lab}'] is None else format(r[f'value_{lab}'], '12.5g'):>12s}"
+        vals = "".join(f" {'failed' if r[f'value_{lab}'] is None else format(r[f'value_{lab}'], '16.5g'):>16s}"
                        for lab in c.labels)
         lines.append(f"{r['name']:28s} {r['target']:12.5g} {r['uncertainty']:10.3g}{vals}")
     emit(args, _finite({"study": study.study_name, **c.to_dict()}), "\n".join(lines))
