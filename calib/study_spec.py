@@ -178,8 +178,7 @@ def _parameters(rows, ties, model, where) -> ParameterSpace:
         check_keys(row, {"path", "bounds", "scale", "nominal"}, {"path", "bounds"}, f"parameter #{i + 1}", loc)
         path = row["path"]
         if path not in catalog.paths:
-            raise InputError(f"parameter '{path}'", f"must be a path of model '{model.name}': {list(catalog.paths)}",
-                             path, "use one of the model's parameter paths", where("parameters", i, "path"))
+            raise _unknown_path(f"parameter '{path}'", path, model, where("parameters", i, "path"))
         base = catalog[path]
         b = row["bounds"]
         bloc = where("parameters", i, "bounds")
@@ -207,12 +206,25 @@ def _parameters(rows, ties, model, where) -> ParameterSpace:
         raise InputError("[ties]", "must map follower path = \"leader path\"", ties, 'write "b" = "a"', where("ties"))
     for follower in ties:
         if follower not in catalog.paths:
-            raise InputError(f"tie '{follower}'", f"must be a path of model '{model.name}'", follower,
-                             "use one of the model's parameter paths", where("ties", follower))
+            raise _unknown_path(f"tie '{follower}'", follower, model, where("ties", follower))
     try:
         return ParameterSpace(tuple(params), dict(ties))
     except InputError as exc:
         raise InputError(exc.element, exc.rule, exc.value, exc.fix, where("ties") if ties else where("parameters")) from None
+
+
+def _unknown_path(element, path, model, source) -> InputError:
+    """One message for a path the model does not have: the full list when short, close matches when long."""
+    import difflib
+
+    paths = list(model.parameters.paths)
+    if len(paths) <= 12:
+        return InputError(element, f"must be a path of model '{model.name}': {paths}", path,
+                          "use one of the model's parameter paths", source)
+    close = difflib.get_close_matches(str(path), paths, n=3, cutoff=0.6)
+    fix = f"did you mean {' or '.join(close)}?" if close else f"use a path of the form {paths[0]}"
+    return InputError(element, f"must be one of the {len(paths)} parameter paths of model '{model.name}'", path,
+                      fix, source)
 
 
 def _prior(table, where) -> Prior:

@@ -1,0 +1,165 @@
+"""The rig model as the calibration service's client: recovery, the Bushing_3 claim, bad input, caching."""
+from __future__ import annotations
+
+import math
+import subprocess
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from calib.models import build_model
+from calib.runner import run_study
+from calib.sensitivity import local
+from calib.sensitivity.statements import THESIS_B3_CHANGE, check_claim
+from calib.study_spec import load_study
+from model.errors import EvaluationFailure
+from tests.calib.conftest import ROOT, cli_command
+
+
+@pytest.fixture(scope="module")
+def rig():
+    return build_model("rig", "nominal")
+
+
+# Synthetic truth, factors on Table 5.4 (B2 tied to B1): two stiffnesses that move modes A and B,
+# and a rotational damping (1e-6 N*m*s/rad, a placeholder in the tables) that moves neither.
+TRUTH = {"bushing.B3.k.z": 0.7, "bushing.B1.k.z": 0.8, "bushing.B4.c.rx": 2.0}
+
+STUDY = """[study]
+name = "rig_recovery"
+seed = 1
+
+[model]
+name = "rig"
+parameter_set = "nominal"
+
+[targets]
+file = "targets.toml"
+
+[[parameters]]
+path = "bushing.B3.k.z"
+bounds = ["450 N/mm", "4500 N/mm"]
+[[parameters]]
+path = "bushing.B1.k.z"
+bounds = ["270 N/mm", "2700 N/mm"]
+[[parameters]]
+path = "bushing.B4.c.rx"
+bounds = ["1e-7 N*m*s/rad", "1e-5 N*m*s/rad"]
+
+[ties]
+"bushing.B2.k.z" = "bushing.B1.k.z"
+
+[optimizer]
+method = "least_squares"
+n_trials = 80
+settings = { diff_step = 1e-4 }
+"""
+
+
+def _targets(values: dict) -> str:
+    # sigma 0.05 Hz: a tenth of the ODS resolution (targets/rig_4mms_8bar.toml), tight enough that a
+    # fit off by one sigma is visibly not a recovery
+    rows = [f'[[targets]]\nname = "{k}"\nfeature = "{k}"\nvalue = "{v!r} Hz"\nuncertainty = "0.05 Hz"\n'
+            for k, v in values.items()]
+    return '[target_set]\nname = "synthetic_rig"\n\n' + "\n".join(rows)
+
+
+def test_recovery_within_identifiable_subspace(rig, tmp_path):
+    nominal = rig.parameters.nominal()
+    truth = {p: f * nominal[p] for p, f in TRUTH.items()}
+    truth["bushing.B2.k.z"] = truth["bushing.B1.k.z"]
+    made = rig.evaluate(truth)
+    (tmp_path / "targets.toml").write_text(_targets({k: made[k] for k in ("mode_a_frequency", "mode_b_frequency")}))
+    (tmp_path / "study.toml").write_text(STUDY)
+    spec = load_study(tmp_path / "study.toml", storage=f"sqlite:///{tmp_path / 'db.sqlite'}")
+    _, result = run_study(spec)
+    assert result.n_failed_total == 0
+    # the synthetic targets are reproduced (noise-free data: the fit must be exact to well below sigma)
+    assert all(abs(r) < 0.01 for r in result.best_residuals), result.best_residuals
+    # the report's identifiable subspace at the truth: rank 2, the rotational damping undetermined
+    problem = spec.problem
+    x_true = problem.space.as_vector(truth)
+    sens = local.analyze(problem, x_true, at="truth")
+    assert sens.rank == 2
+    assert sens.undetermined == ("bushing.B4.c.rx",)
+    # inside that subspace the truth is recovered: linearized, |du| <= |r| / s_min (ln units); x2 for
+    # the curvature over the distance travelled (factors 0.7 / 0.8 from a start at 1)
+    err = np.asarray(result.best_x) - x_true
+    bound = 2 * np.linalg.norm(result.best_residuals) / sens.singular_values[1] + 1e-6
+    assert np.all(np.abs(err[:2]) <= bound), (err, bound)
+    assert abs(err[0]) < 0.01 and abs(err[1]) < 0.01   # better than 1 % on both stiffnesses
+
+
+def test_bushing_3_claim_is_computed_and_not_confirmed(rig):
+    path = "bushing.B3.k.z"
+    claim = rig.claims()[0]
+    assert claim[0] == path
+    targets = load_study(Path(ROOT, "studies", "rig_4mms_8bar.toml"), storage="sqlite:///:memory:").problem.targets
+    res = check_claim(rig, {}, path, claim[1], claim[2], claim[3], targets)
+    # independent finite difference, wider step (x/÷ 1.2): the claim's sensitivities are the local slope
+    p0 = rig.parameters.nominal()[path]
+    hi, lo = rig.evaluate({path: p0 * 1.2}), rig.evaluate({path: p0 / 1.2})
+    for f in ("mode_a_frequency", "mode_b_frequency"):
+        fd = (math.log(hi[f]) - math.log(lo[f])) / (2 * math.log(1.2))
+        # 0.01 absolute: the features are smooth in ln k over +-18 % (curvature measured < 0.02 per ln^2)
+        assert res.sensitivities[f] == pytest.approx(fd, abs=0.01)
+    # this rig model: B3 k.z moves mode A (S ~ +0.056 at nominal), mode B hardly (S ~ +0.008)
+    assert res.moves == {"mode_b_frequency": False, "mode_a_frequency": True}
+    assert res.confirmed is False
+    assert "stick_slip_frequency" in res.unavailable or "stick_slip_frequency" in res.moves
+    # thresholds from the measurement targets: sigma/value / |ln(900/1500)| (0.63 Hz of 41 Hz, of 25 Hz)
+    assert res.thresholds["mode_b_frequency"] == pytest.approx(0.63 / 41 / THESIS_B3_CHANGE)
+    assert res.thresholds["mode_a_frequency"] == pytest.approx(0.63 / 25 / THESIS_B3_CHANGE)
+    assert res.statement.startswith("This model does not confirm")
+
+
+def test_lost_mode_is_a_failure_with_its_reason(rig):
+    # measured: B1 k.z at 0.3 x mixes mode B with its 53 Hz neighbour (best MAC 0.69 < 0.7)
+    with pytest.raises(EvaluationFailure, match=r"mode B .*below the threshold 0.7"):
+        rig.evaluate({"bushing.B1.k.z": 0.3 * rig.parameters.nominal()["bushing.B1.k.z"]})
+
+
+def test_cached_structure_gives_the_full_compile(rig):
+    from model.rig.compile import compile_rig
+    from model.rig.params import with_values
+
+    values = {"bushing.B3.k.z": 7e5, "bushing.B5.k.ry": 900.0, "contact_law.c_max": 5e4, "friction.mu_s": 0.4}
+    fast = rig.compiled({**rig.parameters.nominal(), **values})
+    full = compile_rig(with_values(rig.spec, values))
+    for state in ("free", "stick", "slip"):
+        for m in ("M", "C", "K"):
+            a, b = getattr(getattr(fast, state), m), getattr(getattr(full, state), m)
+            # same arithmetic, bushings summed in another order: round-off only
+            assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b))
+
+
+def test_time_domain_features_fail_with_a_reason_until_the_simulation_exists():
+    import importlib.util
+
+    if importlib.util.find_spec("model.rig.simulate") is not None:
+        pytest.skip("model.rig.simulate is present: the time-domain features are computed")
+    model = build_model("rig", "nominal", {"time_domain": True})
+    with pytest.raises(EvaluationFailure, match="model.rig.simulate.simulate_rig"):
+        model.evaluate({})
+
+
+def test_bad_path_in_a_rig_study_exits_2_without_storage(tmp_path):
+    (tmp_path / "targets.toml").write_text(_targets({"mode_a_frequency": 30.0}))
+    (tmp_path / "study.toml").write_text(STUDY.replace('path = "bushing.B3.k.z"', 'path = "bushing.B3.k.zz"'))
+    db = tmp_path / "db.sqlite"
+    proc = subprocess.run(cli_command("study", "run", str(tmp_path / "study.toml"), "--storage", f"sqlite:///{db}"),
+                          capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr
+    assert "parameter 'bushing.B3.k.zz'" in lines[0] and "study.toml:13" in lines[0]
+    assert "did you mean bushing.B3.k.z" in lines[0]
+    assert not db.exists()
+
+
+def test_shipped_rig_studies_load():
+    for name in ("rig_4mms_8bar", "rig_thesis_adams"):
+        spec = load_study(Path(ROOT, "studies", f"{name}.toml"), storage="sqlite:///:memory:")
+        assert spec.model_name == "rig"
