@@ -84,8 +84,9 @@ def test_unknown_option_and_parameter_set():
 
 
 def test_unknown_model_is_named():
-    with pytest.raises(InputError, match=r"model 'rig'.*must be one of \['3dof'\]"):
-        build_model("rig")
+    # "rig" is registered now (calib/models/rig.py); an unregistered name lists the registry
+    with pytest.raises(InputError, match=r"model 'rig2'.*must be one of \['3dof', 'rig'\]"):
+        build_model("rig2")
 
 
 def test_mode_shapes_agree_with_features(model):
