@@ -52,8 +52,9 @@ def compare(problem: Problem, calibrated: dict, others: dict | None = None) -> C
     """Compare ``calibrated`` ({path: SI}) with nominal and ``others`` ({label: {path: SI}})."""
     others = dict(others or {})
     catalog = problem.model.parameters
-    nominal = catalog.nominal()
-    sets = {"nominal": {}, "calibrated": dict(calibrated)}
+    # the study's nominal (a study may move the start of a free parameter away from the model's)
+    nominal = {**catalog.nominal(), **problem.space.nominal()}
+    sets = {"nominal": problem.space.nominal(), "calibrated": dict(calibrated)}
     sets.update(others)
     rows = []
     free = set(problem.space.all_paths)

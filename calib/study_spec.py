@@ -141,6 +141,11 @@ def load_study(path, n_trials: int | None = None, storage: str | None = None, te
     bound = bind_targets(target_set, model.features, use, where("targets", "use"))
 
     space = _parameters(data["parameters"], data.get("ties", {}), model, where)
+    if hasattr(model, "at_nominal"):   # models with a reference state (tracked mode shapes) start where the study does
+        try:
+            model = model.at_nominal(space.nominal())
+        except InputError as exc:
+            raise InputError(exc.element, exc.rule, exc.value, exc.fix, where("parameters")) from None
     prior = _prior(data.get("regularization", {}), where)
 
     op = data["optimizer"]

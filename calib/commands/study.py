@@ -238,10 +238,13 @@ def _sensitivity(args) -> int:
                  "not determined by the targets: " + (", ".join(res.undetermined) or "none")]
         lines += [f"  null direction: {d}" for d in res.null_directions]
         lines.append("normalized sensitivity p/f df/dp:")
-        lines.append(" " * 28 + "".join(f"{p:>14s}" for p in res.paths))
+        w = max([14] + [len(p) + 1 for p in res.paths])
+        lines.append(" " * 28 + "".join(f"{p:>{w}s}" for p in res.paths))
         for name, row in zip(res.targets, res.sensitivity):
-            lines.append(f"{name:28s}" + "".join(f"{v:14.4f}" if math.isfinite(v) else f"{'nan':>14s}" for v in row))
+            lines.append(f"{name:28s}" + "".join(f"{v:{w}.4f}" if math.isfinite(v) else f"{'nan':>{w}s}" for v in row))
         lines += [f"collinearity {'+'.join(k)}: {g:.4g}" for k, g in res.collinearity[:5]]
+        claims = _claims(spec.problem, res.values)
+        lines += [c["statement"] for c in claims]
     elif args.method == "morris":
         res = morris.analyze(spec.problem, args.samples or 20, seed=args.seed)
         lines = [f"Morris mu* ({res.n_evaluations} evaluations, {res.n_failed} failed):",
@@ -252,8 +255,25 @@ def _sensitivity(args) -> int:
         lines = [f"Sobol total indices ST ({res.n_evaluations} evaluations, {res.n_failed} failed):",
                  " " * 28 + "".join(f"{p:>14s}" for p in res.paths)]
         lines += [f"{n:28s}" + "".join(f"{v:14.3f}" for v in row) for n, row in zip(res.targets, res.ST)]
-    emit(args, _finite({"study_file": spec.path, **res.to_dict()}), "\n".join(lines))
+    doc = {"study_file": spec.path, **res.to_dict()}
+    if args.method == "local":
+        doc["claims"] = claims
+    emit(args, _finite(doc), "\n".join(lines))
     return 0
+
+
+def _claims(problem, values) -> list:
+    """The model's claims (e.g. the thesis's Bushing_3 remark on the rig) checked at ``values``."""
+    from calib.sensitivity.statements import check_claim
+    from model.errors import EvaluationFailure
+
+    out = []
+    for path, moves, still, text in getattr(problem.model, "claims", lambda: ())():
+        try:
+            out.append(check_claim(problem.model, values, path, moves, still, text, problem.targets).to_dict())
+        except EvaluationFailure as exc:
+            out.append({"claim": text, "parameter": path, "confirmed": None, "statement": f"claim check failed: {exc.reason}"})
+    return out
 
 
 def _report(args) -> int:

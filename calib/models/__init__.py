@@ -10,7 +10,9 @@ A model is anything with named parameters that computes named features:
 - optionally ``symbolic_features(values) -> {feature_name: casadi expression}`` for the features it
   can express symbolically (used by the casadi/IPOPT optimizer for exact derivatives), and
   ``mode_shapes(values) -> {state: (frequencies Hz, shapes (n_dof, n_modes), dof names)}`` (plotted
-  before/after in reports).
+  before/after in reports), ``at_nominal(values) -> model`` (the same model with its reference
+  state, e.g. the mode shapes it tracks, at a study's nominal values) and ``claims()`` (claims
+  about its parameters that reports check, see :mod:`calib.sensitivity.statements`).
 """
 from __future__ import annotations
 

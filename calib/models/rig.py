@@ -35,6 +35,7 @@ change bushing, contact-law and friction values (:mod:`model.rig.compile` ``comp
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -155,6 +156,27 @@ class RigCalibrationModel:
                                  exc.reason, "check the rig file (bushings, masses)", spec.path) from None
             refs[label], freqs[label] = m.shape, m.frequency_hz
         return cls(spec, spec.bushing_set, refs, freqs, **kw)
+
+    def at_nominal(self, values: dict) -> "RigCalibrationModel":
+        """The same model tracking the A/B shapes of ``values`` ({path: SI}) instead of the spec's own.
+
+        A study whose nominal differs from the rig file (e.g. the anchor study starting from the
+        estimates) follows the modes it starts from.
+        """
+        changed = {k: v for k, v in values.items() if v != self.parameters.nominal()[k]}
+        if not changed:
+            return self
+        with threadpool_limits(1):
+            r = modes(self.compiled(changed), "stick")
+        refs, freqs = {}, {}
+        for label in ("A", "B"):
+            try:
+                m = r.labelled(label)
+            except EvaluationFailure as exc:
+                raise InputError(f"rig study nominal {changed}", f"needs a mode {label} to track", exc.reason,
+                                 "choose nominal values where modes A and B exist") from None
+            refs[label], freqs[label] = m.shape, m.frequency_hz
+        return dataclasses.replace(self, reference_shapes=refs, reference_frequencies_hz=freqs, _cache={})
 
     # -- protocol --------------------------------------------------------------------------------
     @property
