@@ -1,12 +1,22 @@
 """Time-domain features of the rig model from the driven stick-slip simulation.
 
-``stick_slip_frequency`` Hz, ``stick_slip_ratio`` - (mean stick / mean slip duration),
-``stick_fraction`` - (stick share of a cycle) and ``peak_rod_force`` N (largest wire force) of a run
-of :func:`model.rig.simulate.simulate_rig` over ``duration``, cycles counted after ``transient``.
-The simulation is written on another branch (``rigsim``); until it is merged every time-domain
-evaluation is an :class:`~model.errors.EvaluationFailure` that says so - never a number.
+From one run of :func:`model.rig.simulate.simulate_rig` (smooth eq. 5.2 law of the rig file) over
+``duration`` s, cycles counted after ``transient`` s (:func:`model.rig.sim_analysis.stick_slip`):
+
+- ``stick_slip_frequency`` Hz: from the rod force F (wire tension), what the rig's load cell measures
+  and the 3.49 Hz of section 6.1 was read from;
+- ``stick_slip_ratio`` - (mean stick / mean slip duration) and ``stick_fraction`` - (= ratio / (1 +
+  ratio)): from the disc's slip relative to the caliper (mean of the two pads), the quantity of
+  Fig. 6.2 behind the thesis's "1-to-9 in favour of stick";
+- ``peak_rod_force`` N: the largest wire tension after the transient (Fig. 4.1: ~1100 N).
+
+A run without stick-slip, or an integrator failure, is an :class:`~model.errors.EvaluationFailure`
+with the analysis' reason - never a number. Without ``model.rig.simulate`` (written on the
+``rigsim`` branch) every call fails with :data:`MISSING`.
 """
 from __future__ import annotations
+
+import numpy as np
 
 from model.errors import EvaluationFailure
 
@@ -17,7 +27,17 @@ MISSING = ("time-domain features (stick_slip_frequency, stick_slip_ratio, stick_
 def time_domain_features(model, duration: float, transient: float) -> dict:
     """Features (module docstring) of a ``duration`` s run of the compiled rig ``model``."""
     try:
-        from model.rig.simulate import simulate_rig  # noqa: F401
+        from model.rig.sim_analysis import stick_slip
+        from model.rig.simulate import simulate_rig
     except ImportError:
         raise EvaluationFailure(MISSING) from None
-    raise EvaluationFailure(MISSING)
+    traj = simulate_rig(model, duration)
+    ss = stick_slip(traj, transient=transient)
+    if not ss.force.has_stick_slip:
+        raise EvaluationFailure(f"no stick-slip in the rod force of a {duration:g} s run: {ss.force.reason}")
+    if not ss.disc.has_stick_slip:
+        raise EvaluationFailure(f"no stick-slip of the disc against the caliper in a {duration:g} s run: {ss.disc.reason}")
+    ratio = float(ss.disc.stick_slip_ratio)
+    after = traj.t >= traj.t[0] + transient
+    return {"stick_slip_frequency": float(ss.force.frequency_hz), "stick_slip_ratio": ratio,
+            "stick_fraction": ratio / (1.0 + ratio), "peak_rod_force": float(np.max(traj.wire_tension[after]))}
