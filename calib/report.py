@@ -172,16 +172,17 @@ def write_report(study, spec, out_dir) -> ReportFiles:
         raise CalibError(f"study '{study.study_name}' has no completed trial to report on")
     calibrated = problem.space.expand({p: best.params[p] for p in problem.space.paths})
     comparison = compare(problem, calibrated)
-    sens = []
+    sens, sens_failures = [], {}
     for at, values in (("nominal", problem.space.nominal()), ("optimum", calibrated)):
         try:
             sens.append(local.analyze(problem, problem.space.as_vector(values), at=at))
-        except EvaluationFailure as exc:
+        except EvaluationFailure as exc:   # e.g. an optimum on the edge where a tracked mode is lost
             sens.append(None)
-            if at == "optimum":
-                raise CalibError(f"sensitivity at the optimum failed: {exc.reason}") from None
+            sens_failures[at] = exc.reason
     sens_ok = [s for s in sens if s is not None]
-    opt = sens_ok[-1]
+    if not sens_ok:
+        raise CalibError(f"sensitivity failed at nominal and at the optimum: {sens_failures}")
+    opt = sens[-1]
     figures = {"convergence": _convergence(study), "residuals": _residuals(comparison),
                "sensitivity": _heatmaps(sens_ok)}
     shapes = _mode_shapes(problem.model, {"nominal": {}, "calibrated": calibrated})
@@ -197,7 +198,7 @@ def write_report(study, spec, out_dir) -> ReportFiles:
         paths.append(str(p))
     info = summary(study)
     last = study.user_attrs.get("last_result", {})
-    ci = {p: (lo, hi) for p, lo, hi in zip(opt.paths, opt.ci_low, opt.ci_high)}
+    ci = {} if opt is None else {p: (lo, hi) for p, lo, hi in zip(opt.paths, opt.ci_low, opt.ci_high)}
     prow = [(r["path"], r["unit"], "yes" if r["free"] else "no", _g(r["nominal"]), _g(r["calibrated"]), _g(r["ratio"]),
              _g(r["change_percent"]), f"[{_g(ci[r['path']][0])}, {_g(ci[r['path']][1])}]" if r["path"] in ci else "-")
             for r in comparison.parameters]
@@ -207,15 +208,24 @@ def write_report(study, spec, out_dir) -> ReportFiles:
             for r in comparison.targets]
     theader = ["target", "feature", "unit", "target value", "uncertainty", "weight", "nominal", "calibrated",
                "residual (sigma)"]
-    ident = [f"Rank of the weighted Jacobian at the optimum: {opt.rank} of {len(opt.paths)} parameters; "
-             f"condition number {opt.condition_number:.3g}.",
-             "Parameters the targets cannot determine: " + (", ".join(opt.undetermined) or "none") + ".",
-             "Most collinear subsets (gamma > 20 is practically unidentifiable): " +
-             "; ".join(f"{'+'.join(k)}: {g:.3g}" for k, g in opt.collinearity[:3]) + "."]
-    unmet = unmet_targets(problem, opt)
-    verdict = ("All fitted targets are met within their uncertainties." if not unmet else
-               "Targets not met within one uncertainty: " + ", ".join(u.name for u in unmet) +
-               " (see 'Why targets are not met').")
+    if opt is not None:
+        ident = [f"Rank of the weighted Jacobian at the optimum: {opt.rank} of {len(opt.paths)} parameters; "
+                 f"condition number {opt.condition_number:.3g}.",
+                 "Parameters the targets cannot determine: " + (", ".join(opt.undetermined) or "none") + ".",
+                 "Most collinear subsets (gamma > 20 is practically unidentifiable): " +
+                 "; ".join(f"{'+'.join(k)}: {g:.3g}" for k, g in opt.collinearity[:3]) + "."]
+        unmet = unmet_targets(problem, opt)
+        unmet_names = [u.name for u in unmet]
+    else:
+        ident = [f"Sensitivity at the optimum could not be computed: {sens_failures['optimum']}"]
+        unmet = []
+        unmet_names = [r["name"] for r in comparison.targets if r["weight"] > 0
+                       and r.get("residual_calibrated") is not None and abs(r["residual_calibrated"]) > 1]
+    if "nominal" in sens_failures:
+        ident.append(f"Sensitivity at nominal could not be computed: {sens_failures['nominal']}")
+    verdict = ("All fitted targets are met within their uncertainties." if not unmet_names else
+               "Targets not met within one uncertainty: " + ", ".join(unmet_names) +
+               (" (see 'Why targets are not met')." if unmet else "."))
     lines = [f"# Calibration report: {study.study_name}", "", spec.description, "",
              f"Model `{spec.model_name}`, method `{info['method']}`, {info['n_evaluations']} evaluations "
              f"(budget {info['budget_n_trials']}), {info['n_failed_evaluations']} failed, "
