@@ -247,14 +247,16 @@ def _sensitivity(args) -> int:
         lines += [c["statement"] for c in claims]
     elif args.method == "morris":
         res = morris.analyze(spec.problem, args.samples or 20, seed=args.seed)
+        w = max([14] + [len(p) + 1 for p in res.paths])
         lines = [f"Morris mu* ({res.n_evaluations} evaluations, {res.n_failed} failed):",
-                 " " * 28 + "".join(f"{p:>14s}" for p in res.paths)]
-        lines += [f"{n:28s}" + "".join(f"{v:14.4g}" for v in row) for n, row in zip(res.targets, res.mu_star)]
+                 " " * 28 + "".join(f"{p:>{w}s}" for p in res.paths)]
+        lines += [f"{n:28s}" + "".join(f"{v:{w}.4g}" for v in row) for n, row in zip(res.targets, res.mu_star)]
     else:
         res = sobol.analyze(spec.problem, args.samples or 256, seed=args.seed)
+        w = max([14] + [len(p) + 1 for p in res.paths])
         lines = [f"Sobol total indices ST ({res.n_evaluations} evaluations, {res.n_failed} failed):",
-                 " " * 28 + "".join(f"{p:>14s}" for p in res.paths)]
-        lines += [f"{n:28s}" + "".join(f"{v:14.3f}" for v in row) for n, row in zip(res.targets, res.ST)]
+                 " " * 28 + "".join(f"{p:>{w}s}" for p in res.paths)]
+        lines += [f"{n:28s}" + "".join(f"{v:{w}.3f}" for v in row) for n, row in zip(res.targets, res.ST)]
     doc = {"study_file": spec.path, **res.to_dict()}
     if args.method == "local":
         doc["claims"] = claims
