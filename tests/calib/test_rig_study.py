@@ -163,3 +163,26 @@ def test_shipped_rig_studies_load():
     for name in ("rig_4mms_8bar", "rig_thesis_adams"):
         spec = load_study(Path(ROOT, "studies", f"{name}.toml"), storage="sqlite:///:memory:")
         assert spec.model_name == "rig"
+
+
+def test_table_6_2_parameter_set_units(rig):
+    from calib.compare import load_parameter_set
+
+    label, values = load_parameter_set(Path(ROOT, "studies", "parameter_sets", "thesis_table_6_2.toml"), rig)
+    assert label == "thesis_table_6_2" and len(values) == 5 * 2 * 6
+    nominal = rig.parameters.nominal()   # Table 5.4 (N*mm/rad) from the rig file
+    for b in ("B1", "B2", "B3", "B4", "B5"):
+        for ax in ("rx", "ry", "rz"):
+            # Table 6.2 in N*mm/deg is Table 5.4 in N*mm/rad: ratio 1 to Table 5.4's 4 printed digits
+            assert values[f"bushing.{b}.k.{ax}"] / nominal[f"bushing.{b}.k.{ax}"] == pytest.approx(1.0, abs=1e-3)
+    # translational: Table 6.2 B3 k.z 900 N/mm against Table 5.4's 1500 N/mm (the thesis's 0.6 x)
+    assert values["bushing.B3.k.z"] == pytest.approx(9e5)
+    assert values["bushing.B3.k.z"] / nominal["bushing.B3.k.z"] == pytest.approx(0.6)
+
+
+def test_study_nominal_moves_the_tracked_reference():
+    spec = load_study(Path(ROOT, "studies", "rig_thesis_adams.toml"), storage="sqlite:///:memory:")
+    # the study starts from the rig file's estimates: mode B there is at 72.44 Hz (rig file comment,
+    # "Before the fit (the estimates): A 43.07 Hz, B 72.44 Hz"), not the anchored 49.18 Hz
+    assert spec.problem.model.reference_frequencies_hz["A"] == pytest.approx(43.07, abs=0.01)
+    assert spec.problem.model.reference_frequencies_hz["B"] == pytest.approx(72.44, abs=0.01)
