@@ -136,6 +136,9 @@ class RigCalibrationModel:
             if isinstance(t, bool) or not isinstance(t, (int, float)) or not 0 < t < 1:
                 raise InputError("model.options.mac_threshold", "must be a number in (0, 1)", t, "use e.g. 0.7")
             kw["mac_threshold"] = float(t)
+        if kw.get("time_domain") and "truncate_hz" in kw:
+            raise InputError("model.options.truncate_hz", "cannot be combined with time_domain (the simulation "
+                             "reduces the untruncated model itself)", options["truncate_hz"], "remove truncate_hz")
         rig = options.get("rig", "thesis")
         if not isinstance(rig, str):
             raise InputError("model.options.rig", "must be a rig file path or a packaged rig name", rig, 'write rig = "thesis"')
@@ -214,10 +217,11 @@ class RigCalibrationModel:
             self._cache["structure"] = compile_structure(self.spec)
         return finish(self._cache["structure"], spec, truncate_hz=self.truncate_hz)
 
-    def tracked_modes(self, values: dict) -> dict:
-        """{"A"|"B": TrackResult} of the stick state at ``values``, by MAC against the nominal shapes."""
+    def tracked_modes(self, values: dict, compiled=None) -> dict:
+        """{"A"|"B": TrackResult} of the stick state at ``values`` (or of ``compiled``, the compiled
+        model at those values), by MAC against the nominal shapes."""
         with threadpool_limits(1):
-            result = modes(self.compiled(values), "stick")
+            result = modes(self.compiled(values) if compiled is None else compiled, "stick")
         found = {}
         for label, ref in self.reference_shapes.items():
             try:
@@ -232,7 +236,9 @@ class RigCalibrationModel:
         return found
 
     def evaluate(self, values: dict[str, float]) -> dict[str, float]:
-        found = self.tracked_modes(values)
+        with threadpool_limits(1):
+            compiled = self.compiled(values)
+        found = self.tracked_modes(values, compiled)
         out = {"mode_a_frequency": found["A"].mode.frequency_hz, "mode_b_frequency": found["B"].mode.frequency_hz,
                "mode_a_damping_ratio": found["A"].mode.damping_ratio,
                "mode_b_damping_ratio": found["B"].mode.damping_ratio}
@@ -245,7 +251,7 @@ class RigCalibrationModel:
             from calib.models.rig_time import time_domain_features
 
             with threadpool_limits(1):
-                out.update(time_domain_features(self.compiled(values), self.duration, self.transient))
+                out.update(time_domain_features(compiled, self.duration, self.transient))
         return out
 
     def claims(self) -> tuple:
