@@ -265,9 +265,14 @@ class RigCalibrationModel:
         """Stick-state modes A and B at the corner/arm sensors: ``{"stick": (freqs (2,) Hz, shapes
         (n_channels, 2) real part after phase alignment, channel names)}`` (plotted in reports)."""
         found = self.tracked_modes(values)
-        shapes = np.column_stack([found[k].mode.shape.real for k in ("A", "B")])
+        cols = []
+        for k in ("A", "B"):
+            y = found[k].mode.shape
+            c = np.vdot(y, self.reference_shapes[k])   # phase (and sign) aligned to the nominal shape
+            cols.append((y * (c / abs(c) if abs(c) > 0 else 1.0)).real)
+        shapes = np.column_stack(cols)
         freqs = np.array([found[k].mode.frequency_hz for k in ("A", "B")])
-        return {"stick": (freqs, shapes / np.max(np.abs(shapes), axis=0), self._channels())}
+        return {"stick modes A, B": (freqs, shapes / np.max(np.abs(shapes), axis=0), self._channels())}
 
     def _channels(self):
         if "channels" not in self._cache:
