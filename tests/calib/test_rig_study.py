@@ -160,7 +160,7 @@ def test_bad_path_in_a_rig_study_exits_2_without_storage(tmp_path):
 
 
 def test_shipped_rig_studies_load():
-    for name in ("rig_4mms_8bar", "rig_thesis_adams"):
+    for name in ("rig_4mms_8bar", "rig_thesis_adams", "rig_4mms_8bar_stickslip"):
         spec = load_study(Path(ROOT, "studies", f"{name}.toml"), storage="sqlite:///:memory:")
         assert spec.model_name == "rig"
 
