@@ -4,7 +4,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
@@ -43,6 +43,9 @@ def test_sdof_thesis_values_period_equals_closed_form():
 @settings(max_examples=25, deadline=None)
 def test_sdof_period_property(m, k, N, v, mu_s, ratio):
     mu_k = ratio * mu_s
+    # keep the stick phase within 50 oscillation periods: the solver caps its step at 1/8 of the
+    # shortest period, so a stick of 1e6 periods would only cost time, not test anything new
+    assume(2 * (mu_s - mu_k) * N / k / v < 50 * 2 * math.pi * math.sqrt(m / k))
     T = closed_form_period(m, k, N, v, mu_s, mu_k)
     # start stuck at k x = mu_k N (inside the stick band, D/v before break-away): ~3 cycles for every case
     system = replace(sdof_system(SdofParameters(v=v, m=m, k=k, N=N)), x0=np.array([mu_k * N / k]))
