@@ -46,6 +46,9 @@ def test_sdof_period_property(m, k, N, v, mu_s, ratio):
     # keep the stick phase within 50 oscillation periods: the solver caps its step at 1/8 of the
     # shortest period, so a stick of 1e6 periods would only cost time, not test anything new
     assume(2 * (mu_s - mu_k) * N / k / v < 50 * 2 * math.pi * math.sqrt(m / k))
+    # and resolvable: v_rel dips below 0 by ~v (D w / v)^2 / 2 before re-stick; at D w / v < 1e-2 that
+    # dip (< 5e-5 v) approaches the integrator's error (rtol 1e-10 on x' plus event location)
+    assume((mu_s - mu_k) * N / k * math.sqrt(k / m) / v > 1e-2)
     T = closed_form_period(m, k, N, v, mu_s, mu_k)
     # start stuck at k x = mu_k N (inside the stick band, D/v before break-away): ~3 cycles for every case
     system = replace(sdof_system(SdofParameters(v=v, m=m, k=k, N=N)), x0=np.array([mu_k * N / k]))
