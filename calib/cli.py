@@ -17,6 +17,7 @@ COMMAND_MODULES = (
     "calib.commands.stability",
     "calib.commands.data",
     "calib.commands.rig",
+    "calib.commands.simulate",
 )
 
 

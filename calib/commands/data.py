@@ -71,12 +71,14 @@ def register(subparsers) -> None:
     spec.set_defaults(func=run_spectrum)
 
     gen = sub.add_parser("generate", help="write a synthetic dataset (or, later, a rig simulation)")
-    gen.add_argument("rig", nargs="?", help="rig model file (needs the rig simulation, not available yet)")
+    gen.add_argument("rig", nargs="?", help="rig TOML path or packaged rig name: simulate it (model.rig.simulate)")
     gen.add_argument("--synthetic", action="store_true", help="modal synthesis with two thesis-like modes")
     gen.add_argument("--pressure", default="8 bar", help="brake pressure (Pa), default 8 bar")
     gen.add_argument("--speed", default="4 mm/s", help="ramp speed (m/s), default 4 mm/s")
     gen.add_argument("--stick-slip", default="3.49 Hz", help="stick-slip frequency (Hz), synthetic only")
     gen.add_argument("--duration", default="6 s", help="record length (s)")
+    gen.add_argument("--bushings", default="thesis-calibrated", help="rig bushing set (RIG only)")
+    gen.add_argument("--friction", default="adams", choices=("adams", "regularized", "switch"), help="friction law (RIG only)")
     gen.add_argument("--seed", type=int, default=0, help="noise and jitter seed")
     gen.add_argument("--out", required=True, help="output dataset directory")
     gen.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
@@ -282,8 +284,7 @@ def run_generate(args) -> int:
         raise InputError("calib data generate", "takes either a RIG file or --synthetic", args.rig,
                          "drop one of them")
     if args.rig is not None:
-        raise InputError("calib data generate RIG", "needs the rig simulation, which is not available yet", args.rig,
-                         "use --synthetic for a modal-synthesis dataset until the rig model lands")
+        return _generate_rig(args, condition)
     if not args.synthetic:
         raise InputError("calib data generate", "needs a RIG file or --synthetic", None, "add --synthetic")
     ds, truth = generate_synthetic(stick_slip_frequency=_q(args.stick_slip, "Hz", "--stick-slip"),
@@ -296,4 +297,24 @@ def run_generate(args) -> int:
     _emit(args, doc, f"wrote {sidecar} ({ds.n_samples} samples, true stick-slip "
                     f"{truth.stick_slip_frequency_hz:.4g} Hz, modes "
                     + ", ".join(f"{m.frequency_hz:g} Hz" for m in truth.modes) + ")")
+    return 0
+
+
+def _generate_rig(args, condition) -> int:
+    """``calib data generate RIG``: the rig simulation at the given pressure and speed, as a dataset."""
+    from calib.commands.simulate import run
+    from calib.data.rig_sim import operating_overrides
+
+    duration = _q(args.duration, "s", "--duration")
+    doc = run(args.rig, args.bushings, duration, args.friction,
+              operating_overrides(condition.brake_pressure, condition.ramp_speed), 400.0, args.out, seed=args.seed,
+              plots=False)
+    out = {"dataset": doc["files"]["dataset"], "summary": doc["files"]["summary"],
+           "brake_pressure_pa": condition.brake_pressure, "ramp_speed_m_per_s": condition.ramp_speed,
+           "stick_slip_frequency_hz": doc["stick_slip_frequency_hz"],
+           "dataset_stick_slip_frequency_hz": doc.get("dataset_stick_slip_frequency_hz")}
+    f = out["stick_slip_frequency_hz"]
+    _emit(args, out, f"wrote {out['dataset']} (simulated {duration:g} s at {condition.brake_pressure / 1e5:g} bar, "
+                     f"{condition.ramp_speed * 1e3:g} mm/s; stick-slip "
+                     + (f"{f:.4g} Hz" if f is not None else "none") + f"); summary {out['summary']}")
     return 0

@@ -121,8 +121,12 @@ class SmoothEquations:
         return J.copy()
 
 
-def casadi_ode(rig, law, radial: bool = False):
-    """The same right-hand side as :meth:`SmoothEquations.rhs` as a casadi SX ODE dict (x, t, ode)."""
+def casadi_ode(rig, law, radial: bool = False, energy: bool = False):
+    """The same right-hand side as :meth:`SmoothEquations.rhs` as a casadi SX ODE dict (x, t, ode).
+
+    ``energy``: append three integrals (J) of the power of the wire on the system, of the pad
+    friction and of the linear damping (``-q'^T C q'``), so an energy balance is checked within the
+    integrator's own tolerance (they do not feed back into the motion)."""
     import casadi as ca
 
     m = rig.m
@@ -131,10 +135,17 @@ def casadi_ode(rig, law, radial: bool = False):
     g = D(rig.wire_g)
     raw = rig.wire_k * (rig.elongation0 + rig.speed * t - ca.dot(g, q)) + rig.wire_c * (rig.speed - ca.dot(g, qd))
     a = D(rig.f0) - ca.mtimes(D(rig.K), q) - ca.mtimes(D(rig.C), qd) + ca.fmax(raw, 0) * g
+    p_wire = ca.fmax(raw, 0) * ca.dot(g, qd)
+    p_damp = -ca.dot(qd, ca.mtimes(D(rig.C), qd))
+    p_fric = 0
     for i in range(rig.n_contacts):
         gi, wi, ri = D(rig.g[i]), D(rig.w[i]), D(rig.r[i])
         N = ca.fmax(rig.normal_force[i] + rig.k_n[i] * ca.dot(gi, q) + rig.c_n[i] * ca.dot(gi, qd), 0)
         uw, ur = ca.dot(wi, qd), (ca.dot(ri, qd) if radial else 0)
         s = ca.sqrt(uw * uw + ur * ur + SPEED_FLOOR ** 2)
         a -= law.mu(s) / s * N * (uw * wi + ur * ri)
+        p_fric -= law.mu(s) / s * N * (uw * uw + ur * ur)
+    if energy:
+        work = ca.SX.sym("work", 3)
+        return {"x": ca.vertcat(q, qd, work), "t": t, "ode": ca.vertcat(qd, a, p_wire, p_fric, p_damp)}
     return {"x": ca.vertcat(q, qd), "t": t, "ode": ca.vertcat(qd, a)}

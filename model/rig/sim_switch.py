@@ -12,7 +12,7 @@ the mode is STICK or SLIP_POS/SLIP_NEG (sign of the sliding-direction slip veloc
 * events: a stuck pad breaks away when ``|lambda_i| = mu_s N_i`` (the slip then has the direction
   of ``-lambda_i``); a slipping pad re-sticks when ``u_w`` crosses zero and the constraint force
   needed is inside ``mu_s N``, otherwise it reverses. Every extremum of ``u_w`` ends a segment, so a
-  shallow re-stick cannot be stepped over (see :func:`model.solve.event_driven.locate_crossing`).
+  shallow re-stick cannot be stepped over (:func:`model.solve.crossing.locate_crossing`).
   At a re-stick the velocity is projected (kinetic metric) on all stuck constraints (it moves only
   by the integrator's error).
 
@@ -27,7 +27,8 @@ from scipy.integrate import solve_ivp
 
 from model.errors import EvaluationFailure
 from model.rig.sim_smooth import SmoothEquations
-from model.solve.event_driven import SLIP_NEG, SLIP_POS, STICK, locate_crossing
+from model.solve.crossing import locate_crossing
+from model.solve.event_driven import SLIP_NEG, SLIP_POS, STICK
 
 
 class _RigSwitch:

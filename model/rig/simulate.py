@@ -49,7 +49,8 @@ class RigTrajectory:
     friction_force : (n, n_contacts) N along the sliding direction, on the disc relative to the pad
     (opposes ``slip_velocity``: negative while the disc slides forward); normal_force (n, n_contacts) N;
     stick : (n, n_contacts) bool (exact for the switch law; ``|u| < stick_tolerance`` otherwise);
-    events : [(t s, contact index, "stick"|"slip"|"reversal")] (switch law only).
+    events : [(t s, contact index, "stick"|"slip"|"reversal")] (switch law only);
+    work : (n, 3) J or None, integrated power of the wire, friction and damping on the system.
     """
     t: np.ndarray
     q: np.ndarray
@@ -75,6 +76,7 @@ class RigTrajectory:
     pressure: float
     rig: ReducedRig = field(repr=False)
     events: list = field(default_factory=list)
+    work: np.ndarray | None = None
 
     def column(self, name: str) -> np.ndarray:
         if name not in self.channels:
@@ -93,9 +95,10 @@ def _check(duration, sample_rate):
     return np.arange(n) / sample_rate
 
 
-def _smooth(rig, law, grid, solver, rtol, atol, max_step, radial):
+def _smooth(rig, law, grid, solver, rtol, atol, max_step, radial, energy):
     eq = SmoothEquations(rig, law, radial)
-    y0 = np.zeros(2 * rig.m)
+    y0 = np.zeros(2 * rig.m + (3 if energy else 0))
+    work = None
     start = time.perf_counter()
     if solver == "cvodes":
         import casadi as ca
@@ -103,14 +106,18 @@ def _smooth(rig, law, grid, solver, rtol, atol, max_step, radial):
         opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 10 ** 8}
         if np.isfinite(max_step):
             opts["max_step_size"] = max_step
-        F = ca.integrator("rig", "cvodes", casadi_ode(rig, law, radial), 0.0, grid[1:], opts)
+        F = ca.integrator("rig", "cvodes", casadi_ode(rig, law, radial, energy), 0.0, grid[1:], opts)
         try:
             out = F(x0=y0)
         except RuntimeError as exc:
             raise EvaluationFailure(f"CVODES failed: {str(exc).splitlines()[-1]}") from None
         Y = np.vstack([y0, np.array(out["xf"]).T])
+        if energy:
+            Y, work = Y[:, :2 * rig.m], Y[:, 2 * rig.m:]
         n_rhs = int(F.stats().get("nfevals", 0))
     else:
+        if energy:
+            raise InputError("energy", "is recorded by the cvodes solver only", solver, "use solver='cvodes'")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             sol = solve_ivp(eq.rhs, (0.0, grid[-1]), y0, method=solver, jac=eq.jac, t_eval=grid, rtol=rtol,
@@ -122,13 +129,13 @@ def _smooth(rig, law, grid, solver, rtol, atol, max_step, radial):
     q, qd = Y[:, :rig.m], Y[:, rig.m:]
     qdd = eq.acceleration(grid, q, qd)
     F, _ = eq.friction(q, qd)
-    return q, qd, qdd, F[..., 0], eq.normal_forces(q, qd), eq.tension(grid, q, qd), wall, n_rhs, []
+    return q, qd, qdd, F[..., 0], eq.normal_forces(q, qd), eq.tension(grid, q, qd), wall, n_rhs, [], work
 
 
 def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_500.0, cutoff_hz: float | None = 400.0,
                  solver: str = "cvodes", rtol: float = 1e-6, atol: float = 1e-9, max_step: float = np.inf,
                  stick_tolerance: float = 1e-4, reduced: ReducedRig | None = None,
-                 radial_friction: bool = False) -> RigTrajectory:
+                 radial_friction: bool = False, energy: bool = False) -> RigTrajectory:
     """Simulate the driven rig for ``duration`` s from its static state (see the module docstring).
 
     Parameters
@@ -142,6 +149,9 @@ def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_50
     rtol, atol : integrator tolerances (atol on q ~ sqrt(kg)*m)
     stick_tolerance : m/s, ``|u| <`` this counts as stick for a smooth law
     reduced : a ready :class:`ReducedRig` (skips the reduction; ``cutoff_hz`` is then ignored)
+    radial_friction : friction against the in-plane slip (sliding + radial) instead of the sliding
+        direction only (smooth laws; the switch law is along the sliding direction)
+    energy : record the work integrals of wire, friction and damping (cvodes), see ``work``
 
     Raises
     ------
@@ -154,11 +164,12 @@ def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_50
         from model.rig.sim_switch import simulate_switch_rig
 
         q, qd, qdd, Ff, N, T, wall, n_rhs, stick, events = simulate_switch_rig(rig, law, grid, rtol=rtol, atol=atol)
-        solver = "event-driven/Radau"
+        solver, work = "event-driven/Radau", None
     else:
         if solver not in SOLVERS:
             raise InputError("solver", f"must be one of {SOLVERS}", solver, "use cvodes")
-        q, qd, qdd, Ff, N, T, wall, n_rhs, events = _smooth(rig, law, grid, solver, rtol, atol, max_step, radial_friction)
+        q, qd, qdd, Ff, N, T, wall, n_rhs, events, work = _smooth(rig, law, grid, solver, rtol, atol, max_step,
+                                                                  radial_friction, energy)
         stick = None
     u = qd @ rig.w.T
     ur = qd @ rig.r.T
@@ -173,4 +184,5 @@ def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_50
                          caliper_angle=q @ rig.caliper_angle, slip_velocity=u, radial_velocity=ur,
                          friction_force=Ff, normal_force=N, stick=stick, contact_names=rig.contact_names,
                          sample_rate=float(sample_rate), law=type(law).__name__, solver=solver, wall_time_s=wall,
-                         n_rhs=n_rhs, stick_tolerance=stick_tolerance, pressure=pressure, rig=rig, events=events)
+                         n_rhs=n_rhs, stick_tolerance=stick_tolerance, pressure=pressure, rig=rig, events=events,
+                         work=work)

@@ -119,18 +119,6 @@ class _Equations:
         return SLIP_POS if F > 0 else SLIP_NEG
 
 
-def locate_crossing(v_of_t, t0: float, t1: float) -> float:
-    """Zero of ``v_of_t`` in ``[t0, t1]`` for a velocity that is monotone there (a segment that ends
-    at an extremum of ``v_rel`` is monotone, so the root is unique); ``t1`` if there is no sign change.
-    Shared by the single-contact solver here and the multi-contact rig solver (model.rig.sim_switch)."""
-    a, b = v_of_t(t0), v_of_t(t1)
-    if a == 0:
-        return t0
-    if np.sign(a) == np.sign(b):
-        return t1
-    return brentq(v_of_t, t0, t1, xtol=1e-15, rtol=1e-15)
-
-
 def _shortest_period(system: LinearFrictionSystem) -> float:
     """Shortest undamped period (s) of the free and of the stuck system: a cap on the step size."""
     omega2 = np.linalg.eigvals(np.linalg.solve(system.M, system.K)).real
@@ -190,7 +178,7 @@ def simulate_switch(system: LinearFrictionSystem, law: SwitchLaw, t_end: float, 
             and mode * eq.v_rel(t_next, sol.y[n:, -1]) < 0
         if crossed:  # v_rel went through zero inside the step that ended at the extremum: v_rel is
             # monotone between the segment start and that extremum, so the root is unique there
-            t_next = locate_crossing(lambda s: eq.v_rel(s, sol.sol(s)[n:]), t, t_next)
+            t_next = brentq(lambda s: eq.v_rel(s, sol.sol(s)[n:]), t, t_next, xtol=1e-15, rtol=1e-15)
         inside = chunk[chunk < t_next] if sol.status == 1 else chunk
         if inside.size:
             ts.append(inside)

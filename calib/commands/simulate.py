@@ -1,0 +1,143 @@
+"""``calib simulate RIG``: driven stick-slip simulation of a rig; writes dataset, summary and plots.
+
+RIG is a rig TOML path or a packaged rig name (``thesis``). ``--friction``: ``adams`` (eq. 5.2, the
+rig file's law), ``regularized`` (Appendix B's exponential law with the rig file's mu_s, mu_d and
+velocities, see :func:`friction_law`) or ``switch`` (exact stick/slip, event-driven).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from model.errors import InputError
+
+THESIS = {"adams_f_ss_hz": 3.61, "rig_f_ss_hz": 3.49, "stick_slip_ratio": 9.0}   # sec. 6.1
+FRICTION = ("adams", "regularized", "switch")
+
+
+def friction_law(name: str, spec):
+    """The law for ``--friction`` built from the rig file's [friction] (mu_s, mu_d, v_s, v_d).
+
+    ``regularized``: :class:`~model.friction.ExponentialLaw` with mag = mu_d, fr = mu_s/mu_d,
+    beta = 5/v_s (the rise is complete by v_s), alfa = 3/v_d (decayed to mu_d by ~v_d), epsi = 1.
+    """
+    from model.friction import AdamsStepLaw, ExponentialLaw, SwitchLaw
+
+    f = spec.friction
+    if name == "adams":
+        return AdamsStepLaw(mu_s=f.mu_s, mu_d=f.mu_d, v_s=f.v_s, v_d=f.v_d)
+    if name == "regularized":
+        return ExponentialLaw(mag=f.mu_d, fr=f.mu_s / f.mu_d, alfa=3.0 / f.v_d, beta=5.0 / f.v_s, epsi=1.0)
+    if name == "switch":
+        return SwitchLaw(mu_s=f.mu_s, mu_k=f.mu_d)
+    raise InputError("--friction", f"must be one of {FRICTION}", name, "use adams")
+
+
+def _q(text, unit, element):
+    from model.units import to_si
+
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return to_si(text, unit, element=element)
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("simulate", help="driven stick-slip simulation: dataset, summary, plots",
+                              description=__doc__.splitlines()[0])
+    p.add_argument("rig", help="rig TOML path or packaged rig name ('thesis')")
+    p.add_argument("--bushings", default="thesis-calibrated", help="bushing set: nominal | thesis-calibrated")
+    p.add_argument("--duration", default="3 s", help="simulated time (s), default 3 s")
+    p.add_argument("--friction", default="adams", choices=FRICTION, help="friction law (default adams, eq. 5.2)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
+                   help="parameter override, repeatable (e.g. friction.mu_d=0.28)")
+    p.add_argument("--cutoff", default="400 Hz", help="modal truncation of the free state (Hz), default 400 Hz")
+    p.add_argument("--seed", type=int, default=0, help="sensor noise seed")
+    p.add_argument("--out", help="output directory (dataset/, summary.json, PNG plots)")
+    p.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
+    p.set_defaults(func=run_simulate)
+
+
+def run(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=0, plots=True):
+    """Shared by ``calib simulate`` and ``calib data generate RIG``: returns the summary document."""
+    from calib.commands.data import _clean
+    from calib.data.dataset import save_dataset
+    from calib.data.rig_sim import trajectory_dataset
+    from calib.data.processing import stick_slip_from_rod_force
+    from model.rig.compile import compile_rig
+    from model.rig.load import load_rig
+    from model.rig.sim_analysis import caliper_spectrum, stick_slip
+    from model.rig.simulate import simulate_rig
+    from model.rig.statics import breakaway_wire_force
+
+    spec = load_rig(rig, bushings)
+    model = compile_rig(spec, overrides)
+    law = friction_law(friction, model.spec)
+    traj = simulate_rig(model, duration, law, cutoff_hz=cutoff_hz)
+    ss = stick_slip(traj)
+    spectrum = caliper_spectrum(traj)
+    brk = breakaway_wire_force(model)
+    f = ss.force.frequency_hz
+    doc = {"rig": str(spec.path), "bushings": spec.bushing_set, "overrides": overrides, "friction": friction,
+           "law": repr(law), "duration_s": duration, "cutoff_hz": cutoff_hz, "reduced_coordinates": traj.rig.m,
+           "solver": traj.solver, "wall_time_s": traj.wall_time_s, "pressure_pa": traj.pressure,
+           "drive_speed_m_per_s": traj.rig.speed,
+           "stick_slip": ss.summary(),
+           "stick_slip_frequency_hz": f, "stick_slip_ratio_rod_force": ss.force.stick_slip_ratio,
+           "thesis": THESIS,
+           "deviation_from_adams": None if f is None else f / THESIS["adams_f_ss_hz"] - 1,
+           "deviation_from_rig": None if f is None else f / THESIS["rig_f_ss_hz"] - 1,
+           "rod_force_after_transient_n": {"max": float(traj.wire_tension[traj.t > 0.5 * traj.t[-1]].max()),
+                                           "min": float(traj.wire_tension[traj.t > 0.5 * traj.t[-1]].min())},
+           "breakaway_wire_force_n": {"gross": brk.gross, "first_pad": brk.first_pad},
+           "caliper_z_spectrum": {"channel": spectrum.channel, "resolution_hz": spectrum.resolution_hz,
+                                  "window_s": spectrum.window,
+                                  "peaks": [{"frequency_hz": a, "amplitude_m_per_s2": b} for a, b in spectrum.peaks]},
+           "files": {}}
+    if out:
+        d = Path(out)
+        d.mkdir(parents=True, exist_ok=True)
+        ds = trajectory_dataset(traj, model.spec, seed=seed, provenance={"friction": friction})
+        save_dataset(ds, d / "dataset")
+        doc["files"]["dataset"] = str(d / "dataset")
+        back = stick_slip_from_rod_force(ds)
+        doc["dataset_stick_slip_frequency_hz"] = back.frequency_hz
+        if plots:
+            from model.rig import sim_plots as P
+
+            doc["files"]["time_histories"] = str(P.plot_time_histories(traj, d / "time_histories.png"))
+            doc["files"]["angular_velocities"] = str(P.plot_angular_velocities(traj, d / "angular_velocities.png"))
+            doc["files"]["phase_plot"] = str(P.plot_phase(traj, d / "phase_plot.png", result=ss.disc))
+            doc["files"]["caliper_z_spectrum"] = str(P.plot_spectrum(spectrum, d / "caliper_z_spectrum.png"))
+        doc["files"]["summary"] = str(d / "summary.json")
+        (d / "summary.json").write_text(json.dumps(_clean(doc), indent=2))
+    return _clean(doc)
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    from calib.cli import emit
+    from calib.commands.rig import parse_overrides
+
+    duration = _q(args.duration, "s", "--duration")
+    cutoff = _q(args.cutoff, "Hz", "--cutoff")
+    doc = run(args.rig, args.bushings, duration, args.friction, parse_overrides(args.overrides), cutoff, args.out,
+              seed=args.seed)
+    ss = doc["stick_slip"]["rod_force"]
+    lines = [f"{doc['rig']} ({doc['bushings']} bushings, {args.friction}): {duration:g} s in {doc['wall_time_s']:.3g} s "
+             f"({doc['reduced_coordinates']} coordinates, {doc['solver']})"]
+    if ss["has_stick_slip"]:
+        lines.append(f"stick-slip from the rod force: {ss['frequency_hz']:.4g} Hz (thesis ADAMS 3.61 Hz: "
+                     f"{100 * doc['deviation_from_adams']:+.1f} %, rig 3.49 Hz: {100 * doc['deviation_from_rig']:+.1f} %), "
+                     f"stick:slip {ss['stick_slip_ratio']:.3g} (thesis ~9), {ss['n_cycles']} cycles")
+    else:
+        lines.append(f"no stick-slip in the rod force: {ss['reason']}")
+    rf = doc["rod_force_after_transient_n"]
+    lines.append(f"rod force {rf['min']:.0f}..{rf['max']:.0f} N; break-away (statics): gross "
+                 f"{doc['breakaway_wire_force_n']['gross']:.0f} N, first pad {doc['breakaway_wire_force_n']['first_pad']:.0f} N")
+    lines.append("caliper z peaks: " + ", ".join(f"{p['frequency_hz']:.1f} Hz" for p in doc["caliper_z_spectrum"]["peaks"]))
+    lines += [f"{k}: {v}" for k, v in doc["files"].items()]
+    emit(args, doc, "\n".join(lines))
+    return 0
