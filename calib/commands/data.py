@@ -79,6 +79,9 @@ def register(subparsers) -> None:
     gen.add_argument("--duration", default="6 s", help="record length (s)")
     gen.add_argument("--bushings", default="thesis-calibrated", help="rig bushing set (RIG only)")
     gen.add_argument("--friction", default="adams", choices=("adams", "regularized", "switch"), help="friction law (RIG only)")
+    gen.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
+                     help="rig parameter override, repeatable (RIG only)")
+    gen.add_argument("--cutoff", default="400 Hz", help="modal truncation (Hz), RIG only")
     gen.add_argument("--seed", type=int, default=0, help="noise and jitter seed")
     gen.add_argument("--out", required=True, help="output dataset directory")
     gen.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
@@ -302,13 +305,14 @@ def run_generate(args) -> int:
 
 def _generate_rig(args, condition) -> int:
     """``calib data generate RIG``: the rig simulation at the given pressure and speed, as a dataset."""
+    from calib.commands.rig import parse_overrides
     from calib.commands.simulate import run
     from calib.data.rig_sim import operating_overrides
 
     duration = _q(args.duration, "s", "--duration")
-    doc = run(args.rig, args.bushings, duration, args.friction,
-              operating_overrides(condition.brake_pressure, condition.ramp_speed), 400.0, args.out, seed=args.seed,
-              plots=False)
+    overrides = {**parse_overrides(args.overrides), **operating_overrides(condition.brake_pressure, condition.ramp_speed)}
+    doc = run(args.rig, args.bushings, duration, args.friction, overrides, _q(args.cutoff, "Hz", "--cutoff"), args.out,
+              seed=args.seed, plots=False)
     out = {"dataset": doc["files"]["dataset"], "summary": doc["files"]["summary"],
            "brake_pressure_pa": condition.brake_pressure, "ramp_speed_m_per_s": condition.ramp_speed,
            "stick_slip_frequency_hz": doc["stick_slip_frequency_hz"],

@@ -144,3 +144,21 @@ def reduce_rig(model, cutoff_hz: float | None = 400.0, static_correction: bool =
                       disc_spin=model.disc_spin @ P, caliper_angle=_caliper_angle_row(model) @ P,
                       frequencies_hz=np.sqrt(np.abs(w2)) / (2 * np.pi), cutoff_hz=cutoff_hz,
                       contact_names=tuple(c.name for c in model.contacts))
+
+
+def combine_pads(rig: ReducedRig) -> ReducedRig:
+    """One equivalent contact for both pads (the single brake contact at r_e that eq. 4.10 assumes).
+
+    Slip velocity = mean of the pads' rows, normal force = sum, normal rows = mean (exact for equal
+    pad normal stiffnesses). In stick this leaves the differential pad motion (caliper twisting
+    against the disc) free, i.e. the limit where the moment between the pads relaxes completely;
+    with separate pads and an exact (rigid) stick the whole moment stays locked in the pad couple.
+    """
+    from dataclasses import replace
+
+    if not np.allclose(rig.k_n, rig.k_n[0], rtol=1e-6):
+        raise InputError("pad normal stiffnesses", "must be equal to combine the pads", rig.k_n.tolist(),
+                         "simulate the pads separately")
+    mean = lambda a: a.mean(axis=0, keepdims=True)  # noqa: E731
+    return replace(rig, w=mean(rig.w), r=mean(rig.r), g=mean(rig.g), normal_force=np.array([rig.normal_force.sum()]),
+                   k_n=np.array([rig.k_n.sum()]), c_n=np.array([rig.c_n.sum()]), contact_names=("pads combined",))

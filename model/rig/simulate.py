@@ -28,7 +28,7 @@ from scipy.integrate import solve_ivp
 
 from model.errors import EvaluationFailure, InputError
 from model.friction import SwitchLaw
-from model.rig.sim_reduce import ReducedRig, reduce_rig
+from model.rig.sim_reduce import ReducedRig, combine_pads, reduce_rig
 from model.rig.sim_smooth import SmoothEquations, casadi_ode
 
 PISTON_RADIUS = 0.030   # m, thesis sec. 4.3.2 (r_p = 30 mm)
@@ -135,7 +135,7 @@ def _smooth(rig, law, grid, solver, rtol, atol, max_step, radial, energy):
 def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_500.0, cutoff_hz: float | None = 400.0,
                  solver: str = "cvodes", rtol: float = 1e-6, atol: float = 1e-9, max_step: float = np.inf,
                  stick_tolerance: float = 1e-4, reduced: ReducedRig | None = None,
-                 radial_friction: bool = False, energy: bool = False) -> RigTrajectory:
+                 radial_friction: bool = False, energy: bool = False, pads: str = "separate") -> RigTrajectory:
     """Simulate the driven rig for ``duration`` s from its static state (see the module docstring).
 
     Parameters
@@ -152,6 +152,8 @@ def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_50
     radial_friction : friction against the in-plane slip (sliding + radial) instead of the sliding
         direction only (smooth laws; the switch law is along the sliding direction)
     energy : record the work integrals of wire, friction and damping (cvodes), see ``work``
+    pads : "separate" (each pad its own contact, default) or "combined" (one equivalent contact,
+        :func:`model.rig.sim_reduce.combine_pads`)
 
     Raises
     ------
@@ -160,6 +162,10 @@ def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_50
     grid = _check(duration, sample_rate)
     law = model.friction_law if law is None else law
     rig = reduce_rig(model, cutoff_hz) if reduced is None else reduced
+    if pads not in ("separate", "combined"):
+        raise InputError("pads", 'must be "separate" or "combined"', pads, 'use "separate"')
+    if pads == "combined":
+        rig = combine_pads(rig)
     if isinstance(law, SwitchLaw):
         from model.rig.sim_switch import simulate_switch_rig
 
