@@ -55,13 +55,15 @@ def register(subparsers) -> None:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
                    help="parameter override, repeatable (e.g. friction.mu_d=0.28)")
     p.add_argument("--cutoff", default="400 Hz", help="modal truncation of the free state (Hz), default 400 Hz")
+    p.add_argument("--pads", default="separate", choices=("separate", "combined"),
+                   help="pad contacts: separate (default) or one equivalent contact (equal sharing, eq. 4.10)")
     p.add_argument("--seed", type=int, default=0, help="sensor noise seed")
     p.add_argument("--out", help="output directory (dataset/, summary.json, PNG plots)")
     p.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
     p.set_defaults(func=run_simulate)
 
 
-def run(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=0, plots=True):
+def run(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=0, plots=True, pads="separate"):
     """Shared by ``calib simulate`` and ``calib data generate RIG``: returns the summary document."""
     from calib.commands.data import _clean
     from calib.data.dataset import save_dataset
@@ -76,13 +78,13 @@ def run(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=0, pl
     spec = load_rig(rig, bushings)
     model = compile_rig(spec, overrides)
     law = friction_law(friction, model.spec)
-    traj = simulate_rig(model, duration, law, cutoff_hz=cutoff_hz)
+    traj = simulate_rig(model, duration, law, cutoff_hz=cutoff_hz, pads=pads)
     ss = stick_slip(traj)
     spectrum = caliper_spectrum(traj)
     brk = breakaway_wire_force(model)
     f = ss.force.frequency_hz
     doc = {"rig": str(spec.path), "bushings": spec.bushing_set, "overrides": overrides, "friction": friction,
-           "law": repr(law), "duration_s": duration, "cutoff_hz": cutoff_hz, "reduced_coordinates": traj.rig.m,
+           "law": repr(law), "pads": pads, "duration_s": duration, "cutoff_hz": cutoff_hz, "reduced_coordinates": traj.rig.m,
            "solver": traj.solver, "wall_time_s": traj.wall_time_s, "pressure_pa": traj.pressure,
            "drive_speed_m_per_s": traj.rig.speed,
            "stick_slip": ss.summary(),
@@ -110,7 +112,7 @@ def run(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=0, pl
 
             doc["files"]["time_histories"] = str(P.plot_time_histories(traj, d / "time_histories.png"))
             doc["files"]["angular_velocities"] = str(P.plot_angular_velocities(traj, d / "angular_velocities.png"))
-            doc["files"]["phase_plot"] = str(P.plot_phase(traj, d / "phase_plot.png", result=ss.disc))
+            doc["files"]["phase_plot"] = str(P.plot_phase(traj, d / "phase_plot.png", result=ss.force))
             doc["files"]["caliper_z_spectrum"] = str(P.plot_spectrum(spectrum, d / "caliper_z_spectrum.png"))
         doc["files"]["summary"] = str(d / "summary.json")
         (d / "summary.json").write_text(json.dumps(_clean(doc), indent=2))
@@ -124,7 +126,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     duration = _q(args.duration, "s", "--duration")
     cutoff = _q(args.cutoff, "Hz", "--cutoff")
     doc = run(args.rig, args.bushings, duration, args.friction, parse_overrides(args.overrides), cutoff, args.out,
-              seed=args.seed)
+              seed=args.seed, pads=args.pads)
     ss = doc["stick_slip"]["rod_force"]
     lines = [f"{doc['rig']} ({doc['bushings']} bushings, {args.friction}): {duration:g} s in {doc['wall_time_s']:.3g} s "
              f"({doc['reduced_coordinates']} coordinates, {doc['solver']})"]

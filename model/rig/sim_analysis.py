@@ -35,21 +35,26 @@ class RigStickSlip:
         return {"rod_force": one(self.force), "disc_vs_caliper": one(self.disc), "pads": [one(p) for p in self.pads]}
 
 
-def stick_slip(traj, transient: float | None = None, stick_tolerance: float | None = None) -> RigStickSlip:
-    """Stick-slip of a run (see module docstring); ``stick_tolerance`` m/s defaults to the run's."""
+def stick_slip(traj, transient: float | None = None, stick_tolerance: float | None = None,
+               gross_tolerance: float = 2e-3) -> RigStickSlip:
+    """Stick-slip of a run (see module docstring); ``stick_tolerance`` m/s (per pad) defaults to the
+    run's. The disc-vs-caliper analysis uses ``gross_tolerance`` (2 mm/s, just above eq. 5.2's
+    v_d = 1.8 mm/s where friction is fully dynamic): the pads ring after every gross slip and
+    cross a finer band many times (micro-slips), which is not the stick-slip cycle of Fig. 6.2."""
     tol = traj.stick_tolerance if stick_tolerance is None else stick_tolerance
     force = analyze_force(traj.t, traj.wire_tension, transient=transient)
-    disc = analyze_relative_velocity(traj.t, traj.slip_velocity.mean(axis=1), tol, transient=transient,
+    disc = analyze_relative_velocity(traj.t, traj.slip_velocity.mean(axis=1), gross_tolerance, transient=transient,
                                      position=traj.caliper_angle)
     pads = tuple(analyze_relative_velocity(traj.t, traj.slip_velocity[:, i], tol, transient=transient)
                  for i in range(traj.slip_velocity.shape[1]))
     return RigStickSlip(force, disc, pads)
 
 
-def gross_slips(traj, stick_tolerance: float | None = None) -> np.ndarray:
-    """(n, 2) s: [start, end] of every complete slip of the disc relative to the caliper."""
-    tol = traj.stick_tolerance if stick_tolerance is None else stick_tolerance
-    r = analyze_relative_velocity(traj.t, traj.slip_velocity.mean(axis=1), tol, transient=0.0, min_cycles=1)
+def gross_slips(traj, gross_tolerance: float = 2e-3) -> np.ndarray:
+    """(n, 2) s: [start, end] of every complete slip of the disc relative to the caliper
+    (mean pad slip velocity above ``gross_tolerance`` m/s, see :func:`stick_slip`)."""
+    r = analyze_relative_velocity(traj.t, traj.slip_velocity.mean(axis=1), gross_tolerance, transient=0.0,
+                                  min_cycles=1)
     return r.slip_intervals
 
 
