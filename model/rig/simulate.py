@@ -170,7 +170,7 @@ def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_50
         from model.rig.sim_switch import simulate_switch_rig
 
         q, qd, qdd, Ff, N, T, wall, n_rhs, stick, events = simulate_switch_rig(rig, law, grid, rtol=rtol, atol=atol)
-        solver, work = "event-driven/Radau", None
+        solver, work = "event-driven/LSODA", None
     else:
         if solver not in SOLVERS:
             raise InputError("solver", f"must be one of {SOLVERS}", solver, "use cvodes")
