@@ -4,10 +4,13 @@ Fast path: :func:`model.rig.simulate.simulate_rig` (modes below 400 Hz + static 
 CVODES with the AD Jacobian). Baseline: the same equations on the FULL free coordinates (no modal
 truncation) integrated by ``scipy.integrate.solve_ivp(method="BDF")`` without a Jacobian (finite
 differences), as one would write it first. The baseline is too slow for 3 s, so both are also timed
-over the same short span (``--span``, default 0.3 s) and the ratio is taken there; the rod forces
+over the same short span (``--span``, default 0.1 s) and the ratio is taken there; the rod forces
 of the two runs over that span are compared as an accuracy check.
 
-Run: ``python bench/bench_rig_simulate.py [--span 0.3]``
+Also printed: scipy LSODA with the analytic Jacobian on the same reduced model (the integrator
+choice of :mod:`model.rig.simulate`).
+
+Run: ``python bench/bench_rig_simulate.py [--span 0.1]``
 """
 from __future__ import annotations
 
@@ -31,7 +34,7 @@ from model.rig.simulate import simulate_rig  # noqa: E402
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--span", type=float, default=0.3, help="s, span of the baseline comparison")
+    ap.add_argument("--span", type=float, default=0.1, help="s, span of the baseline comparison")
     ap.add_argument("--duration", type=float, default=3.0, help="s, the fast driven run")
     args = ap.parse_args()
     model = compile_rig(load_rig("thesis", "thesis-calibrated"))
@@ -44,6 +47,12 @@ def main() -> None:
     t0 = time.perf_counter()
     short = simulate_rig(model, args.span)
     wall_short = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    lsoda = simulate_rig(model, args.span, solver="LSODA", reduced=short.rig)
+    wall_lsoda = time.perf_counter() - t0
+    print(f"span {args.span:g} s, same reduced model: casadi CVODES (AD Jacobian) {wall_short:.2f} s, "
+          f"scipy LSODA (analytic Jacobian) {wall_lsoda:.2f} s; rod force max difference "
+          f"{np.max(np.abs(lsoda.wire_tension - short.wire_tension)):.3g} N")
     full = reduce_rig(model, None)
     eq = SmoothEquations(full, model.friction_law)
     grid = short.t
