@@ -69,7 +69,7 @@ def test_wire_id_json_carries_printed_and_corrected_values(capsys):
 
 @pytest.mark.parametrize("argv, message", [
     (["data", "generate", "RIG", "--pressure", "8bar", "--speed", "4mm/s", "--out", "X"],
-     "calib data generate RIG: needs the rig simulation, which is not available yet"),
+     "rig: must be a .toml path or a packaged rig name, got 'RIG'"),
     (["data", "generate", "--out", "X"], "needs a RIG file or --synthetic"),
     (["data", "generate", "--synthetic", "--pressure", "8 m", "--out", "X"], "--pressure: unit must be compatible with Pa"),
     (["data", "show", "/nonexistent/ds"], "dataset: sidecar file not found"),
