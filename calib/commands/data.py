@@ -316,7 +316,8 @@ def _generate_rig(args, condition) -> int:
     out = {"dataset": doc["files"]["dataset"], "summary": doc["files"]["summary"],
            "brake_pressure_pa": condition.brake_pressure, "ramp_speed_m_per_s": condition.ramp_speed,
            "stick_slip_frequency_hz": doc["stick_slip_frequency_hz"],
-           "dataset_stick_slip_frequency_hz": doc.get("dataset_stick_slip_frequency_hz")}
+           "simulation_rod_force_stick_slip_frequency_hz": doc["stick_slip_frequency_rod_force_hz"],
+           "dataset_rod_force_stick_slip_frequency_hz": doc.get("dataset_stick_slip_frequency_rod_force_hz")}
     f = out["stick_slip_frequency_hz"]
     _emit(args, out, f"wrote {out['dataset']} (simulated {duration:g} s at {condition.brake_pressure / 1e5:g} bar, "
                      f"{condition.ramp_speed * 1e3:g} mm/s; stick-slip "

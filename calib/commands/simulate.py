@@ -82,13 +82,17 @@ def run(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=0, pl
     ss = stick_slip(traj)
     spectrum = caliper_spectrum(traj)
     brk = breakaway_wire_force(model)
-    f = ss.force.frequency_hz
+    f = ss.disc.frequency_hz
     doc = {"rig": str(spec.path), "bushings": spec.bushing_set, "overrides": overrides, "friction": friction,
            "law": repr(law), "pads": pads, "duration_s": duration, "cutoff_hz": cutoff_hz, "reduced_coordinates": traj.rig.m,
            "solver": traj.solver, "wall_time_s": traj.wall_time_s, "pressure_pa": traj.pressure,
            "drive_speed_m_per_s": traj.rig.speed,
            "stick_slip": ss.summary(),
-           "stick_slip_frequency_hz": f, "stick_slip_ratio_rod_force": ss.force.stick_slip_ratio,
+           "stick_slip_frequency_hz": f, "stick_slip_ratio": ss.disc.stick_slip_ratio,
+           "stick_slip_frequency_rod_force_hz": ss.force.frequency_hz,
+           "stick_slip_ratio_rod_force": ss.force.stick_slip_ratio,
+           "note": ("stick_slip_* from the disc-vs-caliper slip velocity (gross slips above 2 mm/s); the rod-force "
+                    "analysis can count structural ringing (+-100 N at 30-50 Hz) as extra drops"),
            "thesis": THESIS,
            "deviation_from_adams": None if f is None else f / THESIS["adams_f_ss_hz"] - 1,
            "deviation_from_rig": None if f is None else f / THESIS["rig_f_ss_hz"] - 1,
@@ -106,7 +110,7 @@ def run(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=0, pl
         save_dataset(ds, d / "dataset")
         doc["files"]["dataset"] = str(d / "dataset")
         back = stick_slip_from_rod_force(ds)
-        doc["dataset_stick_slip_frequency_hz"] = back.frequency_hz
+        doc["dataset_stick_slip_frequency_rod_force_hz"] = back.frequency_hz
         if plots:
             from model.rig import sim_plots as P
 
@@ -127,15 +131,17 @@ def run_simulate(args: argparse.Namespace) -> int:
     cutoff = _q(args.cutoff, "Hz", "--cutoff")
     doc = run(args.rig, args.bushings, duration, args.friction, parse_overrides(args.overrides), cutoff, args.out,
               seed=args.seed, pads=args.pads)
-    ss = doc["stick_slip"]["rod_force"]
-    lines = [f"{doc['rig']} ({doc['bushings']} bushings, {args.friction}): {duration:g} s in {doc['wall_time_s']:.3g} s "
-             f"({doc['reduced_coordinates']} coordinates, {doc['solver']})"]
+    ss, sf = doc["stick_slip"]["disc_vs_caliper"], doc["stick_slip"]["rod_force"]
+    lines = [f"{doc['rig']} ({doc['bushings']} bushings, {args.friction}, {args.pads} pads): {duration:g} s in "
+             f"{doc['wall_time_s']:.3g} s ({doc['reduced_coordinates']} coordinates, {doc['solver']})"]
     if ss["has_stick_slip"]:
-        lines.append(f"stick-slip from the rod force: {ss['frequency_hz']:.4g} Hz (thesis ADAMS 3.61 Hz: "
+        lines.append(f"stick-slip (disc vs caliper): {ss['frequency_hz']:.4g} Hz (thesis ADAMS 3.61 Hz: "
                      f"{100 * doc['deviation_from_adams']:+.1f} %, rig 3.49 Hz: {100 * doc['deviation_from_rig']:+.1f} %), "
                      f"stick:slip {ss['stick_slip_ratio']:.3g} (thesis ~9), {ss['n_cycles']} cycles")
     else:
-        lines.append(f"no stick-slip in the rod force: {ss['reason']}")
+        lines.append(f"no stick-slip of the disc: {ss['reason']}")
+    lines.append(f"rod force analysis: {sf['frequency_hz']:.4g} Hz, stick:slip {sf['stick_slip_ratio']:.3g}"
+                 if sf["has_stick_slip"] else f"rod force analysis: {sf['reason']}")
     rf = doc["rod_force_after_transient_n"]
     lines.append(f"rod force {rf['min']:.0f}..{rf['max']:.0f} N; break-away (statics): gross "
                  f"{doc['breakaway_wire_force_n']['gross']:.0f} N, first pad {doc['breakaway_wire_force_n']['first_pad']:.0f} N")

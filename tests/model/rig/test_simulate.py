@@ -160,5 +160,8 @@ def test_data_generate_rig_round_trips(tmp_path, stiff_adams):
     import json
 
     summary = json.loads((out / "summary.json").read_text())
-    f_sim = summary["stick_slip_frequency_hz"]
+    f_sim = summary["stick_slip_frequency_rod_force_hz"]
     assert f_ds == pytest.approx(f_sim, abs=1.0 / ds.duration)   # within the spectral resolution 1/T
+    assert summary["dataset_stick_slip_frequency_rod_force_hz"] == pytest.approx(f_ds)
+    # clean sawtooth (stiff knuckle): the rod-force and the disc-velocity analyses give one frequency
+    assert summary["stick_slip_frequency_hz"] == pytest.approx(f_sim, rel=0.02)   # disc vs rod force, clean case
