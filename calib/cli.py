@@ -18,6 +18,7 @@ COMMAND_MODULES = (
     "calib.commands.data",
     "calib.commands.rig",
     "calib.commands.study",
+    "calib.commands.simulate",
 )
 
 
