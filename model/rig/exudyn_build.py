@@ -102,7 +102,7 @@ class ExudynRig:
     ``modal_nodes`` flex name -> NodeGenericODE2 (absent for 0 modes); ``sensors`` (n_channels,
     n_ode2) rows giving the sensor displacements (m) from the ODE2 coordinates at small motion
     (channels ``channels``); ``contacts`` (joint, normal connector) per contact; ``pad_law`` the
-    contact user function; ``wire``/``chamber_loads``/``drive`` the exudyn item numbers;
+    contact user function; ``wire`` (its unloaded length ``wire_reference_length`` m)/``chamber_loads``/``drive`` the exudyn item numbers;
     ``cb`` the Craig-Bampton bodies whose M, K the superelements carry.
     """
     spec: S.RigSpec
@@ -117,6 +117,7 @@ class ExudynRig:
     contacts: dict
     pad_law: PadNormalLaw
     wire: object
+    wire_reference_length: float
     spring: dict
     chamber_loads: tuple
     chamber_vector: np.ndarray
@@ -203,9 +204,9 @@ def build_exudyn_rig(spec: S.RigSpec, overrides: dict | None = None, modes: int 
             markerNumbers=[marker(s.a, s.a_at), marker(s.b, s.b_at)], referenceLength=L0, stiffness=s.k, damping=s.c))
     w = spec.wire
     slider_at = np.array(spec.rigid[w.b].com) if w.b in spec.rigid else np.array(spec.endpoint_position(w.b))
+    wire_length = float(np.linalg.norm(slider_at - np.array(w.a_at)))
     wire = mbs.AddObject(ii.ObjectConnectorSpringDamper(
-        markerNumbers=[marker(w.a, w.a_at), marker(w.b, slider_at)], referenceLength=float(np.linalg.norm(slider_at - np.array(w.a_at))),
-        stiffness=w.k, damping=w.c, force=0.0))
+        markerNumbers=[marker(w.a, w.a_at), marker(w.b, slider_at)], referenceLength=wire_length, stiffness=w.k, damping=w.c, force=0.0))
     # drive: the slider's coordinate along the drive axis is prescribed (held at 0 here)
     dj = spec.joints[spec.drive.joint]
     slider = dj.b if dj.a == "ground" else dj.a
@@ -243,7 +244,7 @@ def build_exudyn_rig(spec: S.RigSpec, overrides: dict | None = None, modes: int 
                                             loadVector=[0.0, 0.0, 0.0])))
     mbs.Assemble()
     S_rows, channels = _sensor_rows(spec, mbs, nodes, modal_nodes, cb, ref)
-    return ExudynRig(spec, SC, mbs, nodes, bodies, modal_nodes, cb, joints, bushings, contacts, pad_law, wire, springs,
+    return ExudynRig(spec, SC, mbs, nodes, bodies, modal_nodes, cb, joints, bushings, contacts, pad_law, wire, wire_length, springs,
                      loads, F, drive, S_rows, channels)
 
 

@@ -1,0 +1,131 @@
+"""Cross-check of the project's rig assembly against the same rig spec built in exudyn 1.13 (issue 3 item 7).
+
+The two assemblies share only the rig description and the flexible bodies' Craig-Bampton M, K; the
+constraints (exudyn's generic joints vs the project's null space), bushing frames, rigid-body
+inertia (exudyn keeps every rigid body separate, the project merges fixed ones), contact law and
+static equilibrium are independent implementations.
+"""
+import numpy as np
+import pytest
+
+pytest.importorskip("exudyn")
+
+from model.rig.exudyn_build import build_exudyn_rig             # noqa: E402
+from model.rig.exudyn_modes import (constraint_geometric_stiffness, _projected_eig, _settings,  # noqa: E402
+                                    exudyn_modes, pair_modes, solve_static)
+from model.rig.modes import modes                                # noqa: E402
+
+F_MAX_HZ = 200.0     # issue 3 item 7: "stick-state mode frequencies below 200 Hz"
+
+
+@pytest.fixture(scope="module")
+def exu_calibrated(spec_calibrated):
+    rig = build_exudyn_rig(spec_calibrated)
+    return rig, solve_static(rig)
+
+
+def _paired(model, rig, static, linearization):
+    proj = modes(model, "stick", f_max_hz=F_MAX_HZ)
+    # a little headroom so that a mode just below 200 Hz in one model is not lost in the other
+    exu = exudyn_modes(rig, static, linearization, f_max_hz=1.05 * F_MAX_HZ)
+    return proj, pair_modes(proj, exu)
+
+
+def test_exudyn_static_equilibrium_is_the_clamp_closed_form(exu_calibrated, model_calibrated, spec_calibrated):
+    rig, st = exu_calibrated
+    law, F = spec_calibrated.contact_law, spec_calibrated.chamber.force
+    delta = (F / law.k) ** (1 / law.exponent)          # eq. (5.1): the whole 2200 N crosses each pad
+    for label in rig.contacts:
+        # 1e-4: the pads also carry a tiny share of the corner's twist (measured 2199.98 N of 2200 N)
+        assert st.normal_force[label] == pytest.approx(F, rel=1e-4)
+        assert st.penetration[label] == pytest.approx(delta, rel=1e-4)
+    # the project's Newton on its linear structure finds the same penetration (both 0.14832 mm)
+    for c in model_calibrated.contacts:
+        assert st.penetration[c.name] == pytest.approx(c.penetration, rel=1e-4)
+    assert st.wire_tension == pytest.approx(spec_calibrated.wire.preload, rel=1e-9)   # preload applied as a force
+
+
+@pytest.mark.parametrize("bushings", ["thesis-calibrated", "nominal"])
+def test_small_motion_stick_modes_agree_with_the_project(bushings, model_calibrated, model_nominal, exu_calibrated,
+                                                         spec_nominal):
+    if bushings == "nominal":
+        model = model_nominal
+        rig = build_exudyn_rig(spec_nominal)
+        st = solve_static(rig)
+    else:
+        model, (rig, st) = model_calibrated, exu_calibrated
+    proj, p = _paired(model, rig, st, "small_motion")
+    assert p.n_project >= 8                              # the comparison covers a real spectrum (10 modes measured)
+    assert p.n_exudyn >= p.n_project
+    # issue 3 item 7: within 1 % (measured: < 1e-6 for every mode of both bushing sets)
+    assert np.max(np.abs(p.relative_difference)) < 0.01
+    # same modes, not just the same numbers: the paired shapes at the 27 sensor channels match
+    assert np.all(p.mac > 0.99)
+    assert np.array_equal(p.best_mac_index, np.arange(len(p.mac)))
+    # damping ratios, which depend on every damper (bushings, beta*K, suspension, pad c_max)
+    np.testing.assert_allclose(p.damping_exudyn, p.damping_project, rtol=1e-3)
+
+
+def test_preloaded_tangent_moves_only_the_heavily_damped_modes_beyond_1_percent(exu_calibrated, model_calibrated):
+    """exudyn's own tangent at its nonlinear static state, plus the joint reaction geometric stiffness.
+
+    Measured (thesis-calibrated): modes 3-10 (zeta < 0.03) within 1 % of the small-motion model
+    (A +0.15 %, B +0.95 %); modes 1-2 (zeta 0.17 and 0.67) -3.4 % / +2.2 %. Cause (docs in
+    model/rig/exudyn_modes.py): the 1000 N wire preload turns the whole brake assembly by 4.2 mrad
+    (yaw) and 6.9 mrad (about the axle); the pad contacts (k_n = 3.0e7 N/m, c_n = 1e5 N*s/m, 30 times
+    the stiffest bushing) turn with it, coupling radial and normal motion by k_n*theta ~ 1.2e5 N/m and
+    c_n*theta ~ 420 N*s/m, to which the two heavily damped modes are most sensitive.
+    """
+    rig, st = exu_calibrated
+    proj, p = _paired(model_calibrated, rig, st, "static+joints")
+    light = p.damping_project < 0.1
+    assert light.sum() >= 6
+    assert np.max(np.abs(p.relative_difference[light])) < 0.01
+    assert np.all(p.mac > 0.99)
+    # the heavily damped pair moves, but stays within the 5 % a preload of this size explains
+    assert np.max(np.abs(p.relative_difference[~light])) < 0.05
+
+
+def test_joint_geometric_stiffness_restores_the_pendulum_frequency():
+    """A rigid pendulum on a spherical joint under gravity: exudyn's tangent misses m*g*l (exudyn-facts.md)."""
+    import exudyn as exu
+    from exudyn import itemInterface as ii
+
+    m, l, J, ks, g = 2.0, 0.4, 0.01, 0.5, 9.81       # kg, m, kg*m^2, N*m/rad (a weak spring keeps statics regular), m/s^2
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    ground = mbs.AddObject(ii.ObjectGround())
+    node = mbs.AddNode(ii.NodeRigidBodyRxyz(referenceCoordinates=[0, 0, -l, 0, 0, 0]))
+    body = mbs.AddObject(ii.ObjectRigidBody(mass=m, inertia=[J, J, J, 0, 0, 0], nodeNumber=node))
+    m0 = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground, localHT=exu.HT(rotation=np.eye(3), translation=[0, 0, 0])))
+    m1 = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=body, localHT=exu.HT(rotation=np.eye(3), translation=[0, 0, l])))
+    mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m0, m1], constrainedAxes=[1, 1, 1, 0, 0, 0]))
+    mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(markerNumbers=[m0, m1], stiffness=np.diag([0, 0, 0, ks, ks, ks]),
+                                                          damping=np.zeros((6, 6))))
+    mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=body)), loadVector=[0, 0, -g]))
+    mbs.Assemble()
+    s = _settings()
+    mbs.SolveStatic(s)
+    q, lam = np.array(mbs.systemData.GetODE2Coordinates()), np.array(mbs.systemData.GetAECoordinates())
+    M, K, D, C = mbs.ComputeLinearizedSystem(simulationSettings=s, returnConstraintJacobian=True)
+
+    def swing_hz(KK):
+        ev, _ = _projected_eig(M, KK, D, C)
+        return np.sort(np.abs(ev))[0] / (2 * np.pi)
+
+    # closed form of a compound pendulum with a torsional spring: w^2 = (m g l + ks) / (J + m l^2)
+    expected = np.sqrt((m * g * l + ks) / (J + m * l * l)) / (2 * np.pi)
+    spring_only = np.sqrt(ks / (J + m * l * l)) / (2 * np.pi)
+    assert swing_hz(K) == pytest.approx(spring_only, rel=1e-6)          # the documented exudyn gap
+    # central differences with h = 1e-7 rad: truncation ~1e-14, round-off ~1e-9 relative
+    assert swing_hz(K + constraint_geometric_stiffness(mbs, q, lam)) == pytest.approx(expected, rel=1e-6)
+
+
+def test_driven_stick_slip_frequency_agrees_with_the_project():
+    """Issue 3 item 7: one driven run, stick-slip frequency within 3 % of the project's simulation."""
+    try:
+        import model.rig.simulate  # noqa: F401
+    except ImportError:
+        pytest.skip("model.rig.simulate (issue 3 item 5, written on branch 'rigsim') is not on this branch: "
+                    "no project stick-slip frequency to compare the exudyn driven run with")
+    pytest.skip("model.rig.simulate exists but the exudyn driven-run comparison is not written yet")
