@@ -101,8 +101,8 @@ class ExudynRig:
     ``nodes`` maps rigid bodies and ``"<flex>.<node>"`` interface nodes to exudyn node numbers;
     ``modal_nodes`` flex name -> NodeGenericODE2 (absent for 0 modes); ``sensors`` (n_channels,
     n_ode2) rows giving the sensor displacements (m) from the ODE2 coordinates at small motion
-    (channels ``channels``); ``contacts`` (joint, normal connector) per contact; ``pad_law`` the
-    contact user function; ``wire`` (its unloaded length ``wire_reference_length`` m)/``chamber_loads``/``drive`` the exudyn item numbers;
+    (channels ``channels``); ``contacts`` (joint, normal connector) per contact; ``pad_laws`` the
+    contact user functions per contact; ``wire`` (its unloaded length ``wire_reference_length`` m)/``chamber_loads``/``drive`` the exudyn item numbers;
     ``cb`` the Craig-Bampton bodies whose M, K the superelements carry.
     """
     spec: S.RigSpec
@@ -115,7 +115,7 @@ class ExudynRig:
     joints: dict
     bushings: dict
     contacts: dict
-    pad_law: PadNormalLaw
+    pad_laws: dict
     wire: object
     wire_reference_length: float
     spring: dict
@@ -126,10 +126,13 @@ class ExudynRig:
     channels: tuple[str, ...]
 
 
-def build_exudyn_rig(spec: S.RigSpec, overrides: dict | None = None, modes: int | str | None = None) -> ExudynRig:
+def build_exudyn_rig(spec: S.RigSpec, overrides: dict | None = None, modes: int | str | None = None,
+                     contact_frame_rotation: np.ndarray | None = None) -> ExudynRig:
     """Build ``spec`` (+ ``overrides`` {path: value}) as an exudyn system, pads stuck (tangential lock).
 
-    ``modes`` overrides every flexible body's retained mode count, as in ``compile_rig``. The system
+    ``modes`` overrides every flexible body's retained mode count, as in ``compile_rig``.
+    ``contact_frame_rotation`` (3, 3), for sensitivity studies: turn both pad contact frames (lock
+    and normal law) by this rotation, e.g. the brake assembly's rotation in the preloaded static state. The system
     is assembled at the undeformed reference configuration with the chamber force and the wire
     preload switched off; :mod:`model.rig.exudyn_modes` switches them on for the static solution.
     """
@@ -220,7 +223,7 @@ def build_exudyn_rig(spec: S.RigSpec, overrides: dict | None = None, modes: int 
         mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=g_node, coordinate=0)),
         mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=nodes[slider], coordinate=k_ax))]))
     # pads: tangential lock + normal law in the contact frame (x circumferential, y radial, z normal)
-    pad_law = PadNormalLaw(spec.contact_law)
+    pad_laws = {}
     discs = {c.disc for c in spec.contacts.values()}
     rev = next(j for j in spec.joints.values() if j.type == "revolute" and {j.a, j.b} & discs)
     contacts = {}
@@ -230,8 +233,11 @@ def build_exudyn_rig(spec: S.RigSpec, overrides: dict | None = None, modes: int 
         ey = rad / np.linalg.norm(rad)
         ez = np.asarray(c.normal)
         R = np.column_stack([np.cross(ey, ez), ey, ez])
+        if contact_frame_rotation is not None:
+            R = np.asarray(contact_frame_rotation) @ R
         m0, m1 = marker(c.pad, c.at, R), marker(c.disc, c.at, R)
         lock = mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m0, m1], constrainedAxes=[1, 1, 0, 0, 0, 0]))
+        pad_laws[c.label] = pad_law = PadNormalLaw(spec.contact_law)
         normal = mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(markerNumbers=[m0, m1], stiffness=np.zeros((6, 6)),
                                                                       damping=np.zeros((6, 6)), springForceTorqueUserFunction=pad_law))
         contacts[c.label] = (lock, normal)
@@ -244,7 +250,7 @@ def build_exudyn_rig(spec: S.RigSpec, overrides: dict | None = None, modes: int 
                                             loadVector=[0.0, 0.0, 0.0])))
     mbs.Assemble()
     S_rows, channels = _sensor_rows(spec, mbs, nodes, modal_nodes, cb, ref)
-    return ExudynRig(spec, SC, mbs, nodes, bodies, modal_nodes, cb, joints, bushings, contacts, pad_law, wire, wire_length, springs,
+    return ExudynRig(spec, SC, mbs, nodes, bodies, modal_nodes, cb, joints, bushings, contacts, pad_laws, wire, wire_length, springs,
                      loads, F, drive, S_rows, channels)
 
 

@@ -15,6 +15,19 @@ Three linearisations of the exudyn system (:func:`exudyn_modes`, ``linearization
   ``-d(C_q^T lambda)/dq`` at fixed multipliers (exudyn's sign of lambda), by central differences of exudyn's constraint
   Jacobian: the complete tangent of the preloaded rig.
 
+Measured with the thesis-calibrated bushings (tests/model/rig/test_exudyn_crosscheck.py): the
+small-motion modes below 200 Hz equal the project's to < 1e-6 (MAC 1.00000). The preloaded tangent
+("static+joints") moves the lightly damped modes by <= 1 % (mode B +0.95 %: +0.6 % from the
+constraint directions at the deformed configuration, +0.36 % from the joint reactions) and the two
+heavily damped modes 1-2 (zeta 0.17, 0.67; the damper fork swinging sideways on bushing B5) by
+-3.4 % / +2.2 %: the 1000 N wire preload moves the fork top 1.08 mm sideways, tilting the strut
+line by 2.9 mrad, and the sideways swing sees the strut damper (11.2 N*s/mm) and spring only
+through that line's lateral component (0.117 -> 0.114; squared, -5 %). Tilting the strut line alone
+in the small-motion model reproduces -2.0 % / +2.0 %; the strut's 45 N static force (transverse
+stiffness F/L) most of the rest. The clamp (chamber force) alone moves every mode by < 0.07 %; the
+wire's own transverse stiffness T/L by < 0.15 %. These are real first-order effects of the static
+deflection, which the project's linearisation about the undeformed rig leaves out by design.
+
 Eigenvalues: ``ComputeODE2Eigenvalues(computeComplexEigenvalues=True, useAbsoluteValues=False)``
 (null-space projection of the constraints by SVD) for the first two; for the third the same
 projection and state-space eigenproblem on exudyn's M, K + K_g, D (``ComputeLinearizedSystem``).
@@ -125,7 +138,8 @@ def solve_static(rig: ExudynRig) -> ExudynStatic:
     law = spec.contact_law
     d_guess = (spec.chamber.force / law.k) ** (1 / law.exponent)
     for linear in ((spec.chamber.force / d_guess, 0.0), None):
-        rig.pad_law.linear = linear
+        for law_c in rig.pad_laws.values():
+            law_c.linear = linear
         if not mbs.SolveStatic(s):
             raise EvaluationFailure("exudyn static equilibrium: SolveStatic did not converge")
         _set_state(rig, np.array(mbs.systemData.GetODE2Coordinates()), np.array(mbs.systemData.GetAECoordinates()))
@@ -147,11 +161,8 @@ def _set_small_motion(rig: ExudynRig, static: ExudynStatic):
     _loads(rig, False)
     mbs.SetObjectParameter(rig.wire, "force", 0.0)
     mbs.SetObjectParameter(rig.wire, "referenceLength", rig.wire_reference_length)
-    deltas = list(static.penetration.values())
-    if max(deltas) - min(deltas) > 1e-3 * max(deltas):
-        raise EvaluationFailure("exudyn small-motion modes: the pads have different penetrations; one shared pad law cannot "
-                                "linearise both")
-    rig.pad_law.linear = rig.pad_law.tangent(float(np.mean(deltas)))
+    for label, law_c in rig.pad_laws.items():
+        law_c.linear = law_c.tangent(static.penetration[label])
 
 
 def _set_static(rig: ExudynRig, static: ExudynStatic):
@@ -160,7 +171,8 @@ def _set_static(rig: ExudynRig, static: ExudynStatic):
     _loads(rig, True)
     mbs.SetObjectParameter(rig.wire, "force", rig.spec.wire.preload)
     mbs.SetObjectParameter(rig.wire, "referenceLength", static.wire_length)
-    rig.pad_law.linear = None
+    for law_c in rig.pad_laws.values():
+        law_c.linear = None
 
 
 def joint_geometric_stiffness(rig: ExudynRig, static: ExudynStatic, h: float = 1e-7) -> np.ndarray:

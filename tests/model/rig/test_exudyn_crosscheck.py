@@ -70,11 +70,13 @@ def test_preloaded_tangent_moves_only_the_heavily_damped_modes_beyond_1_percent(
     """exudyn's own tangent at its nonlinear static state, plus the joint reaction geometric stiffness.
 
     Measured (thesis-calibrated): modes 3-10 (zeta < 0.03) within 1 % of the small-motion model
-    (A +0.15 %, B +0.95 %); modes 1-2 (zeta 0.17 and 0.67) -3.4 % / +2.2 %. Cause (docs in
-    model/rig/exudyn_modes.py): the 1000 N wire preload turns the whole brake assembly by 4.2 mrad
-    (yaw) and 6.9 mrad (about the axle); the pad contacts (k_n = 3.0e7 N/m, c_n = 1e5 N*s/m, 30 times
-    the stiffest bushing) turn with it, coupling radial and normal motion by k_n*theta ~ 1.2e5 N/m and
-    c_n*theta ~ 420 N*s/m, to which the two heavily damped modes are most sensitive.
+    (A +0.15 %, B +0.95 %, of which +0.36 % is the joint reaction term); modes 1-2 (zeta 0.17 and
+    0.67, 71 % / 21 % of their kinetic energy in the damper fork swinging sideways on bushing B5)
+    -3.4 % / +2.2 %. Cause (model/rig/exudyn_modes.py): the wire preload moves the fork top 1.08 mm
+    sideways, tilting the strut line by 2.9 mrad; the sideways swing sees the 11.2 N*s/mm strut
+    damper and 63.8 N/mm spring only through the line's lateral component (0.117 -> 0.114, its
+    square -5 %). The tilt alone gives -2.0 % / +2.0 %, the strut's 45 N static force (F/L across
+    the line) most of the rest.
     """
     rig, st = exu_calibrated
     proj, p = _paired(model_calibrated, rig, st, "static+joints")
