@@ -123,11 +123,40 @@ def test_joint_geometric_stiffness_restores_the_pendulum_frequency():
     assert swing_hz(K + constraint_geometric_stiffness(mbs, q, lam)) == pytest.approx(expected, rel=1e-6)
 
 
+def test_driven_run_starts_stuck_and_loads_the_wire_at_the_series_stiffness_rate(spec_calibrated, model_calibrated):
+    """Start of a driven run from a 200 N static preload: the pads stay stuck (bristles start loaded
+    with the static lock forces, no transient) and the wire tension rises at v * (1/k_w + 1/K_s)^-1,
+    K_s = the stuck rig's stiffness along the wire (project model: preload / static wire-point
+    displacement)."""
+    from model.rig.exudyn_drive import simulate_driven
+    from model.rig.params import with_values
+
+    spec = with_values(spec_calibrated, {"wire.preload": "200 N"})
+    rig = build_exudyn_rig(spec)
+    st = solve_static(rig)
+    lock_forces = np.array([rig.mbs.GetObjectOutput(lock, __import__("exudyn").OutputVariableType.ForceLocal)[0]
+                            for lock, _ in rig.contacts.values()])
+    run = simulate_driven(rig, st, duration=0.1, step=5e-4)
+    # stuck throughout: slip speed << the 3 mm/s of steady sliding (gross slips reach 60 mm/s)
+    assert np.max(np.abs(run.slip_velocity)) < 3e-4       # measured 8.7e-5 m/s: bristle vibration
+    # the bristles take over the lock forces (|f| = |lock force|; 2 %: bristle settling in the first steps)
+    np.testing.assert_allclose(np.abs(run.friction_force[1]), np.abs(lock_forces), rtol=0.02)
+    # tension rate: least squares over 0.1 s (3 periods of mode A, which the drive start excites)
+    rate = np.polyfit(run.t, run.wire_tension, 1)[0]
+    K_s = spec_calibrated.wire.preload / (model_calibrated.drive.g @ model_calibrated.static.z)   # linear, project model
+    k_w = spec.wire.k
+    expected = spec.drive.speed / (1 / k_w + 1 / K_s)
+    # 3 %: the 30 Hz ringing of mode A over a 0.1 s window (amplitude ~4 N on a 74 N rise)
+    assert rate == pytest.approx(expected, rel=0.03)
+
+
 def test_driven_stick_slip_frequency_agrees_with_the_project():
     """Issue 3 item 7: one driven run, stick-slip frequency within 3 % of the project's simulation."""
     try:
         import model.rig.simulate  # noqa: F401
     except ImportError:
         pytest.skip("model.rig.simulate (issue 3 item 5, written on branch 'rigsim') is not on this branch: "
-                    "no project stick-slip frequency to compare the exudyn driven run with")
-    pytest.skip("model.rig.simulate exists but the exudyn driven-run comparison is not written yet")
+                    "no project stick-slip frequency to compare the exudyn driven run with "
+                    "(exudyn alone: bench/bench_exudyn_crosscheck.py --driven 3)")
+    pytest.skip("model.rig.simulate exists now: write this comparison against bench/bench_exudyn_crosscheck.py --driven 3 "
+                "(exudyn run: 200 N start, 5e-4 s step)")
