@@ -6,8 +6,9 @@ wire tension ``spec.wire.preload``, pads stuck):
 - the drive: JOINT_30's slider moves at ``drive.speed`` (a velocity-level ``ObjectConnectorCoordinate``
   on its axial coordinate), pulling the wire (``ObjectConnectorSpringDamper``, k = 2.02e5/L,
   c = 25.08/sqrt(L), at its static length and tension);
-- each pad: a radial lock (``ObjectJointGeneric`` on the contact frame's radial axis, against the
-  non-spinning side of the hub bearing, not a disc material point that orbits as the disc turns); the
+- each pad: radially free (``radial="free"``, the project simulation's default) or locked
+  (``ObjectJointGeneric`` on the contact frame's radial axis, against the non-spinning side of the hub
+  bearing, not a disc material point that orbits as the disc turns); the
   circumferential direction (global z at both pads) gets exudyn's bristle friction
   ``ObjectConnectorCoordinateSpringDamperExt`` between two massless-in-effect points (1 g
   ``ObjectMassPoint`` held by ``ObjectJointSpherical``) at the contact point, one on the disc and
@@ -22,6 +23,15 @@ wire tension ``spec.wire.preload``, pads stuck):
   static force as preload (the normal force changes by a few % at most; a Python user function in
   every Newton step would cost more than the whole rest of the model).
 
+The bristle stiffness matters more than one would think: the two pads sit in a stiff, statically
+indeterminate loop (disc - hub - knuckle - guide pins - caliper - pads), so their share of the wire
+load depends on the tangential stiffness at the pads. The project's linear stick model with springs
+k_b at the pads gives the inner pad 1.66 / 2.16 / 2.49 / 2.65 N per N of wire for k_b = 1e8 / 3e8 /
+1e9 / 1e10 N/m (2.67 rigid), and the time of its first micro-slip from a 200 N start 0.175 / 0.134 /
+0.116 / 0.109 s: exudyn's runs give 0.176 / 0.132 / 0.116 s, the project's event-driven switch-law
+run 0.105 s. 1e9 N/m at 2.5e-4 s is the stiffest that exudyn's Newton passed here (1e9 at 5e-4 s
+and 1e10 at 5e-4 s stopped with a solver error).
+
 The stick-slip frequency is measured on the wire tension with
 :func:`calib.features.stickslip.analyze_force`, as for the rig's rod force (Fig. 4.1).
 """
@@ -32,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from model.errors import EvaluationFailure
+from model.errors import EvaluationFailure, InputError
 from model.rig.exudyn_build import ExudynRig, _exudyn
 from model.rig.exudyn_modes import ExudynStatic, _set_static
 
@@ -55,11 +65,20 @@ class ExudynDrivenRun:
     contacts: tuple[str, ...]
 
 
-def simulate_driven(rig: ExudynRig, static: ExudynStatic, duration: float = 2.0, step: float = 2e-4,
-                    bristle_stiffness: float = 1e8, bristle_damping: float = 1e4, spectral_radius: float = 0.8
-                    ) -> ExudynDrivenRun:
+LAWS = ("adams", "switch")
+RADIAL = ("free", "lock")
+
+
+def simulate_driven(rig: ExudynRig, static: ExudynStatic, duration: float = 2.0, step: float = 2.5e-4,
+                    law: str = "adams", radial: str = "free", bristle_stiffness: float = 1e9, bristle_damping: float = 3e4,
+                    spectral_radius: float = 0.8) -> ExudynDrivenRun:
     """Drive the stuck static rig at ``spec.drive.speed`` for ``duration`` s (implicit generalized-alpha,
     fixed ``step`` s); ``bristle_stiffness`` N/m and ``bristle_damping`` N*s/m of the stick state.
+
+    ``law``: ``"adams"`` (eq. 5.2 as the exponential decay described in the module docstring) or
+    ``"switch"`` (Coulomb: mu_s N in stick, mu_d N in slip; decay velocity 1e-9 m/s), the project's
+    :class:`~model.friction.SwitchLaw` with ``mu_k = mu_d``, ``delta = 0``. ``radial``: ``"free"`` (no
+    radial force at the pads, as the project's simulation by default) or ``"lock"`` (radial stick).
 
     Modifies ``rig.mbs`` (adds the friction items; the system is not usable for the modal functions
     afterwards: build a new one).
@@ -67,10 +86,13 @@ def simulate_driven(rig: ExudynRig, static: ExudynStatic, duration: float = 2.0,
     exu, ii = _exudyn()
     from calib.features.stickslip import analyze_force
 
+    if law not in LAWS or radial not in RADIAL:
+        raise InputError("exudyn driven run", f"law must be one of {LAWS}, radial one of {RADIAL}", (law, radial),
+                         "choose from those")
     spec, mbs = rig.spec, rig.mbs
     _set_static(rig, static)
     fr = spec.friction
-    v_exp = 0.5 * (fr.v_s + fr.v_d)
+    v_exp = 0.5 * (fr.v_s + fr.v_d) if law == "adams" else 1e-9
     new_points = []                      # (node, displacement at the static state)
     # static circumferential force on each pad (lock reaction, contact frame x), before the system changes
     lock_force = {c.label: float(mbs.GetObjectOutput(rig.contacts[c.label][0], exu.OutputVariableType.ForceLocal)[0])
@@ -97,12 +119,13 @@ def simulate_driven(rig: ExudynRig, static: ExudynStatic, duration: float = 2.0,
         frame_x = np.cross(e_rad, e_n)                    # the contact frame of exudyn_build
         R = np.column_stack([frame_x, e_rad, e_n])
         mbs.SetObjectParameter(lock, "activeConnector", False)
-        hub = _hub_side(spec)
-        m_pad = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=rig.bodies[c.pad], localHT=exu.HT(
-            rotation=R, translation=list(p - np.asarray(spec.rigid[c.pad].com)))))
-        m_hub = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=rig.bodies[hub], localHT=exu.HT(
-            rotation=R, translation=list(p - _reference_position(rig, hub)))))
-        mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_pad, m_hub], constrainedAxes=[0, 1, 0, 0, 0, 0]))
+        if radial == "lock":
+            hub = _hub_side(spec)
+            m_pad = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=rig.bodies[c.pad], localHT=exu.HT(
+                rotation=R, translation=list(p - np.asarray(spec.rigid[c.pad].com)))))
+            m_hub = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=rig.bodies[hub], localHT=exu.HT(
+                rotation=R, translation=list(p - _reference_position(rig, hub)))))
+            mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_pad, m_hub], constrainedAxes=[0, 1, 0, 0, 0, 0]))
         # pad normal: tangent of eq. (5.1) at the static penetration, the static force as preload
         d0 = static.penetration[c.label]
         kn, cn = rig.pad_laws[c.label].tangent(d0)
@@ -156,7 +179,10 @@ def simulate_driven(rig: ExudynRig, static: ExudynStatic, duration: float = 2.0,
     s.timeIntegration.verboseMode = 0
     s.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     t0 = time.perf_counter()
-    ok = mbs.SolveDynamic(s, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+    try:
+        ok = mbs.SolveDynamic(s, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+    except exu.SolverError:
+        ok = False
     wall = time.perf_counter() - t0
     if not ok:
         raise EvaluationFailure(f"exudyn driven run: SolveDynamic failed (step {step} s)")

@@ -123,31 +123,51 @@ def test_joint_geometric_stiffness_restores_the_pendulum_frequency():
     assert swing_hz(K + constraint_geometric_stiffness(mbs, q, lam)) == pytest.approx(expected, rel=1e-6)
 
 
-def test_driven_run_starts_stuck_and_loads_the_wire_at_the_series_stiffness_rate(spec_calibrated, model_calibrated):
-    """Start of a driven run from a 200 N static preload: the pads stay stuck (bristles start loaded
-    with the static lock forces, no transient) and the wire tension rises at v * (1/k_w + 1/K_s)^-1,
-    K_s = the stuck rig's stiffness along the wire (project model: preload / static wire-point
-    displacement)."""
+def test_driven_run_start_matches_the_project_linear_model(spec_calibrated, model_calibrated):
+    """Start of a driven run from a 200 N static preload, checked against the project's linear stick model:
+
+    (a) the bristles start loaded with the static lock forces (no transient); (b) while stuck, the
+    wire tension rises at v (1/k_w + 1/K_s)^-1, K_s = the stuck rig's stiffness along the wire
+    (project: preload / static wire-point displacement); (c) the inner pad, which carries most of
+    the wire load, first slips when its force reaches mu_s N; with the bristle stiffness k_b at the
+    pads the project's stick model (free-state K + k_b w w^T per pad, wire force-controlled) gives
+    its share dF/dT, hence the time (mu_s N - F_0) / (dF/dT * dT/dt).
+    """
+    import exudyn as exu
+
     from model.rig.exudyn_drive import simulate_driven
     from model.rig.params import with_values
 
+    k_b = 1e8       # N/m: soft enough for 5e-4 s steps; the share depends on it (model/rig/exudyn_drive.py)
     spec = with_values(spec_calibrated, {"wire.preload": "200 N"})
     rig = build_exudyn_rig(spec)
     st = solve_static(rig)
-    lock_forces = np.array([rig.mbs.GetObjectOutput(lock, __import__("exudyn").OutputVariableType.ForceLocal)[0]
-                            for lock, _ in rig.contacts.values()])
-    run = simulate_driven(rig, st, duration=0.1, step=5e-4)
-    # stuck throughout: slip speed << the 3 mm/s of steady sliding (gross slips reach 60 mm/s)
-    assert np.max(np.abs(run.slip_velocity)) < 3e-4       # measured 8.7e-5 m/s: bristle vibration
-    # the bristles take over the lock forces (|f| = |lock force|; 2 %: bristle settling in the first steps)
+    lock_forces = np.array([rig.mbs.GetObjectOutput(lock, exu.OutputVariableType.ForceLocal)[0] for lock, _ in rig.contacts.values()])
+    run = simulate_driven(rig, st, duration=0.22, step=5e-4, law="switch", bristle_stiffness=k_b, bristle_damping=1e4)
+    # (a) 2 %: bristle settling in the first steps
     np.testing.assert_allclose(np.abs(run.friction_force[1]), np.abs(lock_forces), rtol=0.02)
-    # tension rate: least squares over 0.1 s (3 periods of mode A, which the drive start excites)
-    rate = np.polyfit(run.t, run.wire_tension, 1)[0]
-    K_s = spec_calibrated.wire.preload / (model_calibrated.drive.g @ model_calibrated.static.z)   # linear, project model
-    k_w = spec.wire.k
-    expected = spec.drive.speed / (1 / k_w + 1 / K_s)
-    # 3 %: the 30 Hz ringing of mode A over a 0.1 s window (amplitude ~4 N on a 74 N rise)
-    assert rate == pytest.approx(expected, rel=0.03)
+    # (b) least squares over the first 0.1 s (3 periods of the 30 Hz mode A the drive start excites)
+    m = model_calibrated
+    early = run.t <= 0.1
+    assert np.max(np.abs(run.slip_velocity[early])) < 3e-4       # stuck (measured 8.7e-5 m/s: bristle vibration)
+    rate = np.polyfit(run.t[early], run.wire_tension[early], 1)[0]
+    K_s = spec_calibrated.wire.preload / (m.drive.g @ m.static.z)
+    expected_rate = spec.drive.speed / (1 / spec.wire.k + 1 / K_s)
+    assert rate == pytest.approx(expected_rate, rel=0.03)        # measured 730.1 vs 736.4 N/s; 3 %: ringing of mode A
+    # (c) first slip of the inner pad
+    K = m.free.K - m.drive.k * np.outer(m.drive.g, m.drive.g)
+    for c in m.contacts:
+        K = K + k_b * np.outer(c.w, c.w)
+    share = abs(k_b * (m.contacts[0].w @ np.linalg.solve(K, m.drive.g)))      # inner pad, N per N of wire
+    labels = list(rig.contacts)
+    inner = labels.index(m.contacts[0].name)
+    capacity = spec.friction.mu_s * st.normal_force[labels[inner]]
+    t_expected = (capacity - abs(lock_forces[inner])) / (share * expected_rate)
+    slipping = np.abs(run.slip_velocity[:, inner]) > 1e-3
+    assert slipping.any()
+    t_first = run.t[np.argmax(slipping)]
+    # measured 0.1760 s vs 0.1746 s (+0.8 %); 3 %: ringing of mode A in the pad force, 0.5 ms output grid
+    assert t_first == pytest.approx(t_expected, rel=0.03), (t_first, t_expected)
 
 
 def test_driven_stick_slip_frequency_agrees_with_the_project():
@@ -158,5 +178,6 @@ def test_driven_stick_slip_frequency_agrees_with_the_project():
         pytest.skip("model.rig.simulate (issue 3 item 5, written on branch 'rigsim') is not on this branch: "
                     "no project stick-slip frequency to compare the exudyn driven run with "
                     "(exudyn alone: bench/bench_exudyn_crosscheck.py --driven 3)")
-    pytest.skip("model.rig.simulate exists now: write this comparison against bench/bench_exudyn_crosscheck.py --driven 3 "
-                "(exudyn run: 200 N start, 5e-4 s step)")
+    pytest.skip("model.rig.simulate exists, but no settled stick-slip limit cycle to compare yet: from a 200 N start "
+                "both models' switch-law runs are irregular (project 4.48 Hz over 4 cycles, period spread 0.14; "
+                "see the exudyn cross-check report)")
