@@ -16,6 +16,11 @@ g @ z')``, clipped at 0, acting as ``+tension * g``), sensors ``model.free.senso
 ``model.sensor_channels``) and the static start ``model.static.z``. The disc is axisymmetric and the
 wire wraps on the rim, so the linear model stays valid for large spin angles.
 
+Independent cross-check: :mod:`model.rig.exudyn_build` builds the same spec in exudyn 1.13 (rigid
+bodies, generic joints, RigidBodySpringDamper bushings, Craig-Bampton superelements, pad contacts);
+:mod:`model.rig.exudyn_modes` compares the stick modes (equal to < 1e-6 in the small-motion
+linearisation) and :mod:`model.rig.exudyn_drive` runs the driven rig with bristle friction.
+
 Conclusions drawn from the thesis where the code uses them (details in model/rigs/thesis_rig.toml):
 
 - Eq. (5.1): k = 1e5 "N/mm" with e = 2 must be N/mm^2 (ADAMS evaluates k*delta^e in mm): 2200 N

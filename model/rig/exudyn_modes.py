@@ -17,8 +17,8 @@ Three linearisations of the exudyn system (:func:`exudyn_modes`, ``linearization
 
 Measured with the thesis-calibrated bushings (tests/model/rig/test_exudyn_crosscheck.py): the
 small-motion modes below 200 Hz equal the project's to < 1e-6 (MAC 1.00000). The preloaded tangent
-("static+joints") moves the lightly damped modes by <= 1 % (mode B +0.95 %: +0.6 % from the
-constraint directions at the deformed configuration, +0.36 % from the joint reactions) and the two
+("static+joints") moves the lightly damped modes by <= 1 % (mode B +0.95 %: +0.60 % in exudyn's own
+tangent at the deformed configuration, +0.36 % more from the joint reactions) and the two
 heavily damped modes 1-2 (zeta 0.17, 0.67; the damper fork swinging sideways on bushing B5) by
 -3.4 % / +2.2 %: the 1000 N wire preload moves the fork top 1.08 mm sideways, tilting the strut
 line by 2.9 mrad, and the sideways swing sees the strut damper (11.2 N*s/mm) and spring only
