@@ -38,6 +38,7 @@ The stick-slip frequency is measured on the wire tension with
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,6 +64,7 @@ class ExudynDrivenRun:
     wall_time_s: float
     step_s: float
     contacts: tuple[str, ...]
+    friction_overshoot: float   # max |friction force| / (mu_s N) over the run; > 1 is a numerical artefact
 
 
 LAWS = ("adams", "switch")
@@ -195,7 +197,13 @@ def simulate_driven(rig: ExudynRig, static: ExudynStatic, duration: float = 2.0,
     disc_w = mbs.GetSensorStoredData(s_disc)[:, 1:4]
     cal_w = mbs.GetSensorStoredData(s_cal)[:, 1:4]
     result = analyze_force(t, tension)
-    return ExudynDrivenRun(t, tension, ff, slip, disc_w, cal_w, result, wall, step, tuple(rig.contacts))
+    capacity = np.array([fr.mu_s * static.normal_force[c] for c in rig.contacts])
+    overshoot = float(np.max(np.abs(ff) / capacity))
+    if overshoot > 1.05:
+        warnings.warn(f"exudyn driven run: a pad friction force reached {overshoot:.2f} x mu_s N (bristle stiffness "
+                      f"{bristle_stiffness:.0e} N/m, step {step} s); the stick/slip switching is not resolved, so the "
+                      "stick-slip numbers of this run are unreliable: use a softer bristle or a smaller step", stacklevel=2)
+    return ExudynDrivenRun(t, tension, ff, slip, disc_w, cal_w, result, wall, step, tuple(rig.contacts), overshoot)
 
 
 def _radial_normal(spec, c) -> tuple[np.ndarray, np.ndarray]:
