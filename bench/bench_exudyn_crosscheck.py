@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 
+from model.errors import EvaluationFailure
 from model.rig.compile import compile_rig
 from model.rig.exudyn_build import build_exudyn_rig
 from model.rig.exudyn_modes import exudyn_modes, pair_modes, solve_static
@@ -26,7 +27,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--bushings", default="thesis-calibrated", choices=["nominal", "thesis-calibrated"])
     ap.add_argument("--driven", type=float, default=0.0, help="duration (s) of an exudyn driven run; 0: none")
-    ap.add_argument("--step", type=float, default=5e-4, help="time step (s) of the driven run")
+    ap.add_argument("--step", type=float, default=2.5e-4, help="time step (s) of the driven run")
+    ap.add_argument("--law", default="adams", choices=["adams", "switch"], help="pad friction of the driven run")
     ap.add_argument("--preload", default="200 N", help="static wire tension at the start of the driven run")
     args = ap.parse_args()
     spec = load_rig("thesis", args.bushings)
@@ -71,13 +73,18 @@ def main() -> int:
 
         s2 = with_values(spec, {"wire.preload": args.preload})
         rig2 = build_exudyn_rig(s2)
-        run = simulate_driven(rig2, solve_static(rig2), duration=args.driven, step=args.step)
+        try:
+            run = simulate_driven(rig2, solve_static(rig2), duration=args.driven, step=args.step, law=args.law)
+        except EvaluationFailure as exc:
+            print(f"exudyn driven run failed: {exc}")
+            return 0
         ss = run.stick_slip
         print(f"exudyn driven run {args.driven} s (step {args.step} s, start at {args.preload}): wall {run.wall_time_s:.1f} s "
               f"({run.wall_time_s / args.driven:.1f} s per simulated s); stick-slip: {ss.reason}")
         if ss.has_stick_slip:
             print(f"  f_ss {ss.frequency_hz:.3f} Hz over {ss.n_cycles} cycles, stick:slip {ss.stick_slip_ratio}, "
-                  f"force drop {ss.force_drop:.0f} N")
+                  f"force drop {ss.force_drop:.0f} N, period spread {ss.period_spread:.3f}")
+        print(f"  max pad friction / (mu_s N) = {run.friction_overshoot:.3f}")
     return 0
 
 
