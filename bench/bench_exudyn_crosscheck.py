@@ -27,7 +27,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--bushings", default="thesis-calibrated", choices=["nominal", "thesis-calibrated"])
     ap.add_argument("--driven", type=float, default=0.0, help="duration (s) of an exudyn driven run; 0: none")
-    ap.add_argument("--step", type=float, default=2.5e-4, help="time step (s) of the driven run")
+    ap.add_argument("--step", type=float, default=5e-4, help="time step (s) of the driven run")
+    ap.add_argument("--bristle", type=float, default=1e8, help="bristle stiffness N/m of the driven run")
     ap.add_argument("--law", default="adams", choices=["adams", "switch"], help="pad friction of the driven run")
     ap.add_argument("--preload", default="200 N", help="static wire tension at the start of the driven run")
     args = ap.parse_args()
@@ -74,7 +75,8 @@ def main() -> int:
         s2 = with_values(spec, {"wire.preload": args.preload})
         rig2 = build_exudyn_rig(s2)
         try:
-            run = simulate_driven(rig2, solve_static(rig2), duration=args.driven, step=args.step, law=args.law)
+            run = simulate_driven(rig2, solve_static(rig2), duration=args.driven, step=args.step, law=args.law,
+                                  bristle_stiffness=args.bristle, bristle_damping=1e4 * (args.bristle / 1e8) ** 0.5)
         except EvaluationFailure as exc:
             print(f"exudyn driven run failed: {exc}")
             return 0

@@ -29,8 +29,11 @@ load depends on the tangential stiffness at the pads. The project's linear stick
 k_b at the pads gives the inner pad 1.66 / 2.16 / 2.49 / 2.65 N per N of wire for k_b = 1e8 / 3e8 /
 1e9 / 1e10 N/m (2.67 rigid), and the time of its first micro-slip from a 200 N start 0.175 / 0.134 /
 0.116 / 0.109 s: exudyn's runs give 0.176 / 0.132 / 0.116 s, the project's event-driven switch-law
-run 0.105 s. 1e9 N/m at 2.5e-4 s is the stiffest that exudyn's Newton passed here (1e9 at 5e-4 s
-and 1e10 at 5e-4 s stopped with a solver error).
+run 0.105 s. But stiffer bristles do not survive the gross slips: with 1e9 N/m at 2.5e-4 s the
+pad friction overshoots to 5 x mu_s N after the first gross slip (``friction_overshoot``; 1e9 and
+1e10 N/m at 5e-4 s stop with a solver error), while 1e8 N/m at 5e-4 s stays within mu_s N with the
+"adams" law. Hence the default 1e8 N/m, 5e-4 s: clean switching, at the price of a pad load split
+shifted towards the outer pad (inner 1.66 instead of 2.67 N per N of wire before slip).
 
 The stick-slip frequency is measured on the wire tension with
 :func:`calib.features.stickslip.analyze_force`, as for the rig's rod force (Fig. 4.1).
@@ -71,8 +74,8 @@ LAWS = ("adams", "switch")
 RADIAL = ("free", "lock")
 
 
-def simulate_driven(rig: ExudynRig, static: ExudynStatic, duration: float = 2.0, step: float = 2.5e-4,
-                    law: str = "adams", radial: str = "free", bristle_stiffness: float = 1e9, bristle_damping: float = 3e4,
+def simulate_driven(rig: ExudynRig, static: ExudynStatic, duration: float = 2.0, step: float = 5e-4,
+                    law: str = "adams", radial: str = "free", bristle_stiffness: float = 1e8, bristle_damping: float = 1e4,
                     spectral_radius: float = 0.8) -> ExudynDrivenRun:
     """Drive the stuck static rig at ``spec.drive.speed`` for ``duration`` s (implicit generalized-alpha,
     fixed ``step`` s); ``bristle_stiffness`` N/m and ``bristle_damping`` N*s/m of the stick state.
