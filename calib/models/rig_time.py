@@ -3,11 +3,12 @@
 From one run of :func:`model.rig.simulate.simulate_rig` (smooth eq. 5.2 law of the rig file) over
 ``duration`` s, cycles counted after ``transient`` s (:func:`model.rig.sim_analysis.stick_slip`):
 
-- ``stick_slip_frequency`` Hz: from the rod force F (wire tension), what the rig's load cell measures
-  and the 3.49 Hz of section 6.1 was read from;
-- ``stick_slip_ratio`` - (mean stick / mean slip duration) and ``stick_fraction`` - (= ratio / (1 +
-  ratio)): from the disc's slip relative to the caliper (mean of the two pads), the quantity of
-  Fig. 6.2 behind the thesis's "1-to-9 in favour of stick";
+- ``stick_slip_frequency`` Hz, ``stick_slip_ratio`` - (mean stick / mean slip duration) and
+  ``stick_fraction`` - (= ratio / (1 + ratio)): from the disc's slip relative to the caliper (mean of
+  the two pads), the quantity of Fig. 6.2 behind the thesis's "1-to-9 in favour of stick". Not from
+  the rod force: its sawtooth detector counts the ringing after a slip as extra drops (measured with
+  the simulation branch's code: 5.4 .. 18 Hz under 1e-15 .. 1e-6 parameter changes), which is also
+  why the simulation's own summary reports the disc-vs-caliper frequency;
 - ``peak_rod_force`` N: the largest wire tension after the transient (Fig. 4.1: ~1100 N).
 
 A run without stick-slip, or an integrator failure, is an :class:`~model.errors.EvaluationFailure`
@@ -33,11 +34,9 @@ def time_domain_features(model, duration: float, transient: float) -> dict:
         raise EvaluationFailure(MISSING) from None
     traj = simulate_rig(model, duration)
     ss = stick_slip(traj, transient=transient)
-    if not ss.force.has_stick_slip:
-        raise EvaluationFailure(f"no stick-slip in the rod force of a {duration:g} s run: {ss.force.reason}")
     if not ss.disc.has_stick_slip:
         raise EvaluationFailure(f"no stick-slip of the disc against the caliper in a {duration:g} s run: {ss.disc.reason}")
     ratio = float(ss.disc.stick_slip_ratio)
     after = traj.t >= traj.t[0] + transient
-    return {"stick_slip_frequency": float(ss.force.frequency_hz), "stick_slip_ratio": ratio,
+    return {"stick_slip_frequency": float(ss.disc.frequency_hz), "stick_slip_ratio": ratio,
             "stick_fraction": ratio / (1.0 + ratio), "peak_rod_force": float(np.max(traj.wire_tension[after]))}

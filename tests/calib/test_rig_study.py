@@ -14,7 +14,7 @@ from calib.runner import run_study
 from calib.sensitivity import local
 from calib.sensitivity.statements import THESIS_B3_CHANGE, check_claim
 from calib.study_spec import load_study
-from model.errors import EvaluationFailure
+from model.errors import EvaluationFailure, InputError
 from tests.calib.conftest import ROOT, cli_command
 
 
@@ -135,14 +135,23 @@ def test_cached_structure_gives_the_full_compile(rig):
             assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b))
 
 
-def test_time_domain_features_fail_with_a_reason_until_the_simulation_exists():
+def test_time_domain_features_from_the_simulation():
     import importlib.util
 
-    if importlib.util.find_spec("model.rig.simulate") is not None:
-        pytest.skip("model.rig.simulate is present: the time-domain features are computed")
-    model = build_model("rig", "nominal", {"time_domain": True})
-    with pytest.raises(EvaluationFailure, match="model.rig.simulate.simulate_rig"):
-        model.evaluate({})
+    model = build_model("rig", "thesis-calibrated", {"time_domain": True})
+    if importlib.util.find_spec("model.rig.simulate") is None:
+        with pytest.raises(EvaluationFailure, match="model.rig.simulate.simulate_rig"):
+            model.evaluate({})
+        return
+    f = model.evaluate({})
+    # Table 6.2 bushings: the run stick-slips (the thesis's ADAMS model: 3.61 Hz, stick:slip ~9:1;
+    # this model, measured: ~5.0 .. 5.4 Hz depending on round-off, stick:slip ~17:1)
+    assert 1.0 < f["stick_slip_frequency"] < 20.0
+    assert f["stick_fraction"] == pytest.approx(f["stick_slip_ratio"] / (1 + f["stick_slip_ratio"]), rel=1e-12)
+    # the rod force rises to break-away near 2 mu_s N r_e / r_d (issue 3: about 1140 N) in every cycle
+    assert 500.0 < f["peak_rod_force"] < 1500.0
+    with pytest.raises(InputError, match="truncate_hz"):
+        build_model("rig", "nominal", {"time_domain": True, "truncate_hz": "400 Hz"})
 
 
 def test_bad_path_in_a_rig_study_exits_2_without_storage(tmp_path):
