@@ -171,9 +171,12 @@ def _null(A: np.ndarray, n: int) -> np.ndarray:
 class Structure:
     """What :func:`compile_rig` computes that does not depend on bushing, contact-law or friction values.
 
-    Mf, Kf_rest, Cf_rest : (n_free, n_free) free-coordinate matrices without the bushings and the
-    pad contacts; bushing_rows : {bushing: (6, n_free)} relative motion of the bushing's two ends in
-    its own frame per free coordinate (K += rows^T diag(k) rows); contact_geometry : per contact
+    Mf : (n_free, n_free) free-coordinate mass; K_pre, C_pre : (n_full, n_full) stiffness and damping
+    before the bushings (flexible bodies), bushing_B : {bushing: (6, n_full)} relative motion of the
+    bushing's two ends in its own frame (K += B^T diag(k) B), after : [(K, C) (n_full, n_full)] the
+    terms added after the bushings, in order (springs, wire, compliant joints) - replayed in
+    :func:`finish` in the same order so a compiled model is bitwise the same however it is made;
+    contact_geometry : per contact
     (spec contact, point, normal, direction, w, r, g); lock : (2 n_contacts, n_free) tangential pad
     rows; Ts : (n_free, n_stick) stick coordinates; f : (n_free,) N chamber force + wire preload;
     g_wire : (n_free,), e_w : (3,) wire direction; sensors_full : (n_channels, n_full).
@@ -183,9 +186,10 @@ class Structure:
     full_names: tuple
     T: np.ndarray
     Mf: np.ndarray
-    Kf_rest: np.ndarray
-    Cf_rest: np.ndarray
-    bushing_rows: dict
+    K_pre: np.ndarray
+    C_pre: np.ndarray
+    bushing_B: dict
+    after: tuple
     contact_geometry: tuple
     lock: np.ndarray
     Ts: np.ndarray
@@ -243,32 +247,31 @@ def compile_structure(spec: S.RigSpec, augmentations=(), modes: int | str | None
             at = a.at if a.at is not None else (spec.endpoint_position(a.body) or spec.rigid[a.body].com)
             P = L.point(a.body, at)[:3]
             M += a.mass * P.T @ P
+    K_pre, C_pre = K, C
     bushing_B = {}
     for b in spec.bushings.values():
         R = np.reshape(b.frame, (3, 3))
         D = L.point(b.b, b.at) - L.point(b.a, b.at)
         bushing_B[b.name] = np.vstack([R.T @ D[:3], R.T @ D[3:]])
+    after = []
     for s in spec.springs.values():
         e = np.array(s.b_at) - np.array(s.a_at)
         e /= np.linalg.norm(e)
         g = e @ (L.point(s.b, s.b_at)[:3] - L.point(s.a, s.a_at)[:3])
-        K += s.k * np.outer(g, g)
-        C += s.c * np.outer(g, g)
+        after.append((s.k * np.outer(g, g), s.c * np.outer(g, g)))
     # wire: elongation = s - e_w . u_disc(a_at); e_w from the attachment towards the slider
     slider_at = np.array(spec.rigid[spec.wire.b].com) if spec.wire.b in spec.rigid else np.array(spec.endpoint_position(spec.wire.b))
     e_w = slider_at - np.array(spec.wire.a_at)
     e_w /= np.linalg.norm(e_w)
     g_wire = e_w @ L.point(spec.wire.a, spec.wire.a_at)[:3]
-    K += spec.wire.k * np.outer(g_wire, g_wire)
-    C += spec.wire.c * np.outer(g_wire, g_wire)
+    after.append((spec.wire.k * np.outer(g_wire, g_wire), spec.wire.c * np.outer(g_wire, g_wire)))
     # constraints: joints (grounded fixed joints may be replaced by a compliance) and the drive motion
     soft = {a.joint: a for a in augmentations if isinstance(a, GroundCompliance)}
     rows = []
     for j in spec.joints.values():
         if j.name in soft:
             D = L.point(j.b, j.at) - L.point(j.a, j.at)
-            K += D.T @ np.diag(soft[j.name].k) @ D
-            C += D.T @ np.diag(soft[j.name].c) @ D
+            after.append((D.T @ np.diag(soft[j.name].k) @ D, D.T @ np.diag(soft[j.name].c) @ D))
             continue
         rows.append(joint_rows(j, L))
     dj = spec.joints[spec.drive.joint]
@@ -294,7 +297,7 @@ def compile_structure(spec: S.RigSpec, augmentations=(), modes: int | str | None
                          "check the joints that hold the disc", rev.source)
     T = T @ np.column_stack([t, sla.null_space((spin_full @ T)[None, :])])
     nf = T.shape[1]
-    Mf, Kf, Cf = T.T @ M @ T, T.T @ K @ T, T.T @ C @ T
+    Mf = T.T @ M @ T
     g_wire_f = g_wire @ T
     # contacts: geometry rows in free coordinates
     torque_sign = np.sign(np.array(rev.axis) @ np.cross(np.array(spec.wire.a_at) - np.array(rev.at), e_w))
@@ -310,7 +313,7 @@ def compile_structure(spec: S.RigSpec, augmentations=(), modes: int | str | None
     lock = np.vstack([np.vstack([w, r]) for _, _, _, _, w, r, _ in cgeo])
     Ts = _null(lock, nf)
     f = _chamber_force(spec, L) @ T + spec.wire.preload * g_wire_f
-    return Structure(spec, augmentations, tuple(L.names), T, Mf, Kf, Cf, {k: B @ T for k, B in bushing_B.items()},
+    return Structure(spec, augmentations, tuple(L.names), T, Mf, K_pre, C_pre, bushing_B, tuple(after),
                      tuple(cgeo), lock, Ts, f, g_wire_f, e_w, _sensor_rows(spec, L), cb,
                      {k: v.members for k, v in groups.items()})
 
@@ -324,11 +327,15 @@ def finish(st: Structure, spec: S.RigSpec, truncate_hz: float | None = None) -> 
     augmentations = st.augmentations
     T, Ts, lock, f, g_wire_f, e_w = st.T, st.Ts, st.lock, st.f, st.g_wire, st.e_w
     nf = T.shape[1]
-    Mf, Kf, Cf = st.Mf, st.Kf_rest.copy(), st.Cf_rest.copy()
-    for name, U in st.bushing_rows.items():
+    K, C = st.K_pre.copy(), st.C_pre.copy()
+    for name, B in st.bushing_B.items():
         vals = spec.bushing_values(name)
-        Kf += U.T @ np.diag(vals.k) @ U
-        Cf += U.T @ np.diag(vals.c) @ U
+        K += B.T @ np.diag(vals.k) @ B
+        C += B.T @ np.diag(vals.c) @ B
+    for k_term, c_term in st.after:
+        K += k_term
+        C += c_term
+    Mf, Kf, Cf = st.Mf, T.T @ K @ T, T.T @ C @ T
     law = _friction_law(spec, augmentations)
     cgeo = st.contact_geometry
     # static equilibrium (stick): chamber force + wire preload, Newton on the power-law contacts

@@ -85,9 +85,10 @@ def test_recovery_within_identifiable_subspace(rig, tmp_path):
     assert sens.rank == 2
     assert sens.undetermined == ("bushing.B4.c.rx",)
     # inside that subspace the truth is recovered: linearized, |du| <= |r| / s_min (ln units); x2 for
-    # the curvature over the distance travelled (factors 0.7 / 0.8 from a start at 1)
+    # the curvature over the distance travelled (factors 0.7 / 0.8 from a start at 1), plus a floor of
+    # 1e-5 (0.001 %) for where least_squares stops (ftol/xtol 1e-8; measured error 2.4e-6)
     err = np.asarray(result.best_x) - x_true
-    bound = 2 * np.linalg.norm(result.best_residuals) / sens.singular_values[1] + 1e-6
+    bound = 2 * np.linalg.norm(result.best_residuals) / sens.singular_values[1] + 1e-5
     assert np.all(np.abs(err[:2]) <= bound), (err, bound)
     assert abs(err[0]) < 0.01 and abs(err[1]) < 0.01   # better than 1 % on both stiffnesses
 
@@ -131,8 +132,9 @@ def test_cached_structure_gives_the_full_compile(rig):
     for state in ("free", "stick", "slip"):
         for m in ("M", "C", "K"):
             a, b = getattr(getattr(fast, state), m), getattr(getattr(full, state), m)
-            # same arithmetic, bushings summed in another order: round-off only
-            assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b))
+            # the same operations in the same order: bitwise equal (the stick-slip simulation reacts
+            # to 1e-15 changes, so "equal to round-off" would not be equal enough)
+            assert np.array_equal(a, b)
 
 
 def test_time_domain_features_from_the_simulation():
