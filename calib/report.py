@@ -146,6 +146,29 @@ def _mode_shapes(model, sets: dict) -> bytes | None:
     return _png(fig)
 
 
+def _spectra(model, sets: dict) -> tuple[bytes | None, str | None]:
+    """Spectra before and after (models with ``spectra(values)``); (png, None) or (None, reason)."""
+    if not hasattr(model, "spectra"):
+        return None, None
+    try:
+        spectra = {label: model.spectra(values) for label, values in sets.items()}
+    except (EvaluationFailure, CalibError) as exc:
+        return None, f"spectra not computed: {exc}"
+    channels = list(next(iter(spectra.values())))
+    fig, axes = plt.subplots(len(channels), 1, figsize=(8, 3 * len(channels)), squeeze=False, layout="constrained")
+    for ax, channel in zip(axes[:, 0], channels):
+        for label, sp in spectra.items():
+            f, amp = sp[channel]
+            keep = f <= 200.0
+            ax.semilogy(f[keep], np.maximum(amp[keep], 1e-12), lw=0.9, label=label)
+        ax.set_xlabel("frequency (Hz)")
+        ax.set_ylabel(f"{channel} amplitude (m/s^2)")
+        ax.set_title(f"{channel} spectrum of a driven run (cf. thesis Fig. 6.5)", fontsize=9)
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+    return _png(fig), None
+
+
 def _table_md(header, rows) -> str:
     out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
@@ -188,6 +211,9 @@ def write_report(study, spec, out_dir) -> ReportFiles:
     shapes = _mode_shapes(problem.model, {"nominal": {}, "calibrated": calibrated})
     if shapes:
         figures["mode_shapes"] = shapes
+    spectra, spectra_note = _spectra(problem.model, {"nominal": {}, "calibrated": calibrated})
+    if spectra:
+        figures["spectra"] = spectra
     pareto = _pareto(study)
     if pareto:
         figures["pareto_front"] = pareto
@@ -223,6 +249,8 @@ def write_report(study, spec, out_dir) -> ReportFiles:
                        and r.get("residual_calibrated") is not None and abs(r["residual_calibrated"]) > 1]
     if "nominal" in sens_failures:
         ident.append(f"Sensitivity at nominal could not be computed: {sens_failures['nominal']}")
+    if spectra_note:
+        ident.append(spectra_note.capitalize())
     verdict = ("All fitted targets are met within their uncertainties." if not unmet_names else
                "Targets not met within one uncertainty: " + ", ".join(unmet_names) +
                (" (see 'Why targets are not met')." if unmet else "."))

@@ -254,6 +254,18 @@ class RigCalibrationModel:
                 out.update(time_domain_features(compiled, self.duration, self.transient))
         return out
 
+    def spectra(self, values: dict) -> dict:
+        """Caliper z acceleration spectrum of a driven run at ``values`` (plotted in reports, before
+        and after): ``{channel: (frequency (n,) Hz, amplitude (n,) m/s^2)}``. The model's time
+        simulation needs the untruncated model; with ``truncate_hz`` set it is recompiled without."""
+        from calib.models.rig_time import caliper_spectrum_at
+
+        with threadpool_limits(1):
+            compiled = self.compiled(values)
+            if self.truncate_hz is not None:
+                compiled = compile_rig(with_values(self.spec, dict(values)), truncate_hz=None)
+            return caliper_spectrum_at(compiled, self.duration, self.transient)
+
     def claims(self) -> tuple:
         """Claims of the thesis about this model's parameters, checked by
         :func:`calib.sensitivity.statements.check_claim` in reports: (path, moves, still, claim)."""

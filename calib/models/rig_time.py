@@ -40,3 +40,16 @@ def time_domain_features(model, duration: float, transient: float) -> dict:
     after = traj.t >= traj.t[0] + transient
     return {"stick_slip_frequency": float(ss.disc.frequency_hz), "stick_slip_ratio": ratio,
             "stick_fraction": ratio / (1.0 + ratio), "peak_rod_force": float(np.max(traj.wire_tension[after]))}
+
+
+def caliper_spectrum_at(model, duration: float, transient: float, channel: str = "a1z") -> dict:
+    """Caliper z acceleration spectrum (thesis Fig. 6.5) of a ``duration`` s run of the compiled rig
+    ``model``, after ``transient`` s: ``{channel: (frequency (n,) Hz, amplitude (n,) m/s^2)}``."""
+    try:
+        from model.rig.sim_analysis import caliper_spectrum
+        from model.rig.simulate import simulate_rig
+    except ImportError:
+        raise EvaluationFailure(MISSING) from None
+    traj = simulate_rig(model, duration)
+    spectrum = caliper_spectrum(traj, channel, t_start=traj.t[0] + transient)
+    return {channel: (spectrum.frequency_hz, spectrum.amplitude)}
