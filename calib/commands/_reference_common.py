@@ -59,3 +59,13 @@ def law_for(model: str, friction: str):
         return SDOF_CASE_A_SWITCH if model == "sdof" else SwitchLaw(mu_s=THESIS_3DOF_FRICTION.fr * THESIS_3DOF_FRICTION.mag,
                                                                     mu_k=THESIS_3DOF_FRICTION.mag)
     return GaussianStribeckLaw() if friction == "stribeck" else AdamsStepLaw()
+
+
+def add_model_arguments(parser) -> None:
+    """The positional model and the ``--friction`` / ``--set`` options both reference commands take."""
+    parser.add_argument("model", choices=sorted(MODELS))
+    parser.add_argument("--friction", choices=LAWS, default="regularized",
+                        help="regularized (default: the thesis's law for that model), switch (event-driven), "
+                             "stribeck, adams")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help='override a parameter, with its unit: --set k3="6000 N/mm"')

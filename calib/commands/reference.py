@@ -14,7 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from calib.commands._reference_common import LAWS, MODELS, law_for, parse_overrides
+from calib.commands._reference_common import (
+    MODELS,
+    add_model_arguments,
+    law_for,
+    parse_overrides,
+)
 from calib.features.stickslip import analyze_relative_velocity
 from model.friction import SwitchLaw
 from model.reference import with_overrides
@@ -29,11 +34,7 @@ PHASE_DOF = {"sdof": 0, "3dof": 2}
 def register(subparsers) -> None:
     p = subparsers.add_parser("reference", help="run the thesis's SDOF or 3-DOF stick-slip model",
                               description=__doc__.splitlines()[0])
-    p.add_argument("model", choices=sorted(MODELS))
-    p.add_argument("--friction", choices=LAWS, default="regularized",
-                   help="regularized (default: the thesis's law), switch (event-driven), stribeck, adams")
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help='override a parameter, with its unit: --set k3="6000 N/mm"')
+    add_model_arguments(p)
     p.add_argument("--duration", help="simulated time (default 2 s SDOF, 1 s 3-DOF)")
     p.add_argument("--stick-tolerance", default="1 mm/s",
                    help="|v_rel| below which a smooth law counts as stick (default 1 mm/s, as ssmetrics.m)")

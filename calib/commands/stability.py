@@ -15,7 +15,15 @@ from pathlib import Path
 
 import numpy as np
 
-from calib.commands._reference_common import LAWS, MODELS, UNITS, canonical, law_for, parse_overrides, quantity
+from calib.commands._reference_common import (
+    MODELS,
+    UNITS,
+    add_model_arguments,
+    canonical,
+    law_for,
+    parse_overrides,
+    quantity,
+)
 from model.errors import InputError
 from model.reference import with_overrides
 from model.units import to_si
@@ -24,11 +32,7 @@ from model.units import to_si
 def register(subparsers) -> None:
     p = subparsers.add_parser("stability", help="eigenvalues about sliding, eq. (2.5), bifurcation sweep, Fig. 2.7",
                               description=__doc__.splitlines()[0])
-    p.add_argument("model", choices=sorted(MODELS))
-    p.add_argument("--friction", choices=LAWS, default="regularized",
-                   help="regularized: the thesis's law for that model (default)")
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help='override a parameter, with its unit: --set k3="6000 N/mm"')
+    add_model_arguments(p)
     p.add_argument("--v-rel0", default="1 mm/s",
                    help="sliding speed of the linearization (default 1 mm/s: the falling branch of the thesis law)")
     p.add_argument("--sweep", metavar="NAME", help="parameter to sweep for the bifurcation map")
