@@ -10,6 +10,7 @@ A model is anything with named parameters that computes named features:
 - optionally ``symbolic_features(values) -> {feature_name: casadi expression}`` for the features it
   can express symbolically (used by the casadi/IPOPT optimizer for exact derivatives), and
   ``mode_shapes(values) -> {state: (frequencies Hz, shapes (n_dof, n_modes), dof names)}`` (plotted
+  before/after in reports), ``spectra(values) -> {channel: (frequency Hz, amplitude)}`` (spectra
   before/after in reports), ``at_nominal(values) -> model`` (the same model with its reference
   state, e.g. the mode shapes it tracks, at a study's nominal values) and ``claims()`` (claims
   about its parameters that reports check, see :mod:`calib.sensitivity.statements`).
@@ -33,6 +34,18 @@ class CalibrationModel(Protocol):
     def features(self) -> dict[str, str]: ...
 
     def evaluate(self, values: dict[str, float]) -> dict[str, float]: ...
+
+
+def parse_options(model_name: str, options: dict, units: dict) -> dict:
+    """Check a study's ``model.options`` against ``units`` ({option: SI unit, or None for a
+    non-quantity}) and return the quantities converted to SI (non-quantities are left to the caller)."""
+    from model.units import to_si
+
+    unknown = sorted(set(options) - set(units))
+    if unknown:
+        raise InputError("model.options", f"the {model_name} model knows {sorted(units)}", unknown,
+                         "remove the unknown option")
+    return {k: to_si(v, units[k], element=f"model.options.{k}") for k, v in options.items() if units[k] is not None}
 
 
 def _three_dof(parameter_set: str, options: dict):

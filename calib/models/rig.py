@@ -49,7 +49,6 @@ from model.rig.compile import compile_rig, compile_structure, finish, structure_
 from model.rig.load import load_rig
 from model.rig.modes import mac, modes, track
 from model.rig.params import get_parameter, with_values
-from model.units import to_si
 
 PARAMETER_SETS = ("nominal", "thesis-calibrated")
 MODAL_FEATURES = {"mode_a_frequency": "Hz", "mode_b_frequency": "Hz", "mode_a_damping_ratio": "dimensionless",
@@ -116,10 +115,9 @@ class RigCalibrationModel:
         if parameter_set not in PARAMETER_SETS:
             raise InputError("model.parameter_set", f"the rig model has the bushing sets {PARAMETER_SETS}", parameter_set,
                              'use parameter_set = "nominal" or "thesis-calibrated"')
-        unknown = sorted(set(options) - set(OPTIONS))
-        if unknown:
-            raise InputError("model.options", f"the rig model knows {sorted(OPTIONS)}", unknown, "remove the unknown option")
-        kw = {k: to_si(v, OPTIONS[k], element=f"model.options.{k}") for k, v in options.items() if OPTIONS[k]}
+        from calib.models import parse_options
+
+        kw = parse_options("rig", options, OPTIONS)
         for k in ("truncate_hz", "duration", "transient"):
             if k in kw and not kw[k] > 0:
                 raise InputError(f"model.options.{k}", "must be > 0", options[k], "give a positive quantity")

@@ -40,7 +40,6 @@ from scipy.linalg import eig, eigh
 from calib.parameters import Parameter, ParameterSpace
 from model.errors import EvaluationFailure, InputError
 from model.reference import THESIS_3DOF_FRICTION, ThreeDofParameters, with_overrides
-from model.units import to_si
 
 UNITS = {"m1": "kg", "m2": "kg", "m3": "kg", "k1": "N/m", "k3": "N/m", "c1": "N*s/m", "c3": "N*s/m",
          "N": "N", "friction.mag": "dimensionless", "friction.fr": "dimensionless"}
@@ -123,12 +122,9 @@ class ThreeDofModel:
         if parameter_set not in PARAMETER_SETS:
             raise InputError("model.parameter_set", f"the 3dof model has {PARAMETER_SETS}", parameter_set,
                              'use parameter_set = "thesis"')
-        unknown = sorted(set(options) - set(OPTIONS))
-        if unknown:
-            raise InputError("model.options", f"the 3dof model knows {sorted(OPTIONS)}", unknown,
-                             "remove the unknown option")
-        kwargs = {k: to_si(v, OPTIONS[k], element=f"model.options.{k}") for k, v in options.items()
-                  if OPTIONS[k] is not None}
+        from calib.models import parse_options
+
+        kwargs = parse_options("3dof", options, OPTIONS)
         if "time_domain" in options:
             if not isinstance(options["time_domain"], bool):
                 raise InputError("model.options.time_domain", "must be true or false", options["time_domain"],
