@@ -100,10 +100,11 @@ class StaticState:
     pad tangential (circumferential, radial) forces on the pads (n_contacts, 2) N, wire tension N.
 
     The pads' SUM is exact (disc moment balance: T r_d / r_e); the split between them is set by the
-    loop disc - hub - knuckle - guide pins - caliper/piston - pads and is very uneven in this rig file
-    (about +2.65 / -1.34 x T: the beam-frame knuckle twists between hub and carrier pins, tilting
-    the caliper against the disc). A pad-level stick-slip simulation will see the inner pad reach
-    mu_s N first (first_pad break-away ~280 N in :func:`model.rig.statics.breakaway_wire_force`).
+    loop disc - hub - knuckle - guide pins - caliper/piston - pads and the pads' stick stiffness
+    (``contact_law.tangential_stiffness``): +0.86 / +0.45 x T with the rig file's 1.14e7 N/m, about
+    +2.65 / -1.34 x T with a rigid lock (the pad couple then carries the moment that would tilt the
+    caliper against the disc). The inner pad reaches mu_s N first
+    (:func:`model.rig.statics.breakaway_wire_force`).
     """
     z: np.ndarray
     q: np.ndarray
@@ -340,8 +341,12 @@ def finish(st: Structure, spec: S.RigSpec, truncate_hz: float | None = None) -> 
     cgeo = st.contact_geometry
     # static equilibrium (stick): chamber force + wire preload, Newton on the power-law contacts
     Kst = Kf - spec.wire.k * np.outer(g_wire_f, g_wire_f)   # preload applied as a force (slider free to settle)
-    z, pen = _static(spec, Ts, Kst, f, [geo[6] for geo in cgeo])
     law_c = spec.contact_law
+    k_t = law_c.tangential_stiffness if law_c.compliant_stick else LOCK_STIFFNESS
+    if law_c.compliant_stick:
+        z, pen = _static(spec, np.eye(nf), Kst + k_t * lock.T @ lock, f, [geo[6] for geo in cgeo])
+    else:
+        z, pen = _static(spec, Ts, Kst, f, [geo[6] for geo in cgeo])
     contacts, Kc, Cc = [], np.zeros((nf, nf)), np.zeros((nf, nf))
     for (c, p, nrm, direction, w, r, g), d in zip(cgeo, pen):
         N = law_c.k * d ** law_c.exponent
@@ -351,11 +356,12 @@ def finish(st: Structure, spec: S.RigSpec, truncate_hz: float | None = None) -> 
         Cc += cn * np.outer(g, g)
         contacts.append(ContactDescriptor(c.label, p, nrm, direction, w, r, g, float(N), float(kn), float(cn), float(d)))
     Kf, Cf = Kf + Kc, Cf + Cc
-    # pad tangential forces: with rigid locks the split between the two pads is statically
-    # indeterminate (both pads hang on the caliper assembly); resolve it with stiff tangential
-    # springs (LOCK_STIFFNESS, ~300x the stiffest bushing) instead of multipliers.
-    z_pen, _ = _static(spec, np.eye(nf), Kst + LOCK_STIFFNESS * lock.T @ lock, f, [geo[6] for geo in cgeo])
-    pad_force = LOCK_STIFFNESS * (lock @ z_pen).reshape(-1, 2)
+    # pad tangential forces: the split between the two pads is statically indeterminate (both pads
+    # hang on the caliper assembly): it is set by the pads' tangential (stick) stiffness, or with a
+    # rigid lock by stiff springs (LOCK_STIFFNESS, ~300x the stiffest bushing) instead of multipliers.
+    z_pen = z if law_c.compliant_stick else _static(spec, np.eye(nf), Kst + k_t * lock.T @ lock, f,
+                                                    [geo[6] for geo in cgeo])[0]
+    pad_force = k_t * (lock @ z_pen).reshape(-1, 2)
     s0 = spec.wire.preload / spec.wire.k + g_wire_f @ z
     static = StaticState(z, T @ z, f, pad_force, spec.wire.preload)
     # slip linearisation, eq. (2.9)
@@ -371,8 +377,14 @@ def finish(st: Structure, spec: S.RigSpec, truncate_hz: float | None = None) -> 
     names_f = ("disc.spin",) + tuple(f"z{i}" for i in range(1, nf))
     free = LinearState("free", Mf, Cf, Kf, T, S_full @ T, names_f)
     slip = LinearState("slip", Mf, Cs, Ks, T, S_full @ T, names_f)
-    stick = LinearState("stick", Ts.T @ Mf @ Ts, Ts.T @ Cf @ Ts, Ts.T @ Kf @ Ts, T @ Ts, S_full @ T @ Ts,
-                        tuple(f"zs{i}" for i in range(Ts.shape[1])))
+    if law_c.compliant_stick:
+        # pads held by their tangential springs: stick = free + k_t, c_t on both in-plane directions
+        Ts = np.eye(nf)
+        stick = LinearState("stick", Mf, Cf + law_c.tangential_damping * lock.T @ lock, Kf + k_t * lock.T @ lock, T,
+                            S_full @ T, names_f)
+    else:
+        stick = LinearState("stick", Ts.T @ Mf @ Ts, Ts.T @ Cf @ Ts, Ts.T @ Kf @ Ts, T @ Ts, S_full @ T @ Ts,
+                            tuple(f"zs{i}" for i in range(Ts.shape[1])))
     if truncate_hz is not None:
         free, stick, slip = (_truncate(st_, truncate_hz) for st_ in (free, stick, slip))
     drive = DriveDescriptor(np.array(spec.wire.a_at), e_w, g_wire_f, spec.wire.k, spec.wire.c, spec.drive.speed, float(s0),

@@ -12,7 +12,9 @@ description and the flexible bodies' finite-element matrices:
 - the five bushings: ``ObjectConnectorRigidBodySpringDamper`` (diagonal 6x6 in the bushing frame,
   the frame given to both markers), the suspension spring and the wire: ``ObjectConnectorSpringDamper``.
 - the pads: normal contact eq. (5.1) as a ``RigidBodySpringDamper`` user function in the contact frame
-  (z = normal), stick = tangential lock (``ObjectJointGeneric`` on the two in-plane axes).
+  (z = normal), stick = tangential lock (``ObjectJointGeneric`` on the two in-plane axes), or with a
+  finite ``contact_law.tangential_stiffness`` the pads' stick springs (``ObjectConnectorRigidBodySpringDamper``
+  with k_t, c_t on the two in-plane axes).
 - the brake chamber force: a pair of ``LoadForceVector`` on piston and caliper.
 
 Flexible bodies. exudyn's FFRF route (``FEMinterface`` -> Hurty-Craig-Bampton modes ->
@@ -236,7 +238,13 @@ def build_exudyn_rig(spec: S.RigSpec, overrides: dict | None = None, modes: int 
         if contact_frame_rotation is not None:
             R = np.asarray(contact_frame_rotation) @ R
         m0, m1 = marker(c.pad, c.at, R), marker(c.disc, c.at, R)
-        lock = mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m0, m1], constrainedAxes=[1, 1, 0, 0, 0, 0]))
+        law_t = spec.contact_law
+        if law_t.compliant_stick:   # the pads' stick springs (friction-layer shear), as the project's stick state
+            kt, ct = law_t.tangential_stiffness, law_t.tangential_damping
+            lock = mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
+                markerNumbers=[m0, m1], stiffness=np.diag([kt, kt, 0.0, 0.0, 0.0, 0.0]), damping=np.diag([ct, ct, 0.0, 0.0, 0.0, 0.0])))
+        else:
+            lock = mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m0, m1], constrainedAxes=[1, 1, 0, 0, 0, 0]))
         pad_laws[c.label] = pad_law = PadNormalLaw(spec.contact_law)
         normal = mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(markerNumbers=[m0, m1], stiffness=np.zeros((6, 6)),
                                                                       damping=np.zeros((6, 6)), springForceTorqueUserFunction=pad_law))

@@ -18,7 +18,9 @@ wire tension ``spec.wire.preload``, pads stuck):
   ``v_exp = (v_s + v_d)/2`` (the ADAMS cubic step from mu_s at v_s to mu_d at v_d has the same
   integral of the excess over the slip speed, 0.5 (v_d - v_s) + v_s), bristle stiffness
   ``bristle_stiffness`` in stick. exudyn's clamp force is a fixed parameter: the friction does not
-  follow the normal force's small variation during the run;
+  follow the normal force's small variation during the run. Bristle stiffness and damping default to
+  the rig's pad stick springs (``contact_law.tangential_stiffness`` / ``tangential_damping``: the
+  same elasto-plastic stick as the project's switch-law simulation), 1e8 N/m with a rigid lock;
 - the pad normal contact: eq. (5.1) replaced by its tangent at the static penetration with the
   static force as preload (the normal force changes by a few % at most; a Python user function in
   every Newton step would cost more than the whole rest of the model).
@@ -33,7 +35,9 @@ run 0.105 s. But stiffer bristles do not survive the gross slips: with 1e9 N/m a
 pad friction overshoots to 5 x mu_s N after the first gross slip (``friction_overshoot``; 1e9 and
 1e10 N/m at 5e-4 s stop with a solver error), while 1e8 N/m at 5e-4 s stays within mu_s N with the
 "adams" law. Hence the default 1e8 N/m, 5e-4 s: clean switching, at the price of a pad load split
-shifted towards the outer pad (inner 1.66 instead of 2.67 N per N of wire before slip).
+shifted towards the outer pad (inner 1.66 instead of 2.67 N per N of wire before slip). That was
+with a rigid lock in the statics; the rig file now has pad stick springs of 1.14e7 N/m, which the
+statics (``ObjectConnectorRigidBodySpringDamper``) and the bristles share, so there is no mismatch.
 
 The stick-slip frequency is measured on the wire tension with
 :func:`calib.features.stickslip.analyze_force`, as for the rig's rod force (Fig. 4.1).
@@ -75,8 +79,8 @@ RADIAL = ("free", "lock")
 
 
 def simulate_driven(rig: ExudynRig, static: ExudynStatic, duration: float = 2.0, step: float = 5e-4,
-                    law: str = "adams", radial: str = "free", bristle_stiffness: float = 1e8, bristle_damping: float = 1e4,
-                    spectral_radius: float = 0.8) -> ExudynDrivenRun:
+                    law: str = "adams", radial: str = "free", bristle_stiffness: float | None = None,
+                    bristle_damping: float | None = None, spectral_radius: float = 0.8) -> ExudynDrivenRun:
     """Drive the stuck static rig at ``spec.drive.speed`` for ``duration`` s (implicit generalized-alpha,
     fixed ``step`` s); ``bristle_stiffness`` N/m and ``bristle_damping`` N*s/m of the stick state.
 
@@ -95,6 +99,11 @@ def simulate_driven(rig: ExudynRig, static: ExudynStatic, duration: float = 2.0,
         raise InputError("exudyn driven run", f"law must be one of {LAWS}, radial one of {RADIAL}", (law, radial),
                          "choose from those")
     spec, mbs = rig.spec, rig.mbs
+    cl = spec.contact_law
+    if bristle_stiffness is None:   # the rig's own pad stick springs, else the historical 1e8 N/m
+        bristle_stiffness = cl.tangential_stiffness if cl.compliant_stick else 1e8
+    if bristle_damping is None:
+        bristle_damping = cl.tangential_damping if cl.compliant_stick else 1e4
     _set_static(rig, static)
     fr = spec.friction
     v_exp = 0.5 * (fr.v_s + fr.v_d) if law == "adams" else 1e-9
@@ -140,11 +149,15 @@ def simulate_driven(rig: ExudynRig, static: ExudynStatic, duration: float = 2.0,
         mbs.SetObjectParameter(normal, "damping", np.diag([0.0, 0.0, cn, 0.0, 0.0, 0.0]))
         mbs.SetObjectParameter(normal, "offset", [0.0, 0.0, -d0 + N0 / kn, 0.0, 0.0, 0.0])
         # the bristle starts stuck and loaded with the lock's static force: last sticking position
-        # x_lsp = q0 - f0/k (q0 = 0: both points at the same place), f0 = -(lock ForceLocal x) * (frame
+        # x_lsp = q0 - f0/k, f0 = -(lock ForceLocal x) * (frame
         # x . e_circ). The sign is exudyn's reaction convention, measured: with it the friction forces
         # of the first steps equal the static lock forces (tests/model/rig/test_exudyn_crosscheck.py)
-        f0 = -lock_force[c.label] * frame_x[circ]
-        data = mbs.AddNode(ii.NodeGenericData(initialCoordinates=[0.0, -f0 / bristle_stiffness, 0.0], numberOfDataCoordinates=3))
+        # With stick springs in the statics the two points are apart by the springs' static stretch
+        # q0 = (disc - pad) point displacement, so x_lsp = q0 - f0/k (q0 = 0 for the rigid lock).
+        # ForceLocal of the joint is its reaction, of the stick spring its spring force: opposite signs
+        f0 = (1.0 if spec.contact_law.compliant_stick else -1.0) * lock_force[c.label] * frame_x[circ]
+        q0 = float(u_static[(c.label, c.disc)][circ] - u_static[(c.label, c.pad)][circ])
+        data = mbs.AddNode(ii.NodeGenericData(initialCoordinates=[0.0, q0 - f0 / bristle_stiffness, 0.0], numberOfDataCoordinates=3))
         f = mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamperExt(
             markerNumbers=[mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=pts[1], coordinate=circ)),
                            mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=pts[0], coordinate=circ))],

@@ -6,7 +6,7 @@ Paths (values SI, or strings with a unit, e.g. ``"900 N/mm"``):
 - ``flex.<name>.modes`` (-), ``flex.<name>.stiffness_damping`` (s), ``flex.<name>.stiffness_scale`` (-), ``material.<name>.E`` (Pa), ``.density``
 - ``bushing.<B>.k.<x|y|z|rx|ry|rz>`` (N/m, N*m/rad), ``bushing.<B>.c.<...>`` (N*s/m, N*m*s/rad): the active set
 - ``spring.<S>.k`` / ``.c``; ``wire.<length|preload|stiffness_coefficient|damping_coefficient>``
-- ``chamber.force``; ``contact_law.<k|exponent|c_max|penetration_depth>``;
+- ``chamber.force``; ``contact_law.<k|exponent|c_max|penetration_depth|tangential_stiffness|tangential_damping>``;
   ``friction.<mu_s|mu_d|v_s|v_d|slip_speed>``; ``drive.speed``
 """
 from __future__ import annotations
@@ -25,7 +25,8 @@ _AX = {a: i for i, a in enumerate(S.BUSHING_AXES)}
 _SCALAR_UNITS = {
     "wire": {"length": "m", "preload": "N", "stiffness_coefficient": "N", "damping_coefficient": "N*s/m^0.5"},
     "chamber": {"force": "N"},
-    "contact_law": {"exponent": "", "c_max": "N*s/m", "penetration_depth": "m"},
+    "contact_law": {"exponent": "", "c_max": "N*s/m", "penetration_depth": "m", "tangential_stiffness": "N/m",
+                    "tangential_damping": "N*s/m"},
     "friction": {"mu_s": "", "mu_d": "", "v_s": "m/s", "v_d": "m/s", "slip_speed": "m/s"},
     "drive": {"speed": "m/s"},
 }
@@ -138,11 +139,14 @@ def with_values(spec: S.RigSpec, values: dict) -> S.RigSpec:
     for path, raw in values.items():
         get_parameter(spec, path)   # unknown paths fail here
         unit = _unit(spec, path)
+        if path == "contact_law.tangential_stiffness" and (raw == "rigid" or raw == float("inf")):
+            spec = _replace(spec, path.split("."), float("inf"))   # the rigid pad lock
+            continue
         v = _value(spec, path, raw, unit)
         p = path.split(".")
         positive = p[-1] in ("mass", "E", "density", "length", "modes", "xx", "yy", "zz", "speed", "exponent",
                              "penetration_depth", "v_s", "v_d", "slip_speed", "force", "stiffness_coefficient",
-                             "stiffness_scale") or \
+                             "stiffness_scale", "tangential_stiffness") or \
             (p[0] == "contact_law" and p[1] == "k")
         if (positive and not v > 0 and not (p[-1] == "modes" and v == 0)) or (not np.isfinite(v)) or \
                 (v < 0 and p[0] in ("bushing", "spring", "friction", "contact_law", "wire", "flex")):

@@ -41,7 +41,8 @@ class ReducedRig:
     k_n, c_n (n_contacts,) N/m, N*s/m; wire_g (m,), wire_k N/m, wire_c N*s/m, speed m/s,
     elongation0 m (static wire elongation s0 - g_wire @ z_static); sensors (n_channels, m);
     disc_spin, caliper_angle (m,) rad rows (relative to the knuckle hub);
-    frequencies_hz (m,) undamped frequencies of the reduced free state (with the wire)."""
+    frequencies_hz (m,) undamped frequencies of the reduced free state (with the wire);
+    k_t, c_t, anchor0 (n_contacts,): the pads' stick springs (see ``compliant_stick``; None = rigid lock)."""
     P: np.ndarray
     M: np.ndarray
     C: np.ndarray
@@ -64,6 +65,15 @@ class ReducedRig:
     frequencies_hz: np.ndarray
     cutoff_hz: float | None
     contact_names: tuple[str, ...]
+    k_t: np.ndarray | None = None
+    c_t: np.ndarray | None = None
+    anchor0: np.ndarray | None = None
+
+    @property
+    def compliant_stick(self) -> bool:
+        """Pads stick through tangential springs ``k_t`` (N/m) and dampers ``c_t`` (N*s/m) along ``w``;
+        the springs' static stretch is ``w @ q - anchor0`` at q = 0 (``anchor0 = -w_free @ z_static``)."""
+        return self.k_t is not None and bool(np.all(np.isfinite(self.k_t)))
 
     @property
     def m(self) -> int:
@@ -143,7 +153,15 @@ def reduce_rig(model, cutoff_hz: float | None = 400.0, static_correction: bool =
                       elongation0=float(d.s0 - d.g @ zs), sensors=fr.sensors @ P,
                       disc_spin=model.disc_spin @ P, caliper_angle=_caliper_angle_row(model) @ P,
                       frequencies_hz=np.sqrt(np.abs(w2)) / (2 * np.pi), cutoff_hz=cutoff_hz,
-                      contact_names=tuple(c.name for c in model.contacts))
+                      contact_names=tuple(c.name for c in model.contacts), **_stick_springs(model, W, zs))
+
+
+def _stick_springs(model, W, zs) -> dict:
+    law = model.spec.contact_law
+    if not law.compliant_stick:
+        return {}
+    n = W.shape[0]
+    return {"k_t": np.full(n, law.tangential_stiffness), "c_t": np.full(n, law.tangential_damping), "anchor0": -W @ zs}
 
 
 def combine_pads(rig: ReducedRig) -> ReducedRig:
@@ -160,5 +178,9 @@ def combine_pads(rig: ReducedRig) -> ReducedRig:
         raise InputError("pad normal stiffnesses", "must be equal to combine the pads", rig.k_n.tolist(),
                          "simulate the pads separately")
     mean = lambda a: a.mean(axis=0, keepdims=True)  # noqa: E731
+    springs = {} if not rig.compliant_stick else {   # the pads' springs in parallel on the mean slip
+        "k_t": np.array([rig.k_t.sum()]), "c_t": np.array([rig.c_t.sum()]),
+        "anchor0": np.array([rig.k_t @ rig.anchor0 / rig.k_t.sum()])}
     return replace(rig, w=mean(rig.w), r=mean(rig.r), g=mean(rig.g), normal_force=np.array([rig.normal_force.sum()]),
-                   k_n=np.array([rig.k_n.sum()]), c_n=np.array([rig.c_n.sum()]), contact_names=("pads combined",))
+                   k_n=np.array([rig.k_n.sum()]), c_n=np.array([rig.c_n.sum()]), contact_names=("pads combined",),
+                   **springs)

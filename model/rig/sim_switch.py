@@ -8,6 +8,11 @@ the mode is STICK or SLIP_POS/SLIP_NEG (sign of the sliding-direction slip veloc
   :mod:`model.rig.sim_smooth`; the radial pad direction is left to the structure);
 * stuck pads form a constraint ``A_S q' = 0`` (rows ``w_i``); with ``M = I`` the constraint forces
   are ``lambda = -(A_S A_S^T)^-1 A_S a_free`` (friction forces on the system, one per pad);
+  or, when the rig's pads have a tangential stick stiffness (``ReducedRig.compliant_stick``), a stuck
+  pad hangs on its spring: ``F_i = -k_t (u_i - s_i) - c_t u_i'`` with ``u_i = w_i @ q`` and the anchor
+  ``s_i`` fixed while it sticks (elasto-plastic friction, the bristle model of exudyn's
+  ``ObjectConnectorCoordinateSpringDamperExt``); at a re-stick ``s_i`` is set so the force is
+  continuous (it starts at the slip force), so no velocity jump and no projection;
 * slipping pads carry ``-mode * mu(|u_w|) N`` (``mu`` the law's slip branch);
 * events: a stuck pad breaks away when ``|lambda_i| = mu_s N_i`` (the slip then has the direction
   of ``-lambda_i``); a slipping pad re-sticks when ``u_w`` crosses zero and the constraint force
@@ -40,6 +45,12 @@ class _RigSwitch:
         self.A = self.smooth.A                      # (n_c, 1, m): sliding direction rows
         self.calls = 0
         self._phases = {}
+        self.compliant = rig.compliant_stick
+        self.anchor = np.array(rig.anchor0, float) if self.compliant else np.zeros(rig.n_contacts)
+
+    def _locked(self, key):
+        """Stuck pads held by a constraint (none when the pads stick through springs)."""
+        return [] if self.compliant else [i for i, md in enumerate(key) if md == STICK]
 
     def _base(self, t, q, qd):
         r = self.rig
@@ -59,7 +70,7 @@ class _RigSwitch:
         """Cached per mode vector: stuck indices, slipping indices, Q = (A A^T)^-1 A (k, m)."""
         key = tuple(int(md) for md in modes)
         if key not in self._phases:
-            stuck = [i for i, md in enumerate(key) if md == STICK]
+            stuck = self._locked(key)
             slipping = [(i, md) for i, md in enumerate(key) if md != STICK]
             Q = None
             if stuck:
@@ -78,6 +89,13 @@ class _RigSwitch:
         for i, md in slipping:
             forces[i] = self.slip_force(i, qd, N, md)
             a = a + self.A[i, 0] * forces[i, 0]
+        if self.compliant:
+            r = self.rig
+            for i, md in enumerate(modes):
+                if md == STICK:
+                    w = self.A[i, 0]
+                    forces[i, 0] = -r.k_t[i] * (w @ q - self.anchor[i]) - r.c_t[i] * (w @ qd)
+                    a = a + w * forces[i, 0]
         if stuck:
             lam = -(Q @ a)
             a = a + As_T @ lam
@@ -96,12 +114,13 @@ class _RigSwitch:
     def jac(self, modes):
         """Exact Jacobian of the phase's right-hand side (the stick projection is constant in a phase)."""
         m, r = self.m, self.rig
-        stuck = [i for i, md in enumerate(modes) if md == STICK]
+        stuck = self._locked(modes)
         if stuck:
             As = np.vstack([self.A[i] for i in stuck])
             Pj = np.eye(m) - As.T @ np.linalg.solve(As @ As.T, As)
         else:
             Pj = np.eye(m)
+        springs = [i for i, md in enumerate(modes) if md == STICK] if self.compliant else []
 
         def J(t, y):
             q, qd = y[:m], y[m:]
@@ -111,6 +130,10 @@ class _RigSwitch:
                 Jq -= r.wire_k * np.outer(r.wire_g, r.wire_g)
                 Jv -= r.wire_c * np.outer(r.wire_g, r.wire_g)
             Nraw = r.normal_force + r.g @ q * r.k_n + r.g @ qd * r.c_n
+            for i in springs:
+                ww = np.outer(self.A[i, 0], self.A[i, 0])
+                Jq -= r.k_t[i] * ww
+                Jv -= r.c_t[i] * ww
             for i, md in enumerate(modes):
                 if md == STICK:
                     continue
@@ -150,7 +173,7 @@ class _RigSwitch:
         return out
 
     def project(self, qd, modes):
-        stuck = [i for i, md in enumerate(modes) if md == STICK]
+        stuck = self._locked(modes)
         if not stuck:
             return qd
         As = np.vstack([self.A[i] for i in stuck])
@@ -192,7 +215,7 @@ def simulate_switch_rig(rig, law, grid, rtol: float = 1e-6, atol: float = 1e-9, 
     y = np.zeros(2 * m)
     modes, y = eq.settle_modes(t, y, [STICK] * nc)
     accel = _accel_signs(eq, t, y, modes)
-    ts, ys, ms, events = [], [], [], []
+    ts, ys, ms, anchors, events = [], [], [], [], []
     start = time.perf_counter()
     while t < t_end:
         if len(events) > max_events:
@@ -217,6 +240,7 @@ def simulate_switch_rig(rig, law, grid, rtol: float = 1e-6, atol: float = 1e-9, 
             ts.append(chunk)
             ys.append(sol.sol(chunk).T)
             ms.append(np.tile(modes, (chunk.size, 1)))
+            anchors.append(np.tile(eq.anchor, (chunk.size, 1)))
         if sol.status != 1:
             break
         y = sol.sol(t_next).copy()
@@ -232,6 +256,10 @@ def simulate_switch_rig(rig, law, grid, rtol: float = 1e-6, atol: float = 1e-9, 
         else:
             trial = list(modes)
             trial[i] = STICK
+            if eq.compliant:   # the spring takes over the slip force: anchor so that F is continuous
+                _, F, _ = eq.solve(t, y[:m], y[m:], modes)
+                w = rig.w[i]
+                eq.anchor[i] = w @ y[:m] + (F[i, 0] + rig.c_t[i] * (w @ y[m:])) / rig.k_t[i]
             y = np.concatenate((y[:m], eq.project(y[m:], trial)))
             new, y = eq.settle_modes(t, y, trial)
             if new[i] == STICK:
@@ -244,11 +272,13 @@ def simulate_switch_rig(rig, law, grid, rtol: float = 1e-6, atol: float = 1e-9, 
     T = np.concatenate(ts)
     Y = np.concatenate(ys)
     MD = np.concatenate(ms)
+    AN = np.concatenate(anchors)
     q, qd = Y[:, :m], Y[:, m:]
     qdd = np.empty_like(q)
     Ff = np.empty((T.size, nc))
     N = np.empty((T.size, nc))
     for k in range(T.size):
+        eq.anchor = AN[k]
         a, F, Nk = eq.solve(T[k], q[k], qd[k], tuple(MD[k]))
         qdd[k], Ff[k], N[k] = a, F[:, 0], Nk
     tension = eq.smooth.tension(T, q, qd)

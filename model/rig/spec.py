@@ -9,6 +9,8 @@ Endpoints of connections are strings: ``"ground"``, the name of a rigid body, or
 """
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 
 Vec3 = tuple[float, float, float]
@@ -35,7 +37,7 @@ FILE_KEYS = {
     "chamber": {"name", "a", "b", "direction", "force", "pressure", "piston_radius"},
     "drive": {"joint", "speed"},
     "contact": {"name", "pad", "disc", "at", "normal"},
-    "contact_law": {"k", "exponent", "c_max", "penetration_depth"},
+    "contact_law": {"k", "exponent", "c_max", "penetration_depth", "tangential_stiffness", "tangential_damping"},
     "friction": {"law", "mu_s", "mu_d", "v_s", "v_d", "slip_speed"},
     "sensor": {"placement", "signals", "body", "at", "axes"},
 }
@@ -192,12 +194,24 @@ class Contact:
 
 @dataclass(frozen=True)
 class ContactLaw:
-    """Eq. (5.1): F_n = k*delta^e - c_max*step(delta, 0, 0, d, 1)*d(delta)/dt; k in N/m^e."""
+    """Eq. (5.1): F_n = k*delta^e - c_max*step(delta, 0, 0, d, 1)*d(delta)/dt; k in N/m^e.
+
+    ``tangential_stiffness`` (N/m per pad and in-plane direction) and ``tangential_damping`` (N*s/m):
+    the pad's stick compliance (friction-layer shear + contact asperities), in series with the
+    friction interface; ``inf`` = a rigid lock (the ADAMS stick limit). Used by the statics (pad load
+    split), the stick-state matrices and the switch-law simulation (an elasto-plastic stick: spring
+    until |F| = mu_s N, Coulomb slip after, re-stick with the force continuous)."""
     k: float
     exponent: float
     c_max: float          # N*s/m
     penetration_depth: float   # m
     source: str = ""
+    tangential_stiffness: float = float("inf")
+    tangential_damping: float = 0.0
+
+    @property
+    def compliant_stick(self) -> bool:
+        return math.isfinite(self.tangential_stiffness)
 
 
 @dataclass(frozen=True)

@@ -106,8 +106,10 @@ def test_bushing_3_claim_is_computed_and_not_confirmed(rig):
         fd = (math.log(hi[f]) - math.log(lo[f])) / (2 * math.log(1.2))
         # 0.01 absolute: the features are smooth in ln k over +-18 % (curvature measured < 0.02 per ln^2)
         assert res.sensitivities[f] == pytest.approx(fd, abs=0.01)
-    # this rig model: B3 k.z moves mode A (S ~ +0.056 at nominal), mode B hardly (S ~ +0.008)
-    assert res.moves == {"mode_b_frequency": False, "mode_a_frequency": True}
+    # this rig model (pad stick springs 1.14e7 N/m): B3 k.z moves mode B (S = +0.065 at nominal, as the
+    # thesis says) but also mode A (S = +0.056), against the claim; with rigid pad locks mode B hardly
+    # moved (S = +0.008, session 1): mode B's shape involves the pads' tangential compliance
+    assert res.moves == {"mode_b_frequency": True, "mode_a_frequency": True}
     assert res.confirmed is False
     assert "stick_slip_frequency" in res.unavailable or "stick_slip_frequency" in res.moves
     # thresholds from the measurement targets: sigma/value / |ln(900/1500)| (0.63 Hz of 41 Hz, of 25 Hz)
@@ -117,9 +119,11 @@ def test_bushing_3_claim_is_computed_and_not_confirmed(rig):
 
 
 def test_lost_mode_is_a_failure_with_its_reason(rig):
-    # measured: B1 k.z at 0.3 x mixes mode B with its 53 Hz neighbour (best MAC 0.69 < 0.7)
+    # measured: a knuckle twice as heavy mixes mode B with its neighbour (best MAC 0.603 < 0.7, at
+    # 50.97 Hz). (With rigid pad locks B1 k.z at 0.3 x did; with the pad stick springs mode B keeps its
+    # shape down to B1 k.z 0.2 x: MAC >= 0.7, 50.0 Hz.)
     with pytest.raises(EvaluationFailure, match=r"mode B .*below the threshold 0.7"):
-        rig.evaluate({"bushing.B1.k.z": 0.3 * rig.parameters.nominal()["bushing.B1.k.z"]})
+        rig.evaluate({"body.knuckle.mass": 2.0 * rig.parameters.nominal()["body.knuckle.mass"]})
 
 
 def test_cached_structure_gives_the_full_compile(rig):
@@ -193,7 +197,8 @@ def test_table_6_2_parameter_set_units(rig):
 
 def test_study_nominal_moves_the_tracked_reference():
     spec = load_study(Path(ROOT, "studies", "rig_thesis_adams.toml"), storage="sqlite:///:memory:")
-    # the study starts from the rig file's estimates: mode B there is at 72.44 Hz (rig file comment,
-    # "Before the fit (the estimates): A 43.07 Hz, B 72.44 Hz"), not the anchored 49.18 Hz
-    assert spec.problem.model.reference_frequencies_hz["A"] == pytest.approx(43.07, abs=0.01)
-    assert spec.problem.model.reference_frequencies_hz["B"] == pytest.approx(72.44, abs=0.01)
+    # the study starts from the rig file's estimates: mode B there is at 71.72 Hz (rig file comment,
+    # "Before the fit (the estimates) ... with the pad stick springs A 42.91 Hz, B 71.72 Hz"), not the
+    # anchored 48.86 Hz
+    assert spec.problem.model.reference_frequencies_hz["A"] == pytest.approx(42.91, abs=0.01)
+    assert spec.problem.model.reference_frequencies_hz["B"] == pytest.approx(71.72, abs=0.01)

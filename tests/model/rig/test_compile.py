@@ -59,8 +59,21 @@ def test_disc_spin_is_the_first_free_coordinate(model_calibrated):
         assert c.w[0] * np.sign(m.drive.g[0]) > 0      # the wire pulls the disc in its sliding direction
 
 
-def test_states_are_positive_definite_and_stick_removes_the_locks(model_calibrated):
+def test_stick_state_is_free_plus_the_pad_stick_springs(model_calibrated, spec_calibrated):
+    # rig file: stick compliance k_t, c_t on both in-plane pad directions (exactly, no other change)
     m = model_calibrated
+    law = spec_calibrated.contact_law
+    L = m.lock_rows
+    np.testing.assert_allclose(m.stick.K - m.free.K, law.tangential_stiffness * L.T @ L, atol=1e-9 * np.abs(m.free.K).max())
+    np.testing.assert_allclose(m.stick.C - m.free.C, law.tangential_damping * L.T @ L, atol=1e-9 * np.abs(m.free.C).max())
+    # the pad load split follows the springs: springs stretched by the static pad forces
+    F = m.static.pad_tangential_force.ravel()
+    np.testing.assert_allclose(F, law.tangential_stiffness * L @ m.static.z, rtol=1e-9, atol=1e-9 * np.abs(F).max())
+
+
+def test_states_are_positive_definite_and_stick_removes_the_locks(spec_calibrated):
+    from model.rig.params import with_values
+    m = compile_rig(with_values(spec_calibrated, {"contact_law.tangential_stiffness": "rigid"}))
     for st in (m.free, m.stick):
         w2 = sla.eigh(0.5 * (st.K + st.K.T), st.M, eigvals_only=True)
         assert w2.min() > 0

@@ -10,6 +10,7 @@ import pytest
 
 pytest.importorskip("exudyn")
 
+from model.rig.compile import compile_rig                         # noqa: E402
 from model.rig.exudyn_build import build_exudyn_rig             # noqa: E402
 from model.rig.exudyn_modes import (constraint_geometric_stiffness, _projected_eig, _settings,  # noqa: E402
                                     exudyn_modes, pair_modes, solve_static)
@@ -123,7 +124,8 @@ def test_joint_geometric_stiffness_restores_the_pendulum_frequency():
     assert swing_hz(K + constraint_geometric_stiffness(mbs, q, lam)) == pytest.approx(expected, rel=1e-6)
 
 
-def test_driven_run_start_matches_the_project_linear_model(spec_calibrated, model_calibrated):
+@pytest.mark.parametrize("pads", ["rigid lock, bristle 1e8 N/m", "the rig file's stick springs"])
+def test_driven_run_start_matches_the_project_linear_model(spec_calibrated, pads):
     """Start of a driven run from a 200 N static preload, checked against the project's linear stick model:
 
     (a) the bristles start loaded with the static lock forces (no transient); (b) while stuck, the
@@ -138,16 +140,23 @@ def test_driven_run_start_matches_the_project_linear_model(spec_calibrated, mode
     from model.rig.exudyn_drive import simulate_driven
     from model.rig.params import with_values
 
-    k_b = 1e8       # N/m: soft enough for 5e-4 s steps; the share depends on it (model/rig/exudyn_drive.py)
-    spec = with_values(spec_calibrated, {"wire.preload": "200 N"})
+    if pads.startswith("rigid"):
+        # N/m: soft enough for 5e-4 s steps; the share depends on it (model/rig/exudyn_drive.py)
+        k_b, c_b, base = 1e8, 1e4, with_values(spec_calibrated, {"contact_law.tangential_stiffness": "rigid"})
+        duration = 0.22
+    else:   # the exudyn statics and bristles use the rig file's pad springs (1.14e7 N/m, 250 N*s/m)
+        base = spec_calibrated
+        k_b, c_b = base.contact_law.tangential_stiffness, base.contact_law.tangential_damping
+        duration = 1.1   # the inner pad carries 0.86 N per N of wire: first slip near 870 N, ~0.9 s
+    spec = with_values(base, {"wire.preload": "200 N"})
     rig = build_exudyn_rig(spec)
     st = solve_static(rig)
     lock_forces = np.array([rig.mbs.GetObjectOutput(lock, exu.OutputVariableType.ForceLocal)[0] for lock, _ in rig.contacts.values()])
-    run = simulate_driven(rig, st, duration=0.22, step=5e-4, law="switch", bristle_stiffness=k_b, bristle_damping=1e4)
+    run = simulate_driven(rig, st, duration=duration, step=5e-4, law="switch", bristle_stiffness=k_b, bristle_damping=c_b)
     # (a) 2 %: bristle settling in the first steps
     np.testing.assert_allclose(np.abs(run.friction_force[1]), np.abs(lock_forces), rtol=0.02)
     # (b) least squares over the first 0.1 s (3 periods of the 30 Hz mode A the drive start excites)
-    m = model_calibrated
+    m = compile_rig(base)
     early = run.t <= 0.1
     assert np.max(np.abs(run.slip_velocity[early])) < 3e-4       # stuck (measured 8.7e-5 m/s: bristle vibration)
     rate = np.polyfit(run.t[early], run.wire_tension[early], 1)[0]
@@ -170,14 +179,41 @@ def test_driven_run_start_matches_the_project_linear_model(spec_calibrated, mode
     assert t_first == pytest.approx(t_expected, rel=0.03), (t_first, t_expected)
 
 
-def test_driven_stick_slip_frequency_agrees_with_the_project():
-    """Issue 3 item 7: one driven run, stick-slip frequency within 3 % of the project's simulation."""
-    try:
-        import model.rig.simulate  # noqa: F401
-    except ImportError:
-        pytest.skip("model.rig.simulate (issue 3 item 5, written on branch 'rigsim') is not on this branch: "
-                    "no project stick-slip frequency to compare the exudyn driven run with "
-                    "(exudyn alone: bench/bench_exudyn_crosscheck.py --driven 3)")
-    pytest.skip("model.rig.simulate exists, but no settled stick-slip limit cycle to compare yet: from a 200 N start "
-                "both models' switch-law runs are irregular (project 4.48 Hz over 4 cycles, period spread 0.14; "
-                "see the exudyn cross-check report)")
+def test_driven_stick_slip_frequency_agrees_with_the_project(spec_calibrated):
+    """Issue 3 item 7: one driven run, stick-slip frequency within 3 % of the project's simulation.
+
+    The same physics in both: switch law (mu_s 0.34 / mu_d 0.26), pads sticking through the rig
+    file's stick springs (project: elasto-plastic stick in model/rig/sim_switch.py, exact events;
+    exudyn: the bristle of ObjectConnectorCoordinateSpringDamperExt with the same k_t, c_t, fixed
+    2.5e-4 s steps), radial pad direction free, 3 s from a 600 N static state (both pads below
+    mu_s N at the start). The run uses the stiff knuckle (stiffness scale 2.717 = 10x the anchor
+    fit) of tests/model/rig/test_simulate.py: both pads stick and slip together, five regular
+    cycles. Measured (session 2): rod-force peaks at 0.501 / 0.9285 / 1.3825 / 1.8355 / 2.2905 /
+    2.7215 s (project) and 0.5015 / 0.9287 / 1.3825 / 1.8353 / 2.2895 / 2.7207 s (exudyn, 2.5e-4
+    s); with 5e-4 s steps exudyn leaves the project's cycle sequence after three cycles (its
+    switching is resolved to the step only), with 1.25e-4 s it follows longer. Later cycles come in
+    two variants (periods 0.43 / 0.454 s) and the sequence of variants is sensitive to anything,
+    so longer runs are not compared; with the fitted knuckle the pads slip apart in an irregular
+    regime where not even one code is converged to 5 % (docs/rig_simulation.md).
+    """
+    from calib.features.stickslip import analyze_force
+    from model.friction import SwitchLaw
+    from model.rig.exudyn_drive import simulate_driven
+    from model.rig.params import with_values
+    from model.rig.simulate import simulate_rig
+
+    spec = with_values(spec_calibrated, {"flex.knuckle.stiffness_scale": 2.717, "wire.preload": "600 N"})
+    fr = spec.friction
+    proj = simulate_rig(compile_rig(spec), 3.0, SwitchLaw(mu_s=fr.mu_s, mu_k=fr.mu_d), sample_rate=4000.0)
+    f_proj = analyze_force(proj.t, proj.wire_tension)
+    rig = build_exudyn_rig(spec)
+    exu_run = simulate_driven(rig, solve_static(rig), duration=3.0, step=2.5e-4, law="switch")
+    f_exu = exu_run.stick_slip
+    assert f_proj.has_stick_slip and f_exu.has_stick_slip, (f_proj.reason, f_exu.reason)
+    assert f_proj.n_cycles >= 4 and f_exu.n_cycles >= 4
+    assert exu_run.friction_overshoot < 1.05              # exudyn's switching resolved (no bristle overshoot)
+    # measured: project 2.2311 Hz, exudyn 2.2321 Hz (+0.05 %) over 4 cycles; 3 %: issue 3 item 7
+    assert f_exu.frequency_hz == pytest.approx(f_proj.frequency_hz, rel=0.03)
+    # same saw-tooth: force drop per slip, measured 491.5 vs 491.1 N; 3 %: exudyn's clamp force is fixed
+    # at the static N (the project's follows the pad's normal motion), its switching is per step
+    assert f_exu.force_drop == pytest.approx(f_proj.force_drop, rel=0.03)

@@ -23,7 +23,9 @@ from model.rig.sim_smooth import SmoothEquations
 from model.rig.simulate import simulate_rig
 from model.rig.statics import breakaway_wire_force
 
-STIFF_KNUCKLE = {"flex.knuckle.stiffness_scale": 2.717}
+# rigid pad lock: the closed forms and the switch-vs-eq. 5.2 comparison below are for pads locked to
+# the disc (eq. 5.2 has no stick stiffness); the rig file's stick springs are tested separately
+STIFF_KNUCKLE = {"flex.knuckle.stiffness_scale": 2.717, "contact_law.tangential_stiffness": "rigid"}
 
 
 @pytest.fixture(scope="module")
@@ -165,3 +167,54 @@ def test_data_generate_rig_round_trips(tmp_path, stiff_adams):
     assert summary["dataset_stick_slip_frequency_rod_force_hz"] == pytest.approx(f_ds)
     # clean sawtooth (stiff knuckle): the rod-force and the disc-velocity analyses give one frequency
     assert summary["stick_slip_frequency_hz"] == pytest.approx(f_sim, rel=0.02)   # disc vs rod force, clean case
+
+
+def test_elasto_plastic_stick_holds_its_spring_and_slips_at_mu_s_n():
+    # the rig file's pad stick springs (k_t = 1.14e7 N/m, c_t = 250 N*s/m), switch law, pads combined,
+    # stiff knuckle: (a) at t = 0 the spring carries the static pad force exactly (no transient);
+    # (b) while stuck the friction force is -k_t (u - s) - c_t u' with one anchor s per stick phase;
+    # (c) every break-away happens at |F| = mu_s N and every slip carries mu_d N (switch law);
+    # (d) the force is continuous at re-stick (elasto-plastic: the spring takes over the slip force)
+    spec = load_rig("thesis", "thesis-calibrated")
+    from model.rig.params import with_values
+    m = compile_rig(with_values(spec, {"flex.knuckle.stiffness_scale": 2.717}))
+    law = SwitchLaw(mu_s=0.34, mu_k=0.26)
+    traj = simulate_rig(m, 1.0, law, cutoff_hz=200.0, sample_rate=20_000.0, pads="combined")
+    rig = traj.rig
+    N = traj.normal_force[:, 0]
+    F = traj.friction_force[:, 0]
+    total_static = m.static.pad_tangential_force[:, 0].sum()
+    assert abs(F[0]) == pytest.approx(abs(total_static), rel=1e-6)                       # (a)
+    kinds = [k for _, _, k in traj.events]
+    assert "slip" in kinds and "stick" in kinds and "reversal" not in kinds
+    for t_ev, _, kind in traj.events:
+        k = np.searchsorted(traj.t, t_ev)
+        if kind == "slip" and 0 < k < traj.t.size - 1:
+            # (c) 1 %: 20 kHz output grid around the event, N varies by < 0.1 %
+            assert abs(F[k - 1]) == pytest.approx(law.mu_s * N[k - 1], rel=0.01)
+    slipping = ~traj.stick[:, 0]
+    np.testing.assert_allclose(np.abs(F[slipping]), law.mu_k * N[slipping], rtol=1e-9)          # (c)
+    stuck = traj.stick[:, 0]
+    assert np.all(np.abs(F[stuck]) <= law.mu_s * N[stuck] * (1 + 1e-9))
+    # (d) the largest jump of F between output samples is a slip onset (mu_s -> mu_d), never a re-stick
+    jumps = np.abs(np.diff(F))
+    restick = np.flatnonzero(np.diff(stuck.astype(int)) == 1)
+    assert np.all(jumps[restick] < 0.02 * law.mu_k * N[restick])   # 2 %: spring motion in one 50 us sample
+    assert rig.compliant_stick and rig.k_t[0] == pytest.approx(2 * 1.14e7)
+
+
+def test_anchor_stick_slip_frequency_within_5_percent_of_the_thesis_adams_model(calibrated):
+    # issue 3 acceptance (model-to-model anchor): thesis sec. 6.1, ADAMS f_ss = 3.61 Hz with the
+    # Table 6.2 bushings; 5 % is the issue's tolerance. Switch law (mu_s 0.34 / mu_d 0.26) with the
+    # pads' elasto-plastic stick springs (rig file estimate 1.14e7 N/m, 250 N*s/m), 6 s from the
+    # 1000 N static state, rod-force saw-tooth (Fig. 4.1's quantity). Measured 3.586 Hz over 20 cycles.
+    # The regime is irregular (period spread 0.17; the thesis notes cycle variance too, sec. 6.1): the
+    # mean moves by up to +-15 % for +-15 % of k_t (docs/rig_simulation.md), so this pins the rig
+    # file's estimate, not a smooth optimum.
+    from calib.features.stickslip import analyze_force
+
+    traj = simulate_rig(calibrated, 6.0, SwitchLaw(mu_s=0.34, mu_k=0.26), sample_rate=2000.0)
+    ss = analyze_force(traj.t, traj.wire_tension)
+    assert ss.has_stick_slip and ss.n_cycles >= 15, ss.reason
+    assert ss.frequency_hz == pytest.approx(3.61, rel=0.05)
+    assert traj.wire_tension.max() <= 1.01 * breakaway_wire_force(calibrated).gross   # never above T_b

@@ -93,3 +93,24 @@ def test_a_misspelt_key_is_not_silently_ignored(tmp_path):
         load_rig(p)
     assert str(err.value) == (f"[flex.knuckle] ({p}:{line}): unknown key, got 'stifness_scale'; "
                               "did you mean 'stiffness_scale'?")
+
+
+def test_pad_stick_stiffness_rules(tmp_path):
+    # the rig file's estimate: G/E * 2 k delta = 0.385 * 2.97e7 N/m (see the file's comment)
+    spec = load_rig("thesis")
+    assert spec.contact_law.tangential_stiffness == pytest.approx(1.14e7)
+    assert spec.contact_law.tangential_damping == pytest.approx(250.0)
+    p, _ = _write(tmp_path, 'tangential_stiffness = "1.14e4 N/mm"', 'tangential_stiffness = "rigid"')
+    rigid = load_rig(p).contact_law
+    assert not rigid.compliant_stick and rigid.tangential_stiffness == float("inf")
+    p, lines = _write(tmp_path, 'tangential_stiffness = "1.14e4 N/mm"', 'tangential_stiffness = "-1.14e4 N/mm"')
+    line = next(i for i, ln in enumerate(lines, 1) if "-1.14e4" in ln)
+    with pytest.raises(InputError) as err:
+        load_rig(p)
+    assert f"({p}:{line})" in str(err.value) and "tangential_stiffness" in str(err.value) and "> 0" in str(err.value)
+    p, _ = _write(tmp_path, 'tangential_stiffness = "1.14e4 N/mm"', 'tangential_stiffness = "1.14e4 N*s/mm"')
+    with pytest.raises(UnitError, match="N/m"):
+        load_rig(p)
+    p, _ = _write(tmp_path, 'tangential_stiffness = "1.14e4 N/mm"\n', '')
+    with pytest.raises(InputError, match="needs a tangential_stiffness"):
+        load_rig(p)
