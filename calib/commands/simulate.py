@@ -2,7 +2,8 @@
 
 RIG is a rig TOML path or a packaged rig name (``thesis``). ``--friction``: ``adams`` (eq. 5.2, the
 rig file's law), ``regularized`` (Appendix B's exponential law with the rig file's mu_s, mu_d and
-velocities, see :func:`friction_law`) or ``switch`` (exact stick/slip, event-driven).
+velocities, see :func:`friction_law`) or ``switch`` (Coulomb, event-driven; the pads stick exactly, or
+through the rig file's pad stick springs ``contact_law.tangential_stiffness`` as an elasto-plastic stick).
 """
 from __future__ import annotations
 

@@ -23,7 +23,8 @@ Features (all of the stick state, pads locked to the disc, as ADAMS's Table 6.1)
   :class:`~model.errors.EvaluationFailure` with the reason: a calibration never silently follows
   another mode.
 - ``static_friction_coefficient`` -: the peak of the friction law, ``law.peak()`` (eq. 5.2: mu_s).
-- with ``options = { time_domain = true }``: ``stick_slip_frequency`` Hz, ``stick_slip_ratio`` -
+- with ``options = { time_domain = true }`` (and ``friction = "adams"|"switch"``, the driven run's
+  law, see :func:`calib.models.rig_time.time_law`): ``stick_slip_frequency`` Hz, ``stick_slip_ratio`` -
   (stick duration / slip duration), ``stick_fraction`` -, ``peak_rod_force`` N from the driven
   simulation :func:`model.rig.simulate.simulate_rig` (see :mod:`calib.models.rig_time`).
 
@@ -57,7 +58,7 @@ TIME_DOMAIN_FEATURES = {"stick_slip_frequency": "Hz", "stick_slip_ratio": "dimen
                         "stick_fraction": "dimensionless", "peak_rod_force": "N"}
 # option -> SI unit (None: not a quantity)
 OPTIONS = {"rig": None, "time_domain": None, "mac_threshold": None, "truncate_hz": "Hz", "duration": "s",
-           "transient": "s"}
+           "transient": "s", "friction": None}
 DEFAULT_MAC_THRESHOLD = 0.7
 
 
@@ -82,6 +83,10 @@ def default_space(spec: S.RigSpec) -> ParameterSpace:
     add("friction.mu_d", 0, 0, "lin", 0.05, 0.8)
     for p in ("friction.v_s", "friction.v_d", "contact_law.k", "contact_law.c_max"):
         add(p, 0.1, 10.0)
+    if spec.contact_law.compliant_stick:      # the pads' stick springs (estimates)
+        add("contact_law.tangential_stiffness", 0.1, 10.0)
+        if spec.contact_law.tangential_damping > 0:
+            add("contact_law.tangential_damping", 0.1, 10.0)
     for name in list(spec.rigid) + list(spec.flex):
         add(f"body.{name}.mass", 0.5, 2.0)
     add("body.disc.inertia.yy", 0.5, 2.0)
@@ -107,6 +112,7 @@ class RigCalibrationModel:
     time_domain: bool = False
     duration: float = 3.0
     transient: float = 1.0
+    friction: str = "adams"
     name: str = "rig"
     _cache: dict = field(default_factory=dict, repr=False)
 
@@ -129,6 +135,13 @@ class RigCalibrationModel:
                 raise InputError("model.options.time_domain", "must be true or false", options["time_domain"],
                                  "write time_domain = true")
             kw["time_domain"] = options["time_domain"]
+        if "friction" in options:
+            from calib.models.rig_time import TIME_LAWS
+
+            if options["friction"] not in TIME_LAWS:
+                raise InputError("model.options.friction", f"must be one of {TIME_LAWS}", options["friction"],
+                                 'write friction = "adams" (eq. 5.2, the default) or "switch"')
+            kw["friction"] = options["friction"]
         if "mac_threshold" in options:
             t = options["mac_threshold"]
             if isinstance(t, bool) or not isinstance(t, (int, float)) or not 0 < t < 1:
@@ -249,7 +262,7 @@ class RigCalibrationModel:
             from calib.models.rig_time import time_domain_features
 
             with threadpool_limits(1):
-                out.update(time_domain_features(compiled, self.duration, self.transient))
+                out.update(time_domain_features(compiled, self.duration, self.transient, self.friction))
         return out
 
     def spectra(self, values: dict) -> dict:
@@ -262,7 +275,7 @@ class RigCalibrationModel:
             compiled = self.compiled(values)
             if self.truncate_hz is not None:
                 compiled = compile_rig(with_values(self.spec, dict(values)), truncate_hz=None)
-            return caliper_spectrum_at(compiled, self.duration, self.transient)
+            return caliper_spectrum_at(compiled, self.duration, self.transient, law=self.friction)
 
     def claims(self) -> tuple:
         """Claims of the thesis about this model's parameters, checked by

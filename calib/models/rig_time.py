@@ -1,6 +1,7 @@
 """Time-domain features of the rig model from the driven stick-slip simulation.
 
-From one run of :func:`model.rig.simulate.simulate_rig` (smooth eq. 5.2 law of the rig file) over
+From one run of :func:`model.rig.simulate.simulate_rig` (smooth eq. 5.2 law of the rig file, or with
+``options = { friction = "switch" }`` the switch law with elasto-plastic pad stick) over
 ``duration`` s, cycles counted after ``transient`` s (:func:`model.rig.sim_analysis.stick_slip`):
 
 - ``stick_slip_frequency`` Hz, ``stick_slip_ratio`` - (mean stick / mean slip duration) and
@@ -25,14 +26,30 @@ MISSING = ("time-domain features (stick_slip_frequency, stick_slip_ratio, stick_
            "model.rig.simulate.simulate_rig, the rig time simulation, which is not installed on this branch")
 
 
-def time_domain_features(model, duration: float, transient: float) -> dict:
-    """Features (module docstring) of a ``duration`` s run of the compiled rig ``model``."""
+TIME_LAWS = ("adams", "switch")
+
+
+def time_law(model, name: str):
+    """The friction law of the driven run: ``"adams"`` the rig file's eq. 5.2 (``model.friction_law``),
+    ``"switch"`` Coulomb mu_s / mu_d of the same file with the pads' elasto-plastic stick springs
+    (:mod:`model.rig.sim_switch`)."""
+    if name == "adams":
+        return model.friction_law
+    from model.friction import SwitchLaw
+
+    fr = model.spec.friction
+    return SwitchLaw(mu_s=fr.mu_s, mu_k=fr.mu_d)
+
+
+def time_domain_features(model, duration: float, transient: float, law: str = "adams") -> dict:
+    """Features (module docstring) of a ``duration`` s run of the compiled rig ``model`` with the
+    friction ``law`` (:func:`time_law`)."""
     try:
         from model.rig.sim_analysis import stick_slip
         from model.rig.simulate import simulate_rig
     except ImportError:
         raise EvaluationFailure(MISSING) from None
-    traj = simulate_rig(model, duration)
+    traj = simulate_rig(model, duration, time_law(model, law))
     ss = stick_slip(traj, transient=transient)
     if not ss.disc.has_stick_slip:
         raise EvaluationFailure(f"no stick-slip of the disc against the caliper in a {duration:g} s run: {ss.disc.reason}")
@@ -42,7 +59,7 @@ def time_domain_features(model, duration: float, transient: float) -> dict:
             "stick_fraction": ratio / (1.0 + ratio), "peak_rod_force": float(np.max(traj.wire_tension[after]))}
 
 
-def caliper_spectrum_at(model, duration: float, transient: float, channel: str = "a1z") -> dict:
+def caliper_spectrum_at(model, duration: float, transient: float, channel: str = "a1z", law: str = "adams") -> dict:
     """Caliper z acceleration spectrum (thesis Fig. 6.5) of a ``duration`` s run of the compiled rig
     ``model``, after ``transient`` s: ``{channel: (frequency (n,) Hz, amplitude (n,) m/s^2)}``."""
     try:
@@ -50,6 +67,6 @@ def caliper_spectrum_at(model, duration: float, transient: float, channel: str =
         from model.rig.simulate import simulate_rig
     except ImportError:
         raise EvaluationFailure(MISSING) from None
-    traj = simulate_rig(model, duration)
+    traj = simulate_rig(model, duration, time_law(model, law))
     spectrum = caliper_spectrum(traj, channel, t_start=traj.t[0] + transient)
     return {channel: (spectrum.frequency_hz, spectrum.amplitude)}
