@@ -202,3 +202,20 @@ def test_study_nominal_moves_the_tracked_reference():
     # anchored 48.86 Hz
     assert spec.problem.model.reference_frequencies_hz["A"] == pytest.approx(42.91, abs=0.01)
     assert spec.problem.model.reference_frequencies_hz["B"] == pytest.approx(71.72, abs=0.01)
+
+
+def test_time_domain_friction_option_is_checked():
+    from calib.models.rig import RigCalibrationModel
+    from calib.models.rig_time import time_law
+    from model.errors import InputError
+    from model.friction import SwitchLaw
+
+    with pytest.raises(InputError, match=r"model.options.friction.*must be one of \('adams', 'switch'\)"):
+        RigCalibrationModel.from_parameter_set("thesis-calibrated", {"time_domain": True, "friction": "coulomb"})
+    m = RigCalibrationModel.from_parameter_set("thesis-calibrated", {"time_domain": True, "friction": "switch"})
+    assert m.friction == "switch"
+    compiled = m.compiled({})
+    law = time_law(compiled, "switch")
+    # the rig file's mu_s / mu_d (sec. 5.2.3: 0.34 / 0.26) as Coulomb
+    assert isinstance(law, SwitchLaw) and (law.mu_s, law.mu_k) == (0.34, 0.26)
+    assert time_law(compiled, "adams") is compiled.friction_law
