@@ -35,6 +35,10 @@ def time_law(model, name: str):
     (:mod:`model.rig.sim_switch`)."""
     if name == "adams":
         return model.friction_law
+    if name != "switch":
+        from model.errors import InputError
+
+        raise InputError("time-domain friction", f"must be one of {TIME_LAWS}", name, 'use "adams" or "switch"')
     from model.friction import SwitchLaw
 
     fr = model.spec.friction

@@ -381,10 +381,14 @@ class _Builder:
         k = self.q(t, "k", f"N/m^{e:g}", h, positive=True)   # the unit rule depends on the exponent
         kt = float("inf") if t.get("tangential_stiffness", "rigid") == "rigid" else \
             self.q(t, "tangential_stiffness", "N/m", h, positive=True)
+        if not np.isfinite(kt) and t.get("tangential_stiffness", "rigid") != "rigid":
+            raise InputError("contact_law.tangential_stiffness", "must be finite", t["tangential_stiffness"],
+                             'write "rigid" for the rigid pad lock', self.src.line(h, "tangential_stiffness"))
         ct = self.q(t, "tangential_damping", "N*s/m", h, nonneg=True) if "tangential_damping" in t else 0.0
-        if "tangential_damping" in t and "tangential_stiffness" not in t:
-            raise InputError("contact_law.tangential_damping", "needs a tangential_stiffness (a rigid lock has no damper)",
-                             t["tangential_damping"], "add tangential_stiffness or drop the damping", self.src.line(h, "tangential_damping"))
+        if "tangential_damping" in t and not np.isfinite(kt):
+            raise InputError("contact_law.tangential_damping", "needs a finite tangential_stiffness (a rigid lock has no damper)",
+                             t["tangential_damping"], "give tangential_stiffness in N/m or drop the damping",
+                             self.src.line(h, "tangential_damping"))
         return S.ContactLaw(k, e, self.q(t, "c_max", "N*s/m", h, nonneg=True),
                             self.q(t, "penetration_depth", "m", h, positive=True), self.src.line(h), kt, ct)
 

@@ -140,8 +140,12 @@ def with_values(spec: S.RigSpec, values: dict) -> S.RigSpec:
         get_parameter(spec, path)   # unknown paths fail here
         unit = _unit(spec, path)
         if path == "contact_law.tangential_stiffness" and (raw == "rigid" or raw == float("inf")):
-            spec = _replace(spec, path.split("."), float("inf"))   # the rigid pad lock
+            spec = _replace(spec, path.split("."), float("inf"))   # the rigid pad lock: no damper either
+            spec = _replace(spec, ["contact_law", "tangential_damping"], 0.0)
             continue
+        if path == "contact_law.tangential_damping" and not spec.contact_law.compliant_stick:
+            raise InputError(f"parameter '{path}'", "needs a finite contact_law.tangential_stiffness (a rigid lock has no damper)",
+                             raw, "set contact_law.tangential_stiffness in N/m first", _source(spec, path.split(".")))
         v = _value(spec, path, raw, unit)
         p = path.split(".")
         positive = p[-1] in ("mass", "E", "density", "length", "modes", "xx", "yy", "zz", "speed", "exponent",

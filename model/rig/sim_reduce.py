@@ -171,6 +171,9 @@ def combine_pads(rig: ReducedRig) -> ReducedRig:
     pad normal stiffnesses). In stick this leaves the differential pad motion (caliper twisting
     against the disc) free, i.e. the limit where the moment between the pads relaxes completely;
     with separate pads and an exact (rigid) stick the whole moment stays locked in the pad couple.
+    With stick springs the combined spring is their sum on the mean slip: the differential spring
+    (pad couple) is dropped too, so a combined run starts with the static couple released (a transient
+    at t = 0; measured at 600 N preload: 23 m/s^2 at the sensors, 0.01 m/s^2 with separate pads).
     """
     from dataclasses import replace
 

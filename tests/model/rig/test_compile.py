@@ -66,9 +66,15 @@ def test_stick_state_is_free_plus_the_pad_stick_springs(model_calibrated, spec_c
     L = m.lock_rows
     np.testing.assert_allclose(m.stick.K - m.free.K, law.tangential_stiffness * L.T @ L, atol=1e-9 * np.abs(m.free.K).max())
     np.testing.assert_allclose(m.stick.C - m.free.C, law.tangential_damping * L.T @ L, atol=1e-9 * np.abs(m.free.C).max())
-    # the pad load split follows the springs: springs stretched by the static pad forces
-    F = m.static.pad_tangential_force.ravel()
-    np.testing.assert_allclose(F, law.tangential_stiffness * L @ m.static.z, rtol=1e-9, atol=1e-9 * np.abs(F).max())
+    # the static state is the equilibrium of structure + pad springs + eq. 5.1 normal forces under
+    # chamber force and wire preload (free.K holds the wire spring and the linearised normal springs,
+    # taken out again: the preload is a force, the normal law is the nonlinear k delta^e)
+    K = m.free.K - m.drive.k * np.outer(m.drive.g, m.drive.g)
+    for c in m.contacts:
+        K = K - c.k_n * np.outer(c.g, c.g)
+    z = m.static.z
+    residual = (K + law.tangential_stiffness * L.T @ L) @ z + sum(c.normal_force * c.g for c in m.contacts) - m.static.f
+    assert np.linalg.norm(residual) < 1e-8 * np.linalg.norm(m.static.f)
 
 
 def test_states_are_positive_definite_and_stick_removes_the_locks(spec_calibrated):

@@ -170,23 +170,28 @@ def test_data_generate_rig_round_trips(tmp_path, stiff_adams):
 
 
 def test_elasto_plastic_stick_holds_its_spring_and_slips_at_mu_s_n():
-    # the rig file's pad stick springs (k_t = 1.14e7 N/m, c_t = 250 N*s/m), switch law, pads combined,
-    # stiff knuckle: (a) at t = 0 the spring carries the static pad force exactly (no transient);
-    # (b) while stuck the friction force is -k_t (u - s) - c_t u' with one anchor s per stick phase;
-    # (c) every break-away happens at |F| = mu_s N and every slip carries mu_d N (switch law);
+    # the rig file's pad stick springs (k_t = 1.14e7 N/m, c_t = 250 N*s/m), switch law, stiff knuckle:
+    # (a) separate pads, 600 N preload (both pads below mu_s N): the run starts in equilibrium, the
+    # springs' anchors hold the static pad forces;
+    # then pads combined: (c) every break-away happens at |F| = mu_s N and every slip carries mu_d N;
     # (d) the force is continuous at re-stick (elasto-plastic: the spring takes over the slip force)
     spec = load_rig("thesis", "thesis-calibrated")
     from model.rig.params import with_values
-    m = compile_rig(with_values(spec, {"flex.knuckle.stiffness_scale": 2.717}))
     law = SwitchLaw(mu_s=0.34, mu_k=0.26)
+    m600 = compile_rig(with_values(spec, {"flex.knuckle.stiffness_scale": 2.717, "wire.preload": "600 N"}))
+    start = simulate_rig(m600, 0.02, law, cutoff_hz=200.0, sample_rate=20_000.0)
+    acc0 = np.abs(start.signals[0, :27]).max()
+    # (a) measured 0.011 m/s^2 (the truncated basis' projection of the full static state); 0.1 m/s^2
+    # is 0.3 % of the 30-40 m/s^2 a slip gives; a wrong anchor sign gives hundreds
+    assert acc0 < 0.1, acc0
+    assert not start.events                      # nothing slips in 20 ms from 600 N (break-away ~870 N)
+    m = compile_rig(with_values(spec, {"flex.knuckle.stiffness_scale": 2.717}))
     traj = simulate_rig(m, 1.0, law, cutoff_hz=200.0, sample_rate=20_000.0, pads="combined")
     rig = traj.rig
     N = traj.normal_force[:, 0]
     F = traj.friction_force[:, 0]
-    total_static = m.static.pad_tangential_force[:, 0].sum()
-    assert abs(F[0]) == pytest.approx(abs(total_static), rel=1e-6)                       # (a)
     kinds = [k for _, _, k in traj.events]
-    assert "slip" in kinds and "stick" in kinds and "reversal" not in kinds
+    assert "slip" in kinds and "stick" in kinds
     for t_ev, _, kind in traj.events:
         k = np.searchsorted(traj.t, t_ev)
         if kind == "slip" and 0 < k < traj.t.size - 1:

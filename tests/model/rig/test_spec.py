@@ -100,9 +100,13 @@ def test_pad_stick_stiffness_rules(tmp_path):
     spec = load_rig("thesis")
     assert spec.contact_law.tangential_stiffness == pytest.approx(1.14e7)
     assert spec.contact_law.tangential_damping == pytest.approx(250.0)
-    p, _ = _write(tmp_path, 'tangential_stiffness = "1.14e4 N/mm"', 'tangential_stiffness = "rigid"')
+    both = 'tangential_stiffness = "1.14e4 N/mm"\ntangential_damping = "250 N*s/m"'
+    p, _ = _write(tmp_path, both, 'tangential_stiffness = "rigid"')
     rigid = load_rig(p).contact_law
     assert not rigid.compliant_stick and rigid.tangential_stiffness == float("inf")
+    p, _ = _write(tmp_path, 'tangential_stiffness = "1.14e4 N/mm"', 'tangential_stiffness = "rigid"')
+    with pytest.raises(InputError, match="a rigid lock has no damper"):
+        load_rig(p)
     p, lines = _write(tmp_path, 'tangential_stiffness = "1.14e4 N/mm"', 'tangential_stiffness = "-1.14e4 N/mm"')
     line = next(i for i, ln in enumerate(lines, 1) if "-1.14e4" in ln)
     with pytest.raises(InputError) as err:
@@ -112,5 +116,14 @@ def test_pad_stick_stiffness_rules(tmp_path):
     with pytest.raises(UnitError, match="N/m"):
         load_rig(p)
     p, _ = _write(tmp_path, 'tangential_stiffness = "1.14e4 N/mm"\n', '')
-    with pytest.raises(InputError, match="needs a tangential_stiffness"):
+    with pytest.raises(InputError, match="needs a finite tangential_stiffness"):
         load_rig(p)
+    p, _ = _write(tmp_path, 'tangential_stiffness = "1.14e4 N/mm"', 'tangential_stiffness = "inf N/m"')
+    with pytest.raises(InputError, match='must be finite.*write "rigid"'):
+        load_rig(p)
+    # parameter paths: "rigid" drops the damper; a damper on a rigid lock is refused
+    from model.rig.params import with_values
+    r = with_values(spec, {"contact_law.tangential_stiffness": "rigid"}).contact_law
+    assert not r.compliant_stick and r.tangential_damping == 0.0
+    with pytest.raises(InputError, match="needs a finite contact_law.tangential_stiffness"):
+        with_values(with_values(spec, {"contact_law.tangential_stiffness": "rigid"}), {"contact_law.tangential_damping": 100.0})
