@@ -37,15 +37,32 @@ class CalibrationModel(Protocol):
 
 
 def parse_options(model_name: str, options: dict, units: dict) -> dict:
-    """Check a study's ``model.options`` against ``units`` ({option: SI unit, or None for a
-    non-quantity}) and return the quantities converted to SI (non-quantities are left to the caller)."""
+    """Check a study's ``model.options`` against ``units`` and return the checked values.
+
+    ``units`` maps each option to its SI unit (a quantity, returned in SI), ``bool`` (true/false), a
+    tuple of allowed strings, or None (left to the caller, not returned)."""
     from model.units import to_si
 
     unknown = sorted(set(options) - set(units))
     if unknown:
         raise InputError("model.options", f"the {model_name} model knows {sorted(units)}", unknown,
                          "remove the unknown option")
-    return {k: to_si(v, units[k], element=f"model.options.{k}") for k, v in options.items() if units[k] is not None}
+    out = {}
+    for k, v in options.items():
+        rule = units[k]
+        if rule is None:
+            continue
+        if rule is bool:
+            if not isinstance(v, bool):
+                raise InputError(f"model.options.{k}", "must be true or false", v, f"write {k} = true")
+            out[k] = v
+        elif isinstance(rule, tuple):
+            if v not in rule:
+                raise InputError(f"model.options.{k}", f"must be one of {rule}", v, f'write {k} = "{rule[0]}"')
+            out[k] = v
+        else:
+            out[k] = to_si(v, rule, element=f"model.options.{k}")
+    return out
 
 
 def _three_dof(parameter_set: str, options: dict):

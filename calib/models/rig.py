@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from calib.models.rig_time import TIME_LAWS
 from calib.parameters import Parameter, ParameterSpace
 from model.errors import EvaluationFailure, InputError
 from model.rig import spec as S
@@ -57,8 +58,8 @@ MODAL_FEATURES = {"mode_a_frequency": "Hz", "mode_b_frequency": "Hz", "mode_a_da
 TIME_DOMAIN_FEATURES = {"stick_slip_frequency": "Hz", "stick_slip_ratio": "dimensionless",
                         "stick_fraction": "dimensionless", "peak_rod_force": "N"}
 # option -> SI unit (None: not a quantity)
-OPTIONS = {"rig": None, "time_domain": None, "mac_threshold": None, "truncate_hz": "Hz", "duration": "s",
-           "transient": "s", "friction": None}
+OPTIONS = {"rig": None, "time_domain": bool, "mac_threshold": None, "truncate_hz": "Hz", "duration": "s",
+           "transient": "s", "friction": TIME_LAWS}
 DEFAULT_MAC_THRESHOLD = 0.7
 
 
@@ -130,18 +131,6 @@ class RigCalibrationModel:
         if "transient" in kw and kw["transient"] >= kw.get("duration", 3.0):
             raise InputError("model.options.transient", "must be shorter than the duration", options["transient"],
                              "shorten the transient or lengthen the duration")
-        if "time_domain" in options:
-            if not isinstance(options["time_domain"], bool):
-                raise InputError("model.options.time_domain", "must be true or false", options["time_domain"],
-                                 "write time_domain = true")
-            kw["time_domain"] = options["time_domain"]
-        if "friction" in options:
-            from calib.models.rig_time import TIME_LAWS
-
-            if options["friction"] not in TIME_LAWS:
-                raise InputError("model.options.friction", f"must be one of {TIME_LAWS}", options["friction"],
-                                 'write friction = "adams" (eq. 5.2, the default) or "switch"')
-            kw["friction"] = options["friction"]
         if "mac_threshold" in options:
             t = options["mac_threshold"]
             if isinstance(t, bool) or not isinstance(t, (int, float)) or not 0 < t < 1:

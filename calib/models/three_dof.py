@@ -52,7 +52,7 @@ FEATURES = {
 }
 SYMBOLIC_FEATURES = ("stick_mode_1_frequency", "stick_mode_2_frequency", "stick_mode_1_damping_ratio",
                      "stick_mode_2_damping_ratio", "slip_drivetrain_frequency", "slip_brake_frequency")
-OPTIONS = {"reference_sliding_speed": "m/s", "time_domain": None, "simulation_end": "s"}
+OPTIONS = {"reference_sliding_speed": "m/s", "time_domain": bool, "simulation_end": "s"}
 TIME_DOMAIN_FEATURES = {"breakaway_time": "s"}
 PARAMETER_SETS = ("thesis",)
 
@@ -125,17 +125,12 @@ class ThreeDofModel:
         from calib.models import parse_options
 
         kwargs = parse_options("3dof", options, OPTIONS)
-        if "time_domain" in options:
-            if not isinstance(options["time_domain"], bool):
-                raise InputError("model.options.time_domain", "must be true or false", options["time_domain"],
-                                 "write time_domain = true")
-            if options["time_domain"]:
-                try:
-                    import model.solve.regularized  # noqa: F401
-                except ImportError:
-                    raise InputError("model.options.time_domain", "needs model.solve.regularized, which is not "
-                                     "installed here", True, "set time_domain = false") from None
-            kwargs["time_domain"] = options["time_domain"]
+        if kwargs.get("time_domain"):
+            try:
+                import model.solve.regularized  # noqa: F401
+            except ImportError:
+                raise InputError("model.options.time_domain", "needs model.solve.regularized, which is not "
+                                 "installed here", True, "set time_domain = false") from None
         if kwargs.get("reference_sliding_speed", 1.0) <= 0:
             raise InputError("model.options.reference_sliding_speed", "must be > 0 m/s",
                              options["reference_sliding_speed"], "give a positive sliding speed")
