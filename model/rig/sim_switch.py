@@ -207,8 +207,8 @@ def _accel_signs(eq, t, y, modes, previous=None):
 
 def simulate_switch_rig(rig, law, grid, rtol: float = 1e-6, atol: float = 1e-9, max_events: int = 100_000,
                         method: str = "LSODA"):
-    """Integrate the reduced rig with the switch ``law`` over ``grid`` (s). Returns the arrays of
-    :func:`model.rig.simulate.simulate_rig` plus the exact stick flags and the events."""
+    """Integrate the reduced rig with the switch ``law`` over ``grid`` (s): a
+    :class:`model.rig.simulate.SolverOutput` with the exact stick flags and the events."""
     eq = _RigSwitch(rig, law)
     m, nc = rig.m, rig.n_contacts
     t, t_end = 0.0, float(grid[-1])
@@ -282,4 +282,7 @@ def simulate_switch_rig(rig, law, grid, rtol: float = 1e-6, atol: float = 1e-9, 
         a, F, Nk = eq.solve(T[k], q[k], qd[k], tuple(MD[k]))
         qdd[k], Ff[k], N[k] = a, F[:, 0], Nk
     tension = eq.smooth.tension(T, q, qd)
-    return q, qd, qdd, Ff, N, tension, wall, eq.calls, MD == STICK, events
+    from model.rig.simulate import SolverOutput
+
+    return SolverOutput(q, qd, qdd, Ff, N, tension, f"event-driven/{method}", wall, eq.calls, stick=MD == STICK,
+                        events=events)

@@ -84,6 +84,29 @@ class RigTrajectory:
         return self.signals[:, self.channels.index(name)]
 
 
+@dataclass(frozen=True, eq=False)
+class SolverOutput:
+    """What a rig solver returns on the output grid (n,) before channels are formed.
+
+    q, qd, qdd : (n, m) reduced coordinates, velocities, accelerations; friction_force,
+    normal_force : (n, n_contacts) N (see :class:`RigTrajectory`); wire_tension : (n,) N;
+    stick : (n, n_contacts) bool or None (None: derive it from the slip speed and the stick
+    tolerance, smooth laws); events : [(t s, contact index, "stick"|"slip"|"reversal")];
+    work : (n, 3) J or None; solver : its name; wall_time_s, n_rhs : its cost."""
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    friction_force: np.ndarray
+    normal_force: np.ndarray
+    wire_tension: np.ndarray
+    solver: str
+    wall_time_s: float
+    n_rhs: int
+    stick: np.ndarray | None = None
+    events: list = field(default_factory=list)
+    work: np.ndarray | None = None
+
+
 def _check(duration, sample_rate):
     if not (np.isfinite(duration) and duration > 0):
         raise InputError("duration", "must be > 0 s", duration, "give e.g. 3 s")
@@ -129,7 +152,8 @@ def _smooth(rig, law, grid, solver, rtol, atol, max_step, radial, energy):
     q, qd = Y[:, :rig.m], Y[:, rig.m:]
     qdd = eq.acceleration(grid, q, qd)
     F, _ = eq.friction(q, qd)
-    return q, qd, qdd, F[..., 0], eq.normal_forces(q, qd), eq.tension(grid, q, qd), wall, n_rhs, [], work
+    return SolverOutput(q, qd, qdd, F[..., 0], eq.normal_forces(q, qd), eq.tension(grid, q, qd), solver, wall, n_rhs,
+                        work=work)
 
 
 def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_500.0, cutoff_hz: float | None = 400.0,
@@ -169,26 +193,31 @@ def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_50
     if isinstance(law, SwitchLaw):
         from model.rig.sim_switch import simulate_switch_rig
 
-        q, qd, qdd, Ff, N, T, wall, n_rhs, stick, events = simulate_switch_rig(rig, law, grid, rtol=rtol, atol=atol)
-        solver, work = "event-driven/LSODA", None
+        out = simulate_switch_rig(rig, law, grid, rtol=rtol, atol=atol)
     else:
         if solver not in SOLVERS:
             raise InputError("solver", f"must be one of {SOLVERS}", solver, "use cvodes")
-        q, qd, qdd, Ff, N, T, wall, n_rhs, events, work = _smooth(rig, law, grid, solver, rtol, atol, max_step,
-                                                                  radial_friction, energy)
-        stick = None
+        out = _smooth(rig, law, grid, solver, rtol, atol, max_step, radial_friction, energy)
+    return trajectory(model, rig, law, grid, sample_rate, out, stick_tolerance)
+
+
+def trajectory(model, rig: ReducedRig, law, grid: np.ndarray, sample_rate: float, out: SolverOutput,
+               stick_tolerance: float = 1e-4) -> RigTrajectory:
+    """The :class:`RigTrajectory` (channels of Table 3.1) of a solver's output ``out`` on ``grid`` (s),
+    sampled at ``sample_rate`` Hz."""
+    q, qd = out.q, out.qd
     u = qd @ rig.w.T
     ur = qd @ rig.r.T
-    if stick is None:
-        stick = np.sqrt(u ** 2 + ur ** 2) < stick_tolerance
-    acc = qdd @ rig.sensors.T
+    stick = np.sqrt(u ** 2 + ur ** 2) < stick_tolerance if out.stick is None else out.stick
+    acc = out.qdd @ rig.sensors.T
     pressure = float(model.spec.chamber.force / (np.pi * PISTON_RADIUS ** 2))
     names = tuple(c.replace(".", "") for c in model.sensor_channels) + ("p", "F", "x")
-    signals = np.column_stack([acc, np.full(grid.size, pressure), T, rig.speed * grid])
-    return RigTrajectory(t=grid, q=q, qd=qd, channels=names, signals=signals, wire_tension=T,
+    signals = np.column_stack([acc, np.full(grid.size, pressure), out.wire_tension, rig.speed * grid])
+    return RigTrajectory(t=grid, q=q, qd=qd, channels=names, signals=signals, wire_tension=out.wire_tension,
                          disc_speed=qd @ rig.disc_spin, caliper_speed=qd @ rig.caliper_angle,
                          caliper_angle=q @ rig.caliper_angle, slip_velocity=u, radial_velocity=ur,
-                         friction_force=Ff, normal_force=N, stick=stick, contact_names=rig.contact_names,
-                         sample_rate=float(sample_rate), law=type(law).__name__, solver=solver, wall_time_s=wall,
-                         n_rhs=n_rhs, stick_tolerance=stick_tolerance, pressure=pressure, rig=rig, events=events,
-                         work=work)
+                         friction_force=out.friction_force, normal_force=out.normal_force, stick=stick,
+                         contact_names=rig.contact_names, sample_rate=float(sample_rate),
+                         law=type(law).__name__, solver=out.solver, wall_time_s=out.wall_time_s, n_rhs=out.n_rhs,
+                         stick_tolerance=stick_tolerance, pressure=pressure, rig=rig, events=list(out.events),
+                         work=out.work)
