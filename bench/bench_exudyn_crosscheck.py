@@ -14,13 +14,13 @@ import time
 
 import numpy as np
 
-from model.errors import EvaluationFailure
+from core.errors import EvaluationFailure
 from model.rig.compile import compile_rig
-from model.rig.exudyn_build import build_exudyn_rig
-from model.rig.exudyn_modes import exudyn_modes, pair_modes, solve_static
-from model.rig.load import load_rig
+from model.rig.crosscheck.build import build_exudyn_rig
+from model.rig.crosscheck.modes import exudyn_modes, pair_modes, solve_static
+from model.rig.spec.load import load_rig
 from model.rig.modes import modes
-from model.rig.params import with_values
+from model.rig.spec.params import with_values
 
 
 def main() -> int:
@@ -70,7 +70,7 @@ def main() -> int:
           f"preloaded tangent incl. joint geometric stiffness {t_pre:.3f} s")
 
     if args.driven > 0:
-        from model.rig.exudyn_drive import simulate_driven
+        from model.rig.crosscheck.drive import simulate_driven
 
         s2 = with_values(spec, {"wire.preload": args.preload})
         rig2 = build_exudyn_rig(s2)

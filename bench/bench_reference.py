@@ -19,7 +19,7 @@ from scipy.integrate import solve_ivp
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from calib.features.stickslip import analyze_relative_velocity  # noqa: E402
+from signals.stickslip import analyze_relative_velocity  # noqa: E402
 from model.reference import SDOF_CASE_A_FRICTION, SDOF_CASE_A_SWITCH, THESIS_3DOF_FRICTION  # noqa: E402
 from model.reference import sdof_system, three_dof_system  # noqa: E402
 from model.solve import simulate_regularized, simulate_switch  # noqa: E402

@@ -15,7 +15,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from model.rig.compile import compile_rig
-from model.rig.load import load_rig
+from model.rig.spec.load import load_rig
 from model.rig.modes import complex_modes, modes
 
 

@@ -1,6 +1,6 @@
 """Benchmark: a 3 s driven rig simulation against a plain scipy BDF integration of the same model.
 
-Fast path: :func:`model.rig.simulate.simulate_rig` (modes below 400 Hz + static correction, casadi
+Fast path: :func:`model.rig.sim.simulate.simulate_rig` (modes below 400 Hz + static correction, casadi
 CVODES with the AD Jacobian). Baseline: the same equations on the FULL free coordinates (no modal
 truncation) integrated by ``scipy.integrate.solve_ivp(method="BDF")`` without a Jacobian (finite
 differences), as one would write it first. The baseline is too slow for 3 s, so both are also timed
@@ -8,7 +8,7 @@ over the same short span (``--span``, default 0.1 s) and the ratio is taken ther
 of the two runs over that span are compared as an accuracy check.
 
 Also printed: scipy LSODA with the analytic Jacobian on the same reduced model (the integrator
-choice of :mod:`model.rig.simulate`).
+choice of :mod:`model.rig.sim.simulate`).
 
 Run: ``python bench/bench_rig_simulate.py [--span 0.1]``
 """
@@ -25,11 +25,11 @@ from scipy.integrate import solve_ivp
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from model.rig.compile import compile_rig  # noqa: E402
-from model.rig.load import load_rig  # noqa: E402
-from model.rig.sim_analysis import stick_slip  # noqa: E402
-from model.rig.sim_reduce import reduce_rig  # noqa: E402
-from model.rig.sim_smooth import SmoothEquations  # noqa: E402
-from model.rig.simulate import simulate_rig  # noqa: E402
+from model.rig.spec.load import load_rig  # noqa: E402
+from model.rig.sim.analysis import stick_slip  # noqa: E402
+from model.rig.sim.reduce import reduce_rig  # noqa: E402
+from model.rig.sim.smooth import SmoothEquations  # noqa: E402
+from model.rig.sim.simulate import simulate_rig  # noqa: E402
 
 
 def main() -> None:

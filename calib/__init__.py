@@ -1,4 +1,4 @@
 """Everything around the model: signal features, targets, studies, optimizers, reports."""
-from model.errors import CalibError, EvaluationFailure, InputError, UnitError
+from core.errors import CalibError, EvaluationFailure, InputError, UnitError
 
 __all__ = ["CalibError", "EvaluationFailure", "InputError", "UnitError"]

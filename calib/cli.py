@@ -1,7 +1,7 @@
 """The ``calib`` command line: one front door, one sub-command module per job.
 
 Each module in :data:`COMMAND_MODULES` exposes ``register(subparsers)``; the parser it adds sets
-``func(args) -> int``. A :class:`~model.errors.CalibError` becomes one line on stderr and exit 2.
+``func(args) -> int``. A :class:`~core.errors.CalibError` becomes one line on stderr and exit 2.
 """
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import importlib
 import json
 import sys
 
-from model.errors import CalibError
+from core.errors import CalibError
 
 COMMAND_MODULES = (
     "calib.commands.reference",

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 from calib.objective import Problem
 from calib.tomlsource import check_keys, read_toml
-from model.errors import EvaluationFailure, InputError
-from model.units import to_si
+from core.errors import EvaluationFailure, InputError
+from core.units import to_si
 
 
 @dataclass(frozen=True)

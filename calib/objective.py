@@ -17,7 +17,7 @@ import numpy as np
 from calib.models import CalibrationModel
 from calib.parameters import ParameterSpace
 from calib.targets import BoundTargets
-from model.errors import CalibError, EvaluationFailure
+from core.errors import CalibError, EvaluationFailure
 
 # Residual given to least-squares methods for a failed evaluation (per target): large against any
 # normalized residual of a sane point, finite so trust-region steps shrink instead of crashing.

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from model.errors import InputError
+from core.errors import InputError
 
 SCALES = ("lin", "log")
 

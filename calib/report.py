@@ -26,7 +26,7 @@ from calib.compare import compare  # noqa: E402
 from calib.sensitivity import local  # noqa: E402
 from calib.sensitivity.statements import check_claim, unmet_targets  # noqa: E402
 from calib.storage import best_trial, summary  # noqa: E402
-from model.errors import CalibError, EvaluationFailure  # noqa: E402
+from core.errors import CalibError, EvaluationFailure  # noqa: E402
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ import optuna
 from calib.optimize import CalibrationResult, calibrate, is_pareto
 from calib.storage import create_study, load_study, open_storage
 from calib.study_spec import StudySpec, load_study as load_spec, storage_url
-from model.errors import CalibError
+from core.errors import CalibError
 
 
 def run_study(spec: StudySpec, workers: int = 1, progress: bool = False) -> tuple[optuna.Study, CalibrationResult]:

@@ -19,7 +19,7 @@ from optuna.distributions import FloatDistribution
 from optuna.trial import TrialState, create_trial
 
 from calib.objective import Evaluation, Problem
-from model.errors import CalibError, InputError
+from core.errors import CalibError, InputError
 
 
 def open_storage(url: str, create: bool = True):

@@ -48,8 +48,8 @@ from calib.objective import Prior, Problem
 from calib.parameters import SCALES, Parameter, ParameterSpace
 from calib.targets import bind_targets, load_targets
 from calib.tomlsource import check_keys, read_toml
-from model.errors import InputError
-from model.units import to_si
+from core.errors import InputError
+from core.units import to_si
 
 DEFAULT_STORAGE = "sqlite:///out/studies.db"
 _NAME = re.compile(r"^[A-Za-z0-9_\-]{1,80}$")

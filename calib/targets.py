@@ -25,9 +25,9 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from calib.tomlsource import SourceMap, check_keys, quantity, read_toml
-from model.errors import InputError
-from model.units import to_si
+from calib.tomlsource import check_keys, quantity, read_toml
+from core.errors import InputError
+from core.units import to_si
 
 _TOP = {"target_set", "targets"}
 _SET = {"name", "description", "source", "provenance"}

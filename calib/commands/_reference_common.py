@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import fields
 
-from model.errors import InputError
+from core.errors import InputError
 from model.friction import AdamsStepLaw, GaussianStribeckLaw, SwitchLaw
 from model.reference import (
     SDOF_CASE_A_FRICTION,
@@ -16,7 +16,7 @@ from model.reference import (
     three_dof_system,
 )
 from model.reference.models import ALIASES
-from model.units import to_si
+from core.units import to_si
 
 MODELS = {"sdof": (SdofParameters, sdof_system), "3dof": (ThreeDofParameters, three_dof_system)}
 LAWS = ("regularized", "switch", "stribeck", "adams")

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from model.errors import InputError
-from model.units import to_si
+from core.errors import InputError
+from core.units import to_si
 
 
 def _q(text, unit: str, element: str) -> float:
@@ -70,7 +70,7 @@ def register(subparsers) -> None:
     spec.set_defaults(func=run_spectrum)
 
     gen = sub.add_parser("generate", help="write a synthetic dataset (or, later, a rig simulation)")
-    gen.add_argument("rig", nargs="?", help="rig TOML path or packaged rig name: simulate it (model.rig.simulate)")
+    gen.add_argument("rig", nargs="?", help="rig TOML path or packaged rig name: simulate it (model.rig.sim.simulate)")
     gen.add_argument("--synthetic", action="store_true", help="modal synthesis with two thesis-like modes")
     gen.add_argument("--pressure", default="8 bar", help="brake pressure (Pa), default 8 bar")
     gen.add_argument("--speed", default="4 mm/s", help="ramp speed (m/s), default 4 mm/s")
@@ -169,7 +169,8 @@ def _window(args):
 
 
 def run_spectrum(args) -> int:
-    from calib.data.processing import amplitude_spectrum, bandpass, spectral_peaks, time_window
+    from signals.spectra import amplitude_spectrum, bandpass, spectral_peaks
+    from calib.data.processing import time_window
 
     ds = _load(args)
     x = ds.column(args.channel)[time_window(ds, *_window(args))]
@@ -198,7 +199,7 @@ def run_spectrum(args) -> int:
         doc["plots"].append(str(plot_spectrum(sp, d / f"spectrum_{args.channel}.png", f_max=f_max, peaks=peaks,
                                               unit=unit)))
         from calib.data.plots import plot_spectrogram
-        from calib.data.processing import spectrogram
+        from signals.spectra import spectrogram
 
         seg = min(1.0, 0.25 * x.size / ds.sample_rate)
         doc["plots"].append(str(plot_spectrogram(spectrogram(x, ds.sample_rate, segment_s=seg),

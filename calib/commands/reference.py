@@ -20,11 +20,11 @@ from calib.commands._reference_common import (
     law_for,
     parse_overrides,
 )
-from calib.features.stickslip import analyze_relative_velocity
+from signals.stickslip import analyze_relative_velocity
 from model.friction import SwitchLaw
 from model.reference import with_overrides
 from model.solve import simulate_regularized, simulate_switch
-from model.units import to_si
+from core.units import to_si
 
 DEFAULT_DURATION = {"sdof": "2 s", "3dof": "1 s"}
 # dof whose displacement is the phase plot's abscissa: the slider (SDOF), the brake m3 (3-DOF, Fig. 2.7)

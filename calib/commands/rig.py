@@ -1,14 +1,14 @@
 """``calib modes RIG``: the stick-state (or slip-state) mode table of a rig, with mode A/B labels.
 
 RIG is a path to a rig TOML file or the name of a packaged rig (``thesis``). ``--set PATH=VALUE``
-overrides any parameter addressed by a path (see :mod:`model.rig.params`), e.g.
+overrides any parameter addressed by a path (see :mod:`model.rig.spec.params`), e.g.
 ``--set bushing.B3.k.z="900 N/mm"``; a bare number is SI.
 """
 from __future__ import annotations
 
 import argparse
 
-from model.errors import InputError
+from core.errors import InputError
 
 
 def register(subparsers) -> None:
@@ -42,7 +42,7 @@ def parse_overrides(items: list[str]) -> dict[str, str]:
 def run_modes(args: argparse.Namespace) -> int:
     from calib.cli import emit
     from model.rig.compile import compile_rig
-    from model.rig.load import load_rig
+    from model.rig.spec.load import load_rig
     from model.rig.modes import modes
 
     spec = load_rig(args.rig, args.bushings)
@@ -62,7 +62,7 @@ def run_modes(args: argparse.Namespace) -> int:
         lines.append(f"{r['mode']:>4} {r['frequency_hz']:9.2f} {r['damping_ratio']:8.4f} {r['translation_score']:6.2f} "
                      f"{r['rotation_score']:6.2f}  {label}")
     if args.plot:
-        from model.rig.plots import plot_mode_shapes
+        from model.rig.plots.modes import plot_mode_shapes
         doc["plot"] = str(plot_mode_shapes(model, result, args.plot))
         lines.append(f"plot: {doc['plot']}")
     emit(args, doc, "\n".join(lines))

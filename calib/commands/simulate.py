@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 
 
-from model.errors import InputError
+from core.errors import InputError
 
 THESIS = {"adams_f_ss_hz": 3.61, "rig_f_ss_hz": 3.49, "stick_slip_ratio": 9.0}   # sec. 6.1
 FRICTION = ("adams", "regularized", "switch")
@@ -37,7 +37,7 @@ def friction_law(name: str, spec):
 
 
 def _q(text, unit, element):
-    from model.units import to_si
+    from core.units import to_si
 
     try:
         return float(text)
@@ -70,10 +70,10 @@ def run(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=0, pl
     from calib.data.rig_sim import trajectory_dataset
     from calib.data.processing import stick_slip_from_rod_force
     from model.rig.compile import compile_rig
-    from model.rig.load import load_rig
-    from model.rig.sim_analysis import caliper_spectrum, stick_slip
-    from model.rig.simulate import simulate_rig
-    from model.rig.statics import breakaway_wire_force
+    from model.rig.spec.load import load_rig
+    from model.rig.sim.analysis import caliper_spectrum, stick_slip
+    from model.rig.sim.simulate import simulate_rig
+    from model.rig.compile.statics import breakaway_wire_force
 
     spec = load_rig(rig, bushings)
     model = compile_rig(spec, overrides)
@@ -112,7 +112,7 @@ def run(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=0, pl
         back = stick_slip_from_rod_force(ds)
         doc["dataset_stick_slip_frequency_rod_force_hz"] = back.frequency_hz
         if plots:
-            from model.rig import sim_plots as P
+            from model.rig.plots import sim as P
 
             doc["files"]["time_histories"] = str(P.plot_time_histories(traj, d / "time_histories.png"))
             doc["files"]["angular_velocities"] = str(P.plot_angular_velocities(traj, d / "angular_velocities.png"))

@@ -24,9 +24,9 @@ from calib.commands._reference_common import (
     parse_overrides,
     quantity,
 )
-from model.errors import InputError
+from core.errors import InputError
 from model.reference import with_overrides
-from model.units import to_si
+from core.units import to_si
 
 
 def register(subparsers) -> None:
@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
 
     plots = Path(args.plot) if args.plot else None
     if plots:
-        from model.plots_stability import plot_modes_complex_plane
+        from model.stability.plots import plot_modes_complex_plane
         plot_modes_complex_plane(modes, plots / f"{args.model}_eigenvalues.png",
                                  title=f"{args.model} about sliding at {v_rel0:g} m/s")
         doc["plots"].append(str(plots / f"{args.model}_eigenvalues.png"))
@@ -108,20 +108,20 @@ def run(args: argparse.Namespace) -> int:
                      f"{bmap.parameter_values[-1]:g}]: {len(bmap.crossings)} real-part zero crossings")
         lines += [f"    {c.direction} {c.kind} at {c.parameter:.6g} ({c.frequency_hz:.4g} Hz)" for c in bmap.crossings]
         if plots:
-            from model.plots_stability import plot_complex_plane, plot_eigenvalue_map
+            from model.stability.plots import plot_complex_plane, plot_eigenvalue_map
             for name, fn in (("eigenvalue_map", plot_eigenvalue_map), ("complex_plane", plot_complex_plane)):
                 fn(bmap, plots / f"{args.model}_{name}.png")
                 doc["plots"].append(str(plots / f"{args.model}_{name}.png"))
 
     if args.study:
-        from model.stability_study import parametric_study
+        from model.stability.study import parametric_study
         study = parametric_study(params, args.study, args.factors, law, to_si(args.t_end, "s", element="--t-end"),
                                  v_rel0=v_rel0)
         doc["study"] = study.summary()
         lines.append(f"  Fig. 2.7 study of {study.parameter} ({study.analysis}):")
         lines += [f"    x {c.factor:g}: {c.verdict}" for c in study.cases]
         if plots:
-            from model.plots_stability import plot_parametric_study
+            from model.stability.plots import plot_parametric_study
             plot_parametric_study(study, plots / f"{args.model}_study_{study.parameter}.png")
             doc["plots"].append(str(plots / f"{args.model}_study_{study.parameter}.png"))
     if doc["plots"]:

@@ -75,7 +75,7 @@ def register(subparsers) -> None:
 
 
 def _check_positive(value, name):
-    from model.errors import InputError
+    from core.errors import InputError
 
     if value is not None and value < 1:
         raise InputError(name, "must be >= 1", value, f"give {name} 1 or more")
@@ -177,7 +177,7 @@ def _list(args) -> int:
 def _load_stored(args):
     from calib.runner import resume_spec
     from calib.storage import best_trial
-    from model.errors import CalibError
+    from core.errors import CalibError
 
     _quiet_optuna()
     study, spec = resume_spec(args.name, args.storage)
@@ -226,7 +226,7 @@ def _sensitivity(args) -> int:
             args.name = args.at
             _, stored, best = _load_stored(args)
             if stored.problem.space.paths != spec.problem.space.paths:
-                from model.errors import InputError
+                from core.errors import InputError
 
                 raise InputError(f"--at {args.at}", "the stored study must free the same parameters",
                                  list(stored.problem.space.paths), "use the study's own file")
@@ -267,7 +267,7 @@ def _sensitivity(args) -> int:
 def _claims(problem, values) -> list:
     """The model's claims (e.g. the thesis's Bushing_3 remark on the rig) checked at ``values``."""
     from calib.sensitivity.statements import check_claim
-    from model.errors import EvaluationFailure
+    from core.errors import EvaluationFailure
 
     out = []
     for path, moves, still, text in getattr(problem.model, "claims", lambda: ())():

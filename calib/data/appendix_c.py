@@ -1,6 +1,6 @@
 """Appendix C's spectrum exactly as printed, to compare with the thesis's figures.
 
-Use :func:`calib.data.processing.amplitude_spectrum` for analysis; this module exists so that
+Use :func:`signals.spectra.amplitude_spectrum` for analysis; this module exists so that
 the thesis's numbers can be reproduced and the quirks measured (``tests/calib/data/test_appendix_c.py``):
 
 * ``Hw = hanning(n)`` (MATLAB: symmetric, no zero end points, ``0.5*(1 - cos(2 pi k/(n+1)))``),

@@ -7,7 +7,7 @@ from calib.data.channels import (ACCELERATION_CHANNELS, ACCELEROMETERS, CHANNEL_
                                  ILLUSTRATIVE_DC_POSITION_M, ILLUSTRATIVE_POSITIONS_M, ROD_DIRECTION,
                                  SI_UNITS, axis_vector, sensor_of)
 from calib.data.dataset import ChannelInfo, OperatingCondition, RigDataset
-from model.errors import InputError
+from core.errors import InputError
 
 _PLACEMENT = dict(ACCELEROMETERS)
 

@@ -6,7 +6,7 @@ Layout of a dataset directory (documented in ``docs/dataset.md``)::
     DIR/signals.parquet   column ``t`` (s) and one float64 column per channel, in the sidecar's unit
 
 Inside the program everything is SI (m/s^2, Pa, N, m, s); units are converted on load with
-:func:`model.units.to_si`. Every rule broken by a file raises one :class:`~model.errors.InputError`
+:func:`core.units.to_si`. Every rule broken by a file raises one :class:`~core.errors.InputError`
 naming the element, the rule, the value, the fix and ``file:line`` where there is one.
 """
 from __future__ import annotations
@@ -21,8 +21,8 @@ import numpy as np
 import pint
 
 from calib.data.channels import CHANNEL_NAMES, DC_CHANNELS, SI_UNITS, sensor_of
-from model.errors import InputError, UnitError
-from model.units import registry, to_si
+from core.errors import InputError, UnitError
+from core.units import registry, to_si
 
 FORMAT = "creepgroan-rig-dataset"
 FORMAT_VERSION = 1

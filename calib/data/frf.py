@@ -15,8 +15,9 @@ import numpy as np
 from scipy import signal
 
 from calib.data.channels import AXES, ODS_SENSORS
-from calib.data.processing import Peak, spectral_peaks, time_window
-from model.errors import InputError
+from signals.spectra import Peak, spectral_peaks
+from calib.data.processing import time_window
+from core.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -24,8 +24,8 @@ import numpy as np
 from calib.data.build import build_dataset, default_channels
 from calib.data.channels import ACCELERATION_CHANNELS, CHANNEL_NAMES, SI_UNITS, sensor_of
 from calib.data.dataset import DEFAULT_SAMPLE_RATE_HZ, OperatingCondition, RigDataset
-from model.errors import InputError
-from model.units import to_si
+from core.errors import InputError
+from core.units import to_si
 
 _HEADER = re.compile(r"^\s*([A-Za-z0-9_]+)\s*(?:[\[(]\s*([^\])]+?)\s*[\])])?\s*$")
 

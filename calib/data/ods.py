@@ -1,7 +1,7 @@
 """Operating deflection shapes (thesis section 4.3.1, Appendix C) and their rigid planar motion.
 
 At a chosen frequency the complex acceleration amplitude of every channel is taken from an
-amplitude-correct Hann spectrum (:func:`calib.data.processing.amplitude_spectrum`) of the
+amplitude-correct Hann spectrum (:func:`signals.spectra.amplitude_spectrum`) of the
 band-passed signals. The three channels of each accelerometer are turned into a vector in the rig
 frame by solving ``D a_rig = a_channels`` with ``D`` the channels' sensing directions (this covers
 the spreadsheet's signed axis codes of Appendix C and any skewed mounting; Appendix C instead
@@ -23,8 +23,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from calib.data.channels import AXES, ODS_SENSORS
-from calib.data.processing import amplitude_spectrum, bandpass, time_window
-from model.errors import InputError
+from signals.spectra import amplitude_spectrum, bandpass
+from calib.data.processing import time_window
+from core.errors import InputError
 
 
 @dataclass(frozen=True)

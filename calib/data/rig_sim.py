@@ -1,6 +1,6 @@
 """Simulated rig datasets: the rig simulation through the same virtual sensor chain as a measurement.
 
-``simulate_dataset(model, ...)`` runs :func:`model.rig.simulate.simulate_rig` and passes the
+``simulate_dataset(model, ...)`` runs :func:`model.rig.sim.simulate.simulate_rig` and passes the
 Table 3.1 signals (rig-frame accelerations at a1..a9, rod force, rod position, pressure) through
 :func:`calib.data.sensors.apply_sensor_chain` (anti-alias, AC coupling, noise), so measured and
 simulated data share one pipeline from here on. Channel positions are the rig file's sensor points.
@@ -15,8 +15,8 @@ import numpy as np
 from calib.data.build import default_channels
 from calib.data.dataset import OperatingCondition, RigDataset
 from calib.data.sensors import SensorChain, apply_sensor_chain
-from model.errors import InputError
-from model.rig.simulate import PISTON_RADIUS, simulate_rig
+from core.errors import InputError
+from model.rig.sim.simulate import PISTON_RADIUS, simulate_rig
 
 
 def operating_overrides(pressure: float, speed: float) -> dict:
@@ -42,7 +42,7 @@ def trajectory_dataset(traj, spec, *, chain: SensorChain = SensorChain(), seed: 
     """A :class:`RigDataset` from a simulated run ``traj`` (its sample rate must be >= the chain's)."""
     acc = np.column_stack([traj.column(c) for c in traj.channels[:27]])
     condition = OperatingCondition(traj.pressure, traj.rig.speed)
-    prov = {"source": f"model.rig.simulate.simulate_rig, law {traj.law}, solver {traj.solver}, "
+    prov = {"source": f"model.rig.sim.simulate.simulate_rig, law {traj.law}, solver {traj.solver}, "
                       f"cut-off {traj.rig.cutoff_hz} Hz, {traj.rig.m} reduced coordinates, seed {seed}",
             "rig": str(spec.path), "bushings": str(spec.bushing_set)}
     prov.update(provenance or {})

@@ -24,7 +24,7 @@ from scipy import signal
 from calib.data.build import build_dataset, default_channels
 from calib.data.channels import ACCELERATION_CHANNELS
 from calib.data.dataset import OperatingCondition, RigDataset
-from model.errors import InputError
+from core.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ from scipy import signal
 from calib.data.channels import ACCELEROMETERS, ILLUSTRATIVE_POSITIONS_M
 from calib.data.dataset import OperatingCondition, RigDataset
 from calib.data.sensors import SensorChain, apply_sensor_chain
-from model.errors import InputError
+from core.errors import InputError
 
 
 @dataclass(frozen=True)

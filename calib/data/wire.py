@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from model.errors import InputError
+from core.errors import InputError
 
 
 def _positive(name, value, unit):

@@ -6,7 +6,7 @@ A model is anything with named parameters that computes named features:
   the model exposes (nominal values and default bounds, SI);
 - ``features`` : ``{feature_name: SI unit}`` it can compute;
 - ``evaluate(values) -> {feature_name: float}`` for a partial ``{path: SI value}`` (paths not given
-  keep their nominal value), raising :class:`~model.errors.EvaluationFailure` when it cannot;
+  keep their nominal value), raising :class:`~core.errors.EvaluationFailure` when it cannot;
 - optionally ``symbolic_features(values) -> {feature_name: casadi expression}`` for the features it
   can express symbolically (used by the casadi/IPOPT optimizer for exact derivatives), and
   ``mode_shapes(values) -> {state: (frequencies Hz, shapes (n_dof, n_modes), dof names)}`` (plotted
@@ -20,7 +20,7 @@ from __future__ import annotations
 from typing import Protocol, runtime_checkable
 
 from calib.parameters import ParameterSpace
-from model.errors import InputError
+from core.errors import InputError
 
 
 @runtime_checkable
@@ -41,7 +41,7 @@ def parse_options(model_name: str, options: dict, units: dict) -> dict:
 
     ``units`` maps each option to its SI unit (a quantity, returned in SI), ``bool`` (true/false), a
     tuple of allowed strings, or None (left to the caller, not returned)."""
-    from model.units import to_si
+    from core.units import to_si
 
     unknown = sorted(set(options) - set(units))
     if unknown:

@@ -1,6 +1,6 @@
 """The compiled rig model (issue 3) as a calibration model: bushings, contact and estimated quantities.
 
-Parameters are paths into the rig description (:mod:`model.rig.params`), SI:
+Parameters are paths into the rig description (:mod:`model.rig.spec.params`), SI:
 
 - ``bushing.B<i>.k.<x|y|z>`` N/m, ``bushing.B<i>.k.<rx|ry|rz>`` N*m/rad, ``bushing.B<i>.c.<...>``
   N*s/m, N*m*s/rad, for the five bushings of Table 5.2 (the active set: ``parameter_set`` =
@@ -20,13 +20,13 @@ Features (all of the stick state, pads locked to the disc, as ADAMS's Table 6.1)
   modes found by MAC against mode A / mode B *at nominal* (the shapes of :func:`model.rig.modes.modes`'s
   labels at the parameter set's values, corner and arm sensors). A mode whose best MAC is below
   ``mac_threshold`` (default 0.7), or A and B landing on the same mode, is an
-  :class:`~model.errors.EvaluationFailure` with the reason: a calibration never silently follows
+  :class:`~core.errors.EvaluationFailure` with the reason: a calibration never silently follows
   another mode.
 - ``static_friction_coefficient`` -: the peak of the friction law, ``law.peak()`` (eq. 5.2: mu_s).
 - with ``options = { time_domain = true }`` (and ``friction = "adams"|"switch"``, the driven run's
   law, see :func:`calib.models.rig_time.time_law`): ``stick_slip_frequency`` Hz, ``stick_slip_ratio`` -
   (stick duration / slip duration), ``stick_fraction`` -, ``peak_rod_force`` N from the driven
-  simulation :func:`model.rig.simulate.simulate_rig` (see :mod:`calib.models.rig_time`).
+  simulation :func:`model.rig.sim.simulate.simulate_rig` (see :mod:`calib.models.rig_time`).
 
 Evaluations run with BLAS limited to one thread (``threadpoolctl``): the matrices are ~160 x 160,
 where OpenBLAS's threads cost more than they give (measured on 2 loaded cores: compile 1.9 s ->
@@ -45,12 +45,12 @@ from threadpoolctl import threadpool_limits
 
 from calib.models.rig_time import TIME_LAWS
 from calib.parameters import Parameter, ParameterSpace
-from model.errors import EvaluationFailure, InputError
-from model.rig import spec as S
+from core.errors import EvaluationFailure, InputError
+from model.rig.spec import types as S
 from model.rig.compile import compile_rig, compile_structure, finish, structure_paths
-from model.rig.load import load_rig
+from model.rig.spec.load import load_rig
 from model.rig.modes import mac, modes, track
-from model.rig.params import get_parameter, with_values
+from model.rig.spec.params import get_parameter, with_values
 
 PARAMETER_SETS = ("nominal", "thesis-calibrated")
 MODAL_FEATURES = {"mode_a_frequency": "Hz", "mode_b_frequency": "Hz", "mode_a_damping_ratio": "dimensionless",

@@ -1,8 +1,8 @@
 """Time-domain features of the rig model from the driven stick-slip simulation.
 
-From one run of :func:`model.rig.simulate.simulate_rig` (smooth eq. 5.2 law of the rig file, or with
+From one run of :func:`model.rig.sim.simulate.simulate_rig` (smooth eq. 5.2 law of the rig file, or with
 ``options = { friction = "switch" }`` the switch law with elasto-plastic pad stick) over
-``duration`` s, cycles counted after ``transient`` s (:func:`model.rig.sim_analysis.stick_slip`):
+``duration`` s, cycles counted after ``transient`` s (:func:`model.rig.sim.analysis.stick_slip`):
 
 - ``stick_slip_frequency`` Hz, ``stick_slip_ratio`` - (mean stick / mean slip duration) and
   ``stick_fraction`` - (= ratio / (1 + ratio)): from the disc's slip relative to the caliper (mean of
@@ -12,18 +12,18 @@ From one run of :func:`model.rig.simulate.simulate_rig` (smooth eq. 5.2 law of t
   why the simulation's own summary reports the disc-vs-caliper frequency;
 - ``peak_rod_force`` N: the largest wire tension after the transient (Fig. 4.1: ~1100 N).
 
-A run without stick-slip, or an integrator failure, is an :class:`~model.errors.EvaluationFailure`
-with the analysis' reason - never a number. Without ``model.rig.simulate`` (written on the
+A run without stick-slip, or an integrator failure, is an :class:`~core.errors.EvaluationFailure`
+with the analysis' reason - never a number. Without ``model.rig.sim.simulate`` (written on the
 ``rigsim`` branch) every call fails with :data:`MISSING`.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from model.errors import EvaluationFailure
+from core.errors import EvaluationFailure
 
 MISSING = ("time-domain features (stick_slip_frequency, stick_slip_ratio, stick_fraction, peak_rod_force) need "
-           "model.rig.simulate.simulate_rig, the rig time simulation, which is not installed on this branch")
+           "model.rig.sim.simulate.simulate_rig, the rig time simulation, which is not installed on this branch")
 
 
 TIME_LAWS = ("adams", "switch")
@@ -32,11 +32,11 @@ TIME_LAWS = ("adams", "switch")
 def time_law(model, name: str):
     """The friction law of the driven run: ``"adams"`` the rig file's eq. 5.2 (``model.friction_law``),
     ``"switch"`` Coulomb mu_s / mu_d of the same file with the pads' elasto-plastic stick springs
-    (:mod:`model.rig.sim_switch`)."""
+    (:mod:`model.rig.sim.switch`)."""
     if name == "adams":
         return model.friction_law
     if name != "switch":
-        from model.errors import InputError
+        from core.errors import InputError
 
         raise InputError("time-domain friction", f"must be one of {TIME_LAWS}", name, 'use "adams" or "switch"')
     from model.friction import SwitchLaw
@@ -49,8 +49,8 @@ def time_domain_features(model, duration: float, transient: float, law: str = "a
     """Features (module docstring) of a ``duration`` s run of the compiled rig ``model`` with the
     friction ``law`` (:func:`time_law`)."""
     try:
-        from model.rig.sim_analysis import stick_slip
-        from model.rig.simulate import simulate_rig
+        from model.rig.sim.analysis import stick_slip
+        from model.rig.sim.simulate import simulate_rig
     except ImportError:
         raise EvaluationFailure(MISSING) from None
     traj = simulate_rig(model, duration, time_law(model, law))
@@ -67,8 +67,8 @@ def caliper_spectrum_at(model, duration: float, transient: float, channel: str =
     """Caliper z acceleration spectrum (thesis Fig. 6.5) of a ``duration`` s run of the compiled rig
     ``model``, after ``transient`` s: ``{channel: (frequency (n,) Hz, amplitude (n,) m/s^2)}``."""
     try:
-        from model.rig.sim_analysis import caliper_spectrum
-        from model.rig.simulate import simulate_rig
+        from model.rig.sim.analysis import caliper_spectrum
+        from model.rig.sim.simulate import simulate_rig
     except ImportError:
         raise EvaluationFailure(MISSING) from None
     traj = simulate_rig(model, duration, time_law(model, law))

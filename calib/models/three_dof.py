@@ -38,7 +38,7 @@ import numpy as np
 from scipy.linalg import eig, eigh
 
 from calib.parameters import Parameter, ParameterSpace
-from model.errors import EvaluationFailure, InputError
+from core.errors import EvaluationFailure, InputError
 from model.reference import THESIS_3DOF_FRICTION, ThreeDofParameters, with_overrides
 
 UNITS = {"m1": "kg", "m2": "kg", "m3": "kg", "k1": "N/m", "k3": "N/m", "c1": "N*s/m", "c3": "N*s/m",

@@ -23,7 +23,7 @@ import numpy as np
 import optuna
 
 from calib.objective import Evaluation, Problem
-from model.errors import InputError
+from core.errors import InputError
 
 
 @dataclass(frozen=True)

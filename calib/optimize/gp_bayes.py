@@ -10,7 +10,6 @@ Failed evaluations enter the fit with the worst cost seen (so the search moves a
 """
 from __future__ import annotations
 
-import math
 import warnings
 
 import numpy as np

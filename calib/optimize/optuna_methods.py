@@ -14,7 +14,7 @@ import optuna
 
 from calib.objective import evaluate_point
 from calib.storage import evaluation_attrs, mark_interrupted, trial_values
-from model.errors import EvaluationFailure
+from core.errors import EvaluationFailure
 
 
 def make_sampler(kind: str, problem, settings: dict, seed: int, n_done: int):

@@ -64,7 +64,7 @@ def plot_reference_run(out: Path, name: str, system, law, trajectory, phase_dof:
     paths.append(_save(fig, out / f"{name}_friction_curve.png"))
 
     if not isinstance(law, SwitchLaw):
-        from model.plots_stability import plot_modes_complex_plane
+        from model.stability.plots import plot_modes_complex_plane
         from model.stability import sliding_eigenvalues
 
         from calib.commands.reference import sliding_speed_for_map

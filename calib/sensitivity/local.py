@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from calib.objective import Problem, evaluate_point
-from model.errors import EvaluationFailure
+from core.errors import EvaluationFailure
 
 Z95 = 1.959963984540054
 

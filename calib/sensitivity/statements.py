@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from calib.objective import evaluate_point
-from model.errors import EvaluationFailure
+from core.errors import EvaluationFailure
 
 THESIS_B3_CHANGE = abs(math.log(900.0 / 1500.0))   # Table 5.4 -> Table 6.2, Bushing_3 k.z
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from model.errors import InputError
+from core.errors import InputError
 from model.friction._ops import ops_for
 
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from model.errors import InputError
+from core.errors import InputError
 from model.friction import ExponentialLaw, SwitchLaw
 from model.reference.system import LinearFrictionSystem
 

@@ -2,7 +2,7 @@
 
 Pipeline (spec -> compiled model -> pure analyses)::
 
-    spec = load_rig("thesis", bushings="thesis-calibrated")       # model.rig.load  (frozen RigSpec)
+    spec = load_rig("thesis", bushings="thesis-calibrated")       # model.rig.spec.load  (frozen RigSpec)
     model = compile_rig(spec, {"bushing.B3.k.z": "900 N/mm"},      # model.rig.compile (frozen RigModel)
                         augmentations=(PointMass("disc", 0.5),))  # model.rig.augment
     result = modes(model)                                          # model.rig.modes (ModalResult)
@@ -16,10 +16,10 @@ g @ z')``, clipped at 0, acting as ``+tension * g``), sensors ``model.free.senso
 ``model.sensor_channels``) and the static start ``model.static.z``. The disc is axisymmetric and the
 wire wraps on the rim, so the linear model stays valid for large spin angles.
 
-Independent cross-check: :mod:`model.rig.exudyn_build` builds the same spec in exudyn 1.13 (rigid
+Independent cross-check: :mod:`model.rig.crosscheck.build` builds the same spec in exudyn 1.13 (rigid
 bodies, generic joints, RigidBodySpringDamper bushings, Craig-Bampton superelements, pad contacts);
-:mod:`model.rig.exudyn_modes` compares the stick modes (equal to < 1e-6 in the small-motion
-linearisation) and :mod:`model.rig.exudyn_drive` runs the driven rig with bristle friction.
+:mod:`model.rig.crosscheck.modes` compares the stick modes (equal to < 1e-6 in the small-motion
+linearisation) and :mod:`model.rig.crosscheck.drive` runs the driven rig with bristle friction.
 
 Conclusions drawn from the thesis where the code uses them (details in model/rigs/thesis_rig.toml):
 

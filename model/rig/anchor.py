@@ -14,10 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from model.errors import EvaluationFailure
+from core.errors import EvaluationFailure
 from model.rig.compile import compile_rig
 from model.rig.modes import modes, track
-from model.rig.params import get_parameter
+from model.rig.spec.params import get_parameter
 
 THESIS_TARGETS_HZ = {"A": 31.07, "B": 49.36}   # Table 6.1, modes 17 and 19
 

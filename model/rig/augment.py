@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from model.errors import InputError
+from core.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from model.errors import EvaluationFailure, InputError
+from core.errors import EvaluationFailure, InputError
 
 CORNER_SENSORS = ("a1", "a2", "a3", "a4", "a5", "a6")
 
@@ -158,7 +158,7 @@ def modes(model, state: str = "stick", f_min_hz: float = 1.0, f_max_hz: float | 
 def track(result: ModalResult, reference_shape: np.ndarray, threshold: float = 0.8) -> TrackResult:
     """The mode of ``result`` best matching ``reference_shape`` (n_channels,) by MAC.
 
-    Raises :class:`~model.errors.EvaluationFailure` when no mode reaches ``threshold``, so that a
+    Raises :class:`~core.errors.EvaluationFailure` when no mode reaches ``threshold``, so that a
     calibration never silently follows a different mode.
     """
     if len(reference_shape) != len(result.channels):

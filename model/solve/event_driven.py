@@ -19,7 +19,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from model.errors import EvaluationFailure, InputError
+from core.errors import EvaluationFailure, InputError
 from model.friction import SwitchLaw
 from model.reference.system import LinearFrictionSystem, Trajectory
 

@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from model.errors import EvaluationFailure, InputError
+from core.errors import EvaluationFailure, InputError
 from model.reference.system import LinearFrictionSystem, Trajectory
 
 METHODS = ("auto", "LSODA", "Radau", "BDF")

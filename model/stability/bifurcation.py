@@ -14,7 +14,7 @@ from typing import Callable
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from model.errors import InputError
+from core.errors import InputError
 from model.reference.system import LinearFrictionSystem
 from model.stability.linear import sliding_eigenvalues
 

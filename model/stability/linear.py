@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from model.errors import InputError
+from core.errors import InputError
 from model.reference.system import LinearFrictionSystem
 
 __all__ = ["LinearizedSystem", "QuadraticModes", "CriterionResult", "linearize_sliding", "quadratic_eigenvalues",

@@ -2,11 +2,10 @@
 from __future__ import annotations
 
 import subprocess
-from pathlib import Path
 
 import pytest
 
-from tests.calib.conftest import SYNTHETIC, cli_command
+from tests.calib.conftest import cli_command
 
 GOOD_TARGETS = """[target_set]
 name = "t"

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from calib.parameters import Parameter, ParameterSpace
-from model.errors import InputError
+from core.errors import InputError
 
 
 def space():

@@ -15,7 +15,7 @@ from calib.optimize import calibrate
 from calib.parameters import Parameter, ParameterSpace
 from calib.sensitivity import local
 from calib.targets import BoundTargets
-from model.errors import InputError
+from core.errors import InputError
 
 MODEL = build_model("3dof")
 NOMINAL = MODEL.parameters.nominal()
@@ -126,7 +126,7 @@ def test_failed_evaluations_are_recorded_and_the_study_goes_on():
         name, parameters, features = MODEL.name, MODEL.parameters, MODEL.features
 
         def evaluate(self, values):
-            from model.errors import EvaluationFailure
+            from core.errors import EvaluationFailure
             if values["k1"] > TRUTH["k1"] * 1.5:
                 raise EvaluationFailure("synthetic failure above 1.5 x truth")
             return MODEL.evaluate(values)

@@ -2,7 +2,7 @@
 import numpy as np
 
 from calib.report import _spectra
-from model.errors import EvaluationFailure
+from core.errors import EvaluationFailure
 
 
 class _Spectral:

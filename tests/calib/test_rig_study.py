@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import math
 import subprocess
-import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +13,7 @@ from calib.runner import run_study
 from calib.sensitivity import local
 from calib.sensitivity.statements import THESIS_B3_CHANGE, check_claim
 from calib.study_spec import load_study
-from model.errors import EvaluationFailure, InputError
+from core.errors import EvaluationFailure, InputError
 from tests.calib.conftest import ROOT, cli_command
 
 
@@ -128,7 +127,7 @@ def test_lost_mode_is_a_failure_with_its_reason(rig):
 
 def test_cached_structure_gives_the_full_compile(rig):
     from model.rig.compile import compile_rig
-    from model.rig.params import with_values
+    from model.rig.spec.params import with_values
 
     values = {"bushing.B3.k.z": 7e5, "bushing.B5.k.ry": 900.0, "contact_law.c_max": 5e4, "friction.mu_s": 0.4}
     fast = rig.compiled({**rig.parameters.nominal(), **values})
@@ -145,8 +144,8 @@ def test_time_domain_features_from_the_simulation():
     import importlib.util
 
     model = build_model("rig", "thesis-calibrated", {"time_domain": True})
-    if importlib.util.find_spec("model.rig.simulate") is None:
-        with pytest.raises(EvaluationFailure, match="model.rig.simulate.simulate_rig"):
+    if importlib.util.find_spec("model.rig.sim.simulate") is None:
+        with pytest.raises(EvaluationFailure, match="model.rig.sim.simulate.simulate_rig"):
             model.evaluate({})
         return
     f = model.evaluate({})
@@ -207,7 +206,7 @@ def test_study_nominal_moves_the_tracked_reference():
 def test_time_domain_friction_option_is_checked():
     from calib.models.rig import RigCalibrationModel
     from calib.models.rig_time import time_law
-    from model.errors import InputError
+    from core.errors import InputError
     from model.friction import SwitchLaw
 
     with pytest.raises(InputError, match=r"model.options.friction.*must be one of \('adams', 'switch'\)"):

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from calib.commands import stability
-from model.errors import CalibError
+from core.errors import CalibError
 from model.reference import SDOF_CASE_A_FRICTION
 
 

@@ -6,7 +6,7 @@ import pytest
 
 from calib.models import build_model
 from calib.targets import load_targets
-from model.units import to_si
+from core.units import to_si
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -8,7 +8,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from model.errors import InputError
+from core.errors import InputError
 from model.friction import ExponentialLaw, SwitchLaw
 from model.reference import SdofParameters, sdof_system
 from model.solve import simulate_switch

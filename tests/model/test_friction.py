@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from model.errors import InputError
+from core.errors import InputError
 from model.friction import AdamsStepLaw, ExponentialLaw, GaussianStribeckLaw, LuGreLaw, SwitchLaw, adams_step
 
 SMOOTH = [ExponentialLaw(), ExponentialLaw(mag=0.4, fr=1.25, alfa=5, beta=100, epsi=1), AdamsStepLaw(),

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from model.plots_stability import plot_complex_plane, plot_eigenvalue_map, plot_modes_complex_plane
+from model.stability.plots import plot_complex_plane, plot_eigenvalue_map, plot_modes_complex_plane
 from model.reference import THESIS_3DOF_FRICTION, ThreeDofParameters, three_dof_system, with_overrides
 from model.stability import bifurcation_map, sliding_eigenvalues
 
@@ -43,9 +43,9 @@ def test_complex_plane_plots_write_png(tmp_path):
 
 
 def test_parametric_study_plot_has_one_panel_per_factor_with_its_verdict(tmp_path):
-    from model.plots_stability import plot_parametric_study
+    from model.stability.plots import plot_parametric_study
     from model.reference import SDOF_CASE_A_SWITCH, SdofParameters
-    from model.stability_study import parametric_study
+    from model.stability.study import parametric_study
 
     study = parametric_study(SdofParameters(), "k", [1, 2], SDOF_CASE_A_SWITCH, 1.0)
     fig = plot_parametric_study(study, tmp_path / "study.png")

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from model.errors import InputError
+from core.errors import InputError
 from model.friction import ExponentialLaw
 from model.reference import THESIS_3DOF_FRICTION, sdof_system, three_dof_system
 from model.solve import simulate_regularized

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq, linear_sum_assignment
 
-from model.errors import InputError
+from core.errors import InputError
 from model.friction import ExponentialLaw, LuGreLaw, SwitchLaw
 from model.reference import THESIS_3DOF_FRICTION, SdofParameters, ThreeDofParameters, sdof_system, three_dof_system
 from model.stability import (

@@ -4,14 +4,13 @@ from __future__ import annotations
 import importlib.util
 import math
 
-import numpy as np
 import pytest
 
-from model.errors import InputError
+from core.errors import InputError
 from model.reference import SDOF_CASE_A_SWITCH, THESIS_3DOF_FRICTION, SdofParameters, ThreeDofParameters
-from model.stability_study import parametric_study
+from model.stability.study import parametric_study
 
-HAVE_STICKSLIP = importlib.util.find_spec("calib.features.stickslip") is not None
+HAVE_STICKSLIP = importlib.util.find_spec("signals.stickslip") is not None
 
 
 def test_printed_three_dof_reports_no_sustained_stick_slip_for_the_suspension_factors():

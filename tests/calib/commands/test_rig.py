@@ -6,7 +6,7 @@ import json
 import pytest
 
 from calib.commands import rig
-from model.errors import InputError
+from core.errors import InputError
 
 
 def _run(argv):

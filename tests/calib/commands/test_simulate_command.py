@@ -7,7 +7,7 @@ import json
 import pytest
 
 from calib.commands import simulate
-from model.errors import InputError
+from core.errors import InputError
 
 
 def _parser():
@@ -38,8 +38,8 @@ def test_bad_duration_is_one_clear_error():
 
 def test_truncated_model_is_refused():
     from model.rig.compile import compile_rig
-    from model.rig.load import load_rig
-    from model.rig.simulate import simulate_rig
+    from model.rig.spec.load import load_rig
+    from model.rig.sim.simulate import simulate_rig
 
     model = compile_rig(load_rig("thesis", "thesis-calibrated"), truncate_hz=300)
     with pytest.raises(InputError, match="must be compiled without truncate_hz"):

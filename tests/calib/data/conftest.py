@@ -1,7 +1,6 @@
 """Small datasets shared by the data tests (built in tmp dirs, never checked in)."""
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from calib.data.dataset import OperatingCondition, save_dataset

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from calib.data.appendix_c import appendix_c_bin, appendix_c_spectrum, matlab_hanning
-from calib.data.processing import amplitude_spectrum
+from signals.spectra import amplitude_spectrum
 
 FS = 12_500.0
 

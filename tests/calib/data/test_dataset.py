@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import re
-import sys
 
 import numpy as np
 import pyarrow as pa
@@ -12,7 +11,7 @@ import pytest
 from calib import cli
 from calib.data.channels import CHANNEL_NAMES
 from calib.data.dataset import load_dataset, save_dataset
-from model.errors import InputError
+from core.errors import InputError
 
 
 def test_round_trip_is_exact_in_si(small_dataset_dir):

@@ -7,7 +7,7 @@ import pytest
 from calib.data.dataset import OperatingCondition, load_dataset, save_dataset
 from calib.data.importers import import_appendix_c, import_csv, read_coordinates
 from calib.data.ods import operating_deflection_shape
-from model.errors import InputError
+from core.errors import InputError
 
 COND = OperatingCondition(8e5, 4e-3)
 

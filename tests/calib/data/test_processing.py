@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from calib.data.processing import amplitude_spectrum, bandpass, spectral_peaks, spectrogram
-from model.errors import InputError
+from signals.spectra import amplitude_spectrum, bandpass, spectral_peaks, spectrogram
+from core.errors import InputError
 
 FS = 12_500.0
 

@@ -7,7 +7,7 @@ import pytest
 from calib.data.channels import CHANNEL_NAMES
 from calib.data.dataset import OperatingCondition
 from calib.data.sensors import SensorChain, apply_sensor_chain
-from model.errors import InputError
+from core.errors import InputError
 
 COND = OperatingCondition(8e5, 4e-3)
 QUIET = SensorChain(acceleration_noise=0.0, force_noise=0.0, position_noise=0.0, pressure_noise=0.0)

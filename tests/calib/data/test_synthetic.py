@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from calib.data.synthetic import Mode, generate_synthetic
-from model.errors import InputError
+from core.errors import InputError
 
 
 def test_same_seed_same_dataset_other_seed_other_noise():

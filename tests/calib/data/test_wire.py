@@ -6,7 +6,7 @@ import pytest
 
 from calib.data.wire import (half_power_from_frf, static_friction_from_torque, wire_damping,
                              wire_from_two_resonances)
-from model.errors import InputError
+from core.errors import InputError
 
 
 def test_printed_stiffness_scaling_is_reproduced():

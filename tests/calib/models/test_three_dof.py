@@ -7,7 +7,7 @@ import pytest
 
 from calib.models import build_model
 from calib.models.three_dof import quadratic_eigenvalues, stick_closed_form
-from model.errors import EvaluationFailure, InputError
+from core.errors import EvaluationFailure, InputError
 
 
 @pytest.fixture(scope="module")

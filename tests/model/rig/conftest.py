@@ -2,7 +2,7 @@
 import pytest
 
 from model.rig.compile import compile_rig
-from model.rig.load import load_rig
+from model.rig.spec.load import load_rig
 
 
 @pytest.fixture(scope="session")

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from model.errors import InputError
+from core.errors import InputError
 from model.friction.laws import ExponentialLaw
 from model.rig.augment import FrictionLawOverride, GroundCompliance, PointMass
 from model.rig.compile import compile_rig

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from model.errors import InputError
+from core.errors import InputError
 from model.rig.compile import compile_rig
 
 R_D, R_E = 0.18, 0.137   # disc and effective pad radius, sec. 4.3.2
@@ -38,7 +38,7 @@ def test_break_away_wire_force_is_2_mu_s_N_re_over_rd(model_calibrated, spec_cal
     total = m.static.pad_tangential_force[:, 0].sum()
     assert total == pytest.approx(m.static.wire_tension * R_D / R_E, rel=1e-6)
     assert np.abs(m.static.pad_tangential_force[:, 1]).max() < 1e-6 * total      # no net radial load
-    from model.rig.statics import breakaway_wire_force
+    from model.rig.compile.statics import breakaway_wire_force
     b = breakaway_wire_force(m)
     expected = 2 * 0.34 * 2200.0 * R_E / R_D       # = 1138.6 N (thesis eq. 4.10 inverted; Fig. 4.1 ~1100 N)
     assert b.gross == pytest.approx(expected, rel=1e-6)
@@ -78,7 +78,7 @@ def test_stick_state_is_free_plus_the_pad_stick_springs(model_calibrated, spec_c
 
 
 def test_states_are_positive_definite_and_stick_removes_the_locks(spec_calibrated):
-    from model.rig.params import with_values
+    from model.rig.spec.params import with_values
     m = compile_rig(with_values(spec_calibrated, {"contact_law.tangential_stiffness": "rigid"}))
     for st in (m.free, m.stick):
         w2 = sla.eigh(0.5 * (st.K + st.K.T), st.M, eigvals_only=True)

@@ -11,8 +11,8 @@ import pytest
 pytest.importorskip("exudyn")
 
 from model.rig.compile import compile_rig                         # noqa: E402
-from model.rig.exudyn_build import build_exudyn_rig             # noqa: E402
-from model.rig.exudyn_modes import (constraint_geometric_stiffness, _projected_eig, _settings,  # noqa: E402
+from model.rig.crosscheck.build import build_exudyn_rig             # noqa: E402
+from model.rig.crosscheck.modes import (constraint_geometric_stiffness, _projected_eig, _settings,  # noqa: E402
                                     exudyn_modes, pair_modes, solve_static)
 from model.rig.modes import modes                                # noqa: E402
 
@@ -73,7 +73,7 @@ def test_preloaded_tangent_moves_only_the_heavily_damped_modes_beyond_1_percent(
     Measured (thesis-calibrated): modes 3-10 (zeta < 0.03) within 1 % of the small-motion model
     (A +0.15 %, B +0.95 %, of which +0.36 % is the joint reaction term); modes 1-2 (zeta 0.17 and
     0.67, 71 % / 21 % of their kinetic energy in the damper fork swinging sideways on bushing B5)
-    -3.4 % / +2.2 %. Cause (model/rig/exudyn_modes.py): the wire preload moves the fork top 1.08 mm
+    -3.4 % / +2.2 %. Cause (model/rig/crosscheck/modes.py): the wire preload moves the fork top 1.08 mm
     sideways, tilting the strut line by 2.9 mrad; the sideways swing sees the 11.2 N*s/mm strut
     damper and 63.8 N/mm spring only through the line's lateral component (0.117 -> 0.114, its
     square -5 %). The tilt alone gives -2.0 % / +2.0 %, the strut's 45 N static force (F/L across
@@ -137,11 +137,11 @@ def test_driven_run_start_matches_the_project_linear_model(spec_calibrated, pads
     """
     import exudyn as exu
 
-    from model.rig.exudyn_drive import simulate_driven
-    from model.rig.params import with_values
+    from model.rig.crosscheck.drive import simulate_driven
+    from model.rig.spec.params import with_values
 
     if pads.startswith("rigid"):
-        # N/m: soft enough for 5e-4 s steps; the share depends on it (model/rig/exudyn_drive.py)
+        # N/m: soft enough for 5e-4 s steps; the share depends on it (model/rig/crosscheck/drive.py)
         k_b, c_b, base = 1e8, 1e4, with_values(spec_calibrated, {"contact_law.tangential_stiffness": "rigid"})
         duration = 0.22
     else:   # the exudyn statics and bristles use the rig file's pad springs (1.14e7 N/m, 250 N*s/m)
@@ -183,7 +183,7 @@ def test_driven_stick_slip_frequency_agrees_with_the_project(spec_calibrated):
     """Issue 3 item 7: one driven run, stick-slip frequency within 3 % of the project's simulation.
 
     The same physics in both: switch law (mu_s 0.34 / mu_d 0.26), pads sticking through the rig
-    file's stick springs (project: elasto-plastic stick in model/rig/sim_switch.py, exact events;
+    file's stick springs (project: elasto-plastic stick in model/rig/sim/switch.py, exact events;
     exudyn: the bristle of ObjectConnectorCoordinateSpringDamperExt with the same k_t, c_t, fixed
     2.5e-4 s steps), radial pad direction free, 3 s from a 600 N static state (both pads below
     mu_s N at the start). The run uses the stiff knuckle (stiffness scale 2.717 = 10x the anchor
@@ -196,11 +196,11 @@ def test_driven_stick_slip_frequency_agrees_with_the_project(spec_calibrated):
     so longer runs are not compared; with the fitted knuckle the pads slip apart in an irregular
     regime where not even one code is converged to 5 % (docs/rig_simulation.md).
     """
-    from calib.features.stickslip import analyze_force
+    from signals.stickslip import analyze_force
     from model.friction import SwitchLaw
-    from model.rig.exudyn_drive import simulate_driven
-    from model.rig.params import with_values
-    from model.rig.simulate import simulate_rig
+    from model.rig.crosscheck.drive import simulate_driven
+    from model.rig.spec.params import with_values
+    from model.rig.sim.simulate import simulate_rig
 
     spec = with_values(spec_calibrated, {"flex.knuckle.stiffness_scale": 2.717, "wire.preload": "600 N"})
     fr = spec.friction

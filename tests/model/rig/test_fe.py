@@ -3,16 +3,16 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from model.errors import InputError
-from model.rig.craig_bampton import reduce
-from model.rig.fe import build_fe
-from model.rig.spec import FlexBody, Material, Member
+from core.errors import InputError
+from model.rig.compile.craig_bampton import reduce
+from model.rig.compile.fe import build_fe
+from model.rig.spec.types import FlexBody, Material, Member
 
 STEEL = Material("steel", 210e9, 0.3, 7850.0)
 
 
 def _beam(n_el=20, section="rect", dims=(("b", 0.04), ("h", 0.02)), L=0.5, mass=None):
-    from model.rig.fe import section_properties
+    from model.rig.compile.fe import section_properties
     mem = Member("a", "b", section, dims, n_el, (0.0, 0.0, 1.0))
     A = section_properties(mem).A
     m = 7850 * A * L if mass is None else mass

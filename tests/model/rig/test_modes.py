@@ -4,7 +4,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from model.errors import EvaluationFailure, InputError
+from core.errors import EvaluationFailure, InputError
 from model.rig.compile import compile_rig
 from model.rig.modes import complex_modes, mac, modes, track
 

@@ -16,12 +16,12 @@ import scipy.linalg as sla
 
 from model.friction import SwitchLaw
 from model.rig.compile import compile_rig
-from model.rig.load import load_rig
-from model.rig.sim_analysis import energy_balance, gross_slips, stick_slip
-from model.rig.sim_reduce import reduce_rig
-from model.rig.sim_smooth import SmoothEquations
-from model.rig.simulate import simulate_rig
-from model.rig.statics import breakaway_wire_force
+from model.rig.spec.load import load_rig
+from model.rig.sim.analysis import energy_balance, gross_slips, stick_slip
+from model.rig.sim.reduce import reduce_rig
+from model.rig.sim.smooth import SmoothEquations
+from model.rig.sim.simulate import simulate_rig
+from model.rig.compile.statics import breakaway_wire_force
 
 # rigid pad lock: the closed forms and the switch-vs-eq. 5.2 comparison below are for pads locked to
 # the disc (eq. 5.2 has no stick stiffness); the rig file's stick springs are tested separately
@@ -176,7 +176,7 @@ def test_elasto_plastic_stick_holds_its_spring_and_slips_at_mu_s_n():
     # then pads combined: (c) every break-away happens at |F| = mu_s N and every slip carries mu_d N;
     # (d) the force is continuous at re-stick (elasto-plastic: the spring takes over the slip force)
     spec = load_rig("thesis", "thesis-calibrated")
-    from model.rig.params import with_values
+    from model.rig.spec.params import with_values
     law = SwitchLaw(mu_s=0.34, mu_k=0.26)
     m600 = compile_rig(with_values(spec, {"flex.knuckle.stiffness_scale": 2.717, "wire.preload": "600 N"}))
     start = simulate_rig(m600, 0.02, law, cutoff_hz=200.0, sample_rate=20_000.0)
@@ -216,7 +216,7 @@ def test_anchor_stick_slip_frequency_within_5_percent_of_the_thesis_adams_model(
     # The regime is irregular (period spread 0.17; the thesis notes cycle variance too, sec. 6.1): the
     # mean moves by up to +-15 % for +-15 % of k_t (docs/rig_simulation.md), so this pins the rig
     # file's estimate, not a smooth optimum.
-    from calib.features.stickslip import analyze_force
+    from signals.stickslip import analyze_force
 
     traj = simulate_rig(calibrated, 6.0, SwitchLaw(mu_s=0.34, mu_k=0.26), sample_rate=2000.0)
     ss = analyze_force(traj.t, traj.wire_tension)

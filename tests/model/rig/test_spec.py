@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from model.errors import InputError, UnitError
-from model.rig.load import load_rig, packaged_rig
+from core.errors import InputError, UnitError
+from model.rig.spec.load import load_rig, packaged_rig
 
 # Table 5.1 (ADAMS names -> rig names; PART_10/11 are the ghost connectors)
 TABLE_5_1 = ["caliper", "outer_back_plate", "inner_back_plate", "pad_outer", "pad_inner", "disc", "con1", "con2",
@@ -122,7 +122,7 @@ def test_pad_stick_stiffness_rules(tmp_path):
     with pytest.raises(InputError, match='must be finite.*write "rigid"'):
         load_rig(p)
     # parameter paths: "rigid" drops the damper; a damper on a rigid lock is refused
-    from model.rig.params import with_values
+    from model.rig.spec.params import with_values
     r = with_values(spec, {"contact_law.tangential_stiffness": "rigid"}).contact_law
     assert not r.compliant_stick and r.tangential_damping == 0.0
     with pytest.raises(InputError, match="needs a finite contact_law.tangential_stiffness"):

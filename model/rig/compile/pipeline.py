@@ -1,0 +1,453 @@
+"""Compile a rig spec into a frozen linear(ised) numeric model: M, C, K for stick and slip.
+
+Steps: parameter overrides -> rigid bodies joined by fixed joints merged -> flexible bodies reduced
+by Craig-Bampton -> joints and the prescribed drive eliminated as linear constraints (null space,
+SVD) -> the *free* coordinates ``z`` (disc spin relative to the knuckle is ``z[0]``) -> static
+equilibrium under the chamber (brake) force and the wire preload (Newton on the pad normal law eq.
+5.1, pads locked tangentially) -> tangent matrices.
+
+States (all :class:`LinearState`, ``M z'' + C z' + K z = f``):
+
+- ``free``: structure + pad normal contact springs; no tangential coupling at the pads.
+- ``stick``: ``free`` with both pads locked to the disc tangentially (circumferential and radial),
+  coordinates ``z_stick`` with ``z = T_from_free @ z_stick``. This is the ADAMS stick linearisation
+  of Table 6.1 in the limit the regularised friction (eq. 5.2: slope ~1.5*mu_s/v_s at v = 0, a
+  viscous coupling of ~1.9e7 N*s/m per pad here) acts as a lock at the structural frequencies.
+- ``slip``: ``free`` plus friction linearised about steady sliding at ``friction.slip_speed`` as in
+  eq. (2.9): C += N mu'(v0) w w^T + (mu0 N / v0) r r^T + mu0 c_n w g^T, K += mu0 k_n w g^T.
+
+Descriptors (all rows in ``free`` coordinates): contacts (w: slip velocity = w @ z', disc surface
+relative to the pad along the sliding direction of the drive; the disc spin is a coordinate, so the
+"surface speed" term is zero), the drive (wire elongation = s(t) - g @ z, s(t) = s0 + speed*t),
+sensors (acceleration = S @ z'').
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from core.errors import EvaluationFailure, InputError
+from model.friction.laws import AdamsStepLaw, adams_step
+from model.rig.spec import types as S
+from model.rig.compile.assemble import Layout, interface_nodes, joint_rows, merge_rigid
+from model.rig.augment import FrictionLawOverride, GroundCompliance, PointMass
+from model.rig.compile.craig_bampton import CBBody, reduce
+from model.rig.compile.fe import build_fe
+from model.rig.spec.params import with_values
+
+
+LOCK_STIFFNESS = 1e10   # N/m, tangential pad springs used only to split the static pad forces
+
+
+@dataclass(frozen=True, eq=False)
+class LinearState:
+    """One linear model. M, C, K : (n, n) kg, N*s/m, N/m (SI, mixed with rad and modal units);
+    T : (n_full, n) full coordinates from these; sensors : (n_channels, n) acceleration rows (m/s^2);
+    names : labels of the coordinates (generic ``z<i>`` where a coordinate is a combination)."""
+    name: str
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    T: np.ndarray
+    sensors: np.ndarray
+    names: tuple[str, ...]
+
+    @property
+    def n(self) -> int:
+        return self.M.shape[0]
+
+
+@dataclass(frozen=True, eq=False)
+class ContactDescriptor:
+    """Pad-disc contact. Rows (n_free,): w (slip velocity = w @ z', m/s), r (radial relative velocity),
+    g (penetration change = g @ z, m). normal_force N, tangent normal stiffness k_n (N/m), c_n (N*s/m),
+    penetration (m) at the static configuration; direction (3,) global sliding direction of the disc."""
+    name: str
+    point: np.ndarray
+    normal: np.ndarray
+    direction: np.ndarray
+    w: np.ndarray
+    r: np.ndarray
+    g: np.ndarray
+    normal_force: float
+    k_n: float
+    c_n: float
+    penetration: float
+
+
+@dataclass(frozen=True, eq=False)
+class DriveDescriptor:
+    """Wire from the disc to the slider moving at ``speed`` (m/s) along ``direction``.
+
+    Wire tension = k*(s - g @ z) + c*(speed - g @ z') with s(t) = s0 + speed*t (m); g (n_free,) maps
+    z to the displacement of the disc attachment point along the wire; tension >= 0 (a wire cannot
+    push; the simulation must clip it). s0 gives the static preload."""
+    point: np.ndarray
+    direction: np.ndarray
+    g: np.ndarray
+    k: float
+    c: float
+    speed: float
+    s0: float
+    preload: float
+
+
+@dataclass(frozen=True, eq=False)
+class StaticState:
+    """Static configuration: z (n_free,), q (n_full,), forces on the free coordinates f (n_free,),
+    pad tangential (circumferential, radial) forces on the pads (n_contacts, 2) N, wire tension N.
+
+    The pads' SUM is exact (disc moment balance: T r_d / r_e); the split between them is set by the
+    loop disc - hub - knuckle - guide pins - caliper/piston - pads and the pads' stick stiffness
+    (``contact_law.tangential_stiffness``): +0.86 / +0.45 x T with the rig file's 1.14e7 N/m, about
+    +2.65 / -1.34 x T with a rigid lock (the pad couple then carries the moment that would tilt the
+    caliper against the disc). The inner pad reaches mu_s N first
+    (:func:`model.rig.compile.statics.breakaway_wire_force`).
+    """
+    z: np.ndarray
+    q: np.ndarray
+    f: np.ndarray
+    pad_tangential_force: np.ndarray
+    wire_tension: float
+
+
+@dataclass(frozen=True, eq=False)
+class RigModel:
+    """Compiled rig (frozen). ``full_names`` (n_full,) label the full coordinates; ``disc_spin`` is the
+    row (n_free,) giving the disc spin about its axle relative to the knuckle (rad) = z[0];
+    ``rigid_groups`` maps each merged rigid group (named after its heaviest member) to its members;
+    ``cb`` holds the Craig-Bampton bodies (their FE models and reduction bases)."""
+    spec: S.RigSpec
+    full_names: tuple[str, ...]
+    free: LinearState
+    stick: LinearState
+    slip: LinearState
+    stick_from_free: np.ndarray
+    lock_rows: np.ndarray
+    contacts: tuple[ContactDescriptor, ...]
+    drive: DriveDescriptor
+    static: StaticState
+    disc_spin: np.ndarray
+    sensor_channels: tuple[str, ...]
+    friction_law: object
+    cb: dict
+    rigid_groups: dict
+    truncated_hz: float | None = None
+
+
+def _friction_law(spec: S.RigSpec, augs) -> object:
+    for a in augs:
+        if isinstance(a, FrictionLawOverride):
+            return a.law
+    f = spec.friction
+    return AdamsStepLaw(mu_s=f.mu_s, mu_d=f.mu_d, v_s=f.v_s, v_d=f.v_d)
+
+
+def _check_augmentations(spec, augs):
+    for a in augs:
+        if isinstance(a, GroundCompliance):
+            j = spec.joints.get(a.joint)
+            if j is None or j.type != "fixed" or "ground" not in (j.a, j.b):
+                raise InputError(f"augmentation GroundCompliance at '{a.joint}'", "must name a fixed joint to ground", a.joint,
+                                 f"use one of {sorted(n for n, j in spec.joints.items() if j.type == 'fixed' and 'ground' in (j.a, j.b))}")
+        elif isinstance(a, PointMass):
+            b = a.body.split(".", 1)[0]
+            if a.body not in spec.rigid and not (b in spec.flex and "." in a.body and a.body.split(".", 1)[1] in dict(spec.flex[b].nodes)):
+                raise InputError(f"augmentation PointMass on '{a.body}'", "must name a rigid body or '<flex>.<node>'", a.body,
+                                 "use a body of the rig")
+        elif not isinstance(a, FrictionLawOverride):
+            raise InputError("augmentation", "must be PointMass, GroundCompliance or FrictionLawOverride", type(a).__name__,
+                             "use the classes of model.rig.augment")
+
+
+def _null(A: np.ndarray, n: int) -> np.ndarray:
+    if A.shape[0] == 0:
+        return np.eye(n)
+    return sla.null_space(A, rcond=1e-10)
+
+
+@dataclass(frozen=True, eq=False)
+class Structure:
+    """What :func:`compile_rig` computes that does not depend on bushing, contact-law or friction values.
+
+    Mf : (n_free, n_free) free-coordinate mass; K_pre, C_pre : (n_full, n_full) stiffness and damping
+    before the bushings (flexible bodies), bushing_B : {bushing: (6, n_full)} relative motion of the
+    bushing's two ends in its own frame (K += B^T diag(k) B), after : [(K, C) (n_full, n_full)] the
+    terms added after the bushings, in order (springs, wire, compliant joints) - replayed in
+    :func:`finish` in the same order so a compiled model is bitwise the same however it is made;
+    contact_geometry : per contact
+    (spec contact, point, normal, direction, w, r, g); lock : (2 n_contacts, n_free) tangential pad
+    rows; Ts : (n_free, n_stick) stick coordinates; f : (n_free,) N chamber force + wire preload;
+    g_wire : (n_free,), e_w : (3,) wire direction; sensors_full : (n_channels, n_full).
+    """
+    spec: S.RigSpec
+    augmentations: tuple
+    full_names: tuple
+    T: np.ndarray
+    Mf: np.ndarray
+    K_pre: np.ndarray
+    C_pre: np.ndarray
+    bushing_B: dict
+    after: tuple
+    contact_geometry: tuple
+    lock: np.ndarray
+    Ts: np.ndarray
+    f: np.ndarray
+    g_wire: np.ndarray
+    e_w: np.ndarray
+    sensors_full: np.ndarray
+    cb: dict
+    rigid_groups: dict
+
+
+def structure_paths() -> tuple[str, ...]:
+    """Path prefixes whose values :func:`finish` takes from its spec (all others live in the Structure)."""
+    return ("bushing.", "contact_law.", "friction.")
+
+
+def compile_rig(spec: S.RigSpec, overrides: dict | None = None, augmentations=(), truncate_hz: float | None = None,
+                modes: int | str | None = None) -> RigModel:
+    """Compile ``spec`` (+ ``overrides`` {path: value}, + ``augmentations``) into a :class:`RigModel`.
+
+    ``modes`` overrides every flexible body's retained mode count (``"all"``: exact, unreduced FE);
+    ``truncate_hz`` keeps, per state, only the undamped modes below that frequency.
+    """
+    spec = with_values(spec, overrides or {})
+    return finish(compile_structure(spec, augmentations, modes), spec, truncate_hz)
+
+
+def compile_structure(spec: S.RigSpec, augmentations=(), modes: int | str | None = None) -> Structure:
+    """The value-independent part of :func:`compile_rig` (reused while only :func:`structure_paths` change)."""
+    augmentations = tuple(augmentations)
+    _check_augmentations(spec, augmentations)
+    groups, owner = merge_rigid(spec)
+    extra = [a.body for a in augmentations if isinstance(a, PointMass)]
+    iface = interface_nodes(spec, extra)
+    cb: dict[str, CBBody] = {}
+    for name, body in spec.flex.items():
+        if not iface[name]:
+            raise InputError(f"flexible body '{name}'", "must be connected to something", None, "add a joint or bushing", body.source)
+        fe = build_fe(body, spec.materials[body.material])
+        cb[name] = reduce(fe, iface[name], body.modes if modes is None else modes)
+    L = Layout(groups, owner, cb)
+    n = L.n
+    M, K, C = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
+    for g in groups.values():
+        o = L.offset[g.name]
+        M[o:o + 3, o:o + 3] = g.mass * np.eye(3)
+        M[o + 3:o + 6, o + 3:o + 6] = g.inertia
+    for name, body in cb.items():
+        sl = slice(L.offset[name], L.offset[name] + body.n)
+        M[sl, sl] += body.M
+        K[sl, sl] += body.K
+        C[sl, sl] += spec.flex[name].stiffness_damping * body.K
+    for a in augmentations:
+        if isinstance(a, PointMass):
+            at = a.at if a.at is not None else (spec.endpoint_position(a.body) or spec.rigid[a.body].com)
+            P = L.point(a.body, at)[:3]
+            M += a.mass * P.T @ P
+    K_pre, C_pre = K, C
+    bushing_B = {}
+    for b in spec.bushings.values():
+        R = np.reshape(b.frame, (3, 3))
+        D = L.point(b.b, b.at) - L.point(b.a, b.at)
+        bushing_B[b.name] = np.vstack([R.T @ D[:3], R.T @ D[3:]])
+    after = []
+    for s in spec.springs.values():
+        e = np.array(s.b_at) - np.array(s.a_at)
+        e /= np.linalg.norm(e)
+        g = e @ (L.point(s.b, s.b_at)[:3] - L.point(s.a, s.a_at)[:3])
+        after.append((s.k * np.outer(g, g), s.c * np.outer(g, g)))
+    # wire: elongation = s - e_w . u_disc(a_at); e_w from the attachment towards the slider
+    slider_at = np.array(spec.rigid[spec.wire.b].com) if spec.wire.b in spec.rigid else np.array(spec.endpoint_position(spec.wire.b))
+    e_w = slider_at - np.array(spec.wire.a_at)
+    e_w /= np.linalg.norm(e_w)
+    g_wire = e_w @ L.point(spec.wire.a, spec.wire.a_at)[:3]
+    after.append((spec.wire.k * np.outer(g_wire, g_wire), spec.wire.c * np.outer(g_wire, g_wire)))
+    # constraints: joints (grounded fixed joints may be replaced by a compliance) and the drive motion
+    soft = {a.joint: a for a in augmentations if isinstance(a, GroundCompliance)}
+    rows = []
+    for j in spec.joints.values():
+        if j.name in soft:
+            D = L.point(j.b, j.at) - L.point(j.a, j.at)
+            after.append((D.T @ np.diag(soft[j.name].k) @ D, D.T @ np.diag(soft[j.name].c) @ D))
+            continue
+        rows.append(joint_rows(j, L))
+    dj = spec.joints[spec.drive.joint]
+    rows.append((np.array(dj.axis) @ (L.point(dj.b, dj.at) - L.point(dj.a, dj.at))[:3])[None, :])
+    T = _null(np.vstack(rows), n)
+    # disc spin (relative to the knuckle, about the revolute axis) as the first free coordinate: its
+    # column is the pure spin of the disc (everything else at rest); the other columns span the
+    # motions with zero relative spin
+    rev = _disc_joint(spec)
+    disc = spec.contacts[next(iter(spec.contacts))].disc
+    axis = np.array(rev.axis)
+    spin_full = axis @ (L.point(rev.b, rev.at) - L.point(rev.a, rev.at))[3:]
+    if rev.a == disc:
+        spin_full = -spin_full
+    g = groups[owner[disc]]
+    e_spin = np.zeros(n)
+    o = L.offset[g.name]
+    e_spin[o:o + 3] = np.cross(axis, g.com - np.array(rev.at))
+    e_spin[o + 3:o + 6] = axis
+    t = T.T @ e_spin
+    if np.linalg.norm(T @ t - e_spin) > 1e-9 or abs(spin_full @ e_spin - 1) > 1e-9:
+        raise InputError(f"joint '{rev.name}'", "the disc must be free to spin about the revolute axis", rev.axis,
+                         "check the joints that hold the disc", rev.source)
+    T = T @ np.column_stack([t, sla.null_space((spin_full @ T)[None, :])])
+    nf = T.shape[1]
+    Mf = T.T @ M @ T
+    g_wire_f = g_wire @ T
+    # contacts: geometry rows in free coordinates
+    torque_sign = np.sign(np.array(rev.axis) @ np.cross(np.array(spec.wire.a_at) - np.array(rev.at), e_w))
+    cgeo = []
+    for c in spec.contacts.values():
+        p, nrm = np.array(c.at), np.array(c.normal)
+        rad = p - np.array(rev.at)
+        rad -= np.array(rev.axis) * (rad @ np.array(rev.axis))
+        rhat = rad / np.linalg.norm(rad)
+        direction = torque_sign * np.cross(np.array(rev.axis), rhat)
+        Drel = (L.point(c.disc, p) - L.point(c.pad, p))[:3] @ T
+        cgeo.append((c, p, nrm, direction, direction @ Drel, rhat @ Drel, -(nrm @ Drel)))
+    lock = np.vstack([np.vstack([w, r]) for _, _, _, _, w, r, _ in cgeo])
+    Ts = _null(lock, nf)
+    f = _chamber_force(spec, L) @ T + spec.wire.preload * g_wire_f
+    return Structure(spec, augmentations, tuple(L.names), T, Mf, K_pre, C_pre, bushing_B, tuple(after),
+                     tuple(cgeo), lock, Ts, f, g_wire_f, e_w, _sensor_rows(spec, L), cb,
+                     {k: v.members for k, v in groups.items()})
+
+
+def finish(st: Structure, spec: S.RigSpec, truncate_hz: float | None = None) -> RigModel:
+    """Complete ``st`` with the bushing, contact-law and friction values of ``spec`` into a :class:`RigModel`.
+
+    ``spec`` must differ from ``st.spec`` only in :func:`structure_paths` (not checked here: the
+    callers, :func:`compile_rig` and the calibration adapter, guarantee it).
+    """
+    augmentations = st.augmentations
+    T, Ts, lock, f, g_wire_f, e_w = st.T, st.Ts, st.lock, st.f, st.g_wire, st.e_w
+    nf = T.shape[1]
+    K, C = st.K_pre.copy(), st.C_pre.copy()
+    for name, B in st.bushing_B.items():
+        vals = spec.bushing_values(name)
+        K += B.T @ np.diag(vals.k) @ B
+        C += B.T @ np.diag(vals.c) @ B
+    for k_term, c_term in st.after:
+        K += k_term
+        C += c_term
+    Mf, Kf, Cf = st.Mf, T.T @ K @ T, T.T @ C @ T
+    law = _friction_law(spec, augmentations)
+    cgeo = st.contact_geometry
+    # static equilibrium (stick): chamber force + wire preload, Newton on the power-law contacts
+    Kst = Kf - spec.wire.k * np.outer(g_wire_f, g_wire_f)   # preload applied as a force (slider free to settle)
+    law_c = spec.contact_law
+    k_t = law_c.tangential_stiffness if law_c.compliant_stick else LOCK_STIFFNESS
+    if law_c.compliant_stick:
+        z, pen = _static(spec, np.eye(nf), Kst + k_t * lock.T @ lock, f, [geo[6] for geo in cgeo])
+    else:
+        z, pen = _static(spec, Ts, Kst, f, [geo[6] for geo in cgeo])
+    contacts, Kc, Cc = [], np.zeros((nf, nf)), np.zeros((nf, nf))
+    for (c, p, nrm, direction, w, r, g), d in zip(cgeo, pen):
+        N = law_c.k * d ** law_c.exponent
+        kn = law_c.exponent * law_c.k * d ** (law_c.exponent - 1)
+        cn = law_c.c_max * float(adams_step(d, 0.0, 0.0, law_c.penetration_depth, 1.0)[0])
+        Kc += kn * np.outer(g, g)
+        Cc += cn * np.outer(g, g)
+        contacts.append(ContactDescriptor(c.label, p, nrm, direction, w, r, g, float(N), float(kn), float(cn), float(d)))
+    Kf, Cf = Kf + Kc, Cf + Cc
+    # pad tangential forces: the split between the two pads is statically indeterminate (both pads
+    # hang on the caliper assembly): it is set by the pads' tangential (stick) stiffness, or with a
+    # rigid lock by stiff springs (LOCK_STIFFNESS, ~300x the stiffest bushing) instead of multipliers.
+    z_pen = z if law_c.compliant_stick else _static(spec, np.eye(nf), Kst + k_t * lock.T @ lock, f,
+                                                    [geo[6] for geo in cgeo])[0]
+    pad_force = k_t * (lock @ z_pen).reshape(-1, 2)
+    s0 = spec.wire.preload / spec.wire.k + g_wire_f @ z
+    static = StaticState(z, T @ z, f, pad_force, spec.wire.preload)
+    # slip linearisation, eq. (2.9)
+    Cs, Ks = Cf.copy(), Kf.copy()
+    v0 = spec.friction.slip_speed
+    mu0, dmu = float(law.mu(v0)), float(law.dmu_dv(v0))
+    for cd in contacts:
+        Cs += cd.normal_force * dmu * np.outer(cd.w, cd.w) + mu0 * cd.normal_force / v0 * np.outer(cd.r, cd.r)
+        Cs += mu0 * cd.c_n * np.outer(cd.w, cd.g)
+        Ks += mu0 * cd.k_n * np.outer(cd.w, cd.g)
+    S_full = st.sensors_full
+    channels = tuple(f"{sn}.{ax}" for sn in spec.sensors for ax in ("x", "y", "z"))
+    names_f = ("disc.spin",) + tuple(f"z{i}" for i in range(1, nf))
+    free = LinearState("free", Mf, Cf, Kf, T, S_full @ T, names_f)
+    slip = LinearState("slip", Mf, Cs, Ks, T, S_full @ T, names_f)
+    if law_c.compliant_stick:
+        # pads held by their tangential springs: stick = free + k_t, c_t on both in-plane directions
+        Ts = np.eye(nf)
+        stick = LinearState("stick", Mf, Cf + law_c.tangential_damping * lock.T @ lock, Kf + k_t * lock.T @ lock, T,
+                            S_full @ T, names_f)
+    else:
+        stick = LinearState("stick", Ts.T @ Mf @ Ts, Ts.T @ Cf @ Ts, Ts.T @ Kf @ Ts, T @ Ts, S_full @ T @ Ts,
+                            tuple(f"zs{i}" for i in range(Ts.shape[1])))
+    if truncate_hz is not None:
+        free, stick, slip = (_truncate(st_, truncate_hz) for st_ in (free, stick, slip))
+    drive = DriveDescriptor(np.array(spec.wire.a_at), e_w, g_wire_f, spec.wire.k, spec.wire.c, spec.drive.speed, float(s0),
+                            spec.wire.preload)
+    return RigModel(spec, st.full_names, free, stick, slip, Ts, lock, tuple(contacts), drive, static,
+                    np.eye(nf)[0], channels, law, st.cb, st.rigid_groups, truncate_hz)
+
+
+def _disc_joint(spec: S.RigSpec) -> S.Joint:
+    disc = next(iter(spec.contacts.values())).disc
+    for j in spec.joints.values():
+        if j.type == "revolute" and disc in (j.a, j.b):
+            return j
+    raise InputError(f"disc '{disc}'", "must be carried by a revolute joint", None, "add the hub bearing joint", spec.path)
+
+
+def _chamber_force(spec: S.RigSpec, L: Layout) -> np.ndarray:
+    """Pressure force pair on one line of action (the piston axis through ``a``'s centre of mass)."""
+    ch = spec.chamber
+    F = np.r_[ch.force * np.array(ch.direction), 0, 0, 0]
+    at = spec.rigid[ch.a].com if ch.a in spec.rigid else spec.endpoint_position(ch.a)
+    return (L.point(ch.a, at) - L.point(ch.b, at)).T @ F
+
+
+def _static(spec, Ts, K0, f, g_rows):
+    """Newton on  K0 z + sum_c N(delta_c) g_c = f  in stick coordinates; delta_c = g_c @ z."""
+    law = spec.contact_law
+    K0s, fs = Ts.T @ K0 @ Ts, Ts.T @ f
+    G = np.vstack(g_rows) @ Ts
+    d_guess = (spec.chamber.force / law.k) ** (1 / law.exponent)
+    k_sec = spec.chamber.force / d_guess
+    y = np.linalg.solve(K0s + k_sec * G.T @ G, fs)
+    for _ in range(50):
+        d = G @ y
+        if np.any(d <= 0):
+            raise EvaluationFailure(f"static equilibrium: a pad lost contact (penetration {d.min():.3g} m); check the chamber force direction")
+        N = law.k * d ** law.exponent
+        kt = law.exponent * law.k * d ** (law.exponent - 1)
+        res = K0s @ y + G.T @ N - fs
+        step = np.linalg.solve(K0s + G.T @ np.diag(kt) @ G, res)
+        y = y - step
+        if np.linalg.norm(step) <= 1e-10 * max(np.linalg.norm(y), 1e-12):
+            break
+    else:
+        raise EvaluationFailure("static equilibrium: Newton did not converge in 50 iterations")
+    z = Ts @ y
+    return z, G @ y
+
+
+def _sensor_rows(spec: S.RigSpec, L: Layout) -> np.ndarray:
+    rows = []
+    for s in spec.sensors.values():
+        P = L.point(s.body, s.at)[:3]
+        rows += [np.array(ax) @ P for ax in s.axes]
+    return np.vstack(rows)
+
+
+def _truncate(st: LinearState, f_cut: float) -> LinearState:
+    Ksym = 0.5 * (st.K + st.K.T)
+    w2, phi = sla.eigh(Ksym, st.M)
+    keep = np.sqrt(np.abs(w2)) / (2 * np.pi) < f_cut
+    if not keep.any():
+        raise InputError("truncate_hz", "must keep at least one mode", f_cut, "raise the cut-off frequency")
+    P = phi[:, keep]
+    return LinearState(st.name, P.T @ st.M @ P, P.T @ st.C @ P, P.T @ st.K @ P, st.T @ P, st.sensors @ P,
+                       tuple(f"eta{i}" for i in range(P.shape[1])))

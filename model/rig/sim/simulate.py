@@ -1,0 +1,151 @@
+"""Time simulation of the driven rig with stick-slip at the two pads (issue 3 item 5).
+
+``simulate_rig(model, duration, law)`` integrates the compiled rig reduced by
+:func:`model.rig.sim.reduce.reduce_rig` (free-state modes below ``cutoff_hz`` + static correction for
+the pad and wire loads) with the nonlinear wire (clipped tension) and the nonlinear pad friction:
+
+* smooth laws (:class:`~model.friction.AdamsStepLaw` eq. 5.2, the default from the rig file;
+  :class:`~model.friction.ExponentialLaw`, ...): one stiff ODE, integrated by casadi's CVODES (BDF,
+  AD Jacobian; the default, measured fastest, see bench/bench_rig_simulate.py) or by scipy
+  (LSODA/Radau/BDF) with the exact analytic Jacobian of :mod:`model.rig.sim.smooth`;
+* :class:`~model.friction.SwitchLaw`: event-driven, each pad's stick an exact constraint
+  (:mod:`model.rig.sim.switch`).
+
+Output channels follow Table 3.1: a1x..a9z (sensor rows times the reduced acceleration), the rod
+force F = wire tension (the load cell sits on the cylinder rod, in series with the wire), the rod
+position x = drive speed * t (the prescribed contraction) and the pressure p = chamber force /
+(pi r_p^2) with r_p = 30 mm (sec. 4.3.2). The rig file's 2200 N gives 7.78 bar, the 7.8e5 Pa that eq.
+(4.10) uses.
+"""
+from __future__ import annotations
+
+import time
+import warnings
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from core.errors import EvaluationFailure, InputError
+from model.friction import SwitchLaw
+from model.rig.sim.reduce import ReducedRig, combine_pads, reduce_rig
+from model.rig.sim.result import RigTrajectory, SolverOutput
+from model.rig.sim.smooth import SmoothEquations, casadi_ode
+
+PISTON_RADIUS = 0.030   # m, thesis sec. 4.3.2 (r_p = 30 mm)
+SOLVERS = ("cvodes", "LSODA", "Radau", "BDF")
+
+
+def _check(duration, sample_rate):
+    if not (np.isfinite(duration) and duration > 0):
+        raise InputError("duration", "must be > 0 s", duration, "give e.g. 3 s")
+    if not (np.isfinite(sample_rate) and sample_rate > 0):
+        raise InputError("sample_rate", "must be > 0 Hz", sample_rate, "give e.g. 12500 Hz")
+    n = int(np.floor(duration * sample_rate + 1e-9)) + 1
+    if n < 16:
+        raise InputError("duration", "must give at least 16 samples", duration, "simulate longer or sample faster")
+    return np.arange(n) / sample_rate
+
+
+def _smooth(rig, law, grid, solver, rtol, atol, max_step, radial, energy):
+    eq = SmoothEquations(rig, law, radial)
+    y0 = np.zeros(2 * rig.m + (3 if energy else 0))
+    work = None
+    start = time.perf_counter()
+    if solver == "cvodes":
+        import casadi as ca
+
+        opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 10 ** 8}
+        if np.isfinite(max_step):
+            opts["max_step_size"] = max_step
+        F = ca.integrator("rig", "cvodes", casadi_ode(rig, law, radial, energy), 0.0, grid[1:], opts)
+        try:
+            out = F(x0=y0)
+        except RuntimeError as exc:
+            raise EvaluationFailure(f"CVODES failed: {str(exc).splitlines()[-1]}") from None
+        Y = np.vstack([y0, np.array(out["xf"]).T])
+        if energy:
+            Y, work = Y[:, :2 * rig.m], Y[:, 2 * rig.m:]
+        n_rhs = int(F.stats().get("nfevals", 0))
+    else:
+        if energy:
+            raise InputError("energy", "is recorded by the cvodes solver only", solver, "use solver='cvodes'")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            sol = solve_ivp(eq.rhs, (0.0, grid[-1]), y0, method=solver, jac=eq.jac, t_eval=grid, rtol=rtol,
+                            atol=atol, max_step=max_step)
+        if sol.status != 0:
+            raise EvaluationFailure(f"{solver} failed at t = {sol.t[-1]:.6g} s: {sol.message}")
+        Y, n_rhs = sol.y.T, eq.calls
+    wall = time.perf_counter() - start
+    q, qd = Y[:, :rig.m], Y[:, rig.m:]
+    qdd = eq.acceleration(grid, q, qd)
+    F, _ = eq.friction(q, qd)
+    return SolverOutput(q, qd, qdd, F[..., 0], eq.normal_forces(q, qd), eq.tension(grid, q, qd), solver, wall, n_rhs,
+                        work=work)
+
+
+def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_500.0, cutoff_hz: float | None = 400.0,
+                 solver: str = "cvodes", rtol: float = 1e-6, atol: float = 1e-9, max_step: float = np.inf,
+                 stick_tolerance: float = 1e-4, reduced: ReducedRig | None = None,
+                 radial_friction: bool = False, energy: bool = False, pads: str = "separate") -> RigTrajectory:
+    """Simulate the driven rig for ``duration`` s from its static state (see the module docstring).
+
+    Parameters
+    ----------
+    model : compiled rig (:func:`model.rig.compile.compile_rig`, not truncated)
+    law : friction law; default the rig file's (``model.friction_law``, eq. 5.2). A
+        :class:`~model.friction.SwitchLaw` selects the event-driven solver.
+    sample_rate : Hz, output grid (the dataset rate of Appendix C is 12.5 kHz)
+    cutoff_hz : modal truncation of the free state (None: all coordinates, slow)
+    solver : "cvodes" (casadi, AD Jacobian) or a scipy method with the analytic Jacobian (smooth laws)
+    rtol, atol : integrator tolerances (atol on q ~ sqrt(kg)*m)
+    stick_tolerance : m/s, ``|u| <`` this counts as stick for a smooth law
+    reduced : a ready :class:`ReducedRig` (skips the reduction; ``cutoff_hz`` is then ignored)
+    radial_friction : friction against the in-plane slip (sliding + radial) instead of the sliding
+        direction only (smooth laws; the switch law is along the sliding direction)
+    energy : record the work integrals of wire, friction and damping (cvodes), see ``work``
+    pads : "separate" (each pad its own contact, default) or "combined" (one equivalent contact,
+        :func:`model.rig.sim.reduce.combine_pads`)
+
+    Raises
+    ------
+    EvaluationFailure when the integrator gives up; InputError for bad arguments.
+    """
+    grid = _check(duration, sample_rate)
+    law = model.friction_law if law is None else law
+    rig = reduce_rig(model, cutoff_hz) if reduced is None else reduced
+    if pads not in ("separate", "combined"):
+        raise InputError("pads", 'must be "separate" or "combined"', pads, 'use "separate"')
+    if pads == "combined":
+        rig = combine_pads(rig)
+    if isinstance(law, SwitchLaw):
+        from model.rig.sim.switch import simulate_switch_rig
+
+        out = simulate_switch_rig(rig, law, grid, rtol=rtol, atol=atol)
+    else:
+        if solver not in SOLVERS:
+            raise InputError("solver", f"must be one of {SOLVERS}", solver, "use cvodes")
+        out = _smooth(rig, law, grid, solver, rtol, atol, max_step, radial_friction, energy)
+    return trajectory(model, rig, law, grid, sample_rate, out, stick_tolerance)
+
+
+def trajectory(model, rig: ReducedRig, law, grid: np.ndarray, sample_rate: float, out: SolverOutput,
+               stick_tolerance: float = 1e-4) -> RigTrajectory:
+    """The :class:`RigTrajectory` (channels of Table 3.1) of a solver's output ``out`` on ``grid`` (s),
+    sampled at ``sample_rate`` Hz."""
+    q, qd = out.q, out.qd
+    u = qd @ rig.w.T
+    ur = qd @ rig.r.T
+    stick = np.sqrt(u ** 2 + ur ** 2) < stick_tolerance if out.stick is None else out.stick
+    acc = out.qdd @ rig.sensors.T
+    pressure = float(model.spec.chamber.force / (np.pi * PISTON_RADIUS ** 2))
+    names = tuple(c.replace(".", "") for c in model.sensor_channels) + ("p", "F", "x")
+    signals = np.column_stack([acc, np.full(grid.size, pressure), out.wire_tension, rig.speed * grid])
+    return RigTrajectory(t=grid, q=q, qd=qd, channels=names, signals=signals, wire_tension=out.wire_tension,
+                         disc_speed=qd @ rig.disc_spin, caliper_speed=qd @ rig.caliper_angle,
+                         caliper_angle=q @ rig.caliper_angle, slip_velocity=u, radial_velocity=ur,
+                         friction_force=out.friction_force, normal_force=out.normal_force, stick=stick,
+                         contact_names=rig.contact_names, sample_rate=float(sample_rate),
+                         law=type(law).__name__, solver=out.solver, wall_time_s=out.wall_time_s, n_rhs=out.n_rhs,
+                         stick_tolerance=stick_tolerance, pressure=pressure, rig=rig, events=list(out.events),
+                         work=out.work)

@@ -1,0 +1,415 @@
+"""Load and validate a rig description (TOML) into a frozen :class:`~model.rig.spec.RigSpec`.
+
+Every number carries its unit (parsed with :func:`core.units.to_si`); vectors are written
+``"(x, y, z) unit"``. ``tomllib`` gives no line numbers, so an error's ``file:line`` is found by
+searching the text for the element's table header (``[bushing.B3]``) and then the key inside it.
+"""
+from __future__ import annotations
+
+import difflib
+import re
+import tomllib
+from importlib import resources
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+
+from core.errors import InputError
+from model.rig.spec import types as S
+from core.units import to_si
+
+_VEC = re.compile(r"^\s*\(([^)]*)\)\s*(.*)$")
+
+
+class _Source:
+    """Finds the line of an element (table header) or of a key inside it."""
+
+    def __init__(self, path: str, text: str):
+        self.path, self.lines = path, text.splitlines()
+
+    def line(self, header: str, key: str | None = None) -> str:
+        parts = header.split(".")
+        start = None
+        pat = re.compile(r"^\s*\[+\s*" + r"\s*\.\s*".join(re.escape(p) for p in parts) + r"\s*\]+")
+        for i, ln in enumerate(self.lines):
+            if pat.match(ln):
+                start = i
+                break
+        if start is None:   # an inline entry: "<last part> = {" inside the parent table
+            parent = ".".join(parts[:-1])
+            if parent and parent != header:
+                loc = self.line(parent, parts[-1])
+                return loc if key is None else self._key_near(int(loc.rsplit(":", 1)[1]) - 1, key, inline=True)
+            return f"{self.path}:1"
+        return f"{self.path}:{start + 1}" if key is None else self._key_near(start, key)
+
+    def _key_near(self, start: int, key: str, inline: bool = False) -> str:
+        pat = re.compile(r"(^|[\s{,])" + re.escape(key) + r"\s*=")
+        if inline:
+            return f"{self.path}:{start + 1}"
+        for i in range(start + 1, len(self.lines)):
+            if self.lines[i].lstrip().startswith("["):
+                break
+            if pat.search(self.lines[i].split("#", 1)[0]):
+                return f"{self.path}:{i + 1}"
+        return f"{self.path}:{start + 1}"
+
+
+def packaged_rig(name: str = "thesis") -> Path:
+    """Path of a rig file shipped with the package (``thesis`` -> ``model/rigs/thesis_rig.toml``)."""
+    return Path(str(resources.files("model") / "rigs" / f"{name}_rig.toml"))
+
+
+def resolve_rig(rig: str | Path) -> Path:
+    """A path, or the name of a packaged rig."""
+    p = Path(rig)
+    if p.suffix == ".toml" or p.exists():
+        if not p.exists():
+            raise InputError("rig file", "must exist", str(rig), "give a path to a .toml rig file or 'thesis'")
+        return p
+    q = packaged_rig(str(rig))
+    if not q.exists():
+        raise InputError("rig", "must be a .toml path or a packaged rig name", str(rig), "use 'thesis'")
+    return q
+
+
+def load_rig(path: str | Path, bushings: str = "nominal") -> S.RigSpec:
+    """Read, convert to SI and validate a rig file; ``bushings`` selects the active bushing set."""
+    path = resolve_rig(path)
+    text = path.read_text()
+    src = _Source(str(path), text)
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"rig file {path}", "must be valid TOML", str(exc), "fix the syntax at the position given") from None
+    return _Builder(doc, src).build(bushings)
+
+
+def vector(text, unit: str, element: str, source: str, n: int = 3) -> tuple[float, ...]:
+    """Parse ``"(1, 2, 3) mm"`` (or a direction ``"(0, 1, 0)"`` when ``unit`` is ``""``) into SI floats."""
+    m = _VEC.match(str(text)) if isinstance(text, str) else None
+    if m is None:
+        raise InputError(element, f"must be a vector '({', '.join(['v'] * n)}) {unit}'".rstrip(), text,
+                         f'write it as "(1, 2, 3) {unit}"'.replace(" \"", "\""), source)
+    try:
+        nums = [float(x) for x in m.group(1).split(",")]
+    except ValueError:
+        raise InputError(element, "vector entries must be numbers", text, "write numbers separated by commas", source) from None
+    if len(nums) != n:
+        raise InputError(element, f"must have {n} entries", text, f"give {n} comma-separated numbers", source)
+    unit_text = m.group(2).strip()
+    if not unit:
+        if unit_text:
+            raise InputError(element, "a direction has no unit", text, "drop the unit", source)
+        return tuple(nums)
+    factor = to_si(f"1 {unit_text}" if unit_text else 1.0, unit, element=element, source=source)
+    return tuple(v * factor for v in nums)
+
+
+def unit_direction(text, element: str, source: str) -> S.Vec3:
+    v = np.array(vector(text, "", element, source))
+    n = np.linalg.norm(v)
+    if n == 0:
+        raise InputError(element, "direction must be non-zero", text, "give a non-zero vector", source)
+    return tuple(v / n)
+
+
+class _Builder:
+    def __init__(self, doc: dict, src: _Source):
+        self.doc, self.src = doc, src
+        self._check_keys()
+
+    def _unknown(self, table: dict, kind: str, header: str):
+        for key in table:
+            if key not in S.FILE_KEYS[kind]:
+                close = difflib.get_close_matches(key, sorted(S.FILE_KEYS[kind]), n=1)
+                hint = f"did you mean '{close[0]}'?" if close else f"allowed: {', '.join(sorted(S.FILE_KEYS[kind]))}"
+                where = self.src.line(header, key) if header else self.src.line(key)
+                raise InputError(f"[{header}]" if header else "rig file", "unknown key", key, hint, where)
+
+    def _check_keys(self):
+        d = self.doc
+        self._unknown(d, "", "")
+        for kind in ("rig", "wire", "chamber", "drive", "contact_law", "friction"):
+            if isinstance(d.get(kind), dict):
+                self._unknown(d[kind], kind, kind)
+        for kind in ("material", "rigid", "flex", "joint", "bushing", "spring", "contact", "sensor"):
+            for name, t in d.get(kind, {}).items():
+                if isinstance(t, dict):
+                    self._unknown(t, kind, f"{kind}.{name}")
+                    if kind == "flex":
+                        for m in t.get("members", []):
+                            self._unknown(m, "member", f"flex.{name}")
+        for sname, tab in d.get("bushing_set", {}).items():
+            for b, t in tab.items():
+                if isinstance(t, dict):
+                    self._unknown(t, "bushing_set", f"bushing_set.{sname}.{b}")
+
+    def _get(self, table: dict, key: str, header: str, required: bool = True, default=None):
+        if key not in table:
+            if required:
+                raise InputError(f"{header}", f"needs key '{key}'", None, f"add '{key} = ...'", self.src.line(header))
+            return default
+        return table[key]
+
+    def q(self, table, key, unit, header, required=True, default=None, positive=False, nonneg=False):
+        raw = self._get(table, key, header, required, default)
+        if raw is None:
+            return None
+        loc = self.src.line(header, key)
+        val = to_si(raw, unit, element=f"{header}.{key}", source=loc)
+        if positive and not val > 0:
+            raise InputError(f"{header}.{key}", f"must be > 0 {unit}", raw, "give a positive value", loc)
+        if nonneg and val < 0:
+            raise InputError(f"{header}.{key}", f"must be >= 0 {unit}", raw, "give a non-negative value", loc)
+        return val
+
+    def vec(self, table, key, unit, header, required=True):
+        raw = self._get(table, key, header, required)
+        if raw is None:
+            return None
+        return vector(raw, unit, f"{header}.{key}", self.src.line(header, key))
+
+    def build(self, bushing_set: str) -> S.RigSpec:
+        d = self.doc
+        for key in ("rig", "rigid", "flex", "joint", "bushing", "bushing_set", "wire", "chamber", "drive",
+                    "contact", "contact_law", "friction", "sensor"):
+            if key not in d:
+                raise InputError(f"rig file {self.src.path}", f"needs a [{key}] section", None,
+                                 f"add the [{key}] section (see model/rigs/thesis_rig.toml)", f"{self.src.path}:1")
+        materials = {n: self.material(n, t) for n, t in d.get("material", {}).items()}
+        rigid = {n: self.rigid(n, t) for n, t in d["rigid"].items()}
+        flex = {n: self.flex(n, t, materials) for n, t in d["flex"].items()}
+        clash = set(rigid) & set(flex) | ({"ground"} & (set(rigid) | set(flex)))
+        if clash:
+            n = sorted(clash)[0]
+            raise InputError(f"body '{n}'", "names must be unique and not 'ground'", n, "rename one of them",
+                             self.src.line(f"rigid.{n}") if n in rigid else self.src.line(f"flex.{n}"))
+        self._rigid, self._flex = rigid, flex
+        joints = {n: self.joint(n, t) for n, t in d["joint"].items()}
+        bushings = {n: self.bushing(n, t) for n, t in d["bushing"].items()}
+        sets = {s: {b: self.bushing_values(s, b, t) for b, t in tab.items()} for s, tab in d["bushing_set"].items()}
+        for s, vals in sets.items():
+            missing = sorted(set(bushings) - set(vals))
+            if missing:
+                raise InputError(f"bushing_set '{s}'", "must give values for every bushing", missing,
+                                 f"add {missing[0]} = {{ k = ..., kr = ..., c = ..., cr = ... }}", self.src.line(f"bushing_set.{s}"))
+        if bushing_set not in sets:
+            raise InputError("bushings", f"must be one of {sorted(sets)}", bushing_set, "choose a set defined in [bushing_set]")
+        springs = {n: self.spring(n, t) for n, t in d.get("spring", {}).items()}
+        contacts = {n: self.contact(n, t) for n, t in d["contact"].items()}
+        spec = S.RigSpec(
+            name=str(d["rig"].get("name", Path(self.src.path).stem)), path=self.src.path,
+            materials=MappingProxyType(materials), rigid=MappingProxyType(rigid), flex=MappingProxyType(flex),
+            joints=MappingProxyType(joints), bushings=MappingProxyType(bushings),
+            bushing_sets=MappingProxyType({k: MappingProxyType(v) for k, v in sets.items()}),
+            springs=MappingProxyType(springs), wire=self.wire(d["wire"]), chamber=self.chamber(d["chamber"]),
+            drive=self.drive(d["drive"], joints), contacts=MappingProxyType(contacts),
+            contact_law=self.contact_law(d["contact_law"]), friction=self.friction(d["friction"]),
+            sensors=MappingProxyType({n: self.sensor(n, t) for n, t in d["sensor"].items()}),
+            bushing_set=bushing_set)
+        return spec
+
+    def material(self, n, t):
+        h = f"material.{n}"
+        return S.Material(n, self.q(t, "E", "Pa", h, positive=True), float(self._get(t, "nu", h)),
+                          self.q(t, "density", "kg/m^3", h, positive=True), self.src.line(h))
+
+    def rigid(self, n, t):
+        h = f"rigid.{n}"
+        iner = vector(self._get(t, "inertia", h), "kg*m^2", f"{h}.inertia", self.src.line(h, "inertia"), n=6)
+        ixx, iyy, izz, ixy, ixz, iyz = iner
+        J = np.array([[ixx, -ixy, -ixz], [-ixy, iyy, -iyz], [-ixz, -iyz, izz]])
+        if np.linalg.eigvalsh(J).min() <= 0:
+            raise InputError(f"rigid body '{n}'", "inertia must be positive definite", iner,
+                             "check Ixx, Iyy, Izz > 0 and the products of inertia", self.src.line(h, "inertia"))
+        return S.RigidBody(n, self.q(t, "mass", "kg", h, positive=True), self.vec(t, "com", "m", h),
+                           tuple(J.ravel()), self.src.line(h))
+
+    def flex(self, n, t, materials):
+        h = f"flex.{n}"
+        mat = str(self._get(t, "material", h))
+        if mat not in materials:
+            raise InputError(f"flexible body '{n}'", f"material must be one of {sorted(materials)}", mat,
+                             "add a [material.<name>] table or fix the name", self.src.line(h, "material"))
+        nodes_t = self._get(t, "nodes", h)
+        nodes = tuple((k, vector(v, "m", f"{h}.nodes.{k}", self.src.line(h, "nodes"))) for k, v in nodes_t.items())
+        members = []
+        for i, m in enumerate(self._get(t, "members", h)):
+            loc = self.src.line(h, "members")
+            el = f"{h}.members[{i}]"
+            for key in ("from", "to"):
+                if m.get(key) not in nodes_t:
+                    raise InputError(el, f"'{key}' must name a node of {n}", m.get(key), f"use one of {sorted(nodes_t)}", loc)
+            kind = m.get("section")
+            if kind not in S.SECTION_KINDS:
+                raise InputError(el, f"section must be one of {sorted(S.SECTION_KINDS)}", kind, "pick a section kind", loc)
+            dims = []
+            for key in S.SECTION_KINDS[kind]:
+                if key not in m:
+                    raise InputError(el, f"a {kind} section needs '{key}'", None, f'add {key} = "10 mm"', loc)
+                v = to_si(m[key], "m", element=f"{el}.{key}", source=loc)
+                if v <= 0:
+                    raise InputError(f"{el}.{key}", "must be > 0 m", m[key], "give a positive dimension", loc)
+                dims.append((key, v))
+            ne = int(m.get("elements", 1))
+            if ne < 1:
+                raise InputError(f"{el}.elements", "must be >= 1", ne, "use 1 or more elements", loc)
+            up = unit_direction(m["up"], f"{el}.up", loc) if "up" in m else None
+            members.append(S.Member(m["from"], m["to"], kind, tuple(dims), ne, up))
+        modes = int(self._get(t, "modes", h))
+        if modes < 0:
+            raise InputError(f"{h}.modes", "must be >= 0", modes, "give the number of retained modes", self.src.line(h, "modes"))
+        return S.FlexBody(n, mat, self.q(t, "mass", "kg", h, positive=True), modes,
+                          self.q(t, "stiffness_damping", "s", h, required=False, default="0 s", nonneg=True),
+                          nodes, tuple(members), self.src.line(h),
+                          float(self.q(t, "stiffness_scale", "", h, required=False, default=1.0, positive=True)))
+
+    def endpoint(self, value, header, key):
+        loc = self.src.line(header, key)
+        v = str(value)
+        if v == "ground" or v in self._rigid:
+            return v
+        body, _, node = v.partition(".")
+        if body in self._flex and node in dict(self._flex[body].nodes):
+            return v
+        if body in self._flex:
+            raise InputError(f"{header}.{key}", f"node must be one of {sorted(dict(self._flex[body].nodes))}", v,
+                             "name an existing node of that flexible body", loc)
+        raise InputError(f"{header}.{key}", "must be 'ground', a rigid body or '<flex>.<node>'", v,
+                         "use a body defined in [rigid] or [flex]", loc)
+
+    def _at(self, t, h, a, b, key="at"):
+        if key in t:
+            return self.vec(t, key, "m", h)
+        for e in (a, b):
+            if "." in e:
+                body, node = e.split(".", 1)
+                return self._flex[body].node(node)
+        raise InputError(h, f"needs '{key}' when no end is a flexible node", None, f'add {key} = "(x, y, z) mm"', self.src.line(h))
+
+    def joint(self, n, t):
+        h = f"joint.{n}"
+        typ = self._get(t, "type", h)
+        if typ not in S.JOINT_TYPES:
+            raise InputError(f"joint '{n}'", f"type must be one of {list(S.JOINT_TYPES)}", typ, "pick a joint type", self.src.line(h, "type"))
+        a, b = self.endpoint(self._get(t, "a", h), h, "a"), self.endpoint(self._get(t, "b", h), h, "b")
+        axis = None
+        if typ in ("revolute", "cylindrical", "translational"):
+            axis = unit_direction(self._get(t, "axis", h), f"{h}.axis", self.src.line(h, "axis"))
+        return S.Joint(n, typ, a, b, self._at(t, h, a, b) if typ != "fixed" or "at" in t or "." in a + b
+                       else (0.0, 0.0, 0.0), axis, self.src.line(h))
+
+    def bushing(self, n, t):
+        h = f"bushing.{n}"
+        a, b = self.endpoint(self._get(t, "a", h), h, "a"), self.endpoint(self._get(t, "b", h), h, "b")
+        z = np.array(unit_direction(self._get(t, "z_axis", h), f"{h}.z_axis", self.src.line(h, "z_axis")))
+        x0 = np.array(unit_direction(self._get(t, "x_axis", h), f"{h}.x_axis", self.src.line(h, "x_axis")))
+        x = x0 - z * (x0 @ z)
+        if np.linalg.norm(x) < 1e-6:
+            raise InputError(f"{h}.x_axis", "must not be parallel to z_axis", t["x_axis"], "give a perpendicular x axis", self.src.line(h, "x_axis"))
+        x /= np.linalg.norm(x)
+        R = np.column_stack([x, np.cross(z, x), z])
+        return S.Bushing(n, str(t.get("name", n)), a, b, self._at(t, h, a, b), tuple(R.ravel()), self.src.line(h))
+
+    def bushing_values(self, s, b, t):
+        h = f"bushing_set.{s}.{b}"
+        if b not in self.doc["bushing"]:
+            raise InputError(f"bushing_set '{s}'", "names a bushing that does not exist", b,
+                             f"use one of {sorted(self.doc['bushing'])}", self.src.line(h))
+        units = {"k": "N/m", "kr": "N*m/rad", "c": "N*s/m", "cr": "N*m*s/rad"}
+        vals = {}
+        for key, unit in units.items():
+            raw = self._get(t, key, h)
+            v = vector(raw, unit, f"bushing '{b}' ({s}).{key}", self.src.line(h, key))
+            for axis, x in zip(("x", "y", "z") if len(key) == 1 else ("rx", "ry", "rz"), v):
+                if x < 0:
+                    raise InputError(f"bushing '{b}' ({s})", f"{key}.{axis} must be >= 0 {unit}", raw,
+                                     "stiffness and damping cannot be negative", self.src.line(h, key))
+            vals[key] = v
+        return S.BushingValues(vals["k"] + vals["kr"], vals["c"] + vals["cr"], self.src.line(h))
+
+    def spring(self, n, t):
+        h = f"spring.{n}"
+        a, b = self.endpoint(self._get(t, "a", h), h, "a"), self.endpoint(self._get(t, "b", h), h, "b")
+        a_at = self.vec(t, "a_at", "m", h) if "a_at" in t else self._at({}, h, a, "ground" if "." not in a else a)
+        b_at = self.vec(t, "b_at", "m", h) if "b_at" in t else self._at({}, h, b, "ground" if "." not in b else b)
+        if np.allclose(a_at, b_at):
+            raise InputError(f"spring '{n}'", "ends must be apart (the line sets the direction)", a_at, "give a_at/b_at", self.src.line(h))
+        return S.Spring(n, a, b, a_at, b_at, self.q(t, "k", "N/m", h, nonneg=True), self.q(t, "c", "N*s/m", h, nonneg=True), self.src.line(h))
+
+    def wire(self, t):
+        h = "wire"
+        a, b = self.endpoint(self._get(t, "a", h), h, "a"), self.endpoint(self._get(t, "b", h), h, "b")
+        return S.Wire(str(t.get("name", "wire")), a, self.vec(t, "a_at", "m", h), b,
+                      self.q(t, "length", "m", h, positive=True), self.q(t, "stiffness_coefficient", "N", h, positive=True),
+                      self.q(t, "damping_coefficient", "N*s/m^0.5", h, nonneg=True),
+                      self.q(t, "preload", "N", h, nonneg=True), self.src.line(h))
+
+    def chamber(self, t):
+        h = "chamber"
+        a, b = self.endpoint(self._get(t, "a", h), h, "a"), self.endpoint(self._get(t, "b", h), h, "b")
+        force = self.q(t, "force", "N", h, positive=True)
+        if "pressure" in t and "piston_radius" in t:
+            fp = self.q(t, "pressure", "Pa", h) * np.pi * self.q(t, "piston_radius", "m", h) ** 2
+            if abs(fp - force) > 0.05 * fp:
+                raise InputError("chamber.force", f"must agree within 5 % with pressure*pi*r^2 = {fp:.0f} N", t["force"],
+                                 "fix force, pressure or piston_radius", self.src.line(h, "force"))
+        return S.Chamber(str(t.get("name", "chamber")), a, b, unit_direction(self._get(t, "direction", h), "chamber.direction",
+                         self.src.line(h, "direction")), force, self.src.line(h))
+
+    def drive(self, t, joints):
+        h = "drive"
+        j = self._get(t, "joint", h)
+        if j not in joints or joints[j].type != "translational":
+            raise InputError("drive.joint", "must name a translational joint", j, "name the joint the slider moves on",
+                             self.src.line(h, "joint"))
+        return S.Drive(j, self.q(t, "speed", "m/s", h, positive=True), self.src.line(h))
+
+    def contact(self, n, t):
+        h = f"contact.{n}"
+        pad, disc = self.endpoint(self._get(t, "pad", h), h, "pad"), self.endpoint(self._get(t, "disc", h), h, "disc")
+        return S.Contact(n, str(t.get("name", n)), pad, disc, self.vec(t, "at", "m", h),
+                         unit_direction(self._get(t, "normal", h), f"{h}.normal", self.src.line(h, "normal")), self.src.line(h))
+
+    def contact_law(self, t):
+        h = "contact_law"
+        e = float(self._get(t, "exponent", h))
+        if not e >= 1:
+            raise InputError("contact_law.exponent", "must be >= 1", e, "use e.g. 2.0 (thesis)", self.src.line(h, "exponent"))
+        k = self.q(t, "k", f"N/m^{e:g}", h, positive=True)   # the unit rule depends on the exponent
+        kt = float("inf") if t.get("tangential_stiffness", "rigid") == "rigid" else \
+            self.q(t, "tangential_stiffness", "N/m", h, positive=True)
+        if not np.isfinite(kt) and t.get("tangential_stiffness", "rigid") != "rigid":
+            raise InputError("contact_law.tangential_stiffness", "must be finite", t["tangential_stiffness"],
+                             'write "rigid" for the rigid pad lock', self.src.line(h, "tangential_stiffness"))
+        ct = self.q(t, "tangential_damping", "N*s/m", h, nonneg=True) if "tangential_damping" in t else 0.0
+        if "tangential_damping" in t and not np.isfinite(kt):
+            raise InputError("contact_law.tangential_damping", "needs a finite tangential_stiffness (a rigid lock has no damper)",
+                             t["tangential_damping"], "give tangential_stiffness in N/m or drop the damping",
+                             self.src.line(h, "tangential_damping"))
+        return S.ContactLaw(k, e, self.q(t, "c_max", "N*s/m", h, nonneg=True),
+                            self.q(t, "penetration_depth", "m", h, positive=True), self.src.line(h), kt, ct)
+
+    def friction(self, t):
+        h = "friction"
+        law = self._get(t, "law", h)
+        if law != "adams_step":
+            raise InputError("friction.law", "must be 'adams_step' in the file (other laws: augmentations)", law,
+                             "use 'adams_step'", self.src.line(h, "law"))
+        f = S.Friction(law, float(self._get(t, "mu_s", h)), float(self._get(t, "mu_d", h)),
+                       self.q(t, "v_s", "m/s", h, positive=True), self.q(t, "v_d", "m/s", h, positive=True),
+                       self.q(t, "slip_speed", "m/s", h, positive=True), self.src.line(h))
+        if not f.v_d > f.v_s:
+            raise InputError("friction.v_d", f"must be > v_s = {f.v_s} m/s", t["v_d"], "raise v_d", self.src.line(h, "v_d"))
+        return f
+
+    def sensor(self, n, t):
+        h = f"sensor.{n}"
+        body = self.endpoint(self._get(t, "body", h), h, "body")
+        at = self.vec(t, "at", "m", h) if "at" in t else self._at({}, h, body, body)
+        axes = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+        if "axes" in t:
+            axes = tuple(unit_direction(a, f"{h}.axes", self.src.line(h, "axes")) for a in t["axes"])
+        return S.Sensor(n, str(t.get("placement", n)), str(t.get("signals", "")), body, at, axes, self.src.line(h))
