@@ -4,8 +4,7 @@ The thesis scales the 3-DOF's suspension stiffness and damping (``k2``, ``c2`` i
 ``c3`` in Appendix B's code, both accepted) by 1, 2, 4, ... and plots the brake displacement ``x3``
 against the relative velocity. Each case here is simulated in full (by default with
 :func:`model.solve.regularized.simulate_regularized`, or the event-driven solver for a
-:class:`~model.friction.SwitchLaw`) and summarized by ``signals.stickslip`` when that module
-is available.
+:class:`~model.friction.SwitchLaw`) and summarized by :mod:`signals.stickslip`.
 
 As printed, the 3-DOF's drive force (4310 N) exceeds the peak friction (about 3435 N): after a few
 slips during the 0.25 s ramp the disc runs away, so there is no sustained stick-slip to summarize
@@ -15,7 +14,6 @@ reproduced from the printed parameters.
 """
 from __future__ import annotations
 
-import importlib
 import math
 from dataclasses import dataclass, fields
 from typing import Callable
@@ -23,6 +21,7 @@ from typing import Callable
 import numpy as np
 
 from core.errors import InputError
+from signals.stickslip import analyze_relative_velocity
 from model.reference.models import ALIASES, SdofParameters, ThreeDofParameters, sdof_system, three_dof_system, \
     with_overrides
 
@@ -70,7 +69,7 @@ class ParametricStudy:
     transient_s: float
     t_end_s: float
     cases: tuple[StudyCase, ...]
-    analysis: str  # "signals.stickslip" or "solver events only"
+    analysis: str  # the analysis that summarized each case ("signals.stickslip")
 
     def summary(self) -> dict:
         """JSON-ready dictionary (SI values; arrays left out)."""
@@ -87,13 +86,6 @@ class ParametricStudy:
                                           for e in c.unstable_eigenvalues], "solver": c.solver,
             } for c in self.cases],
         }
-
-
-def _stickslip_module():
-    try:
-        return importlib.import_module("signals.stickslip")
-    except ImportError:
-        return None
 
 
 def _default_solver(law) -> Callable:
@@ -151,7 +143,6 @@ def parametric_study(base_params, name: str, factors, law, t_end: float, solver:
     if not 0 <= transient < t_end:
         raise InputError("transient", f"must be in [0, t_end = {t_end}) s", transient, "give a shorter transient")
     solve = solver or _default_solver(law)
-    analysis_module = _stickslip_module()
     base_value = float(getattr(base_params, key))
     t_eval = np.linspace(0.0, t_end, int(n_samples))
     cases = []
@@ -162,30 +153,20 @@ def parametric_study(base_params, name: str, factors, law, t_end: float, solver:
         if dof not in system.dof_names:
             raise InputError("phase_dof", f"must be one of {list(system.dof_names)}", dof, "name a coordinate")
         traj = solve(system, law, t_end, t_eval=t_eval)
-        cases.append(_case(factor, factor * base_value, traj, system, law, dof, transient, stick_tolerance,
-                           analysis_module, v_rel0))
+        cases.append(_case(factor, factor * base_value, traj, system, law, dof, transient, stick_tolerance, v_rel0))
     return ParametricStudy(parameter=key, base_value=base_value, phase_dof=phase_dof or system.dof_names[-1],
                            transient_s=transient, t_end_s=float(t_end), cases=tuple(cases),
-                           analysis="signals.stickslip" if analysis_module else "solver events only")
+                           analysis="signals.stickslip")
 
 
-def _case(factor, value, traj, system, law, dof, transient, stick_tolerance, analysis_module, v_rel0) -> StudyCase:
+def _case(factor, value, traj, system, law, dof, transient, stick_tolerance, v_rel0) -> StudyCase:
     position = traj.x[:, system.dof_names.index(dof)]
     onsets = sum(1 for t, kind in traj.events if kind == "stick" and t >= transient)
-    result = None
-    if analysis_module is not None:
-        result = analysis_module.analyze_relative_velocity(traj.t, traj.v_rel, stick_tolerance, position=position,
-                                                           transient=transient)
-        sustained = bool(result.has_stick_slip)
-        verdict = (f"stick-slip at {result.frequency_hz:.4g} Hz over {result.n_cycles} cycles" if sustained
-                   else result.reason if result.reason.startswith("no sustained stick-slip")
-                   else f"no sustained stick-slip: {result.reason}")
-    elif onsets == 0:
-        sustained, verdict = False, f"no sustained stick-slip: no stick onset after {transient:g} s"
-    else:
-        sustained = None
-        verdict = (f"{onsets} stick onsets after {transient:g} s; frequency not computed "
-                   "(signals.stickslip not available)")
+    result = analyze_relative_velocity(traj.t, traj.v_rel, stick_tolerance, position=position, transient=transient)
+    sustained = bool(result.has_stick_slip)
+    verdict = (f"stick-slip at {result.frequency_hz:.4g} Hz over {result.n_cycles} cycles" if sustained
+               else result.reason if result.reason.startswith("no sustained stick-slip")
+               else f"no sustained stick-slip: {result.reason}")
     max_re, unstable = math.nan, np.array([], dtype=complex)
     if v_rel0 is not None:
         from model.stability import sliding_eigenvalues

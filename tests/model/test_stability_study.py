@@ -1,7 +1,6 @@
 """Parametric study of Fig. 2.7: honest verdicts on the printed 3-DOF, closed-form period on the SDOF."""
 from __future__ import annotations
 
-import importlib.util
 import math
 
 import pytest
@@ -10,7 +9,6 @@ from core.errors import InputError
 from model.reference import SDOF_CASE_A_SWITCH, THESIS_3DOF_FRICTION, SdofParameters, ThreeDofParameters
 from model.stability.study import parametric_study
 
-HAVE_STICKSLIP = importlib.util.find_spec("signals.stickslip") is not None
 
 
 def test_printed_three_dof_reports_no_sustained_stick_slip_for_the_suspension_factors():
@@ -43,12 +41,9 @@ def test_sdof_switch_law_study_counts_closed_form_cycles():
         D = (SDOF_CASE_A_SWITCH.mu_s - SDOF_CASE_A_SWITCH.mu_k) * p.N / k
         w = math.sqrt(k / p.m)
         period = 2 * D / p.v + (2 * math.pi - 2 * math.atan(D * w / p.v)) / w
-        if HAVE_STICKSLIP:
-            assert case.sustained is True
-            # event times are root-found; the analysis interpolates at its tolerance: 1e-3 relative
-            assert case.stickslip.frequency_hz == pytest.approx(1 / period, rel=1e-3)
-        else:
-            assert case.sustained is None and "frequency not computed" in case.verdict
+        assert case.sustained is True
+        # event times are root-found; the analysis interpolates at its tolerance: 1e-3 relative
+        assert case.stickslip.frequency_hz == pytest.approx(1 / period, rel=1e-3)
         # onsets in the 1.5 s window: the window length over the period, give or take one partial cycle
         assert abs(case.n_stick_onsets_after_transient - 1.5 / period) <= 1
 
