@@ -2,7 +2,7 @@
 
 RIG is a rig TOML path or a packaged rig name (``thesis``). ``--friction``: ``adams`` (eq. 5.2, the
 rig file's law), ``regularized`` (Appendix B's exponential law with the rig file's mu_s, mu_d and
-velocities, see :func:`friction_law`) or ``switch`` (Coulomb, event-driven; the pads stick exactly, or
+velocities, see :func:`model.rig.friction.rig_friction_law`) or ``switch`` (Coulomb, event-driven; the pads stick exactly, or
 through the rig file's pad stick springs ``contact_law.tangential_stiffness`` as an elasto-plastic stick).
 """
 from __future__ import annotations
@@ -12,28 +12,9 @@ import json
 from pathlib import Path
 
 
-from core.errors import InputError
+from model.rig.friction import FRICTION_KINDS as FRICTION
 
 THESIS = {"adams_f_ss_hz": 3.61, "rig_f_ss_hz": 3.49, "stick_slip_ratio": 9.0}   # sec. 6.1
-FRICTION = ("adams", "regularized", "switch")
-
-
-def friction_law(name: str, spec):
-    """The law for ``--friction`` built from the rig file's [friction] (mu_s, mu_d, v_s, v_d).
-
-    ``regularized``: :class:`~model.friction.ExponentialLaw` with mag = mu_d, fr = mu_s/mu_d,
-    beta = 5/v_s (the rise is complete by v_s), alfa = 3/v_d (decayed to mu_d by ~v_d), epsi = 1.
-    """
-    from model.friction import AdamsStepLaw, ExponentialLaw, SwitchLaw
-
-    f = spec.friction
-    if name == "adams":
-        return AdamsStepLaw(mu_s=f.mu_s, mu_d=f.mu_d, v_s=f.v_s, v_d=f.v_d)
-    if name == "regularized":
-        return ExponentialLaw(mag=f.mu_d, fr=f.mu_s / f.mu_d, alfa=3.0 / f.v_d, beta=5.0 / f.v_s, epsi=1.0)
-    if name == "switch":
-        return SwitchLaw(mu_s=f.mu_s, mu_k=f.mu_d)
-    raise InputError("--friction", f"must be one of {FRICTION}", name, "use adams")
 
 
 def _q(text, unit, element):
@@ -70,6 +51,7 @@ def run(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=0, pl
     from calib.data.rig_sim import trajectory_dataset
     from calib.data.processing import stick_slip_from_rod_force
     from model.rig.compile import compile_rig
+    from model.rig.friction import rig_friction_law
     from model.rig.spec.load import load_rig
     from model.rig.sim.analysis import caliper_spectrum, stick_slip
     from model.rig.sim.simulate import simulate_rig
@@ -77,7 +59,7 @@ def run(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=0, pl
 
     spec = load_rig(rig, bushings)
     model = compile_rig(spec, overrides)
-    law = friction_law(friction, model.spec)
+    law = rig_friction_law(model.spec, friction, model.effects)
     traj = simulate_rig(model, duration, law, cutoff_hz=cutoff_hz, pads=pads)
     ss = stick_slip(traj)
     spectrum = caliper_spectrum(traj)

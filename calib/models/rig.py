@@ -38,18 +38,19 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from calib.models.rig_time import TIME_LAWS
+from calib.models.rig_time import TIME_LAWS, time_law
 from calib.parameters import Parameter, ParameterSpace
 from core.errors import EvaluationFailure, InputError
-from model.rig.spec import types as S
-from model.rig.compile import compile_rig, compile_structure, finish, structure_paths
-from model.rig.spec.load import load_rig
+from model.rig import effects as E
+from model.rig.compile import Structure, compile_rig, compile_structure, finish, structure_paths
 from model.rig.modes import mac, modes, track
+from model.rig.spec import types as S
+from model.rig.spec.load import load_rig
 from model.rig.spec.params import get_parameter, with_values
 
 PARAMETER_SETS = ("nominal", "thesis-calibrated")
@@ -67,8 +68,9 @@ def _unit_label(unit: str) -> str:
     return "dimensionless" if unit in ("", "-") else unit
 
 
-def default_space(spec: S.RigSpec) -> ParameterSpace:
-    """Every calibratable path of ``spec`` with its default bounds (module docstring)."""
+def default_space(spec: S.RigSpec, effects=()) -> ParameterSpace:
+    """Every calibratable path of ``spec`` and of its ``effects`` with its default bounds (module
+    docstring; an effect's parameters keep their physical bounds and scale)."""
     params = []
 
     def add(path, lo_factor, hi_factor, scale="log", lo=None, hi=None):
@@ -93,6 +95,8 @@ def default_space(spec: S.RigSpec) -> ParameterSpace:
     add("body.disc.inertia.yy", 0.5, 2.0)
     for name in spec.flex:
         add(f"flex.{name}.stiffness_scale", 0.5, 2.0)
+    for path, p in E.effect_parameters(effects).items():
+        params.append(Parameter(path, _unit_label(p.unit), p.value, p.lower, p.upper, p.scale))
     return ParameterSpace(tuple(params))
 
 
@@ -101,13 +105,19 @@ class RigCalibrationModel:
     """Adapter of :func:`model.rig.compile.compile_rig` + :func:`model.rig.modes.modes` to
     :class:`calib.models.CalibrationModel` (see the module docstring).
 
-    reference_shapes : {"A"|"B": (n_channels,) complex} stick-state sensor shapes at nominal.
+    reference_shapes : {"A"|"B": (n_channels,) complex} stick-state sensor shapes at nominal;
+    structure : the compiled structure at nominal (reused while only bushing, contact-law and friction
+    values change); space : every parameter path (:func:`default_space`); effects : the unmodelled
+    effects added to the rig (:mod:`model.rig.effects`), their parameters ``effect.<name>.<param>``.
     """
 
     spec: S.RigSpec
     parameter_set: str
     reference_shapes: dict
     reference_frequencies_hz: dict
+    structure: Structure
+    space: ParameterSpace
+    effects: tuple = ()
     mac_threshold: float = DEFAULT_MAC_THRESHOLD
     truncate_hz: float | None = None
     time_domain: bool = False
@@ -115,7 +125,6 @@ class RigCalibrationModel:
     transient: float = 1.0
     friction: str = "adams"
     name: str = "rig"
-    _cache: dict = field(default_factory=dict, repr=False)
 
     @classmethod
     def from_parameter_set(cls, parameter_set: str, options: dict) -> "RigCalibrationModel":
@@ -145,11 +154,12 @@ class RigCalibrationModel:
         return cls.from_spec(load_rig(rig, bushings=parameter_set), **kw)
 
     @classmethod
-    def from_spec(cls, spec: S.RigSpec, **kw) -> "RigCalibrationModel":
-        """The adapter for a loaded spec; reference shapes A/B from the spec's own (nominal) values."""
+    def from_spec(cls, spec: S.RigSpec, effects=(), **kw) -> "RigCalibrationModel":
+        """The adapter for a loaded spec (and ``effects``); reference shapes A/B from its own (nominal) values."""
         truncate = kw.get("truncate_hz")
         with threadpool_limits(1):
-            r = modes(compile_rig(spec, truncate_hz=truncate))
+            structure = compile_structure(spec, effects)
+            r = modes(finish(structure, spec, truncate_hz=truncate))
         refs, freqs = {}, {}
         for label in ("A", "B"):
             try:
@@ -158,7 +168,8 @@ class RigCalibrationModel:
                 raise InputError(f"rig '{spec.name}'", f"needs a mode {label} at its nominal values to track",
                                  exc.reason, "check the rig file (bushings, masses)", spec.path) from None
             refs[label], freqs[label] = m.shape, m.frequency_hz
-        return cls(spec, spec.bushing_set, refs, freqs, **kw)
+        return cls(spec, spec.bushing_set, refs, freqs, structure, default_space(spec, structure.effects),
+                   structure.effects, **kw)
 
     def at_nominal(self, values: dict) -> "RigCalibrationModel":
         """The same model tracking the A/B shapes of ``values`` ({path: SI}) instead of the spec's own.
@@ -179,14 +190,12 @@ class RigCalibrationModel:
                 raise InputError(f"rig study nominal {changed}", f"needs a mode {label} to track", exc.reason,
                                  "choose nominal values where modes A and B exist") from None
             refs[label], freqs[label] = m.shape, m.frequency_hz
-        return dataclasses.replace(self, reference_shapes=refs, reference_frequencies_hz=freqs, _cache={})
+        return dataclasses.replace(self, reference_shapes=refs, reference_frequencies_hz=freqs)
 
     # -- protocol --------------------------------------------------------------------------------
     @property
     def parameters(self) -> ParameterSpace:
-        if "space" not in self._cache:
-            self._cache["space"] = default_space(self.spec)
-        return self._cache["space"]
+        return self.space
 
     @property
     def features(self) -> dict[str, str]:
@@ -196,7 +205,8 @@ class RigCalibrationModel:
         """The compiled :class:`~model.rig.compile.RigModel` at ``values`` ({path: SI}).
 
         Reuses the compiled structure when every changed path is a bushing, contact-law or friction
-        value (``model.rig.compile.structure_paths``); out-of-range values are an EvaluationFailure.
+        value (``model.rig.compile.structure_paths``); a changed effect parameter or any other path
+        recompiles. Out-of-range values are an EvaluationFailure.
         """
         unknown = sorted(set(values) - set(self.parameters.paths))
         if unknown:
@@ -206,16 +216,16 @@ class RigCalibrationModel:
             raise EvaluationFailure(f"non-finite parameter values: { {k: v for k, v in values.items() if not math.isfinite(float(v))} }")
         nominal = self.parameters.nominal()
         changed = {k: float(v) for k, v in values.items() if float(v) != nominal[k]}
+        rig_values, effect_values = E.split_values(changed)
         try:
-            spec = with_values(self.spec, changed)
+            spec = with_values(self.spec, rig_values)
+            effects = E.with_effect_values(self.effects, effect_values)
         except InputError as exc:   # an optimizer stepped outside the physical range
             raise EvaluationFailure(f"invalid parameters: {exc}") from None
         structural = [p for p in changed if not p.startswith(structure_paths())]
         if structural:
-            return compile_rig(spec, truncate_hz=self.truncate_hz)
-        if "structure" not in self._cache:
-            self._cache["structure"] = compile_structure(self.spec)
-        return finish(self._cache["structure"], spec, truncate_hz=self.truncate_hz)
+            return compile_rig(spec, effects=effects, truncate_hz=self.truncate_hz)
+        return finish(self.structure, spec, truncate_hz=self.truncate_hz)
 
     def tracked_modes(self, values: dict, compiled=None) -> dict:
         """{"A"|"B": TrackResult} of the stick state at ``values`` (or of ``compiled``, the compiled
@@ -242,11 +252,7 @@ class RigCalibrationModel:
         out = {"mode_a_frequency": found["A"].mode.frequency_hz, "mode_b_frequency": found["B"].mode.frequency_hz,
                "mode_a_damping_ratio": found["A"].mode.damping_ratio,
                "mode_b_damping_ratio": found["B"].mode.damping_ratio}
-        nominal = self.parameters.nominal()
-        fr = {k.split(".", 1)[1]: float(values.get(k, nominal[k])) for k in nominal if k.startswith("friction.")}
-        from model.friction.laws import AdamsStepLaw
-
-        out["static_friction_coefficient"] = float(AdamsStepLaw(**fr).peak()[1])
+        out["static_friction_coefficient"] = float(time_law(compiled, self.friction).peak()[1])
         if self.time_domain:
             from calib.models.rig_time import time_domain_features
 
@@ -263,7 +269,9 @@ class RigCalibrationModel:
         with threadpool_limits(1):
             compiled = self.compiled(values)
             if self.truncate_hz is not None:
-                compiled = compile_rig(with_values(self.spec, dict(values)), truncate_hz=None)
+                rig_values, effect_values = E.split_values(dict(values))
+                compiled = compile_rig(with_values(self.spec, rig_values),
+                                       effects=E.with_effect_values(self.effects, effect_values))
             return caliper_spectrum_at(compiled, self.duration, self.transient, law=self.friction)
 
     def claims(self) -> tuple:
@@ -287,9 +295,7 @@ class RigCalibrationModel:
         return {"stick modes A, B": (freqs, shapes / np.max(np.abs(shapes), axis=0), self._channels())}
 
     def _channels(self):
-        if "channels" not in self._cache:
-            self._cache["channels"] = tuple(f"{s}.{a}" for s in self.spec.sensors for a in ("x", "y", "z"))
-        return self._cache["channels"]
+        return tuple(f"{s}.{a}" for s in self.spec.sensors for a in ("x", "y", "z"))
 
     def shape_mac(self, values: dict) -> dict:
         """MAC of the tracked A/B shapes at ``values`` against the nominal ones."""

@@ -30,19 +30,15 @@ TIME_LAWS = ("adams", "switch")
 
 
 def time_law(model, name: str):
-    """The friction law of the driven run: ``"adams"`` the rig file's eq. 5.2 (``model.friction_law``),
-    ``"switch"`` Coulomb mu_s / mu_d of the same file with the pads' elasto-plastic stick springs
-    (:mod:`model.rig.sim.switch`)."""
-    if name == "adams":
-        return model.friction_law
-    if name != "switch":
-        from core.errors import InputError
+    """The friction law of the driven run: ``"adams"`` the rig file's eq. 5.2, ``"switch"`` Coulomb
+    mu_s / mu_d of the same file with the pads' elasto-plastic stick springs; the compiled model's
+    effects applied (:func:`model.rig.friction.rig_friction_law`)."""
+    from core.errors import InputError
+    from model.rig.friction import rig_friction_law
 
+    if name not in TIME_LAWS:
         raise InputError("time-domain friction", f"must be one of {TIME_LAWS}", name, 'use "adams" or "switch"')
-    from model.friction import SwitchLaw
-
-    fr = model.spec.friction
-    return SwitchLaw(mu_s=fr.mu_s, mu_k=fr.mu_d)
+    return rig_friction_law(model.spec, name, model.effects)
 
 
 def time_domain_features(model, duration: float, transient: float, law: str = "adams") -> dict:

@@ -217,6 +217,6 @@ def test_time_domain_friction_option_is_checked():
     law = time_law(compiled, "switch")
     # the rig file's mu_s / mu_d (sec. 5.2.3: 0.34 / 0.26) as Coulomb
     assert isinstance(law, SwitchLaw) and (law.mu_s, law.mu_k) == (0.34, 0.26)
-    assert time_law(compiled, "adams") is compiled.friction_law
+    assert time_law(compiled, "adams") == compiled.friction_law
     with pytest.raises(InputError, match="time-domain friction"):
         time_law(compiled, "coulomb")

@@ -29,10 +29,11 @@ import numpy as np
 import scipy.linalg as sla
 
 from core.errors import EvaluationFailure, InputError
-from model.friction.laws import AdamsStepLaw, adams_step
+from model.friction.laws import adams_step
+from model.rig import effects as E
+from model.rig.friction import rig_friction_law
 from model.rig.spec import types as S
 from model.rig.compile.assemble import Layout, interface_nodes, joint_rows, merge_rigid
-from model.rig.augment import FrictionLawOverride, GroundCompliance, PointMass
 from model.rig.compile.craig_bampton import CBBody, reduce
 from model.rig.compile.fe import build_fe
 from model.rig.spec.params import with_values
@@ -118,7 +119,9 @@ class RigModel:
     """Compiled rig (frozen). ``full_names`` (n_full,) label the full coordinates; ``disc_spin`` is the
     row (n_free,) giving the disc spin about its axle relative to the knuckle (rad) = z[0];
     ``rigid_groups`` maps each merged rigid group (named after its heaviest member) to its members;
-    ``cb`` holds the Craig-Bampton bodies (their FE models and reduction bases)."""
+    ``cb`` holds the Craig-Bampton bodies (their FE models and reduction bases); ``spec`` is the rig
+    with the ``effects`` applied (:mod:`model.rig.effects`); ``friction_law`` the eq. 5.2 law of
+    :func:`model.rig.friction.rig_friction_law` with the effects."""
     spec: S.RigSpec
     full_names: tuple[str, ...]
     free: LinearState
@@ -135,31 +138,21 @@ class RigModel:
     cb: dict
     rigid_groups: dict
     truncated_hz: float | None = None
+    effects: tuple = ()
 
 
-def _friction_law(spec: S.RigSpec, augs) -> object:
-    for a in augs:
-        if isinstance(a, FrictionLawOverride):
-            return a.law
-    f = spec.friction
-    return AdamsStepLaw(mu_s=f.mu_s, mu_d=f.mu_d, v_s=f.v_s, v_d=f.v_d)
-
-
-def _check_augmentations(spec, augs):
-    for a in augs:
-        if isinstance(a, GroundCompliance):
-            j = spec.joints.get(a.joint)
-            if j is None or j.type != "fixed" or "ground" not in (j.a, j.b):
-                raise InputError(f"augmentation GroundCompliance at '{a.joint}'", "must name a fixed joint to ground", a.joint,
-                                 f"use one of {sorted(n for n, j in spec.joints.items() if j.type == 'fixed' and 'ground' in (j.a, j.b))}")
-        elif isinstance(a, PointMass):
-            b = a.body.split(".", 1)[0]
-            if a.body not in spec.rigid and not (b in spec.flex and "." in a.body and a.body.split(".", 1)[1] in dict(spec.flex[b].nodes)):
-                raise InputError(f"augmentation PointMass on '{a.body}'", "must name a rigid body or '<flex>.<node>'", a.body,
-                                 "use a body of the rig")
-        elif not isinstance(a, FrictionLawOverride):
-            raise InputError("augmentation", "must be PointMass, GroundCompliance or FrictionLawOverride", type(a).__name__,
-                             "use the classes of model.rig.augment")
+@dataclass(frozen=True, eq=False)
+class ContactGeometry:
+    """A pad-disc contact's geometry in free coordinates: the spec contact, point (3,) m, normal (3,),
+    sliding direction (3,) of the disc; rows (n_free,) w (slip velocity = w @ z'), r (radial), g
+    (penetration change = g @ z, m)."""
+    contact: S.Contact
+    point: np.ndarray
+    normal: np.ndarray
+    direction: np.ndarray
+    w: np.ndarray
+    r: np.ndarray
+    g: np.ndarray
 
 
 def _null(A: np.ndarray, n: int) -> np.ndarray:
@@ -177,13 +170,12 @@ class Structure:
     bushing's two ends in its own frame (K += B^T diag(k) B), after : [(K, C) (n_full, n_full)] the
     terms added after the bushings, in order (springs, wire, compliant joints) - replayed in
     :func:`finish` in the same order so a compiled model is bitwise the same however it is made;
-    contact_geometry : per contact
-    (spec contact, point, normal, direction, w, r, g); lock : (2 n_contacts, n_free) tangential pad
+    contact_geometry : per contact, :class:`ContactGeometry`; lock : (2 n_contacts, n_free) tangential pad
     rows; Ts : (n_free, n_stick) stick coordinates; f : (n_free,) N chamber force + wire preload;
     g_wire : (n_free,), e_w : (3,) wire direction; sensors_full : (n_channels, n_full).
     """
     spec: S.RigSpec
-    augmentations: tuple
+    effects: tuple
     full_names: tuple
     T: np.ndarray
     Mf: np.ndarray
@@ -207,23 +199,30 @@ def structure_paths() -> tuple[str, ...]:
     return ("bushing.", "contact_law.", "friction.")
 
 
-def compile_rig(spec: S.RigSpec, overrides: dict | None = None, augmentations=(), truncate_hz: float | None = None,
+def compile_rig(spec: S.RigSpec, overrides: dict | None = None, effects=(), truncate_hz: float | None = None,
                 modes: int | str | None = None) -> RigModel:
-    """Compile ``spec`` (+ ``overrides`` {path: value}, + ``augmentations``) into a :class:`RigModel`.
+    """Compile ``spec`` (+ ``overrides`` {path: value}, + ``effects``) into a :class:`RigModel`.
 
-    ``modes`` overrides every flexible body's retained mode count (``"all"``: exact, unreduced FE);
-    ``truncate_hz`` keeps, per state, only the undamped modes below that frequency.
+    ``overrides`` may address the rig (:mod:`model.rig.spec.params`) and the effects
+    (``effect.<name>.<parameter>``, :mod:`model.rig.effects`). ``modes`` overrides every flexible body's
+    retained mode count (``"all"``: exact, unreduced FE); ``truncate_hz`` keeps, per state, only the
+    undamped modes below that frequency.
     """
-    spec = with_values(spec, overrides or {})
-    return finish(compile_structure(spec, augmentations, modes), spec, truncate_hz)
+    rig_values, effect_values = E.split_values(overrides or {})
+    spec = with_values(spec, rig_values)
+    effects = E.with_effect_values(effects, effect_values)
+    return finish(compile_structure(spec, effects, modes), spec, truncate_hz)
 
 
-def compile_structure(spec: S.RigSpec, augmentations=(), modes: int | str | None = None) -> Structure:
-    """The value-independent part of :func:`compile_rig` (reused while only :func:`structure_paths` change)."""
-    augmentations = tuple(augmentations)
-    _check_augmentations(spec, augmentations)
+def compile_structure(spec: S.RigSpec, effects=(), modes: int | str | None = None) -> Structure:
+    """The value-independent part of :func:`compile_rig` (reused while only :func:`structure_paths` change).
+
+    ``spec`` is the rig without its effects; the structure keeps the effects and the spec with their
+    transforms applied (:func:`model.rig.effects.apply_transforms`)."""
+    effects = E.check_effects(spec, effects)
+    spec = E.apply_transforms(spec, effects)
     groups, owner = merge_rigid(spec)
-    extra = [a.body for a in augmentations if isinstance(a, PointMass)]
+    extra = [end for e in effects for end in e.attachments(spec)]
     iface = interface_nodes(spec, extra)
     cb: dict[str, CBBody] = {}
     for name, body in spec.flex.items():
@@ -243,11 +242,10 @@ def compile_structure(spec: S.RigSpec, augmentations=(), modes: int | str | None
         M[sl, sl] += body.M
         K[sl, sl] += body.K
         C[sl, sl] += spec.flex[name].stiffness_damping * body.K
-    for a in augmentations:
-        if isinstance(a, PointMass):
-            at = a.at if a.at is not None else (spec.endpoint_position(a.body) or spec.rigid[a.body].com)
-            P = L.point(a.body, at)[:3]
-            M += a.mass * P.T @ P
+    for e in effects:
+        added = e.mass_matrix(spec, L)
+        if added is not None:
+            M += added
     K_pre, C_pre = K, C
     bushing_B = {}
     for b in spec.bushings.values():
@@ -266,15 +264,8 @@ def compile_structure(spec: S.RigSpec, augmentations=(), modes: int | str | None
     e_w /= np.linalg.norm(e_w)
     g_wire = e_w @ L.point(spec.wire.a, spec.wire.a_at)[:3]
     after.append((spec.wire.k * np.outer(g_wire, g_wire), spec.wire.c * np.outer(g_wire, g_wire)))
-    # constraints: joints (grounded fixed joints may be replaced by a compliance) and the drive motion
-    soft = {a.joint: a for a in augmentations if isinstance(a, GroundCompliance)}
-    rows = []
-    for j in spec.joints.values():
-        if j.name in soft:
-            D = L.point(j.b, j.at) - L.point(j.a, j.at)
-            after.append((D.T @ np.diag(soft[j.name].k) @ D, D.T @ np.diag(soft[j.name].c) @ D))
-            continue
-        rows.append(joint_rows(j, L))
+    # constraints: the joints and the drive motion
+    rows = [joint_rows(j, L) for j in spec.joints.values()]
     dj = spec.joints[spec.drive.joint]
     rows.append((np.array(dj.axis) @ (L.point(dj.b, dj.at) - L.point(dj.a, dj.at))[:3])[None, :])
     T = _null(np.vstack(rows), n)
@@ -310,11 +301,11 @@ def compile_structure(spec: S.RigSpec, augmentations=(), modes: int | str | None
         rhat = rad / np.linalg.norm(rad)
         direction = torque_sign * np.cross(np.array(rev.axis), rhat)
         Drel = (L.point(c.disc, p) - L.point(c.pad, p))[:3] @ T
-        cgeo.append((c, p, nrm, direction, direction @ Drel, rhat @ Drel, -(nrm @ Drel)))
-    lock = np.vstack([np.vstack([w, r]) for _, _, _, _, w, r, _ in cgeo])
+        cgeo.append(ContactGeometry(c, p, nrm, direction, direction @ Drel, rhat @ Drel, -(nrm @ Drel)))
+    lock = np.vstack([np.vstack([geo.w, geo.r]) for geo in cgeo])
     Ts = _null(lock, nf)
     f = _chamber_force(spec, L) @ T + spec.wire.preload * g_wire_f
-    return Structure(spec, augmentations, tuple(L.names), T, Mf, K_pre, C_pre, bushing_B, tuple(after),
+    return Structure(spec, effects, tuple(L.names), T, Mf, K_pre, C_pre, bushing_B, tuple(after),
                      tuple(cgeo), lock, Ts, f, g_wire_f, e_w, _sensor_rows(spec, L), cb,
                      {k: v.members for k, v in groups.items()})
 
@@ -322,10 +313,11 @@ def compile_structure(spec: S.RigSpec, augmentations=(), modes: int | str | None
 def finish(st: Structure, spec: S.RigSpec, truncate_hz: float | None = None) -> RigModel:
     """Complete ``st`` with the bushing, contact-law and friction values of ``spec`` into a :class:`RigModel`.
 
-    ``spec`` must differ from ``st.spec`` only in :func:`structure_paths` (not checked here: the
-    callers, :func:`compile_rig` and the calibration adapter, guarantee it).
+    ``spec`` is the rig without its effects (the structure's effects are applied to it here) and must
+    differ from the spec the structure was compiled from only in :func:`structure_paths` (not checked
+    here: the callers, :func:`compile_rig` and the calibration adapter, guarantee it).
     """
-    augmentations = st.augmentations
+    spec = E.apply_transforms(spec, st.effects)
     T, Ts, lock, f, g_wire_f, e_w = st.T, st.Ts, st.lock, st.f, st.g_wire, st.e_w
     nf = T.shape[1]
     K, C = st.K_pre.copy(), st.C_pre.copy()
@@ -337,30 +329,32 @@ def finish(st: Structure, spec: S.RigSpec, truncate_hz: float | None = None) -> 
         K += k_term
         C += c_term
     Mf, Kf, Cf = st.Mf, T.T @ K @ T, T.T @ C @ T
-    law = _friction_law(spec, augmentations)
+    law = rig_friction_law(spec, "adams", st.effects)
     cgeo = st.contact_geometry
     # static equilibrium (stick): chamber force + wire preload, Newton on the power-law contacts
     Kst = Kf - spec.wire.k * np.outer(g_wire_f, g_wire_f)   # preload applied as a force (slider free to settle)
     law_c = spec.contact_law
     k_t = law_c.tangential_stiffness if law_c.compliant_stick else LOCK_STIFFNESS
     if law_c.compliant_stick:
-        z, pen = _static(spec, np.eye(nf), Kst + k_t * lock.T @ lock, f, [geo[6] for geo in cgeo])
+        z, pen = _static(spec, np.eye(nf), Kst + k_t * lock.T @ lock, f, [geo.g for geo in cgeo])
     else:
-        z, pen = _static(spec, Ts, Kst, f, [geo[6] for geo in cgeo])
+        z, pen = _static(spec, Ts, Kst, f, [geo.g for geo in cgeo])
     contacts, Kc, Cc = [], np.zeros((nf, nf)), np.zeros((nf, nf))
-    for (c, p, nrm, direction, w, r, g), d in zip(cgeo, pen):
+    for geo, d in zip(cgeo, pen):
+        g = geo.g
         N = law_c.k * d ** law_c.exponent
         kn = law_c.exponent * law_c.k * d ** (law_c.exponent - 1)
         cn = law_c.c_max * float(adams_step(d, 0.0, 0.0, law_c.penetration_depth, 1.0)[0])
         Kc += kn * np.outer(g, g)
         Cc += cn * np.outer(g, g)
-        contacts.append(ContactDescriptor(c.label, p, nrm, direction, w, r, g, float(N), float(kn), float(cn), float(d)))
+        contacts.append(ContactDescriptor(geo.contact.label, geo.point, geo.normal, geo.direction, geo.w, geo.r, g,
+                                          float(N), float(kn), float(cn), float(d)))
     Kf, Cf = Kf + Kc, Cf + Cc
     # pad tangential forces: the split between the two pads is statically indeterminate (both pads
     # hang on the caliper assembly): it is set by the pads' tangential (stick) stiffness, or with a
     # rigid lock by stiff springs (LOCK_STIFFNESS, ~300x the stiffest bushing) instead of multipliers.
     z_pen = z if law_c.compliant_stick else _static(spec, np.eye(nf), Kst + k_t * lock.T @ lock, f,
-                                                    [geo[6] for geo in cgeo])[0]
+                                                    [geo.g for geo in cgeo])[0]
     pad_force = k_t * (lock @ z_pen).reshape(-1, 2)
     s0 = spec.wire.preload / spec.wire.k + g_wire_f @ z
     static = StaticState(z, T @ z, f, pad_force, spec.wire.preload)
@@ -390,7 +384,7 @@ def finish(st: Structure, spec: S.RigSpec, truncate_hz: float | None = None) -> 
     drive = DriveDescriptor(np.array(spec.wire.a_at), e_w, g_wire_f, spec.wire.k, spec.wire.c, spec.drive.speed, float(s0),
                             spec.wire.preload)
     return RigModel(spec, st.full_names, free, stick, slip, Ts, lock, tuple(contacts), drive, static,
-                    np.eye(nf)[0], channels, law, st.cb, st.rigid_groups, truncate_hz)
+                    np.eye(nf)[0], channels, law, st.cb, st.rigid_groups, truncate_hz, st.effects)
 
 
 def _disc_joint(spec: S.RigSpec) -> S.Joint:

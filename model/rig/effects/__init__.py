@@ -1,0 +1,83 @@
+"""Effects added to a rig by composition (protocol: :mod:`.base`; effects: :mod:`.library`).
+
+``EFFECTS`` is the explicit registry ``kind -> class``; :func:`build_effect` makes one from a kind and
+its fields (e.g. from a TOML table). Parameters of the effects of a model are addressed as
+``effect.<name>.<parameter>`` (:func:`effect_parameters`, :func:`with_effect_values`).
+"""
+from __future__ import annotations
+
+from core.errors import InputError
+from model.rig.effects.base import CATEGORIES, Effect, EffectParameter
+from model.rig.effects.library import AddedMass, CompliantMount, FrictionLawOverride
+
+EFFECTS: dict[str, type[Effect]] = {
+    "added_mass": AddedMass,
+    "compliant_mount": CompliantMount,
+    "friction_law_override": FrictionLawOverride,
+}
+
+PREFIX = "effect."
+
+
+def build_effect(kind: str, name: str, **fields) -> Effect:
+    """An effect of the registered ``kind`` named ``name`` with ``fields`` (SI)."""
+    if kind not in EFFECTS:
+        raise InputError(f"effect '{name}'", f"kind must be one of {sorted(EFFECTS)}", kind, "choose a registered effect")
+    try:
+        return EFFECTS[kind](name, **fields)
+    except TypeError as exc:
+        raise InputError(f"effect '{name}' ({kind})", "fields must match the effect", sorted(fields),
+                         f"see {EFFECTS[kind].__name__}: {exc}") from None
+
+
+def check_effects(spec, effects) -> tuple[Effect, ...]:
+    """The effects as a tuple, each checked against ``spec``, names unique."""
+    effects = tuple(effects)
+    seen = set()
+    for e in effects:
+        if not isinstance(e, Effect):
+            raise InputError("effect", "must follow the effect protocol (model.rig.effects.Effect)", type(e).__name__,
+                             f"use one of {sorted(EFFECTS)}")
+        if e.name in seen:
+            raise InputError(f"effect '{e.name}'", "names must be unique among a model's effects", e.name,
+                             "rename one of them")
+        seen.add(e.name)
+        e.check(spec)
+    return effects
+
+
+def apply_transforms(spec, effects):
+    """``spec`` with every effect's :meth:`~Effect.transform_spec` applied, in order."""
+    for e in effects:
+        spec = e.transform_spec(spec)
+    return spec
+
+
+def effect_parameters(effects) -> dict[str, EffectParameter]:
+    """``{"effect.<name>.<parameter>": EffectParameter}`` of every effect, in order."""
+    return {f"{PREFIX}{e.name}.{p.name}": p for e in effects for p in e.parameters()}
+
+
+def split_values(values: dict) -> tuple[dict, dict]:
+    """(rig paths, effect paths) of a ``{path: value}`` dict."""
+    rig = {k: v for k, v in values.items() if not k.startswith(PREFIX)}
+    return rig, {k: v for k, v in values.items() if k.startswith(PREFIX)}
+
+
+def with_effect_values(effects, values: dict) -> tuple[Effect, ...]:
+    """The effects with ``{"effect.<name>.<parameter>": SI value}`` replaced."""
+    effects = list(effects)
+    names = {e.name: i for i, e in enumerate(effects)}
+    for path, value in values.items():
+        name, _, parameter = path[len(PREFIX):].partition(".")
+        if not path.startswith(PREFIX) or name not in names:
+            raise InputError("parameter path", f"must be effect.<name>.<parameter> of an effect of the model "
+                             f"{sorted(names)}", path, "name an effect the model has")
+        i = names[name]
+        effects[i] = effects[i].with_parameter(parameter, value)
+    return tuple(effects)
+
+
+__all__ = ["AddedMass", "CATEGORIES", "CompliantMount", "EFFECTS", "Effect", "EffectParameter", "FrictionLawOverride",
+           "apply_transforms", "build_effect", "check_effects", "effect_parameters", "split_values",
+           "with_effect_values"]
