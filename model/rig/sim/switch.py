@@ -28,6 +28,7 @@ reduced model stiff.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -196,6 +197,13 @@ class _RigSwitch:
         return modes, y
 
 
+@dataclass(frozen=True)
+class _Hit:
+    """The event that ended a segment: ``kind`` "breakaway" | "crossing" | "extremum" at pad ``contact``."""
+    kind: str
+    contact: int
+
+
 def _accel_signs(eq, t, y, modes, previous=None):
     m = eq.m
     a = eq.solve(t, y[:m], y[m:], modes)[0]
@@ -229,13 +237,14 @@ def simulate_switch_rig(rig, law, grid, rtol: float = 1e-6, atol: float = 1e-9, 
         t_next = float(sol.t[-1])
         hit = None
         if sol.status == 1:
-            hit = next(k for k, te in enumerate(sol.t_events) if te.size and abs(te[-1] - t_next) <= 1e-12 * max(1, t_next))
+            k = next(k for k, te in enumerate(sol.t_events) if te.size and abs(te[-1] - t_next) <= 1e-12 * max(1, t_next))
+            hit = _Hit(evs[k][1], evs[k][0])
         # shallow re-stick: a slipping pad's u_w changed sign inside a segment that ended elsewhere
         for i, md in enumerate(modes):
             if md != STICK and md * float(rig.w[i] @ sol.sol(t_next)[m:]) < 0:
                 t_c = locate_crossing(lambda s, i=i: float(rig.w[i] @ sol.sol(s)[m:]), t, t_next)
                 if t_c < t_next:
-                    t_next, hit = t_c, ("crossing", i)
+                    t_next, hit = t_c, _Hit("crossing", i)
         chunk = grid[(grid >= t) & ((grid < t_next) if sol.status == 1 else (grid <= t_end))]
         if chunk.size:
             ts.append(chunk)
@@ -246,7 +255,7 @@ def simulate_switch_rig(rig, law, grid, rtol: float = 1e-6, atol: float = 1e-9, 
             break
         y = sol.sol(t_next).copy()
         t = t_next
-        kind, i = (evs[hit][1], evs[hit][0]) if isinstance(hit, int) else hit
+        kind, i = hit.kind, hit.contact
         if kind == "extremum":
             accel[i] = -accel[i]
             continue
