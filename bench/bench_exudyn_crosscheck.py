@@ -91,4 +91,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1, user_api="blas"):   # baselines and project code alike: one BLAS thread
+        raise SystemExit(main())

@@ -5,8 +5,9 @@ SQLite storage, then re-evaluates the very points the study evaluated:
 
 - baseline: ``calib.objective.evaluate_point`` on a fresh adapter (structure cache, one BLAS thread),
   no optimizer, no storage - the ratio study / baseline is the service's overhead;
-- naive: ``compile_rig`` + ``modes`` per point with the process's default BLAS threads and no
-  structure cache (first ``--naive`` points), per evaluation - what the adapter's caching saves.
+- naive: ``compile_rig`` + ``modes`` per point without the adapter's reused structure (first
+  ``--naive`` points), per evaluation - what the reuse saves (both run with one BLAS thread: the model
+  layer's entry points limit it themselves, core/threads.py).
 
 Usage: ``python bench/bench_rig_study.py [--n-trials N] [--naive 10]``
 """
@@ -25,7 +26,7 @@ sys.path.insert(0, str(ROOT))
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n-trials", type=int, default=None, help="budget (default: the study file's)")
-    ap.add_argument("--naive", type=int, default=10, help="points for the uncached default-threads baseline")
+    ap.add_argument("--naive", type=int, default=10, help="points for the baseline without the reused structure")
     args = ap.parse_args(argv)
 
     import optuna
@@ -72,7 +73,7 @@ def main(argv=None) -> int:
     print(f"study wall time (least_squares + SQLite storage):           {t_study:8.2f} s  ({t_study / n * 1e3:.1f} ms/evaluation)")
     print(f"baseline: same {n} points, evaluate_point, no storage:        {t_base:8.2f} s  ({t_base / n * 1e3:.1f} ms/evaluation)")
     print(f"ratio study / baseline:                                       {t_study / t_base:8.2f}")
-    print(f"naive evaluation (compile_rig + modes, default BLAS threads): {t_naive * 1e3:8.1f} ms/evaluation "
+    print(f"naive evaluation (compile_rig + modes, no reused structure):  {t_naive * 1e3:8.1f} ms/evaluation "
           f"= {t_naive / (t_base / n):.1f} x the adapter's")
     return 0
 

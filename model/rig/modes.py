@@ -18,6 +18,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from core.errors import EvaluationFailure, InputError
+from core.threads import one_blas_thread
 
 CORNER_SENSORS = ("a1", "a2", "a3", "a4", "a5", "a6")
 
@@ -111,6 +112,7 @@ def _planar_fit(shape: np.ndarray, channels, sensor_points: dict) -> tuple[float
     return float(trans), float(rot), pivot
 
 
+@one_blas_thread
 def modes(model, state: str = "stick", f_min_hz: float = 1.0, f_max_hz: float | None = None,
           label_band_hz: tuple[float, float] = (10.0, 150.0)) -> ModalResult:
     """Complex modes of ``model``'s ``state`` ('stick', 'slip' or 'free'), filtered and labelled."""

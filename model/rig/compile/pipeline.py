@@ -29,6 +29,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from core.errors import EvaluationFailure, InputError
+from core.threads import one_blas_thread
 from model.friction.laws import adams_step
 from model.rig import effects as E
 from model.rig.friction import rig_friction_law
@@ -199,6 +200,7 @@ def structure_paths() -> tuple[str, ...]:
     return ("bushing.", "contact_law.", "friction.")
 
 
+@one_blas_thread
 def compile_rig(spec: S.RigSpec, overrides: dict | None = None, effects=(), truncate_hz: float | None = None,
                 modes: int | str | None = None) -> RigModel:
     """Compile ``spec`` (+ ``overrides`` {path: value}, + ``effects``) into a :class:`RigModel`.
@@ -214,6 +216,7 @@ def compile_rig(spec: S.RigSpec, overrides: dict | None = None, effects=(), trun
     return finish(compile_structure(spec, effects, modes), spec, truncate_hz)
 
 
+@one_blas_thread
 def compile_structure(spec: S.RigSpec, effects=(), modes: int | str | None = None) -> Structure:
     """The value-independent part of :func:`compile_rig` (reused while only :func:`structure_paths` change).
 
@@ -310,6 +313,7 @@ def compile_structure(spec: S.RigSpec, effects=(), modes: int | str | None = Non
                      {k: v.members for k, v in groups.items()})
 
 
+@one_blas_thread
 def finish(st: Structure, spec: S.RigSpec, truncate_hz: float | None = None) -> RigModel:
     """Complete ``st`` with the bushing, contact-law and friction values of ``spec`` into a :class:`RigModel`.
 

@@ -28,6 +28,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from core.errors import InputError
+from core.threads import one_blas_thread
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,6 +100,7 @@ def _caliper_angle_row(model) -> np.ndarray:
     return e @ model.free.T
 
 
+@one_blas_thread
 def reduce_rig(model, cutoff_hz: float | None = 400.0, static_correction: bool = True) -> ReducedRig:
     """Reduce a compiled (untruncated) rig for the time simulation (see the module docstring).
 

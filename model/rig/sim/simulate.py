@@ -26,6 +26,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from core.errors import EvaluationFailure, InputError
+from core.threads import one_blas_thread
 from model.friction import SwitchLaw
 from model.rig.sim.reduce import ReducedRig, combine_pads, reduce_rig
 from model.rig.sim.result import RigTrajectory, SolverOutput
@@ -84,6 +85,7 @@ def _smooth(rig, law, grid, solver, rtol, atol, max_step, radial, energy):
                         work=work)
 
 
+@one_blas_thread
 def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_500.0, cutoff_hz: float | None = 400.0,
                  solver: str = "cvodes", rtol: float = 1e-6, atol: float = 1e-9, max_step: float = np.inf,
                  stick_tolerance: float = 1e-4, reduced: ReducedRig | None = None,

@@ -179,6 +179,7 @@ def test_driven_run_start_matches_the_project_linear_model(spec_calibrated, pads
     assert t_first == pytest.approx(t_expected, rel=0.03), (t_first, t_expected)
 
 
+@pytest.mark.slow
 def test_driven_stick_slip_frequency_agrees_with_the_project(spec_calibrated):
     """Issue 3 item 7: one driven run, stick-slip frequency within 3 % of the project's simulation.
 

@@ -208,18 +208,22 @@ def test_elasto_plastic_stick_holds_its_spring_and_slips_at_mu_s_n():
     assert rig.compliant_stick and rig.k_t[0] == pytest.approx(2 * 1.14e7)
 
 
+@pytest.mark.slow
 def test_anchor_stick_slip_frequency_within_5_percent_of_the_thesis_adams_model(calibrated):
     # issue 3 acceptance (model-to-model anchor): thesis sec. 6.1, ADAMS f_ss = 3.61 Hz with the
     # Table 6.2 bushings; 5 % is the issue's tolerance. Switch law (mu_s 0.34 / mu_d 0.26) with the
     # pads' elasto-plastic stick springs (rig file estimate 1.14e7 N/m, 250 N*s/m), 6 s from the
-    # 1000 N static state, rod-force saw-tooth (Fig. 4.1's quantity). Measured 3.586 Hz over 20 cycles.
+    # 1000 N static state, rod-force saw-tooth (Fig. 4.1's quantity) counted after a fixed 1 s start
+    # transient. Measured 3.673 Hz over 17 cycles with 1 and 2 BLAS threads alike; the analyzer's own
+    # settle detection instead starts counting at 0.35 s or 2.34 s depending on the last bits of one
+    # cycle (20 cycles 3.586 Hz / 13 cycles 3.622 Hz), which made the old assertion thread-dependent.
     # The regime is irregular (period spread 0.17; the thesis notes cycle variance too, sec. 6.1): the
     # mean moves by up to +-15 % for +-15 % of k_t (docs/rig_simulation.md), so this pins the rig
     # file's estimate, not a smooth optimum.
     from signals.stickslip import analyze_force
 
     traj = simulate_rig(calibrated, 6.0, SwitchLaw(mu_s=0.34, mu_k=0.26), sample_rate=2000.0)
-    ss = analyze_force(traj.t, traj.wire_tension)
+    ss = analyze_force(traj.t, traj.wire_tension, transient=1.0)
     assert ss.has_stick_slip and ss.n_cycles >= 15, ss.reason
     assert ss.frequency_hz == pytest.approx(3.61, rel=0.05)
     assert traj.wire_tension.max() <= 1.01 * breakaway_wire_force(calibrated).gross   # never above T_b
