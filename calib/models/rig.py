@@ -131,7 +131,7 @@ class RigCalibrationModel:
         if parameter_set not in PARAMETER_SETS:
             raise InputError("model.parameter_set", f"the rig model has the bushing sets {PARAMETER_SETS}", parameter_set,
                              'use parameter_set = "nominal" or "thesis-calibrated"')
-        from calib.models import parse_options
+        from calib.models.base import parse_options
 
         kw = parse_options("rig", options, OPTIONS)
         for k in ("truncate_hz", "duration", "transient"):

@@ -122,7 +122,7 @@ class ThreeDofModel:
         if parameter_set not in PARAMETER_SETS:
             raise InputError("model.parameter_set", f"the 3dof model has {PARAMETER_SETS}", parameter_set,
                              'use parameter_set = "thesis"')
-        from calib.models import parse_options
+        from calib.models.base import parse_options
 
         kwargs = parse_options("3dof", options, OPTIONS)
         if kwargs.get("time_domain"):
