@@ -2,11 +2,12 @@
 
 Pipeline (spec -> compiled model -> pure analyses)::
 
-    spec = load_rig("thesis", bushings="thesis-calibrated")       # model.rig.spec.load  (frozen RigSpec)
-    model = compile_rig(spec, {"bushing.B3.k.z": "900 N/mm"},      # model.rig.compile (frozen RigModel)
-                        augmentations=(PointMass("disc", 0.5),))  # model.rig.augment
-    result = modes(model)                                          # model.rig.modes (ModalResult)
-    track(result, reference_shape)                                 # MAC tracking, fails loudly
+    spec = load_rig("thesis", bushings="thesis-calibrated")        # model.rig.spec  (frozen RigSpec)
+    model = compile_rig(spec, {"bushing.B3.k.z": "900 N/mm"},       # model.rig.compile (frozen RigModel)
+                        effects=(AddedMass("bearing", "disc", 0.5),))   # model.rig.effects
+    result = modes(model)                                           # model.rig.modes (ModalResult)
+    track(result, reference_shape)                                  # MAC tracking, fails loudly
+    run = simulate_rig(model, 3.0, rig_friction_law(model.spec, "switch", model.effects))   # model.rig.sim
 
 For the time simulation built on top: use ``model.free`` (M, C, K in free coordinates z, z[0] =
 disc spin relative to the knuckle), the pad friction through ``model.contacts[i]`` (slip velocity
