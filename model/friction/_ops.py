@@ -14,6 +14,7 @@ class _NumpyOps:
     sign = staticmethod(np.sign)
     tanh = staticmethod(np.tanh)
     sqrt = staticmethod(np.sqrt)
+    sin = staticmethod(np.sin)
 
     @staticmethod
     def where(cond, a, b):
@@ -23,12 +24,17 @@ class _NumpyOps:
     def asarray(v):
         return np.asarray(v, dtype=float)
 
+    @staticmethod
+    def stack(items):
+        return np.array([float(v) for v in items])
+
 
 class _CasadiOps:
     def __init__(self):
         import casadi as ca
 
         self.exp, self.abs, self.sign, self.tanh, self.sqrt = ca.exp, ca.fabs, ca.sign, ca.tanh, ca.sqrt
+        self.sin = ca.sin
         self._ca = ca
 
     def where(self, cond, a, b):
@@ -37,6 +43,9 @@ class _CasadiOps:
     @staticmethod
     def asarray(v):
         return v
+
+    def stack(self, items):
+        return self._ca.vertcat(*items)
 
 
 _NUMPY = _NumpyOps()

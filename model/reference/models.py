@@ -20,6 +20,7 @@ import numpy as np
 
 from core.errors import InputError
 from model.friction import ExponentialLaw, SwitchLaw
+from model.friction._ops import ops_for
 from model.reference.system import LinearFrictionSystem
 
 
@@ -94,10 +95,18 @@ def sdof_system(params: SdofParameters = SdofParameters()) -> LinearFrictionSyst
 
 
 def drive_force(t, params: ThreeDofParameters = ThreeDofParameters()):
-    """Appendix B: ``F_e * (sin(2 pi t / T) * (t < t_ramp) + (t >= t_ramp))`` in N."""
-    t = np.asarray(t, dtype=float)
-    ramp = np.sin(2 * np.pi * t / params.ramp_period)
-    return params.F_e * np.where(t < params.ramp_time, ramp, 1.0)
+    """Appendix B: ``F_e * (sin(2 pi t / T) * (t < t_ramp) + (t >= t_ramp))`` in N.
+
+    ``t`` in s: a float, a numpy array (vectorised) or a casadi symbol (for the CVODES path)."""
+    op = ops_for(t)
+    t = op.asarray(t)
+    ramp = op.sin(2 * np.pi * t / params.ramp_period)
+    return params.F_e * op.where(t < params.ramp_time, ramp, 1.0)
+
+
+def _drive_vector(t, params: ThreeDofParameters):
+    """``[F_e(t), 0, 0]`` N: the drive acts on the transmission m1 (numpy or casadi, like ``t``)."""
+    return ops_for(t).stack((drive_force(t, params), 0.0, 0.0))
 
 
 def three_dof_system(params: ThreeDofParameters = ThreeDofParameters()) -> LinearFrictionSystem:
@@ -109,6 +118,6 @@ def three_dof_system(params: ThreeDofParameters = ThreeDofParameters()) -> Linea
     M = np.diag([p.m1, p.m2, p.m3])
     return LinearFrictionSystem(
         M=M, C=C, K=K, w=np.array([0.0, 1.0, -1.0]), normal_force=p.N,
-        force=lambda t: np.array([float(drive_force(t, p)), 0.0, 0.0]),
+        force=lambda t: _drive_vector(t, p),
         surface_velocity=lambda t: 0.0, surface_acceleration=lambda t: 0.0,
         x0=np.zeros(3), v0=np.zeros(3), dof_names=("x1", "x2", "x3"), name="3dof")
