@@ -11,8 +11,8 @@ from model.reference.models import (
     three_dof_system,
     with_overrides,
 )
-from model.reference.system import LinearFrictionSystem, Trajectory
+from model.reference.system import LinearFrictionSystem, SolverCheck, SolverRun, Trajectory
 
 __all__ = ["SDOF_CASE_A_FRICTION", "SDOF_CASE_A_SWITCH", "SDOF_CASE_B_FRICTION", "THESIS_3DOF_FRICTION",
            "SdofParameters", "ThreeDofParameters", "drive_force", "sdof_system", "three_dof_system",
-           "with_overrides", "LinearFrictionSystem", "Trajectory"]
+           "with_overrides", "LinearFrictionSystem", "SolverCheck", "SolverRun", "Trajectory"]

@@ -20,7 +20,10 @@ class LinearFrictionSystem:
     """M, C, K : (n, n) kg, N s/m, N/m; w : (n,) -; normal_force N; x0, v0 : (n,) m, m/s.
 
     ``force(t) -> (n,) N`` and ``surface_velocity(t) -> m/s`` (with its time derivative
-    ``surface_acceleration``) describe the drive. ``dof_names`` label the coordinates.
+    ``surface_acceleration``) describe the drive. ``dof_names`` label the coordinates. Written with
+    :func:`model.friction._ops.ops_for` (as the thesis's models are), ``force`` and
+    ``surface_velocity`` also accept a casadi symbol, which lets the regularized solver use CVODES;
+    a drive that does not is integrated by scipy.
     """
 
     M: np.ndarray
@@ -48,6 +51,49 @@ class LinearFrictionSystem:
 
 
 @dataclass(frozen=True)
+class SolverRun:
+    """One integration a solver made: ``method``, tolerances, right-hand-side calls, wall time s, and
+    ``failure`` (the integrator's reason, "" when it reached the end)."""
+
+    method: str
+    rtol: float
+    atol: float
+    n_rhs: int = 0
+    wall_time_s: float = float("nan")
+    failure: str = ""
+
+
+@dataclass(frozen=True)
+class SolverCheck:
+    """What was checked before a trajectory was returned, and the estimated error.
+
+    quantity : what the runs were compared on (e.g. the state on the output grid, each coordinate's
+        difference over its range); runs : every :class:`SolverRun` made, in order (escalations
+        included); compared : indices into ``runs`` of the pair whose difference is ``error``;
+    error : the estimated error (dimensionless, in the units of ``quantity``), nan if no pair could
+        be compared; error_by_coordinate : (2 n_dof,) the same per state ``[x..., v...]``;
+    bound : the accepted largest ``error``; passed : ``error <= bound``.
+    """
+
+    quantity: str
+    runs: tuple[SolverRun, ...]
+    compared: tuple[int, int] | None
+    error: float
+    error_by_coordinate: np.ndarray
+    bound: float
+    passed: bool
+
+    def summary(self) -> str:
+        """One line: what was compared, the estimate, the bound and the verdict."""
+        if self.compared is None:
+            return f"not checked: {'; '.join(f'{r.method} rtol {r.rtol:.0e}: {r.failure}' for r in self.runs)}"
+        a, b = (self.runs[i] for i in self.compared)
+        verdict = "passed" if self.passed else "FAILED"
+        return (f"{a.method} rtol {a.rtol:.0e} vs {b.method} rtol {b.rtol:.0e}: {self.quantity} {self.error:.1e} "
+                f"(bound {self.bound:.0e}) {verdict} after {len(self.runs)} runs")
+
+
+@dataclass(frozen=True)
 class Trajectory:
     """A solved time history.
 
@@ -56,6 +102,8 @@ class Trajectory:
     stick : (n_steps,) bool, True where the contact sticks (exact for the switch law; for a
     regularized law, ``|v_rel| < stick_tolerance``); events : list of (t s, kind) with kind
     ``"stick"`` or ``"slip"`` (transitions located by root finding for the switch law).
+    ``wall_time_s`` and ``n_rhs`` count every run the solver made (checks included); ``check`` says
+    what was checked and the estimated error (None: not checked).
     """
 
     t: np.ndarray
@@ -70,3 +118,4 @@ class Trajectory:
     wall_time_s: float = float("nan")
     n_rhs: int = 0
     stick_tolerance: float = 0.0
+    check: SolverCheck | None = None
