@@ -86,7 +86,8 @@ class SolverCheck:
     def summary(self) -> str:
         """One line: what was compared, the estimate, the bound and the verdict."""
         if self.compared is None:
-            return f"not checked: {'; '.join(f'{r.method} rtol {r.rtol:.0e}: {r.failure}' for r in self.runs)}"
+            runs = "; ".join(f"{r.method} rtol {r.rtol:.0e}: {r.failure or 'finished'}" for r in self.runs)
+            return f"not checked: {runs}"
         a, b = (self.runs[i] for i in self.compared)
         verdict = "passed" if self.passed else "FAILED"
         return (f"{a.method} rtol {a.rtol:.0e} vs {b.method} rtol {b.rtol:.0e}: {self.quantity} {self.error:.1e} "
