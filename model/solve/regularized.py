@@ -31,9 +31,10 @@ METHODS = ("auto", "cvodes", "LSODA", "Radau", "BDF")
 ERROR_BOUND = 1e-3
 CHECK_FACTOR = 0.1     # the check run's tolerances (rtol and atol) relative to the run it checks
 RTOL_FLOOR = 1e-13     # no run below this rtol (scipy's integrators raise anything under 2.2e-14)
-# The automatic choice (see :func:`_auto_stages`): CVODES first (measured 25x faster than LSODA on the
-# Appendix B run, bench/bench_reference.py), Radau last (slowest, and the one that stayed consistent on
-# narrow regularizations); LSODA takes CVODES's place when casadi cannot express the law or the drive.
+# The automatic choice (see :func:`_auto_stages`): CVODES first (on the Appendix B run one CVODES run
+# is 17x faster than LSODA, the checked pair 9x, bench/bench_reference.py), Radau last (slowest, and
+# the one that stayed consistent on narrow regularizations); LSODA takes CVODES's place when casadi
+# cannot express the law or the drive.
 TIGHTEST_FIRST_STAGE = 1e-9   # the first stage tightens to at least this rtol before it hands over
 RADAU_START = 1e-7            # Radau starts here at the loosest (at rtol 1e-4 it missed stick-slip too)
 QUANTITY = "state on the output grid, max |difference| / range"
@@ -122,7 +123,8 @@ def simulate_regularized(system: LinearFrictionSystem, law, t_end: float, t_eval
     method : "auto" (validated, see below), or one integrator: "cvodes" (casadi's CVODES, BDF with an
         AD Jacobian; needs a law and a drive written for casadi, as the thesis's are), "LSODA",
         "Radau" or "BDF" (scipy, analytic Jacobian). Measured on the Appendix B 3-DOF run, one BLAS
-        thread, rtol 1e-7 (bench/bench_reference.py): CVODES 0.011 s, LSODA 0.31 s, Radau ~3 s.
+        thread, rtol 1e-7, 10 000 outputs (bench/bench_reference.py): CVODES 0.019 s, LSODA 0.33 s,
+        BDF 0.94 s, Radau 2.3 s; "auto" 0.036 s (two CVODES runs) and more accurate than LSODA.
     stick_tolerance : m/s, ``|v_rel|`` below which the trajectory's ``stick`` flag is set
     check : for an explicit ``method``, also run it at 10x tighter tolerances and record the
         difference in ``Trajectory.check`` (no escalation; the tighter run is returned). Default: on
