@@ -104,7 +104,8 @@ def three_dof_equal_accuracy(sys3, truth, t_eval) -> None:
         print("  today's path did not reach the new default's accuracy down to rtol 1e-10")
     else:
         print(f"  ratio today / new at equal accuracy (today at rtol {equal[0]:.0e}): {equal[1] / wall_new:.1f}x")
-    tight = simulate_regularized(sys3, THESIS_3DOF_FRICTION, 1.0, t_eval=t_eval, rtol=1e-11, atol=1e-14, method="cvodes")
+    tight = simulate_regularized(sys3, THESIS_3DOF_FRICTION, 1.0, t_eval=t_eval, rtol=1e-11, atol=1e-14,
+                                 method="cvodes")
     print("  reference self-check: CVODES at rtol 1e-11 differs from it by "
           "max |dx| %.1e m, |dv| %.1e m/s" % state_errors(tight, truth))
 
@@ -120,10 +121,12 @@ def narrow_sdof_validation(closed_form) -> None:
         wall_old, old = best_of(lambda: todays_path(sdof, law, 2.0, None, stick_tolerance=tol))
         wall_new, new = best_of(lambda: simulate_regularized(sdof, law, 2.0, stick_tolerance=tol))
         print(f"  {label}: Radau rtol 1e-9 {f_ref:.5f} Hz, closed form {f_cf:.5f} Hz")
-        for name, wall, tr in (("today " + solver_name(old), wall_old, old), ("new default " + solver_name(new), wall_new, new)):
+        for name, wall, tr in (("today " + solver_name(old), wall_old, old),
+                               ("new default " + solver_name(new), wall_new, new)):
             f = stick_frequency(tr)
+            checked = f"  [{tr.check.summary()}]" if tr.check else "  [no check]"
             print(f"    {name:34} {wall:7.3f} s  {f:.5f} Hz  err vs Radau {(f - f_ref) / f_ref:+.1e}, "
-                  f"vs closed form {(f - f_cf) / f_cf:+.1e}" + (f"  [{tr.check.summary()}]" if tr.check else "  [no check]"))
+                  f"vs closed form {(f - f_cf) / f_cf:+.1e}{checked}")
         print(f"    ratio new / today: {wall_new / wall_old:.2f} (wall time; the new default made "
               f"{len(new.check.runs)} runs)")
 

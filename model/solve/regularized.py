@@ -36,7 +36,7 @@ RTOL_FLOOR = 1e-13     # no run below this rtol (scipy's integrators raise anyth
 # the one that stayed consistent on narrow regularizations); LSODA takes CVODES's place when casadi
 # cannot express the law or the drive.
 TIGHTEST_FIRST_STAGE = 1e-9   # the first stage tightens to at least this rtol before it hands over
-RADAU_START = 1e-7            # Radau starts here at the loosest (at rtol 1e-4 it missed stick-slip too)
+RADAU_START = 1e-7            # Radau starts here at the loosest (at 1e-4 vs 1e-5 it differed by > the range, SDOF A)
 QUANTITY = "state on the output grid, max |difference| / range"
 
 
@@ -211,7 +211,8 @@ def simulate_regularized(system: LinearFrictionSystem, law, t_end: float, t_eval
     if answer is None:  # explicit method: the tighter run if it finished, else the requested one
         finished = [i for i, Y in enumerate(states) if Y is not None]
         if not finished:
-            raise EvaluationFailure(f"{method} integrator " + "; ".join(f"rtol {r.rtol:.0e}: {r.failure}" for r in runs))
+            failures = "; ".join(f"rtol {r.rtol:.0e}: {r.failure}" for r in runs)
+            raise EvaluationFailure(f"{method} integrator {failures}")
         answer = finished[-1]
     solver_check = None
     if len(runs) > 1:

@@ -7,7 +7,8 @@ import pytest
 
 from core.errors import EvaluationFailure, InputError
 from model.friction import ExponentialLaw
-from model.reference import SDOF_CASE_A_FRICTION, THESIS_3DOF_FRICTION, LinearFrictionSystem, sdof_system, three_dof_system
+from model.reference import (SDOF_CASE_A_FRICTION, THESIS_3DOF_FRICTION, LinearFrictionSystem, sdof_system,
+                             three_dof_system)
 from model.solve import simulate_regularized
 from model.solve.regularized import ERROR_BOUND, _state_space, state_difference
 
@@ -127,7 +128,8 @@ def _plain_drive_sdof():
     """The SDOF with a drive written for floats only (float() of a casadi symbol fails)."""
     s = sdof_system()
     return LinearFrictionSystem(M=s.M, C=s.C, K=s.K, w=s.w, normal_force=s.normal_force,
-                                force=lambda t: np.array([0.0 * float(t)]), surface_velocity=lambda t: 1.0 + 0.0 * float(t),
+                                force=lambda t: np.array([0.0 * float(t)]),
+                                surface_velocity=lambda t: 1.0 + 0.0 * float(t),
                                 surface_acceleration=s.surface_acceleration, x0=s.x0, v0=s.v0, dof_names=s.dof_names)
 
 
