@@ -85,7 +85,8 @@ def stick_frequency(trajectory):
 
 def three_dof_equal_accuracy(sys3, truth, t_eval) -> None:
     print("\n3-DOF Appendix B, 1 s, 10 000 outputs: today's path vs the new default against Radau rtol 1e-10")
-    wall_new, new = best_of(lambda: simulate_regularized(sys3, THESIS_3DOF_FRICTION, 1.0, t_eval=t_eval))
+    # best of 7: the new default takes tens of ms, where a shared machine's noise is largest
+    wall_new, new = best_of(lambda: simulate_regularized(sys3, THESIS_3DOF_FRICTION, 1.0, t_eval=t_eval), repeat=7)
     dx_new, dv_new = state_errors(new, truth)
     print(f"  {'path':44} {'wall s':>8} {'max |dx| m':>11} {'max |dv| m/s':>13}  n_rhs")
     print(f"  {'new default ' + new.solver:44} {wall_new:8.3f} {dx_new:11.1e} {dv_new:13.1e}  {new.n_rhs}"
