@@ -20,7 +20,7 @@ from typing import Callable
 
 import numpy as np
 
-from core.errors import InputError
+from core.errors import EvaluationFailure, InputError
 from signals.stickslip import analyze_relative_velocity
 from model.reference.models import ALIASES, SdofParameters, ThreeDofParameters, sdof_system, three_dof_system, \
     with_overrides
@@ -36,9 +36,8 @@ class StudyCase:
 
     factor - ; value: the parameter's SI value; t : (n,) s; phase_position : (n,) m (``phase_dof``);
     v_rel : (n,) m/s; stick : (n,) bool; n_stick_onsets_after_transient: stick onsets (solver events)
-    at or after the transient; sustained: True/False from the stick-slip analysis, or from the events
-    alone when no analysis module is available (then False only if no stick onset follows the
-    transient, None if some do); verdict: one sentence; stickslip: the
+    at or after the transient; sustained: True/False from the stick-slip analysis, None when the
+    solver could not deliver the case (its reason is the verdict); verdict: one sentence; stickslip: the
     ``signals.stickslip.StickSlipResult`` or None; max_real_part 1/s and unstable_eigenvalues
     (m,) complex rad/s (those with Re > 0 and Im >= 0, rigid-body modes left out) of the linearization
     at ``v_rel0`` (nan / empty when not asked for).
@@ -152,11 +151,23 @@ def parametric_study(base_params, name: str, factors, law, t_end: float, solver:
         dof = phase_dof or system.dof_names[-1]
         if dof not in system.dof_names:
             raise InputError("phase_dof", f"must be one of {list(system.dof_names)}", dof, "name a coordinate")
-        traj = solve(system, law, t_end, t_eval=t_eval)
+        try:
+            traj = solve(system, law, t_end, t_eval=t_eval)
+        except EvaluationFailure as exc:   # one case the solver cannot deliver is a result, not the study's end
+            cases.append(_failed_case(factor, factor * base_value, t_eval, exc.reason))
+            continue
         cases.append(_case(factor, factor * base_value, traj, system, law, dof, transient, stick_tolerance, v_rel0))
     return ParametricStudy(parameter=key, base_value=base_value, phase_dof=phase_dof or system.dof_names[-1],
                            transient_s=transient, t_end_s=float(t_end), cases=tuple(cases),
                            analysis="signals.stickslip")
+
+
+def _failed_case(factor, value, t_eval, reason: str) -> StudyCase:
+    empty = np.full(t_eval.size, np.nan)
+    return StudyCase(factor=factor, value=value, t=t_eval, phase_position=empty, v_rel=empty,
+                     stick=np.zeros(t_eval.size, bool), n_stick_onsets_after_transient=0, sustained=None,
+                     verdict=f"solver failed: {reason}", stickslip=None, max_real_part=math.nan,
+                     unstable_eigenvalues=np.array([], dtype=complex), solver="failed")
 
 
 def _case(factor, value, traj, system, law, dof, transient, stick_tolerance, v_rel0) -> StudyCase:
