@@ -30,23 +30,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def emit(args: argparse.Namespace, document, text: str) -> None:
+    """Print ``document`` as one JSON document when ``--json`` was given, else ``text``.
 
-def emit(args: argparse.Namespace, document: dict, text: str) -> None:
-    """Print ``document`` as one JSON document when ``--json`` was given, else ``text``."""
+    ``document`` goes through :func:`calib.jsonout.to_json_ready` (numpy values, NaN -> null, dataclasses).
+    """
     if getattr(args, "json", False):
-        print(json.dumps(document, indent=2, default=_json_default))
+        from calib.jsonout import to_json_ready
+
+        print(json.dumps(to_json_ready(document), indent=2))
     else:
         print(text)
-
-
-def _json_default(obj):
-    import numpy as np
-
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (np.floating, np.integer)):
-        return obj.item()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -23,6 +23,7 @@ import numpy as np  # noqa: E402
 from optuna.trial import TrialState  # noqa: E402
 
 from calib.compare import compare  # noqa: E402
+from calib.jsonout import to_json_ready  # noqa: E402
 from calib.sensitivity import local  # noqa: E402
 from calib.sensitivity.statements import check_claim, unmet_targets  # noqa: E402
 from calib.storage import best_trial, summary  # noqa: E402
@@ -299,18 +300,5 @@ def write_report(study, spec, out_dir) -> ReportFiles:
     doc = {"study": study.study_name, "verdict": verdict, "unmet_targets": [u.to_dict() for u in unmet],
            "claims": claims, "sensitivity": [r.to_dict() for r in sens_ok], "comparison": comparison.to_dict()}
     js = out / f"{study.study_name}.json"
-    js.write_text(json.dumps(_finite_json(doc), indent=1, default=float), encoding="utf-8")
+    js.write_text(json.dumps(to_json_ready(doc), indent=1), encoding="utf-8")
     return ReportFiles(str(h), str(md), tuple(paths), str(js))
-
-
-def _finite_json(obj):
-    """NaN/inf -> null, numpy arrays -> lists (JSON has neither)."""
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, np.ndarray):
-        return _finite_json(obj.tolist())
-    if isinstance(obj, dict):
-        return {str(k): _finite_json(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite_json(v) for v in obj]
-    return obj

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from calib.cli import emit
 from core.errors import InputError
 from core.units import to_si
 
@@ -19,27 +20,6 @@ def _q(text, unit: str, element: str) -> float:
         return float(text)
     except (TypeError, ValueError):
         return to_si(text, unit, element=element)
-
-
-def _clean(obj):
-    """JSON-safe copy: numpy to Python, non-finite floats to None (JSON has no NaN/inf)."""
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        return float(obj) if np.isfinite(obj) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
-
-
-def _emit(args, doc, text):
-    from calib.cli import emit
-
-    emit(args, _clean(doc), text)
 
 
 def _common(p, dataset=True):
@@ -158,7 +138,7 @@ def run_show(args) -> int:
         lines.append(f"static friction (eq. 4.10): mu_s = {mu['mu_s_mean_peak']:.4f} at the mean peak force "
                      f"{mu['mean_peak_force_n']:.5g} N, {mu['mu_s_max']:.4f} at the largest")
     lines += [f"provenance {k}: {v}" for k, v in ds.provenance.items()] + [f"plot: {p}" for p in doc["plots"]]
-    _emit(args, doc, "\n".join(lines))
+    emit(args, doc, "\n".join(lines))
     return 0
 
 
@@ -212,7 +192,7 @@ def run_spectrum(args) -> int:
         text.append(f"resonances from the F -> acceleration FRF (resolution {res['resolution_hz']:.3g} Hz): "
                     + ", ".join(f"{f:.2f} Hz" for f in res["frequencies_hz"]))
     text += [f"plot: {p}" for p in doc["plots"]]
-    _emit(args, doc, "\n".join(text))
+    emit(args, doc, "\n".join(text))
     return 0
 
 
@@ -246,7 +226,7 @@ def run_ods(args) -> int:
     for s, u in zip(res.sensors, res.displacement):
         text.append(f"  {s}: |u| = " + ", ".join(f"{abs(v):.3e}" for v in u) + " m")
     text += [f"plot: {p}" for p in doc["plots"]]
-    _emit(args, doc, "\n".join(text))
+    emit(args, doc, "\n".join(text))
     return 0
 
 
@@ -274,7 +254,7 @@ def run_wire(args) -> int:
         f"(printed 25.08 is eta*sqrt(AE) = {c.printed_coefficient:.2f}: the mass is missing)",
         f"at L = {length:g} m: k = {k.stiffness(length):.4g} N/m, gamma = {c.damping(length):.4g} N s/m",
         f"eq. 4.10 static friction mu_s = {doc['mu_s_eq_4_10']:.4f} (printed 0.34)"])
-    _emit(args, doc, text)
+    emit(args, doc, text)
     return 0
 
 
@@ -297,7 +277,7 @@ def run_generate(args) -> int:
            "sample_rate_hz": ds.sample_rate, "true_stick_slip_frequency_hz": truth.stick_slip_frequency_hz,
            "modes": [{"name": m.name, "frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio}
                      for m in truth.modes]}
-    _emit(args, doc, f"wrote {sidecar} ({ds.n_samples} samples, true stick-slip "
+    emit(args, doc, f"wrote {sidecar} ({ds.n_samples} samples, true stick-slip "
                     f"{truth.stick_slip_frequency_hz:.4g} Hz, modes "
                     + ", ".join(f"{m.frequency_hz:g} Hz" for m in truth.modes) + ")")
     return 0
@@ -319,7 +299,7 @@ def _generate_rig(args, condition) -> int:
            "simulation_rod_force_stick_slip_frequency_hz": doc["stick_slip_frequency_rod_force_hz"],
            "dataset_rod_force_stick_slip_frequency_hz": doc.get("dataset_stick_slip_frequency_rod_force_hz")}
     f = out["stick_slip_frequency_hz"]
-    _emit(args, out, f"wrote {out['dataset']} (simulated {duration:g} s at {condition.brake_pressure / 1e5:g} bar, "
+    emit(args, out, f"wrote {out['dataset']} (simulated {duration:g} s at {condition.brake_pressure / 1e5:g} bar, "
                      f"{condition.ramp_speed * 1e3:g} mm/s; stick-slip "
                      + (f"{f:.4g} Hz" if f is not None else "none") + f"); summary {out['summary']}")
     return 0

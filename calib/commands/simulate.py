@@ -46,8 +46,8 @@ def register(subparsers) -> None:
 
 def run(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=0, plots=True, pads="separate"):
     """Shared by ``calib simulate`` and ``calib data generate RIG``: returns the summary document."""
-    from calib.commands.data import _clean
     from calib.data.dataset import save_dataset
+    from calib.jsonout import to_json_ready
     from calib.data.rig_sim import trajectory_dataset
     from calib.data.processing import stick_slip_from_rod_force
     from model.rig.compile import compile_rig
@@ -101,8 +101,8 @@ def run(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=0, pl
             doc["files"]["phase_plot"] = str(P.plot_phase(traj, d / "phase_plot.png", result=ss.force))
             doc["files"]["caliper_z_spectrum"] = str(P.plot_spectrum(spectrum, d / "caliper_z_spectrum.png"))
         doc["files"]["summary"] = str(d / "summary.json")
-        (d / "summary.json").write_text(json.dumps(_clean(doc), indent=2))
-    return _clean(doc)
+        (d / "summary.json").write_text(json.dumps(to_json_ready(doc), indent=2))
+    return to_json_ready(doc)
 
 
 def run_simulate(args: argparse.Namespace) -> int:

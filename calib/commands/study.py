@@ -81,17 +81,6 @@ def _check_positive(value, name):
         raise InputError(name, "must be >= 1", value, f"give {name} 1 or more")
 
 
-def _finite(obj):
-    """JSON has no NaN/inf: such numbers become null."""
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    return obj
-
-
 def _result_doc(study, result) -> dict:
     from dataclasses import asdict
 
@@ -99,7 +88,7 @@ def _result_doc(study, result) -> dict:
 
     doc = asdict(result)
     doc["study"] = summary(study)
-    return _finite(doc)
+    return doc
 
 
 def _result_text(study, result) -> str:
@@ -210,7 +199,7 @@ def _compare(args) -> int:
         vals = "".join(f" {'failed' if r[f'value_{lab}'] is None else format(r[f'value_{lab}'], '16.5g'):>16s}"
                        for lab in c.labels)
         lines.append(f"{r['name']:28s} {r['target']:12.5g} {r['uncertainty']:10.3g}{vals}")
-    emit(args, _finite({"study": study.study_name, **c.to_dict()}), "\n".join(lines))
+    emit(args, {"study": study.study_name, **c.to_dict()}, "\n".join(lines))
     return 0
 
 
@@ -260,7 +249,7 @@ def _sensitivity(args) -> int:
     doc = {"study_file": spec.path, **res.to_dict()}
     if args.method == "local":
         doc["claims"] = claims
-    emit(args, _finite(doc), "\n".join(lines))
+    emit(args, doc, "\n".join(lines))
     return 0
 
 
