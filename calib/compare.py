@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 
 from calib.objective import Problem
-from calib.tomlsource import check_keys, read_toml
+from core.tomlsource import check_keys, read_toml
 from core.errors import EvaluationFailure, InputError
 from core.units import to_si
 

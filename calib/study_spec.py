@@ -47,7 +47,7 @@ from calib.models import build_model
 from calib.objective import Prior, Problem
 from calib.parameters import SCALES, Parameter, ParameterSpace
 from calib.targets import bind_targets, load_targets
-from calib.tomlsource import check_keys, read_toml
+from core.tomlsource import check_keys, read_toml
 from core.errors import InputError
 from core.units import to_si
 

@@ -25,7 +25,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from calib.tomlsource import check_keys, quantity, read_toml
+from core.tomlsource import check_keys, quantity, read_toml
 from core.errors import InputError
 from core.units import to_si
 

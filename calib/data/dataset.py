@@ -22,6 +22,7 @@ import pint
 
 from calib.data.channels import CHANNEL_NAMES, DC_CHANNELS, SI_UNITS, sensor_of
 from core.errors import InputError, UnitError
+from core.tomlsource import SourceMap
 from core.units import registry, to_si
 
 FORMAT = "creepgroan-rig-dataset"
@@ -141,49 +142,30 @@ def save_dataset(ds: RigDataset, directory: str | Path) -> Path:
 
 
 # ----------------------------------------------------------------------------- loading
-class _Source:
-    """The sidecar text, to point errors at ``file:line``."""
-
-    def __init__(self, path: Path, text: str):
-        self.path, self.lines = path, text.splitlines()
-
-    def at(self, *needles: str) -> str:
-        """``file:line`` of the first line containing all ``needles`` in order of search."""
-        start = 0
-        for needle in needles:
-            for k in range(start, len(self.lines)):
-                if needle in self.lines[k]:
-                    start = k
-                    break
-            else:
-                return str(self.path)
-        return f"{self.path}:{start + 1}"
-
-
-def _quantity(text, unit, element, src: _Source, *needles):
+def _quantity(text, unit, element, src: SourceMap, *keys):
     try:
-        return to_si(text, unit, element=element, source=src.at(*needles))
+        return to_si(text, unit, element=element, source=src.where(*keys))
     except UnitError:
         raise
     except Exception:  # pint parse failures that to_si does not catch
         raise UnitError(element, f"must be a quantity in {unit}", text,
-                        f'write it as "<number> {unit}"', src.at(*needles)) from None
+                        f'write it as "<number> {unit}"', src.where(*keys)) from None
 
 
-def _require(table: dict, key: str, element: str, src: _Source, *needles, kind=None):
+def _require(table: dict, key: str, element: str, src: SourceMap, *keys, kind=None):
     if key not in table:
         raise InputError(element, f"required key '{key}' is missing", None,
-                         f"add {key} = ... to the sidecar", src.at(*needles))
+                         f"add {key} = ... to the sidecar", src.where(*keys))
     value = table[key]
     if kind is not None and (not isinstance(value, kind) or isinstance(value, bool)):
         what = {int: "an integer", dict: "a table", str: "a string"}.get(kind, kind.__name__)
         raise InputError(f"{element}.{key}", f"must be {what}", value, f"write {key} as {what}",
-                         src.at(*needles, f"{key}"))
+                         src.where(*keys, key))
     return value
 
 
-def _unit_factor(name: str, quantity: str, unit, src: _Source) -> float:
-    where = src.at(f"[channels.{name}]", "unit")
+def _unit_factor(name: str, quantity: str, unit, src: SourceMap) -> float:
+    where = src.where("channels", name, "unit")
     si = SI_UNITS[quantity]
     if not isinstance(unit, str) or not unit.strip():
         raise UnitError(f"channel '{name}'", "unit must be a non-empty string", unit,
@@ -200,44 +182,44 @@ def _unit_factor(name: str, quantity: str, unit, src: _Source) -> float:
                         f'give the {quantity} in {si} or an equivalent unit', where) from None
 
 
-def _vector(value, element, unit, src, *needles, unit_required=True) -> np.ndarray:
+def _vector(value, element, unit, src, *keys, unit_required=True) -> np.ndarray:
     if not isinstance(value, list) or len(value) != 3:
         raise InputError(element, "must be a list of 3 values (x, y, z in the rig frame)", value,
                          'write e.g. ["1450 mm", "700 mm", "600 mm"]' if unit_required else "write e.g. [1, 0, 0]",
-                         src.at(*needles))
+                         src.where(*keys))
     if unit_required:
-        return np.array([_quantity(v, unit, element, src, *needles) for v in value])
+        return np.array([_quantity(v, unit, element, src, *keys) for v in value])
     if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
-        raise InputError(element, "must be 3 numbers", value, "write e.g. [1, 0, 0]", src.at(*needles))
+        raise InputError(element, "must be 3 numbers", value, "write e.g. [1, 0, 0]", src.where(*keys))
     return np.asarray(value, dtype=float)
 
 
-def _channel(name: str, table, src: _Source) -> tuple[ChannelInfo, float]:
-    needle = f"[channels.{name}]"
+def _channel(name: str, table, src: SourceMap) -> tuple[ChannelInfo, float]:
+    at = ("channels", name)
     if name not in CHANNEL_NAMES:
         raise InputError(f"channel '{name}'", "is not a channel of Table 3.1", name,
-                         "use a1x..a9z, p, F or x", src.at(needle))
+                         "use a1x..a9z, p, F or x", src.where(*at))
     if not isinstance(table, dict):
         raise InputError(f"channel '{name}'", "must be a table", table, f"write [channels.{name}]",
-                         src.at(needle))
+                         src.where(*at))
     expected = "acceleration" if name not in DC_CHANNELS else DC_CHANNELS[name][0]
-    quantity = _require(table, "quantity", f"channel '{name}'", src, needle, kind=str)
+    quantity = _require(table, "quantity", f"channel '{name}'", src, *at, kind=str)
     if quantity != expected:
         raise InputError(f"channel '{name}'", f"quantity must be '{expected}'", quantity,
-                         f'write quantity = "{expected}"', src.at(needle, "quantity"))
-    factor = _unit_factor(name, quantity, _require(table, "unit", f"channel '{name}'", src, needle), src)
-    coupling = _require(table, "coupling", f"channel '{name}'", src, needle)
+                         f'write quantity = "{expected}"', src.where(*at, "quantity"))
+    factor = _unit_factor(name, quantity, _require(table, "unit", f"channel '{name}'", src, *at), src)
+    coupling = _require(table, "coupling", f"channel '{name}'", src, *at)
     if coupling not in _COUPLINGS:
         raise InputError(f"channel '{name}'", "coupling must be 'AC' or 'DC'", coupling,
-                         'write coupling = "AC" (accelerometers) or "DC"', src.at(needle, "coupling"))
-    position = _vector(_require(table, "position", f"channel '{name}'", src, needle),
-                       f"channel '{name}' position", "m", src, needle, "position")
-    direction = _vector(_require(table, "direction", f"channel '{name}'", src, needle),
-                        f"channel '{name}' direction", None, src, needle, "direction", unit_required=False)
+                         'write coupling = "AC" (accelerometers) or "DC"', src.where(*at, "coupling"))
+    position = _vector(_require(table, "position", f"channel '{name}'", src, *at),
+                       f"channel '{name}' position", "m", src, *at, "position")
+    direction = _vector(_require(table, "direction", f"channel '{name}'", src, *at),
+                        f"channel '{name}' direction", None, src, *at, "direction", unit_required=False)
     norm = float(np.linalg.norm(direction))
     if not math.isfinite(norm) or norm < 1e-9:
         raise InputError(f"channel '{name}' direction", "must be a non-zero vector", direction.tolist(),
-                         "give the sensing axis in the rig frame, e.g. [1, 0, 0]", src.at(needle, "direction"))
+                         "give the sensing axis in the rig frame, e.g. [1, 0, 0]", src.where(*at, "direction"))
     info = ChannelInfo(name=name, quantity=quantity, unit=table["unit"], coupling=coupling,
                        sensor=str(table.get("sensor", sensor_of(name))),
                        placement=str(table.get("placement", "")), position=position,
@@ -258,16 +240,16 @@ def _read_sidecar(path: Path):
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"sidecar {path.name}", "must be valid TOML", str(exc),
                          "fix the syntax at the position given", str(path)) from None
-    return path, _Source(path, text), doc
+    return path, SourceMap.from_text(text, path, unknown_line=1), doc
 
 
-def _read_signals(path: Path, src: _Source):
+def _read_signals(path: Path, src: SourceMap):
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     if not path.is_file():
         raise InputError("signals", "file named by the sidecar not found", str(path),
-                         "put the Parquet file next to the sidecar or fix 'signals ='", src.at("signals"))
+                         "put the Parquet file next to the sidecar or fix 'signals ='", src.where("signals"))
     try:
         return pq.read_table(path)
     except (pa.ArrowException, OSError) as exc:
@@ -313,29 +295,29 @@ def load_dataset(path: str | Path, *, expected_sample_rate: float | None = None,
     sidecar, src, doc = _read_sidecar(Path(path))
     fmt = doc.get("format")
     if fmt != FORMAT:
-        raise InputError("format", f"must be '{FORMAT}'", fmt, f'write format = "{FORMAT}"', src.at("format"))
+        raise InputError("format", f"must be '{FORMAT}'", fmt, f'write format = "{FORMAT}"', src.where("format"))
     version = doc.get("format_version")
     if version != FORMAT_VERSION:
         raise InputError("format_version", f"must be {FORMAT_VERSION}", version,
-                         f"write format_version = {FORMAT_VERSION}", src.at("format_version"))
+                         f"write format_version = {FORMAT_VERSION}", src.where("format_version"))
     fs = _quantity(_require(doc, "sample_rate", "dataset", src), "Hz", "sample_rate", src, "sample_rate")
     if not (math.isfinite(fs) and fs > 0):
         raise InputError("sample_rate", "must be > 0 Hz", doc["sample_rate"], 'write e.g. "12.5 kHz"',
-                         src.at("sample_rate"))
+                         src.where("sample_rate"))
     if expected_sample_rate is not None and abs(fs - expected_sample_rate) > 1e-9 * expected_sample_rate:
         raise InputError("sample_rate", f"must be {expected_sample_rate:g} Hz for this analysis", f"{fs:g} Hz",
-                         "resample the measurement or pass the rate it was recorded at", src.at("sample_rate"))
+                         "resample the measurement or pass the rate it was recorded at", src.where("sample_rate"))
     n_declared = _require(doc, "n_samples", "dataset", src, kind=int)
     start = _quantity(doc.get("start_time", "0 s"), "s", "start_time", src, "start_time")
     cond = _require(doc, "condition", "dataset", src, kind=dict)
     condition = OperatingCondition(
-        brake_pressure=_quantity(_require(cond, "brake_pressure", "condition", src, "[condition]"), "Pa",
-                                 "condition.brake_pressure", src, "brake_pressure"),
-        ramp_speed=_quantity(_require(cond, "ramp_speed", "condition", src, "[condition]"), "m/s",
-                             "condition.ramp_speed", src, "ramp_speed"))
+        brake_pressure=_quantity(_require(cond, "brake_pressure", "condition", src, "condition"), "Pa",
+                                 "condition.brake_pressure", src, "condition", "brake_pressure"),
+        ramp_speed=_quantity(_require(cond, "ramp_speed", "condition", src, "condition"), "m/s",
+                             "condition.ramp_speed", src, "condition", "ramp_speed"))
     provenance = doc.get("provenance", {})
     if not isinstance(provenance, dict):
-        raise InputError("provenance", "must be a table", provenance, "write [provenance]", src.at("provenance"))
+        raise InputError("provenance", "must be a table", provenance, "write [provenance]", src.where("provenance"))
     channel_tables = _require(doc, "channels", "dataset", src, kind=dict)
     infos, factors = [], []
     for name, table in channel_tables.items():
@@ -353,7 +335,7 @@ def load_dataset(path: str | Path, *, expected_sample_rate: float | None = None,
         if info.name not in table.column_names:
             raise InputError(f"channel '{info.name}'", "is described in the sidecar but has no column in the signals",
                              f"columns: {', '.join(table.column_names)}", "add the column or remove the table",
-                             src.at(f"[channels.{info.name}]"))
+                             src.where("channels", info.name))
     described = {c.name for c in infos} | {"t"}
     extra = [c for c in table.column_names if c not in described]
     if extra:
@@ -361,16 +343,16 @@ def load_dataset(path: str | Path, *, expected_sample_rate: float | None = None,
                       stacklevel=2)
     if table.num_rows != n_declared:
         raise InputError("signals", "must have n_samples rows", f"{table.num_rows} rows, n_samples = {n_declared}",
-                         "fix n_samples or re-export the signals (truncated file?)", src.at("n_samples"))
+                         "fix n_samples or re-export the signals (truncated file?)", src.where("n_samples"))
     if n_declared < 2:
-        raise InputError("n_samples", "must be at least 2", n_declared, "record a longer run", src.at("n_samples"))
+        raise InputError("n_samples", "must be at least 2", n_declared, "record a longer run", src.where("n_samples"))
     if "t" in table.column_names:
         t = _column(table, "t", signals_path)
         dt = np.diff(t)
         if np.max(np.abs(dt * fs - 1.0)) > _DT_RTOL:
             raise InputError("sample_rate", "must match the time column of the signals",
                              f"sidecar {fs:g} Hz, time column {1 / np.median(dt):.6g} Hz",
-                             "fix sample_rate (or resample to a uniform grid)", src.at("sample_rate"))
+                             "fix sample_rate (or resample to a uniform grid)", src.where("sample_rate"))
     data = np.column_stack([_column(table, c.name, signals_path) * k for c, k in zip(infos, factors)])
     return RigDataset(signals=data, channels=tuple(infos), sample_rate=fs, condition=condition,
                       provenance={str(k): str(v) for k, v in provenance.items()}, start_time=start)

@@ -1,8 +1,8 @@
 """Load and validate a rig description (TOML) into a frozen :class:`~model.rig.spec.RigSpec`.
 
 Every number carries its unit (parsed with :func:`core.units.to_si`); vectors are written
-``"(x, y, z) unit"``. ``tomllib`` gives no line numbers, so an error's ``file:line`` is found by
-searching the text for the element's table header (``[bushing.B3]``) and then the key inside it.
+``"(x, y, z) unit"``. ``tomllib`` gives no line numbers; an error's ``file:line`` comes from
+:class:`core.tomlsource.SourceMap` (the element's table header ``[bushing.B3]``, then the key inside it).
 """
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ from types import MappingProxyType
 import numpy as np
 
 from core.errors import InputError
+from core.tomlsource import SourceMap
 from model.rig.spec import types as S
 from core.units import to_si
 
@@ -23,37 +24,14 @@ _VEC = re.compile(r"^\s*\(([^)]*)\)\s*(.*)$")
 
 
 class _Source:
-    """Finds the line of an element (table header) or of a key inside it."""
+    """``file:line`` of an element (``"bushing.B3"``) or of a key inside it, by :class:`core.tomlsource.SourceMap`;
+    an element the file does not have points to line 1."""
 
     def __init__(self, path: str, text: str):
-        self.path, self.lines = path, text.splitlines()
+        self.path, self._map = path, SourceMap.from_text(text, path, unknown_line=1)
 
-    def line(self, header: str, key: str | None = None) -> str:
-        parts = header.split(".")
-        start = None
-        pat = re.compile(r"^\s*\[+\s*" + r"\s*\.\s*".join(re.escape(p) for p in parts) + r"\s*\]+")
-        for i, ln in enumerate(self.lines):
-            if pat.match(ln):
-                start = i
-                break
-        if start is None:   # an inline entry: "<last part> = {" inside the parent table
-            parent = ".".join(parts[:-1])
-            if parent and parent != header:
-                loc = self.line(parent, parts[-1])
-                return loc if key is None else self._key_near(int(loc.rsplit(":", 1)[1]) - 1, key, inline=True)
-            return f"{self.path}:1"
-        return f"{self.path}:{start + 1}" if key is None else self._key_near(start, key)
-
-    def _key_near(self, start: int, key: str, inline: bool = False) -> str:
-        pat = re.compile(r"(^|[\s{,])" + re.escape(key) + r"\s*=")
-        if inline:
-            return f"{self.path}:{start + 1}"
-        for i in range(start + 1, len(self.lines)):
-            if self.lines[i].lstrip().startswith("["):
-                break
-            if pat.search(self.lines[i].split("#", 1)[0]):
-                return f"{self.path}:{i + 1}"
-        return f"{self.path}:{start + 1}"
+    def line(self, header: str, *keys) -> str:
+        return self._map.where(*header.split("."), *keys)
 
 
 def packaged_rig(name: str = "thesis") -> Path:
@@ -120,12 +98,12 @@ class _Builder:
         self.doc, self.src = doc, src
         self._check_keys()
 
-    def _unknown(self, table: dict, kind: str, header: str):
+    def _unknown(self, table: dict, kind: str, header: str, inside: tuple = ()):
         for key in table:
             if key not in S.FILE_KEYS[kind]:
                 close = difflib.get_close_matches(key, sorted(S.FILE_KEYS[kind]), n=1)
                 hint = f"did you mean '{close[0]}'?" if close else f"allowed: {', '.join(sorted(S.FILE_KEYS[kind]))}"
-                where = self.src.line(header, key) if header else self.src.line(key)
+                where = self.src.line(header, *inside, key) if header else self.src.line(key)
                 raise InputError(f"[{header}]" if header else "rig file", "unknown key", key, hint, where)
 
     def _check_keys(self):
@@ -139,8 +117,8 @@ class _Builder:
                 if isinstance(t, dict):
                     self._unknown(t, kind, f"{kind}.{name}")
                     if kind == "flex":
-                        for m in t.get("members", []):
-                            self._unknown(m, "member", f"flex.{name}")
+                        for i, m in enumerate(t.get("members", [])):
+                            self._unknown(m, "member", f"flex.{name}", ("members", i))
         for sname, tab in d.get("bushing_set", {}).items():
             for b, t in tab.items():
                 if isinstance(t, dict):
