@@ -34,7 +34,7 @@ def main(argv=None) -> int:
     from calib.objective import evaluate_point
     from calib.runner import run_study
     from calib.storage import stored_evaluations
-    from calib.study_spec import load_study
+    from calib.study_spec import read_study_file
     from model.rig.compile import compile_rig
     from model.rig.modes import modes
 
@@ -42,7 +42,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         url = f"sqlite:///{Path(tmp) / 'bench.db'}"
         t0 = time.perf_counter()
-        spec = load_study(ROOT / "studies" / "rig_4mms_8bar.toml", n_trials=args.n_trials, storage=url)
+        spec = read_study_file(ROOT / "studies" / "rig_4mms_8bar.toml", n_trials=args.n_trials, storage=url)
         t_load = time.perf_counter() - t0
         t0 = time.perf_counter()
         study, result = run_study(spec)

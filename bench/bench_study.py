@@ -25,12 +25,12 @@ from scipy.stats import qmc  # noqa: E402
 from calib.objective import evaluate_point  # noqa: E402
 from calib.optimize import calibrate  # noqa: E402
 from calib.storage import open_storage  # noqa: E402
-from calib.study_spec import load_study  # noqa: E402
+from calib.study_spec import read_study_file  # noqa: E402
 
 
 def main() -> None:
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    spec = load_study(ROOT / "studies/three_dof_recovery.toml")
+    spec = read_study_file(ROOT / "studies/three_dof_recovery.toml")
     pb = spec.problem
     with tempfile.TemporaryDirectory() as tmp:
         storage = open_storage(f"sqlite:///{tmp}/bench.db")

@@ -1,6 +1,6 @@
 """Run and resume stored studies: a validated :class:`~calib.study_spec.StudySpec` plus an Optuna storage.
 
-Everything that can be wrong with the input is checked (by ``load_study``) before the storage is
+Everything that can be wrong with the input is checked (by ``read_study_file``) before the storage is
 opened, so a bad file never creates or touches a database.
 """
 from __future__ import annotations
@@ -11,8 +11,8 @@ from dataclasses import asdict
 import optuna
 
 from calib.optimize import CalibrationResult, calibrate, is_pareto
-from calib.storage import create_study, load_study, open_storage
-from calib.study_spec import StudySpec, load_study as load_spec, storage_url
+from calib.storage import create_study, open_storage, open_stored_study
+from calib.study_spec import StudySpec, read_study_file, storage_url
 from core.errors import CalibError
 
 
@@ -27,7 +27,7 @@ def resume_spec(name: str, url: str | None = None, n_trials: int | None = None) 
     """Load study ``name`` and its study file (which must still read as when the study began)."""
     url = storage_url(url)
     storage = open_storage(url, create=False)
-    study = load_study(storage, name, url)
+    study = open_stored_study(storage, name, url)
     path, text = study.user_attrs.get("spec_path"), study.user_attrs.get("spec_text")
     try:
         current = open(path, encoding="utf-8").read()
@@ -46,7 +46,7 @@ def resume_spec(name: str, url: str | None = None, n_trials: int | None = None) 
             raise CalibError(f"study '{name}': its target file {tpath} is gone or changed since the study began; "
                              f"restore it or run a new study under another [study] name")
     budget = n_trials if n_trials is not None else study.user_attrs.get("n_trials")
-    spec = load_spec(path, n_trials=budget, storage=url)
+    spec = read_study_file(path, n_trials=budget, storage=url)
     return study, spec
 
 

@@ -145,7 +145,8 @@ def create_study(storage, spec, problem: Problem, pareto: bool) -> optuna.Study:
     return study
 
 
-def load_study(storage, name: str, url: str) -> optuna.Study:
+def open_stored_study(storage, name: str, url: str) -> optuna.Study:
+    """The Optuna study ``name`` stored in ``storage`` (opened from ``url``, named in the error)."""
     try:
         return optuna.load_study(study_name=name, storage=storage)
     except KeyError:

@@ -95,8 +95,8 @@ def _int(value, element, source, minimum):
     return value
 
 
-def load_study(path, n_trials: int | None = None, storage: str | None = None, text: str | None = None) -> StudySpec:
-    """Read, validate and assemble a study. Nothing is written anywhere."""
+def read_study_file(path, n_trials: int | None = None, storage: str | None = None, text: str | None = None) -> StudySpec:
+    """Read, validate and assemble the study defined in the file ``path``. Nothing is written anywhere."""
     from calib.optimize import METHODS, check_settings
 
     data, smap = read_toml(path)

@@ -104,11 +104,11 @@ def _result_text(study, result) -> str:
 
 def _run(args) -> int:
     from calib.runner import run_study
-    from calib.study_spec import load_study
+    from calib.study_spec import read_study_file
 
     _check_positive(args.n_trials, "--n-trials")
     _check_positive(args.workers, "--workers")
-    spec = load_study(args.study_file, n_trials=args.n_trials, storage=args.storage)
+    spec = read_study_file(args.study_file, n_trials=args.n_trials, storage=args.storage)
     _quiet_optuna()
     study, result = run_study(spec, workers=args.workers, progress=not args.no_progress)
     emit(args, _result_doc(study, result), _result_text(study, result))
@@ -137,12 +137,12 @@ def _storage(args):
 def _status(args) -> int:
     import optuna
 
-    from calib.storage import load_study, summary
+    from calib.storage import open_stored_study, summary
 
     _quiet_optuna()
     storage, url = _storage(args)
     names = [args.name] if args.name else [s.study_name for s in optuna.get_all_study_summaries(storage, False)]
-    docs = [summary(load_study(storage, n, url)) for n in names]
+    docs = [summary(open_stored_study(storage, n, url)) for n in names]
     text = "\n".join(f"{d['study']}: {d['n_evaluations']}/{d['budget_n_trials']} evaluations "
                      f"({d['n_failed_evaluations']} failed, {d['n_interrupted']} interrupted, {d['n_running']} running), "
                      f"best cost {d['best_cost'] if d['best_cost'] is None else format(d['best_cost'], '.6g')}, "
@@ -205,10 +205,10 @@ def _compare(args) -> int:
 
 def _sensitivity(args) -> int:
     from calib.sensitivity import local, morris, sobol
-    from calib.study_spec import load_study
+    from calib.study_spec import read_study_file
 
     _check_positive(args.samples, "--samples")
-    spec = load_study(args.study_file)
+    spec = read_study_file(args.study_file)
     if args.method == "local":
         x, at = None, "nominal"
         if args.at != "nominal":

@@ -15,7 +15,7 @@ from calib.objective import Problem
 from calib.optimize import calibrate
 from calib.runner import resume_study, run_study
 from calib.storage import count_evaluations, mark_interrupted, open_storage
-from calib.study_spec import load_study
+from calib.study_spec import read_study_file
 from tests.calib.conftest import cli_command, small_study
 
 MODES = ["stick_mode_1_frequency", "stick_mode_2_frequency", "slip_drivetrain_frequency", "slip_brake_frequency"]
@@ -70,7 +70,7 @@ def test_sigkill_mid_run_then_resume_keeps_every_trial(tmp_path):
 
 
 def test_running_trial_is_marked_failed_and_retried(tmp_path):
-    spec = load_study(small_study(tmp_path, name="stale", method="optuna-random", n_trials=12, use=MODES),
+    spec = read_study_file(small_study(tmp_path, name="stale", method="optuna-random", n_trials=12, use=MODES),
                       storage=f"sqlite:///{tmp_path / 's.db'}")
     study, _ = run_study(spec)
     assert count_evaluations(study) == 12
@@ -87,13 +87,13 @@ def test_running_trial_is_marked_failed_and_retried(tmp_path):
 def test_least_squares_split_budget_equals_one_run(tmp_path):
     url = f"sqlite:///{tmp_path / 'ls.db'}"
     path = small_study(tmp_path, name="split", n_trials=25, parameters=("k1", "k3", "m3"), use=MODES)
-    study, first = run_study(load_study(path, storage=url))
+    study, first = run_study(read_study_file(path, storage=url))
     assert first.status == "budget_exhausted" and count_evaluations(study) == 25
     study, second = resume_study("split", url, n_trials=200)
     # deterministic trf path replayed from the cache: the 25 stored points are not evaluated again
     params = [tuple(sorted(t.params.items())) for t in study.trials]
     assert len(params) == len(set(params)) == second.n_evaluations_total
-    reference = load_study(small_study(tmp_path, name="whole", n_trials=200, parameters=("k1", "k3", "m3"), use=MODES),
+    reference = read_study_file(small_study(tmp_path, name="whole", n_trials=200, parameters=("k1", "k3", "m3"), use=MODES),
                            storage=url)
     _, whole = run_study(reference)
     assert second.n_evaluations_total == whole.n_evaluations_total
@@ -101,7 +101,7 @@ def test_least_squares_split_budget_equals_one_run(tmp_path):
 
 
 def test_ctrl_c_stops_cleanly_and_resume_finishes(tmp_path):
-    spec = load_study(small_study(tmp_path, name="ctrlc", method="optuna-tpe", n_trials=30, use=MODES),
+    spec = read_study_file(small_study(tmp_path, name="ctrlc", method="optuna-tpe", n_trials=30, use=MODES),
                       storage=f"sqlite:///{tmp_path / 'c.db'}")
 
     class Interrupting:
@@ -126,7 +126,7 @@ def test_ctrl_c_stops_cleanly_and_resume_finishes(tmp_path):
 def test_resume_refuses_a_changed_study_file(tmp_path, cli):
     url = f"sqlite:///{tmp_path / 'r.db'}"
     path = small_study(tmp_path, name="changed", n_trials=5, use=MODES)
-    run_study(load_study(path, storage=url))
+    run_study(read_study_file(path, storage=url))
     path.write_text(path.read_text().replace("seed = 5", "seed = 6"))
     code, _, err = cli("study", "resume", "changed", "--storage", url, "--no-progress")
     assert code == 2 and "changed since the study began" in err
@@ -176,7 +176,7 @@ def test_ctrl_c_in_a_subprocess_exits_130_and_resumes(tmp_path, method, settings
 def test_resumed_samplers_do_not_replay_their_start_up(tmp_path):
     from calib.optimize.optuna_methods import make_sampler
 
-    pb = load_study(small_study(tmp_path, name="s", use=MODES)).problem
+    pb = read_study_file(small_study(tmp_path, name="s", use=MODES)).problem
     fresh = make_sampler("tpe", pb, {"n_startup_trials": 10}, seed=5, n_done=0)
     resumed = make_sampler("tpe", pb, {"n_startup_trials": 10}, seed=5, n_done=7)
     late = make_sampler("tpe", pb, {"n_startup_trials": 10}, seed=5, n_done=40)

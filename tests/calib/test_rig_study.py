@@ -12,7 +12,7 @@ from calib.models import build_model
 from calib.runner import run_study
 from calib.sensitivity import local
 from calib.sensitivity.statements import THESIS_B3_CHANGE, check_claim
-from calib.study_spec import load_study
+from calib.study_spec import read_study_file
 from core.errors import EvaluationFailure, InputError
 from tests.calib.conftest import ROOT, cli_command
 
@@ -72,7 +72,7 @@ def test_recovery_within_identifiable_subspace(rig, tmp_path):
     made = rig.evaluate(truth)
     (tmp_path / "targets.toml").write_text(_targets({k: made[k] for k in ("mode_a_frequency", "mode_b_frequency")}))
     (tmp_path / "study.toml").write_text(STUDY)
-    spec = load_study(tmp_path / "study.toml", storage=f"sqlite:///{tmp_path / 'db.sqlite'}")
+    spec = read_study_file(tmp_path / "study.toml", storage=f"sqlite:///{tmp_path / 'db.sqlite'}")
     _, result = run_study(spec)
     assert result.n_failed_total == 0
     # the synthetic targets are reproduced (noise-free data: the fit must be exact to well below sigma)
@@ -96,7 +96,7 @@ def test_bushing_3_claim_is_computed_and_not_confirmed(rig):
     path = "bushing.B3.k.z"
     claim = rig.claims()[0]
     assert claim[0] == path
-    targets = load_study(Path(ROOT, "studies", "rig_4mms_8bar.toml"), storage="sqlite:///:memory:").problem.targets
+    targets = read_study_file(Path(ROOT, "studies", "rig_4mms_8bar.toml"), storage="sqlite:///:memory:").problem.targets
     res = check_claim(rig, {}, path, claim[1], claim[2], claim[3], targets)
     # independent finite difference, wider step (x/÷ 1.2): the claim's sensitivities are the local slope
     p0 = rig.parameters.nominal()[path]
@@ -175,7 +175,7 @@ def test_bad_path_in_a_rig_study_exits_2_without_storage(tmp_path):
 
 def test_shipped_rig_studies_load():
     for name in ("rig_4mms_8bar", "rig_thesis_adams", "rig_4mms_8bar_stickslip"):
-        spec = load_study(Path(ROOT, "studies", f"{name}.toml"), storage="sqlite:///:memory:")
+        spec = read_study_file(Path(ROOT, "studies", f"{name}.toml"), storage="sqlite:///:memory:")
         assert spec.model_name == "rig"
 
 
@@ -195,7 +195,7 @@ def test_table_6_2_parameter_set_units(rig):
 
 
 def test_study_nominal_moves_the_tracked_reference():
-    spec = load_study(Path(ROOT, "studies", "rig_thesis_adams.toml"), storage="sqlite:///:memory:")
+    spec = read_study_file(Path(ROOT, "studies", "rig_thesis_adams.toml"), storage="sqlite:///:memory:")
     # the study starts from the rig file's estimates: mode B there is at 71.72 Hz (rig file comment,
     # "Before the fit (the estimates) ... with the pad stick springs A 42.91 Hz, B 71.72 Hz"), not the
     # anchored 48.86 Hz
