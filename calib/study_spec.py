@@ -47,7 +47,7 @@ from calib.models import build_model
 from calib.objective import Prior, Problem
 from calib.parameters import SCALES, Parameter, ParameterSpace
 from calib.targets import bind_targets, load_targets
-from core.tomlsource import check_keys, read_toml
+from core.tomlsource import at_source, check_keys, read_toml
 from core.errors import InputError
 from core.units import to_si
 
@@ -117,12 +117,8 @@ def read_study_file(path, n_trials: int | None = None, storage: str | None = Non
 
     md = data["model"]
     check_keys(md, {"name", "parameter_set", "options"}, {"name"}, "[model]", where("model"))
-    try:
+    with at_source(where("model")):
         model = build_model(md["name"], md.get("parameter_set", "thesis"), md.get("options", {}), where("model", "name"))
-    except InputError as exc:
-        if exc.source:
-            raise
-        raise InputError(exc.element, exc.rule, exc.value, exc.fix, where("model")) from None
 
     tg = data["targets"]
     check_keys(tg, {"file", "use"}, {"file"}, "[targets]", where("targets"))
@@ -142,10 +138,8 @@ def read_study_file(path, n_trials: int | None = None, storage: str | None = Non
 
     space = _parameters(data["parameters"], data.get("ties", {}), model, where)
     if hasattr(model, "at_nominal"):   # models with a reference state (tracked mode shapes) start where the study does
-        try:
+        with at_source(where("parameters")):
             model = model.at_nominal(space.nominal())
-        except InputError as exc:
-            raise InputError(exc.element, exc.rule, exc.value, exc.fix, where("parameters")) from None
     prior = _prior(data.get("regularization", {}), where)
 
     op = data["optimizer"]
@@ -162,10 +156,8 @@ def read_study_file(path, n_trials: int | None = None, storage: str | None = Non
         raise InputError("optimizer.settings", "must be a table", settings, "write settings = { key = value }",
                          where("optimizer", "settings"))
     problem = Problem(model, space, bound, prior)
-    try:
+    with at_source(where("optimizer", "settings")):
         check_settings(method, settings, problem)
-    except InputError as exc:
-        raise InputError(exc.element, exc.rule, exc.value, exc.fix, where("optimizer", "settings")) from None
     if text is None:
         text = Path(path).read_text(encoding="utf-8")
     return StudySpec(name, str(st.get("description", "")), str(Path(path).resolve()), text, seed, url, md["name"],
@@ -199,10 +191,8 @@ def _parameters(rows, ties, model, where) -> ParameterSpace:
         if "nominal" in row:
             nominal = to_si(row["nominal"], base.unit, element=f"parameter '{path}' nominal",
                             source=where("parameters", i, "nominal"))
-        try:
+        with at_source(loc):
             p = Parameter(path, base.unit, nominal, lo, hi, scale)
-        except InputError as exc:
-            raise InputError(exc.element, exc.rule, exc.value, exc.fix, loc) from None
         if not lo <= nominal <= hi:
             raise InputError(f"parameter '{path}'", f"nominal {nominal:g} {base.unit} must lie within the bounds",
                              (lo, hi), "widen the bounds or give a nominal inside them", bloc)
@@ -212,10 +202,8 @@ def _parameters(rows, ties, model, where) -> ParameterSpace:
     for follower in ties:
         if follower not in catalog.paths:
             raise _unknown_path(f"tie '{follower}'", follower, model, where("ties", follower))
-    try:
+    with at_source(where("ties") if ties else where("parameters")):
         return ParameterSpace(tuple(params), dict(ties))
-    except InputError as exc:
-        raise InputError(exc.element, exc.rule, exc.value, exc.fix, where("ties") if ties else where("parameters")) from None
 
 
 def _unknown_path(element, path, model, source) -> InputError:

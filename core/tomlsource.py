@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import re
 import tomllib
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -167,6 +168,24 @@ def read_toml(path) -> tuple[dict, SourceMap]:
         where = f"{path}:{match.group(1)}" if match else str(path)
         raise InputError(f"file '{path}'", "must be valid TOML", str(exc), "fix the syntax", where) from None
     return data, SourceMap.from_text(text, str(path))
+
+
+@contextmanager
+def at_source(source: str | None):
+    """Point an :class:`InputError` raised inside the block at ``source`` (``file:line``) when it has
+    no source of its own; one that already names its source passes unchanged.
+
+    ::
+
+        with at_source(smap.where("optimizer", "settings")):
+            check_settings(method, settings, problem)
+    """
+    try:
+        yield
+    except InputError as exc:
+        if exc.source:
+            raise
+        raise InputError(exc.element, exc.rule, exc.value, exc.fix, source) from None
 
 
 def check_keys(table: dict, allowed: set, required: set, element: str, source: str) -> None:

@@ -1,7 +1,10 @@
 """``SourceMap``: the one ``file:line`` locator of study, target, rig and dataset files."""
 import tomllib
 
-from core.tomlsource import SourceMap
+import pytest
+
+from core.errors import InputError
+from core.tomlsource import SourceMap, at_source
 
 TEXT = '''top = 1
 [bushing_set.nominal]
@@ -38,3 +41,14 @@ def test_unknown_keys_fall_back_to_the_table_then_the_file_or_a_given_line():
     assert SourceMap.from_text(TEXT, "f.toml").where("nothing") == "f.toml"
     assert SourceMap.from_text(TEXT, "f.toml", unknown_line=1).where("nothing") == "f.toml:1"
     assert SourceMap.from_text(TEXT, "f.toml", unknown_line=1).where() == "f.toml:1"
+
+
+def test_at_source_adds_a_source_only_to_an_error_without_one():
+    with pytest.raises(InputError) as err:
+        with at_source("s.toml:7"):
+            raise InputError("x", "must be > 0", -1, "give 1")
+    assert str(err.value) == "x (s.toml:7): must be > 0, got -1; give 1"
+    with pytest.raises(InputError) as err:
+        with at_source("s.toml:7"):
+            raise InputError("x", "must be > 0", -1, "give 1", "rig.toml:3")
+    assert err.value.source == "rig.toml:3"
