@@ -17,6 +17,7 @@ toward nominal, and ``result.regularization`` says so.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -76,30 +77,46 @@ def _casadi(problem, recorder, settings, seed, workers):
     return run(problem, recorder, settings, seed)
 
 
-# name -> (runner, allowed settings, pareto)
+@dataclass(frozen=True)
+class Method:
+    """One entry of :data:`METHODS`.
+
+    runner : ``runner(problem, recorder, settings, seed, workers) -> (status, message)``
+    settings : the setting names the method accepts (``[optimizer] settings``)
+    pareto : one objective per target group (a Pareto front) instead of one chi-square cost
+    """
+
+    runner: Callable
+    settings: frozenset
+    pareto: bool = False
+
+
 METHODS = {
-    "least_squares": (_least_squares, {"multi_start", "ftol", "xtol", "gtol", "diff_step"}, False),
-    "optuna-tpe": (_optuna("tpe"), {"n_startup_trials", "multivariate"}, False),
-    "optuna-cmaes": (_optuna("cmaes"), {"n_startup_trials", "sigma0", "popsize"}, False),
-    "optuna-random": (_optuna("random"), set(), False),
-    "optuna-gp": (_optuna("gp"), {"n_startup_trials"}, False),
-    "gp": (_gp, {"n_startup_trials", "n_candidates"}, False),
-    "optuna-nsga2": (_optuna("nsga2"), {"population_size", "mutation_prob", "crossover_prob"}, True),
-    "casadi": (_casadi, {"tol", "max_iter"}, False),
+    "least_squares": Method(_least_squares, frozenset({"multi_start", "ftol", "xtol", "gtol", "diff_step"})),
+    "optuna-tpe": Method(_optuna("tpe"), frozenset({"n_startup_trials", "multivariate"})),
+    "optuna-cmaes": Method(_optuna("cmaes"), frozenset({"n_startup_trials", "sigma0", "popsize"})),
+    "optuna-random": Method(_optuna("random"), frozenset()),
+    "optuna-gp": Method(_optuna("gp"), frozenset({"n_startup_trials"})),
+    "gp": Method(_gp, frozenset({"n_startup_trials", "n_candidates"})),
+    "optuna-nsga2": Method(_optuna("nsga2"), frozenset({"population_size", "mutation_prob", "crossover_prob"}),
+                           pareto=True),
+    "casadi": Method(_casadi, frozenset({"tol", "max_iter"})),
 }
 
 
 def is_pareto(method: str) -> bool:
-    return METHODS[method][2]
+    """True for a method with one objective per target group (a Pareto front)."""
+    return METHODS[method].pareto
 
 
 def check_settings(method: str, settings: dict, problem: Problem) -> None:
     """Reject unknown settings and methods this problem cannot use (before anything is stored)."""
     if method not in METHODS:
         raise InputError("optimizer.method", f"must be one of {sorted(METHODS)}", method, "choose a registered method")
-    unknown = sorted(set(settings) - METHODS[method][1])
+    allowed = METHODS[method].settings
+    unknown = sorted(set(settings) - allowed)
     if unknown:
-        raise InputError(f"optimizer.settings for {method}", f"allowed keys are {sorted(METHODS[method][1])}", unknown,
+        raise InputError(f"optimizer.settings for {method}", f"allowed keys are {sorted(allowed)}", unknown,
                          "remove or rename the setting")
     for key, value in settings.items():
         if isinstance(value, bool) and key != "multivariate":
@@ -140,7 +157,8 @@ def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.
 
     settings = dict(settings or {})
     check_settings(method, settings, problem)
-    runner, _, pareto = METHODS[method]
+    chosen = METHODS[method]
+    pareto = chosen.pareto
     if workers > 1 and not method.startswith("optuna-"):
         warnings.warn(f"method {method} evaluates sequentially; workers={workers} ignored", stacklevel=2)
     recorder = Recorder(problem, study, method, budget, pareto, progress)
@@ -148,7 +166,7 @@ def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.
     try:
         with stop_on_sigint(recorder):
             if recorder.remaining > 0:
-                status, message = runner(problem, recorder, settings, seed, workers)
+                status, message = chosen.runner(problem, recorder, settings, seed, workers)
             else:
                 message = "budget already used"
         if recorder.stop_requested:
