@@ -118,6 +118,21 @@ class UnmetTarget:
                 "helpful_corner_failure": self.corner_reason, "statement": self.statement}
 
 
+def check_claims(problem, values: dict) -> list[dict]:
+    """Every claim of ``problem.model`` (``model.claims()``: ``(path, moves, still, text)``, e.g. the
+    thesis's Bushing_3 remark on the rig) checked at ``values`` ({path: SI}) as JSON-ready dicts
+    (:meth:`ClaimCheck.to_dict`); a check the model cannot evaluate is a dict with ``confirmed`` None
+    and the reason in ``statement``. Models without claims give []."""
+    out = []
+    for path, moves, still, text in getattr(problem.model, "claims", lambda: ())():
+        try:
+            out.append(check_claim(problem.model, values, path, moves, still, text, problem.targets).to_dict())
+        except EvaluationFailure as exc:
+            out.append({"claim": text, "parameter": path, "confirmed": None,
+                        "statement": f"claim check failed: {exc.reason}"})
+    return out
+
+
 def unmet_targets(problem, local_result, tol: float = 1e-3) -> list[UnmetTarget]:
     """Targets with |residual| > 1 at ``local_result``'s point (a :class:`~calib.sensitivity.local.LocalResult`)."""
     space, t = problem.space, problem.targets

@@ -1,7 +1,8 @@
 """Reports plot spectra before and after for models that offer ``spectra(values)``."""
 import numpy as np
 
-from calib.report import _spectra
+from calib.report.data import model_spectra
+from calib.report.figures import spectra_figure
 from core.errors import EvaluationFailure
 
 
@@ -18,11 +19,11 @@ class _Failing:
 
 
 def test_spectra_figure_is_a_png_and_models_without_spectra_get_none():
-    png, note = _spectra(_Spectral(), {"nominal": {}, "calibrated": {"scale": 1.2}})
-    assert png.startswith(b"\x89PNG") and note is None
-    assert _spectra(object(), {"nominal": {}}) == (None, None)
+    spectra, note = model_spectra(_Spectral(), {"nominal": {}, "calibrated": {"scale": 1.2}})
+    assert spectra_figure(spectra).startswith(b"\x89PNG") and note is None
+    assert model_spectra(object(), {"nominal": {}}) == (None, None)
 
 
 def test_a_failed_spectrum_is_stated_not_a_crash():
-    png, note = _spectra(_Failing(), {"nominal": {}, "calibrated": {}})
-    assert png is None and note == "spectra not computed: no stick-slip of the disc in a 3 s run"
+    spectra, note = model_spectra(_Failing(), {"nominal": {}, "calibrated": {}})
+    assert spectra is None and note == "spectra not computed: no stick-slip of the disc in a 3 s run"
