@@ -10,16 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from calib.cli import emit
+from calib.commands._options import quantity, rig_overrides
 from core.errors import InputError
-from core.units import to_si
-
-
-def _q(text, unit: str, element: str) -> float:
-    """A quantity from the command line: '8 bar', '8bar' or a bare number in ``unit``."""
-    try:
-        return float(text)
-    except (TypeError, ValueError):
-        return to_si(text, unit, element=element)
 
 
 def _common(p, dataset=True):
@@ -143,8 +135,8 @@ def run_show(args) -> int:
 
 
 def _window(args):
-    t0 = None if args.t_start is None else _q(args.t_start, "s", "--t-start")
-    t1 = None if args.t_end is None else _q(args.t_end, "s", "--t-end")
+    t0 = None if args.t_start is None else quantity(args.t_start, "s", "--t-start")
+    t1 = None if args.t_end is None else quantity(args.t_end, "s", "--t-end")
     return t0, t1
 
 
@@ -157,7 +149,7 @@ def run_spectrum(args) -> int:
     if not args.no_filter:
         x = bandpass(x, ds.sample_rate, high_hz=min(4000.0, 0.45 * ds.sample_rate))
     sp = amplitude_spectrum(x, ds.sample_rate, channels=(args.channel,))
-    f_max = _q(args.f_max, "Hz", "--f-max")
+    f_max = quantity(args.f_max, "Hz", "--f-max")
     peaks = spectral_peaks(sp.frequency_hz, sp.amplitude[:, 0], n=8, f_min=sp.resolution_hz, f_max=f_max)
     doc = {"channel": args.channel, "unit": "SI", "resolution_hz": sp.resolution_hz,
            "peaks": [{"frequency_hz": p.frequency_hz, "amplitude_si": p.amplitude} for p in peaks], "plots": [],
@@ -201,8 +193,8 @@ def run_ods(args) -> int:
 
     ds = _load(args)
     plane = tuple(args.plane) if args.plane else None
-    res = operating_deflection_shape(ds, _q(args.freq, "Hz", "--freq"), t_start=_window(args)[0],
-                                     t_end=_window(args)[1], snap_to_peak_hz=_q(args.snap, "Hz", "--snap"),
+    res = operating_deflection_shape(ds, quantity(args.freq, "Hz", "--freq"), t_start=_window(args)[0],
+                                     t_end=_window(args)[1], snap_to_peak_hz=quantity(args.snap, "Hz", "--snap"),
                                      plane=plane)
     frames = animation_frames(res)
     doc = res.summary()
@@ -233,12 +225,12 @@ def run_ods(args) -> int:
 def run_wire(args) -> int:
     from calib.data.wire import static_friction_from_torque, wire_damping, wire_from_two_resonances
 
-    length_a = None if args.length_a is None else _q(args.length_a, "m", "--length-a")
-    k = wire_from_two_resonances(_q(args.f_a, "Hz", "--f-a"), _q(args.f_b, "Hz", "--f-b"),
-                                 mass=_q(args.mass, "kg", "--mass"), length_b=_q(args.length_b, "m", "--length-b"),
+    length_a = None if args.length_a is None else quantity(args.length_a, "m", "--length-a")
+    k = wire_from_two_resonances(quantity(args.f_a, "Hz", "--f-a"), quantity(args.f_b, "Hz", "--f-b"),
+                                 mass=quantity(args.mass, "kg", "--mass"), length_b=quantity(args.length_b, "m", "--length-b"),
                                  length_a=length_a)
-    c = wire_damping(_q(args.f1, "Hz", "--f1"), _q(args.f2, "Hz", "--f2"), k.frequency_b_hz, stiffness=k)
-    length = _q(args.length, "m", "--length")
+    c = wire_damping(quantity(args.f1, "Hz", "--f1"), quantity(args.f2, "Hz", "--f2"), k.frequency_b_hz, stiffness=k)
+    length = quantity(args.length, "m", "--length")
     doc = {"omega_b_rad_per_s": k.omega_b, "k_a_n_per_m": k.k_a, "k_b_n_per_m": k.k_b,
            "axial_stiffness_n": k.axial_stiffness, "implied_length_a_m": k.length_a,
            "series_compliance_m_per_n": k.series_compliance, "eta_0": c.eta,
@@ -262,7 +254,7 @@ def run_generate(args) -> int:
     from calib.data.dataset import OperatingCondition, save_dataset
     from calib.data.synthetic import generate_synthetic
 
-    condition = OperatingCondition(_q(args.pressure, "Pa", "--pressure"), _q(args.speed, "m/s", "--speed"))
+    condition = OperatingCondition(quantity(args.pressure, "Pa", "--pressure"), quantity(args.speed, "m/s", "--speed"))
     if args.rig is not None and args.synthetic:
         raise InputError("calib data generate", "takes either a RIG file or --synthetic", args.rig,
                          "drop one of them")
@@ -270,8 +262,8 @@ def run_generate(args) -> int:
         return _generate_rig(args, condition)
     if not args.synthetic:
         raise InputError("calib data generate", "needs a RIG file or --synthetic", None, "add --synthetic")
-    ds, truth = generate_synthetic(stick_slip_frequency=_q(args.stick_slip, "Hz", "--stick-slip"),
-                                   duration=_q(args.duration, "s", "--duration"), condition=condition, seed=args.seed)
+    ds, truth = generate_synthetic(stick_slip_frequency=quantity(args.stick_slip, "Hz", "--stick-slip"),
+                                   duration=quantity(args.duration, "s", "--duration"), condition=condition, seed=args.seed)
     sidecar = save_dataset(ds, args.out)
     doc = {"dataset": str(Path(args.out)), "sidecar": str(sidecar), "n_samples": ds.n_samples,
            "sample_rate_hz": ds.sample_rate, "true_stick_slip_frequency_hz": truth.stick_slip_frequency_hz,
@@ -285,21 +277,19 @@ def run_generate(args) -> int:
 
 def _generate_rig(args, condition) -> int:
     """``calib data generate RIG``: the rig simulation at the given pressure and speed, as a dataset."""
-    from calib.commands.rig import parse_overrides
-    from calib.commands.simulate import run
-    from calib.data.rig_sim import operating_overrides
+    from calib.simulation import simulate_rig_dataset
 
-    duration = _q(args.duration, "s", "--duration")
-    overrides = {**parse_overrides(args.overrides), **operating_overrides(condition.brake_pressure, condition.ramp_speed)}
-    doc = run(args.rig, args.bushings, duration, args.friction, overrides, _q(args.cutoff, "Hz", "--cutoff"), args.out,
-              seed=args.seed, plots=False)
-    out = {"dataset": doc["files"]["dataset"], "summary": doc["files"]["summary"],
+    duration = quantity(args.duration, "s", "--duration")
+    sim = simulate_rig_dataset(args.rig, condition, bushings=args.bushings, duration=duration, friction=args.friction,
+                               overrides=rig_overrides(args.overrides), cutoff_hz=quantity(args.cutoff, "Hz", "--cutoff"),
+                               out=args.out, seed=args.seed)
+    out = {"dataset": sim.files["dataset"], "summary": sim.files["summary"],
            "brake_pressure_pa": condition.brake_pressure, "ramp_speed_m_per_s": condition.ramp_speed,
-           "stick_slip_frequency_hz": doc["stick_slip_frequency_hz"],
-           "simulation_rod_force_stick_slip_frequency_hz": doc["stick_slip_frequency_rod_force_hz"],
-           "dataset_rod_force_stick_slip_frequency_hz": doc.get("dataset_stick_slip_frequency_rod_force_hz")}
+           "stick_slip_frequency_hz": sim.stick_slip_frequency_hz,
+           "simulation_rod_force_stick_slip_frequency_hz": sim.stick_slip_frequency_rod_force_hz,
+           "dataset_rod_force_stick_slip_frequency_hz": sim.dataset_stick_slip_frequency_rod_force_hz}
     f = out["stick_slip_frequency_hz"]
     emit(args, out, f"wrote {out['dataset']} (simulated {duration:g} s at {condition.brake_pressure / 1e5:g} bar, "
-                     f"{condition.ramp_speed * 1e3:g} mm/s; stick-slip "
-                     + (f"{f:.4g} Hz" if f is not None else "none") + f"); summary {out['summary']}")
+                    f"{condition.ramp_speed * 1e3:g} mm/s; stick-slip "
+                    + (f"{f:.4g} Hz" if f is not None else "none") + f"); summary {out['summary']}")
     return 0

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from core.errors import InputError
+from calib.commands._options import rig_overrides
 
 
 def register(subparsers) -> None:
@@ -25,20 +25,6 @@ def register(subparsers) -> None:
     p.set_defaults(func=run_modes)
 
 
-def parse_overrides(items: list[str]) -> dict[str, str]:
-    out = {}
-    for item in items:
-        path, sep, value = item.partition("=")
-        if not sep or not path.strip() or not value.strip():
-            raise InputError("--set", "must be PATH=VALUE", item, 'write e.g. --set bushing.B3.k.z="900 N/mm"')
-        value = value.strip().strip("'\"")
-        try:
-            out[path.strip()] = float(value)
-        except ValueError:
-            out[path.strip()] = value
-    return out
-
-
 def run_modes(args: argparse.Namespace) -> int:
     from calib.cli import emit
     from model.rig.compile import compile_rig
@@ -46,13 +32,13 @@ def run_modes(args: argparse.Namespace) -> int:
     from model.rig.modes import modes
 
     spec = load_rig(args.rig, args.bushings)
-    model = compile_rig(spec, parse_overrides(args.overrides))
+    model = compile_rig(spec, rig_overrides(args.overrides))
     result = modes(model, args.state, f_max_hz=args.max_frequency)
     rows = [{"mode": m.number, "frequency_hz": m.frequency_hz, "damped_frequency_hz": m.damped_frequency_hz,
              "damping_ratio": m.damping_ratio, "label": m.label, "translation_score": m.translation_score,
              "rotation_score": m.rotation_score, "pivot_m": [None if x != x else x for x in m.pivot]}
             for m in result.modes]
-    doc = {"rig": spec.path, "bushings": spec.bushing_set, "state": result.state, "overrides": parse_overrides(args.overrides),
+    doc = {"rig": spec.path, "bushings": spec.bushing_set, "state": result.state, "overrides": rig_overrides(args.overrides),
            "n_overdamped_filtered": result.n_overdamped, "n_rigid_filtered": result.n_rigid, "modes": rows}
     lines = [f"{spec.name} ({spec.bushing_set} bushings), {result.state} state: "
              f"{len(rows)} modes <= {args.max_frequency:g} Hz; filtered {result.n_overdamped} overdamped, {result.n_rigid} rigid",

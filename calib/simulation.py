@@ -1,0 +1,172 @@
+"""The driven rig simulation as a pipeline: simulate -> stick-slip and spectrum -> dataset -> plots -> summary.
+
+:func:`run_rig_simulation` is ``calib simulate RIG``; :func:`simulate_rig_dataset` is ``calib data
+generate RIG`` (the same run at a brake pressure and a cylinder speed, without plots). Both return a
+:class:`RigSimulation`; with an output directory they write ``dataset/`` (through the virtual sensor
+chain, :func:`calib.data.rig_sim.trajectory_dataset`), the PNG plots and ``summary.json`` (the
+record's :meth:`RigSimulation.to_dict`).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from calib.jsonout import to_json_ready
+
+# the thesis's driven-run results, sec. 6.1: ADAMS model and rig stick-slip frequency, stick:slip time
+THESIS_STICK_SLIP = {"adams_f_ss_hz": 3.61, "rig_f_ss_hz": 3.49, "stick_slip_ratio": 9.0}
+_NOTE = ("stick_slip_* from the disc-vs-caliper slip velocity (gross slips above 2 mm/s); the rod-force "
+         "analysis can count structural ringing (+-100 N at 30-50 Hz) as extra drops")
+
+
+@dataclass(frozen=True)
+class RigSimulation:
+    """One driven run of a rig and what was made of it.
+
+    stick_slip : {"disc_vs_caliper": summary, "rod_force": summary} (see
+    :func:`model.rig.sim.analysis.stick_slip`); stick_slip_frequency_hz / stick_slip_ratio : of the
+    disc-vs-caliper slip velocity, None without stick-slip; deviation_from_adams / _rig : relative to
+    :data:`THESIS_STICK_SLIP`; rod_force_after_transient_n : {"max", "min"} N over the second half;
+    breakaway_wire_force_n : {"gross", "first_pad"} N (statics); caliper_z_spectrum : {channel,
+    resolution_hz, window_s, peaks: [{frequency_hz, amplitude_m_per_s2}]}; files : {name: path} written;
+    dataset_stick_slip_frequency_rod_force_hz : the rod-force analysis of the written dataset (None
+    when no dataset was written).
+    """
+
+    rig: str
+    bushings: str
+    overrides: dict
+    friction: str
+    law: str
+    pads: str
+    duration_s: float
+    cutoff_hz: float
+    reduced_coordinates: int
+    solver: str
+    wall_time_s: float
+    pressure_pa: float
+    drive_speed_m_per_s: float
+    stick_slip: dict
+    stick_slip_frequency_hz: float | None
+    stick_slip_ratio: float | None
+    stick_slip_frequency_rod_force_hz: float | None
+    stick_slip_ratio_rod_force: float | None
+    deviation_from_adams: float | None
+    deviation_from_rig: float | None
+    rod_force_after_transient_n: dict
+    breakaway_wire_force_n: dict
+    caliper_z_spectrum: dict
+    files: dict
+    dataset_stick_slip_frequency_rod_force_hz: float | None = None
+
+    def to_dict(self) -> dict:
+        """The summary document (``summary.json``, ``calib simulate --json``), SI values; the
+        dataset's stick-slip key is present only when a dataset was written."""
+        doc = {"rig": self.rig, "bushings": self.bushings, "overrides": self.overrides, "friction": self.friction,
+               "law": self.law, "pads": self.pads, "duration_s": self.duration_s, "cutoff_hz": self.cutoff_hz,
+               "reduced_coordinates": self.reduced_coordinates, "solver": self.solver,
+               "wall_time_s": self.wall_time_s, "pressure_pa": self.pressure_pa,
+               "drive_speed_m_per_s": self.drive_speed_m_per_s, "stick_slip": self.stick_slip,
+               "stick_slip_frequency_hz": self.stick_slip_frequency_hz, "stick_slip_ratio": self.stick_slip_ratio,
+               "stick_slip_frequency_rod_force_hz": self.stick_slip_frequency_rod_force_hz,
+               "stick_slip_ratio_rod_force": self.stick_slip_ratio_rod_force, "note": _NOTE,
+               "thesis": THESIS_STICK_SLIP, "deviation_from_adams": self.deviation_from_adams,
+               "deviation_from_rig": self.deviation_from_rig,
+               "rod_force_after_transient_n": self.rod_force_after_transient_n,
+               "breakaway_wire_force_n": self.breakaway_wire_force_n,
+               "caliper_z_spectrum": self.caliper_z_spectrum, "files": self.files}
+        if "dataset" in self.files:
+            doc["dataset_stick_slip_frequency_rod_force_hz"] = self.dataset_stick_slip_frequency_rod_force_hz
+        return doc
+
+
+def run_rig_simulation(rig, bushings: str, duration: float, friction: str, overrides: dict, cutoff_hz: float,
+                       out=None, *, seed: int = 0, plots: bool = True, pads: str = "separate") -> RigSimulation:
+    """Simulate ``rig`` driven for ``duration`` s and analyse the run; write files into ``out`` if given.
+
+    Parameters
+    ----------
+    rig : rig TOML path or packaged rig name (``thesis``)
+    bushings : bushing set (``nominal``, ``thesis-calibrated``)
+    duration : s
+    friction : a key of :data:`model.rig.friction.FRICTION_KINDS` (``adams``, ``regularized``, ``switch``)
+    overrides : {parameter path: SI value or quantity string}
+    cutoff_hz : Hz, modal truncation of the free state
+    out : output directory for ``dataset/``, the PNG plots (if ``plots``) and ``summary.json``
+    seed : sensor noise seed of the dataset
+    pads : ``separate`` or ``combined`` (one equivalent contact)
+    """
+    from model.rig.compile import compile_rig
+    from model.rig.compile.statics import breakaway_wire_force
+    from model.rig.friction import rig_friction_law
+    from model.rig.sim.analysis import caliper_spectrum, stick_slip
+    from model.rig.sim.simulate import simulate_rig
+    from model.rig.spec.load import load_rig
+
+    spec = load_rig(rig, bushings)
+    model = compile_rig(spec, overrides)
+    law = rig_friction_law(model.spec, friction, model.effects)
+    traj = simulate_rig(model, duration, law, cutoff_hz=cutoff_hz, pads=pads)
+    ss = stick_slip(traj)
+    spectrum = caliper_spectrum(traj)
+    brk = breakaway_wire_force(model)
+    f = ss.disc.frequency_hz
+    late = traj.wire_tension[traj.t > 0.5 * traj.t[-1]]
+    files, dataset_frequency = {}, None
+    if out:
+        d = Path(out)
+        d.mkdir(parents=True, exist_ok=True)
+        dataset_frequency = _write_dataset(traj, model.spec, d / "dataset", seed, friction)
+        files["dataset"] = str(d / "dataset")
+        if plots:
+            files.update(_write_plots(traj, ss, spectrum, d))
+        files["summary"] = str(d / "summary.json")
+    result = RigSimulation(
+        rig=str(spec.path), bushings=spec.bushing_set, overrides=overrides, friction=friction, law=repr(law),
+        pads=pads, duration_s=duration, cutoff_hz=cutoff_hz, reduced_coordinates=traj.rig.m, solver=traj.solver,
+        wall_time_s=traj.wall_time_s, pressure_pa=traj.pressure, drive_speed_m_per_s=traj.rig.speed,
+        stick_slip=ss.summary(), stick_slip_frequency_hz=f, stick_slip_ratio=ss.disc.stick_slip_ratio,
+        stick_slip_frequency_rod_force_hz=ss.force.frequency_hz, stick_slip_ratio_rod_force=ss.force.stick_slip_ratio,
+        deviation_from_adams=None if f is None else f / THESIS_STICK_SLIP["adams_f_ss_hz"] - 1,
+        deviation_from_rig=None if f is None else f / THESIS_STICK_SLIP["rig_f_ss_hz"] - 1,
+        rod_force_after_transient_n={"max": float(late.max()), "min": float(late.min())},
+        breakaway_wire_force_n={"gross": brk.gross, "first_pad": brk.first_pad},
+        caliper_z_spectrum={"channel": spectrum.channel, "resolution_hz": spectrum.resolution_hz,
+                            "window_s": spectrum.window,
+                            "peaks": [{"frequency_hz": a, "amplitude_m_per_s2": b} for a, b in spectrum.peaks]},
+        files=files, dataset_stick_slip_frequency_rod_force_hz=dataset_frequency)
+    if out:
+        Path(files["summary"]).write_text(json.dumps(to_json_ready(result.to_dict()), indent=2))
+    return result
+
+
+def simulate_rig_dataset(rig, condition, *, bushings: str, duration: float, friction: str, overrides: dict,
+                         cutoff_hz: float, out, seed: int = 0) -> RigSimulation:
+    """:func:`run_rig_simulation` at ``condition`` (a :class:`~calib.data.dataset.OperatingCondition`:
+    brake pressure -> chamber force, speed -> drive speed, over ``overrides``), writing the dataset and
+    ``summary.json`` into ``out``, no plots."""
+    from calib.data.rig_sim import operating_overrides
+
+    overrides = {**overrides, **operating_overrides(condition.brake_pressure, condition.ramp_speed)}
+    return run_rig_simulation(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=seed, plots=False)
+
+
+def _write_dataset(traj, spec, directory: Path, seed: int, friction: str) -> float | None:
+    """Save the run as a dataset; return the stick-slip frequency (Hz) its rod force shows."""
+    from calib.data.dataset import save_dataset
+    from calib.data.processing import stick_slip_from_rod_force
+    from calib.data.rig_sim import trajectory_dataset
+
+    ds = trajectory_dataset(traj, spec, seed=seed, provenance={"friction": friction})
+    save_dataset(ds, directory)
+    return stick_slip_from_rod_force(ds).frequency_hz
+
+
+def _write_plots(traj, ss, spectrum, d: Path) -> dict:
+    from model.rig.plots import sim as P
+
+    return {"time_histories": str(P.plot_time_histories(traj, d / "time_histories.png")),
+            "angular_velocities": str(P.plot_angular_velocities(traj, d / "angular_velocities.png")),
+            "phase_plot": str(P.plot_phase(traj, d / "phase_plot.png", result=ss.force)),
+            "caliper_z_spectrum": str(P.plot_spectrum(spectrum, d / "caliper_z_spectrum.png"))}
