@@ -1,28 +1,14 @@
-"""Shared by ``calib reference`` and ``calib stability``: the reference models, their parameters' units,
-``--set NAME=VALUE`` parsing and the friction law each ``--friction`` choice means."""
+"""Shared by ``calib reference`` and ``calib stability``: the positional model, ``--friction`` and
+``--set NAME=VALUE`` parsing (values with units) for the reference models of :mod:`calib.reference_run`."""
 from __future__ import annotations
 
 from dataclasses import fields
 
+from calib.reference_run import LAWS, MODELS, UNITS
 from core.errors import InputError
-from model.friction import AdamsStepLaw, GaussianStribeckLaw, SwitchLaw
-from model.reference import (
-    SDOF_CASE_A_FRICTION,
-    SDOF_CASE_A_SWITCH,
-    THESIS_3DOF_FRICTION,
-    SdofParameters,
-    ThreeDofParameters,
-    sdof_system,
-    three_dof_system,
-)
-from model.reference.models import ALIASES
 from core.units import to_si
-
-MODELS = {"sdof": (SdofParameters, sdof_system), "3dof": (ThreeDofParameters, three_dof_system)}
-LAWS = ("regularized", "switch", "stribeck", "adams")
-# SI unit of each reference-model parameter, for parsing the values given on the command line.
-UNITS = {"v": "m/s", "m": "kg", "m1": "kg", "m2": "kg", "m3": "kg", "k": "N/m", "k1": "N/m", "k3": "N/m",
-         "c1": "N*s/m", "c3": "N*s/m", "N": "N", "F_e": "N", "ramp_time": "s", "ramp_period": "s"}
+from model.reference import ThreeDofParameters
+from model.reference.models import ALIASES
 
 
 def canonical(model: str, name: str) -> str:
@@ -48,17 +34,6 @@ def parse_overrides(model: str, items: list[str]) -> dict[str, float]:
             raise InputError("--set", "must look like NAME=VALUE with a unit", item, 'write e.g. --set k3="6000 N/mm"')
         out[canonical(model, name.strip())] = quantity(model, name.strip(), value)
     return out
-
-
-def law_for(model: str, friction: str):
-    if friction == "regularized":
-        return SDOF_CASE_A_FRICTION if model == "sdof" else THESIS_3DOF_FRICTION
-    if friction == "switch":
-        # SDOF: Case A's 0.5 -> 0.4 (section 2.2.1); 3-DOF: the code's mag = 0.402 and fr = 1.25 read as
-        # mu_k = mag, mu_s = fr * mag (the regularized curve itself only peaks at 1.187 * mag)
-        return SDOF_CASE_A_SWITCH if model == "sdof" else SwitchLaw(mu_s=THESIS_3DOF_FRICTION.fr * THESIS_3DOF_FRICTION.mag,
-                                                                    mu_k=THESIS_3DOF_FRICTION.mag)
-    return GaussianStribeckLaw() if friction == "stribeck" else AdamsStepLaw()
 
 
 def add_model_arguments(parser) -> None:

@@ -9,26 +9,11 @@ friction curve and the eigenvalue map about sliding.
 from __future__ import annotations
 
 import argparse
-from dataclasses import fields
-from pathlib import Path
 
-import numpy as np
-
-from calib.commands._reference_common import (
-    MODELS,
-    add_model_arguments,
-    law_for,
-    parse_overrides,
-)
-from signals.stickslip import analyze_relative_velocity
-from model.friction import SwitchLaw
-from model.reference import with_overrides
-from model.solve import simulate_regularized, simulate_switch
+from calib.commands._reference_common import add_model_arguments, parse_overrides
 from core.units import to_si
 
 DEFAULT_DURATION = {"sdof": "2 s", "3dof": "1 s"}
-# dof whose displacement is the phase plot's abscissa: the slider (SDOF), the brake m3 (3-DOF, Fig. 2.7)
-PHASE_DOF = {"sdof": 0, "3dof": 2}
 
 
 def register(subparsers) -> None:
@@ -45,28 +30,14 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from calib.cli import emit
+    from calib.reference_run import run_reference
 
-    params_type, builder = MODELS[args.model]
-    params = with_overrides(params_type(), parse_overrides(args.model, args.set))
-    law = law_for(args.model, args.friction)
+    overrides = parse_overrides(args.model, args.set)
     duration = to_si(args.duration or DEFAULT_DURATION[args.model], "s", element="--duration")
-    system = builder(params)
-    if isinstance(law, SwitchLaw):
-        trajectory = simulate_switch(system, law, duration)
-        tolerance = 1e-9  # the switch model's stick is exact (v_rel = 0); any tiny band finds it
-    else:
-        trajectory = simulate_regularized(system, law, duration)
-        tolerance = to_si(args.stick_tolerance, "m/s", element="--stick-tolerance")
-    dof = PHASE_DOF[args.model]
-    result = analyze_relative_velocity(trajectory.t, trajectory.v_rel, tolerance, position=trajectory.x[:, dof])
-    doc = {"model": args.model, "friction_law": type(law).__name__,
-           "friction_parameters": {f.name: getattr(law, f.name) for f in fields(law)},
-           "parameters_si": {f.name: getattr(params, f.name) for f in fields(params)},
-           "duration_s": duration, "solver": trajectory.solver, "wall_time_s": trajectory.wall_time_s,
-           "rhs_evaluations": trajectory.n_rhs, "stick_tolerance_m_per_s": tolerance,
-           "transitions": [{"time_s": t, "kind": kind} for t, kind in trajectory.events],
-           "stick_slip": result.summary(), "plots": []}
-    lines = [f"{args.model} with {type(law).__name__}: {duration:g} s by {trajectory.solver} in "
+    tolerance = None if args.friction == "switch" else to_si(args.stick_tolerance, "m/s", element="--stick-tolerance")
+    ref = run_reference(args.model, args.friction, overrides, duration, tolerance, plot_dir=args.plot)
+    trajectory, result = ref.trajectory, ref.stick_slip
+    lines = [f"{args.model} with {type(ref.law).__name__}: {duration:g} s by {trajectory.solver} in "
              f"{trajectory.wall_time_s:.3f} s ({trajectory.n_rhs} right-hand-side calls), "
              f"{len(trajectory.events)} stick/slip transitions"]
     if result.has_stick_slip:
@@ -74,18 +45,10 @@ def run(args: argparse.Namespace) -> int:
                   f"(spread {result.period_spread:.2g})",
                   f"  stick:slip time       {result.stick_slip_ratio:.4g} : 1",
                   f"  slip amplitude        {result.slip_velocity_amplitude:.4g} m/s peak |v_rel|, "
-                  f"{result.displacement_amplitude:.4g} m half range of {system.dof_names[dof]}"]
+                  f"{result.displacement_amplitude:.4g} m half range of {ref.phase_coordinate}"]
     else:
         lines.append(f"  no stick-slip: {result.reason}")
     if args.plot:
-        from calib.plots.reference import plot_reference_run
-        doc["plots"] = [str(p) for p in plot_reference_run(Path(args.plot), args.model, system, law, trajectory, dof)]
-        lines.append("  plots: " + ", ".join(doc["plots"]))
-    emit(args, doc, "\n".join(lines))
+        lines.append("  plots: " + ", ".join(ref.plots))
+    emit(args, ref.to_dict(), "\n".join(lines))
     return 0
-
-
-def sliding_speed_for_map(trajectory) -> float:
-    """A sliding speed on the falling branch for the eigenvalue map: the median |v_rel| in slip (m/s)."""
-    slip = np.abs(trajectory.v_rel[~trajectory.stick])
-    return float(np.median(slip)) if slip.size else 1e-3

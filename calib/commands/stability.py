@@ -9,23 +9,11 @@ Every value given on the command line carries its unit (``--set k3="6000 N/mm"``
 from __future__ import annotations
 
 import argparse
-import math
-from dataclasses import fields
-from pathlib import Path
 
 import numpy as np
 
-from calib.commands._reference_common import (
-    MODELS,
-    UNITS,
-    add_model_arguments,
-    canonical,
-    law_for,
-    parse_overrides,
-    quantity,
-)
+from calib.commands._reference_common import add_model_arguments, canonical, parse_overrides, quantity
 from core.errors import InputError
-from model.reference import with_overrides
 from core.units import to_si
 
 
@@ -48,33 +36,21 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _mode_rows(modes) -> list[dict]:
-    return [{"real_part_per_s": None if modes.infinite[j] else float(lam.real),
-             "imag_part_rad_per_s": None if modes.infinite[j] else float(lam.imag),
-             "frequency_hz": float(modes.frequency_hz[j]),
-             "damping_ratio": None if math.isnan(modes.damping_ratio[j]) else float(modes.damping_ratio[j]),
-             "rigid_body": bool(modes.rigid_body[j]), "infinite": bool(modes.infinite[j])}
-            for j, lam in enumerate(modes.eigenvalues)]
-
-
 def run(args: argparse.Namespace) -> int:
     from calib.cli import emit
-    from model.stability import negative_damping_criterion, sliding_eigenvalues
+    from calib.reference_stability import FactorStudy, stability_of_reference
 
-    params_type, builder = MODELS[args.model]
-    params = with_overrides(params_type(), parse_overrides(args.model, args.set))
-    law = law_for(args.model, args.friction)
+    overrides = parse_overrides(args.model, args.set)
     v_rel0 = to_si(args.v_rel0, "m/s", element="--v-rel0")
-    system = builder(params)
-    modes = sliding_eigenvalues(system, law, v_rel0)
-    doc = {"model": args.model, "friction_law": type(law).__name__, "v_rel0_m_per_s": v_rel0,
-           "parameters_si": {f.name: getattr(params, f.name) for f in fields(params)},
-           "eigenvalues": _mode_rows(modes), "max_real_part_per_s": modes.max_real_part,
-           "n_unstable": modes.n_unstable, "negative_damping_criterion": None, "sweep": None, "study": None,
-           "plots": []}
-    lines = [f"{args.model}: {type(law).__name__}, linearized about sliding at v_rel0 = {v_rel0:g} m/s",
+    sweep = _sweep(args) if args.sweep else None
+    study = (FactorStudy(args.study, tuple(args.factors), to_si(args.t_end, "s", element="--t-end"))
+             if args.study else None)
+    rep = stability_of_reference(args.model, args.friction, overrides, v_rel0, sweep=sweep, study=study,
+                                 plot_dir=args.plot)
+    modes = rep.modes
+    lines = [f"{args.model}: {type(rep.law).__name__}, linearized about sliding at v_rel0 = {v_rel0:g} m/s",
              "  eigenvalue (1/s, rad/s)          f (Hz)    zeta"]
-    for row in doc["eigenvalues"]:
+    for row in rep.eigenvalue_rows():
         if row["infinite"]:
             lines.append("  infinite (massless coordinate)")
             continue
@@ -83,55 +59,27 @@ def run(args: argparse.Namespace) -> int:
         lines.append(f"  {row['real_part_per_s']:+12.5g} {row['imag_part_rad_per_s']:+12.5g}j "
                      f"{row['frequency_hz']:9.4g}  {zeta}{tag}")
     lines.append(f"  unstable eigenvalues: {modes.n_unstable} (max real part {modes.max_real_part:+.5g} 1/s)")
-    if args.model == "sdof":
-        crit = negative_damping_criterion(float(system.C[0, 0]), law, v_rel0, system.normal_force)
-        doc["negative_damping_criterion"] = {
-            "gamma_n_s_per_m": crit.gamma, "friction_damping_n_s_per_m": crit.friction_damping,
-            "effective_damping_n_s_per_m": crit.effective_damping, "unstable": crit.unstable,
-            "marginal": crit.marginal}
+    crit = rep.criterion
+    if crit is not None:
         lines.append(f"  eq. (2.5): gamma + N dmu/dv_rel = {crit.effective_damping:+.5g} N s/m -> "
                      f"{'unstable' if crit.unstable else 'marginal' if crit.marginal else 'stable'}")
-
-    plots = Path(args.plot) if args.plot else None
-    if plots:
-        from model.stability.plots import plot_modes_complex_plane
-        plot_modes_complex_plane(modes, plots / f"{args.model}_eigenvalues.png",
-                                 title=f"{args.model} about sliding at {v_rel0:g} m/s")
-        doc["plots"].append(str(plots / f"{args.model}_eigenvalues.png"))
-
-    if args.sweep:
-        bmap = _sweep(args, params, builder, law, v_rel0)
-        doc["sweep"] = {"parameter": bmap.parameter_name, "values": bmap.parameter_values,
-                        "crossings": [{"parameter_value": c.parameter, "frequency_hz": c.frequency_hz,
-                                       "kind": c.kind, "direction": c.direction} for c in bmap.crossings]}
+    bmap = rep.sweep
+    if bmap is not None:
         lines.append(f"  sweep of {bmap.parameter_name} over [{bmap.parameter_values[0]:g}, "
                      f"{bmap.parameter_values[-1]:g}]: {len(bmap.crossings)} real-part zero crossings")
         lines += [f"    {c.direction} {c.kind} at {c.parameter:.6g} ({c.frequency_hz:.4g} Hz)" for c in bmap.crossings]
-        if plots:
-            from model.stability.plots import plot_complex_plane, plot_eigenvalue_map
-            for name, fn in (("eigenvalue_map", plot_eigenvalue_map), ("complex_plane", plot_complex_plane)):
-                fn(bmap, plots / f"{args.model}_{name}.png")
-                doc["plots"].append(str(plots / f"{args.model}_{name}.png"))
-
-    if args.study:
-        from model.stability.study import parametric_study
-        study = parametric_study(params, args.study, args.factors, law, to_si(args.t_end, "s", element="--t-end"),
-                                 v_rel0=v_rel0)
-        doc["study"] = study.summary()
-        lines.append(f"  Fig. 2.7 study of {study.parameter} ({study.analysis}):")
-        lines += [f"    x {c.factor:g}: {c.verdict}" for c in study.cases]
-        if plots:
-            from model.stability.plots import plot_parametric_study
-            plot_parametric_study(study, plots / f"{args.model}_study_{study.parameter}.png")
-            doc["plots"].append(str(plots / f"{args.model}_study_{study.parameter}.png"))
-    if doc["plots"]:
-        lines.append("  plots: " + ", ".join(doc["plots"]))
-    emit(args, doc, "\n".join(lines))
+    if rep.study is not None:
+        lines.append(f"  Fig. 2.7 study of {rep.study.parameter} ({rep.study.analysis}):")
+        lines += [f"    x {c.factor:g}: {c.verdict}" for c in rep.study.cases]
+    if rep.plots:
+        lines.append("  plots: " + ", ".join(rep.plots))
+    emit(args, rep.to_dict(), "\n".join(lines))
     return 0
 
 
-def _sweep(args, params, builder, law, v_rel0):
-    from model.stability import bifurcation_map
+def _sweep(args):
+    """The ``--sweep NAME --from V --to V --n N --spacing`` options as a :class:`~calib.reference_stability.Sweep`."""
+    from calib.reference_stability import Sweep
 
     if args.sweep_from is None or args.sweep_to is None:
         raise InputError("--sweep", "needs --from and --to (values with units)", args.sweep,
@@ -143,8 +91,5 @@ def _sweep(args, params, builder, law, v_rel0):
     if args.spacing == "log":
         if not (lo > 0 and hi > 0):
             raise InputError("--from/--to", "must be > 0 for --spacing log", (lo, hi), "use --spacing linear")
-        values = np.geomspace(lo, hi, args.n)
-    else:
-        values = np.linspace(lo, hi, args.n)
-    build = lambda value: builder(with_overrides(params, {key: value}))  # noqa: E731
-    return bifurcation_map(build, law, values, v_rel0, parameter_name=f"{key} ({UNITS[key]})")
+        return Sweep(key, np.geomspace(lo, hi, args.n))
+    return Sweep(key, np.linspace(lo, hi, args.n))

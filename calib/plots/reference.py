@@ -18,6 +18,12 @@ def _save(fig: Figure, path: Path) -> Path:
     return path
 
 
+def sliding_speed_for_map(trajectory) -> float:
+    """A sliding speed on the falling branch for the eigenvalue map: the median |v_rel| in slip (m/s)."""
+    slip = np.abs(trajectory.v_rel[~trajectory.stick])
+    return float(np.median(slip)) if slip.size else 1e-3
+
+
 def plot_reference_run(out: Path, name: str, system, law, trajectory, phase_dof: int) -> list[Path]:
     """Write four PNGs into ``out`` and return their paths."""
     t = trajectory.t
@@ -67,7 +73,6 @@ def plot_reference_run(out: Path, name: str, system, law, trajectory, phase_dof:
         from model.stability.plots import plot_modes_complex_plane
         from model.stability import sliding_eigenvalues
 
-        from calib.commands.reference import sliding_speed_for_map
         v0 = sliding_speed_for_map(trajectory)
         path = out / f"{name}_eigenvalues.png"
         plot_modes_complex_plane(sliding_eigenvalues(system, law, v0), path,
