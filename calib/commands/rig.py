@@ -27,29 +27,19 @@ def register(subparsers) -> None:
 
 def run_modes(args: argparse.Namespace) -> int:
     from calib.cli import emit
-    from model.rig.compile import compile_rig
-    from model.rig.spec.load import load_rig
-    from model.rig.modes import modes
+    from calib.rig_modes import rig_mode_table
 
-    spec = load_rig(args.rig, args.bushings)
-    model = compile_rig(spec, rig_overrides(args.overrides))
-    result = modes(model, args.state, f_max_hz=args.max_frequency)
-    rows = [{"mode": m.number, "frequency_hz": m.frequency_hz, "damped_frequency_hz": m.damped_frequency_hz,
-             "damping_ratio": m.damping_ratio, "label": m.label, "translation_score": m.translation_score,
-             "rotation_score": m.rotation_score, "pivot_m": [None if x != x else x for x in m.pivot]}
-            for m in result.modes]
-    doc = {"rig": spec.path, "bushings": spec.bushing_set, "state": result.state, "overrides": rig_overrides(args.overrides),
-           "n_overdamped_filtered": result.n_overdamped, "n_rigid_filtered": result.n_rigid, "modes": rows}
-    lines = [f"{spec.name} ({spec.bushing_set} bushings), {result.state} state: "
+    table = rig_mode_table(args.rig, args.bushings, rig_overrides(args.overrides), args.state, args.max_frequency,
+                           plot=args.plot)
+    rows, result = table.rows(), table.result
+    lines = [f"{table.name} ({table.bushings} bushings), {result.state} state: "
              f"{len(rows)} modes <= {args.max_frequency:g} Hz; filtered {result.n_overdamped} overdamped, {result.n_rigid} rigid",
              f"{'mode':>4} {'f [Hz]':>9} {'zeta':>8} {'trans':>6} {'rot':>6}  label"]
     for r in rows:
         label = {"A": "A (translational)", "B": "B (rotational)"}.get(r["label"], "")
         lines.append(f"{r['mode']:>4} {r['frequency_hz']:9.2f} {r['damping_ratio']:8.4f} {r['translation_score']:6.2f} "
                      f"{r['rotation_score']:6.2f}  {label}")
-    if args.plot:
-        from model.rig.plots.modes import plot_mode_shapes
-        doc["plot"] = str(plot_mode_shapes(model, result, args.plot))
-        lines.append(f"plot: {doc['plot']}")
-    emit(args, doc, "\n".join(lines))
+    if table.plot:
+        lines.append(f"plot: {table.plot}")
+    emit(args, table.to_dict(), "\n".join(lines))
     return 0
