@@ -5,10 +5,6 @@ a bare number means the SI unit named in the option's help. Every command takes 
 """
 from __future__ import annotations
 
-from pathlib import Path
-
-import numpy as np
-
 from calib.cli import emit
 from calib.commands._options import quantity, rig_overrides
 from core.errors import InputError
@@ -87,39 +83,17 @@ def _load(args):
     return load_dataset(args.dataset, require_all_channels=not args.partial)
 
 
-def _plot_dir(args) -> Path | None:
-    if not getattr(args, "plot", None):
-        return None
-    d = Path(args.plot)
-    d.mkdir(parents=True, exist_ok=True)
-    return d
+def _window(args):
+    t0 = None if args.t_start is None else quantity(args.t_start, "s", "--t-start")
+    t1 = None if args.t_end is None else quantity(args.t_end, "s", "--t-end")
+    return t0, t1
 
 
 def run_show(args) -> int:
-    from calib.data.processing import stick_slip_from_rod_force
+    from calib.data.overview import dataset_overview
 
-    ds = _load(args)
-    from calib.data.processing import static_friction
-
-    ss = stick_slip_from_rod_force(ds).summary() if "F" in ds.channel_names else None
-    mu = None
-    if ss and ss["has_stick_slip"] and "p" in ds.channel_names:
-        sf = static_friction(ds)
-        mu = {"mu_s_mean_peak": sf.mu_s_mean_peak, "mu_s_max": sf.mu_s_max,
-              "mean_peak_force_n": float(np.mean(sf.peak_forces)), "pressure_pa": sf.pressure,
-              "geometry": "thesis section 4.3.2: r_p 30 mm, r_d 0.18 m, r_e 0.137 m"}
-    doc = {"dataset": str(args.dataset), "n_samples": ds.n_samples, "sample_rate_hz": ds.sample_rate,
-           "duration_s": ds.duration, "start_time_s": ds.start_time,
-           "condition": {"brake_pressure_pa": ds.condition.brake_pressure, "ramp_speed_m_per_s": ds.condition.ramp_speed},
-           "channels": [{"name": c.name, "quantity": c.quantity, "coupling": c.coupling, "placement": c.placement,
-                         "position_m": c.position.tolist(), "direction": c.direction.tolist(),
-                         "rms_si": float(np.sqrt(np.mean(ds.column(c.name) ** 2)))} for c in ds.channels],
-           "provenance": ds.provenance, "stick_slip": ss, "static_friction_eq_4_10": mu, "plots": []}
-    d = _plot_dir(args)
-    if d:
-        from calib.data.plots import plot_quick_look
-
-        doc["plots"].append(str(plot_quick_look(ds, d / "quick_look.png")))
+    view = dataset_overview(_load(args), plot_dir=args.plot)
+    ds, ss, mu = view.dataset, view.stick_slip, view.static_friction
     lines = [f"{args.dataset}: {ds.n_samples} samples at {ds.sample_rate:g} Hz ({ds.duration:.4g} s), "
              f"{ds.condition.brake_pressure / 1e5:g} bar, {ds.condition.ramp_speed * 1e3:g} mm/s",
              f"channels ({len(ds.channels)}): {' '.join(ds.channel_names)}"]
@@ -129,87 +103,38 @@ def run_show(args) -> int:
     if mu:
         lines.append(f"static friction (eq. 4.10): mu_s = {mu['mu_s_mean_peak']:.4f} at the mean peak force "
                      f"{mu['mean_peak_force_n']:.5g} N, {mu['mu_s_max']:.4f} at the largest")
-    lines += [f"provenance {k}: {v}" for k, v in ds.provenance.items()] + [f"plot: {p}" for p in doc["plots"]]
-    emit(args, doc, "\n".join(lines))
+    lines += [f"provenance {k}: {v}" for k, v in ds.provenance.items()] + [f"plot: {p}" for p in view.plots]
+    emit(args, {"dataset": str(args.dataset), **view.to_dict()}, "\n".join(lines))
     return 0
 
 
-def _window(args):
-    t0 = None if args.t_start is None else quantity(args.t_start, "s", "--t-start")
-    t1 = None if args.t_end is None else quantity(args.t_end, "s", "--t-end")
-    return t0, t1
-
-
 def run_spectrum(args) -> int:
-    from signals.spectra import amplitude_spectrum, bandpass, spectral_peaks
-    from calib.data.processing import time_window
+    from calib.data.channel_spectrum import channel_spectrum
 
     ds = _load(args)
-    x = ds.column(args.channel)[time_window(ds, *_window(args))]
-    if not args.no_filter:
-        x = bandpass(x, ds.sample_rate, high_hz=min(4000.0, 0.45 * ds.sample_rate))
-    sp = amplitude_spectrum(x, ds.sample_rate, channels=(args.channel,))
-    f_max = quantity(args.f_max, "Hz", "--f-max")
-    peaks = spectral_peaks(sp.frequency_hz, sp.amplitude[:, 0], n=8, f_min=sp.resolution_hz, f_max=f_max)
-    doc = {"channel": args.channel, "unit": "SI", "resolution_hz": sp.resolution_hz,
-           "peaks": [{"frequency_hz": p.frequency_hz, "amplitude_si": p.amplitude} for p in peaks], "plots": [],
-           "resonances_from_rod_force_frf": None}
-    acc = {f"{s}{a}" for s in ("a1", "a2", "a3", "a4", "a5", "a6", "a7", "a8") for a in "xyz"}
-    if "F" in ds.channel_names and acc <= set(ds.channel_names) and ds.duration >= 1.0:
-        from calib.data.frf import frf_resonances
-
-        t0, t1 = _window(args)
-        frf = frf_resonances(ds, segment_s=min(2.6, 0.5 * ds.duration), f_max=f_max, t_start=t0, t_end=t1)
-        doc["resonances_from_rod_force_frf"] = {
-            "resolution_hz": frf.resolution_hz, "frequencies_hz": [p.frequency_hz for p in frf.peaks],
-            "note": "H1 FRF rod force F -> a1..a8: peaks at resonances, not at stick-slip harmonics"}
-    d = _plot_dir(args)
-    if d:
-        from calib.data.plots import plot_spectrum
-
-        unit = {"acceleration": "m/s²", "force": "N", "pressure": "Pa", "position": "m"}[ds.info(args.channel).quantity]
-        doc["plots"].append(str(plot_spectrum(sp, d / f"spectrum_{args.channel}.png", f_max=f_max, peaks=peaks,
-                                              unit=unit)))
-        from calib.data.plots import plot_spectrogram
-        from signals.spectra import spectrogram
-
-        seg = min(1.0, 0.25 * x.size / ds.sample_rate)
-        doc["plots"].append(str(plot_spectrogram(spectrogram(x, ds.sample_rate, segment_s=seg),
-                                                 d / f"spectrogram_{args.channel}.png", f_max=f_max,
-                                                 title=f"{args.channel}, Hann {seg:.3g} s segments")))
-    text = [f"{args.channel}: resolution {sp.resolution_hz:.4g} Hz, peaks:"]
-    text += [f"  {p.frequency_hz:9.3f} Hz  {p.amplitude:.4g}" for p in peaks]
-    res = doc["resonances_from_rod_force_frf"]
-    if res:
-        text.append(f"resonances from the F -> acceleration FRF (resolution {res['resolution_hz']:.3g} Hz): "
-                    + ", ".join(f"{f:.2f} Hz" for f in res["frequencies_hz"]))
-    text += [f"plot: {p}" for p in doc["plots"]]
-    emit(args, doc, "\n".join(text))
+    t0, t1 = _window(args)
+    res = channel_spectrum(ds, args.channel, t_start=t0, t_end=t1, f_max=quantity(args.f_max, "Hz", "--f-max"),
+                           band_pass=not args.no_filter, plot_dir=args.plot)
+    text = [f"{args.channel}: resolution {res.spectrum.resolution_hz:.4g} Hz, peaks:"]
+    text += [f"  {p.frequency_hz:9.3f} Hz  {p.amplitude:.4g}" for p in res.peaks]
+    if res.frf is not None:
+        text.append(f"resonances from the F -> acceleration FRF (resolution {res.frf.resolution_hz:.3g} Hz): "
+                    + ", ".join(f"{p.frequency_hz:.2f} Hz" for p in res.frf.peaks))
+    text += [f"plot: {p}" for p in res.plots]
+    emit(args, res.to_dict(), "\n".join(text))
     return 0
 
 
 def run_ods(args) -> int:
-    from calib.data.ods import animation_frames, operating_deflection_shape
+    from calib.data.ods import ods_report
 
     ds = _load(args)
-    plane = tuple(args.plane) if args.plane else None
-    res = operating_deflection_shape(ds, quantity(args.freq, "Hz", "--freq"), t_start=_window(args)[0],
-                                     t_end=_window(args)[1], snap_to_peak_hz=quantity(args.snap, "Hz", "--snap"),
-                                     plane=plane)
-    frames = animation_frames(res)
-    doc = res.summary()
-    doc["animation_frames_m"] = frames.tolist()
-    doc["plots"] = []
-    d = _plot_dir(args)
-    if d:
-        from calib.data.plots import plot_ods
-
-        doc["plots"].append(str(plot_ods(res, frames, d / f"ods_{res.frequency_hz:.3g}Hz.png")))
-        if args.animate:
-            from calib.data.plots import animate_ods
-
-            doc["plots"].append(str(animate_ods(res, frames, d / f"ods_{res.frequency_hz:.3g}Hz.gif")))
-    m = res.motion
+    frequency = quantity(args.freq, "Hz", "--freq")
+    t0, t1 = _window(args)
+    rep = ods_report(ds, frequency, t_start=t0, t_end=t1,
+                     snap_to_peak_hz=quantity(args.snap, "Hz", "--snap"),
+                     plane=tuple(args.plane) if args.plane else None, plot_dir=args.plot, animate=args.animate)
+    res, m = rep.result, rep.result.motion
     text = [f"ODS at {res.frequency_hz:.4g} Hz (asked {res.requested_frequency_hz:g}, resolution "
             f"{res.resolution_hz:.3g} Hz): {m.kind} in {''.join(m.plane)}, rotation ratio {m.rotation_ratio:.3g}, "
             f"rigid fraction {m.rigid_fraction:.3f}, complexity {res.complexity:.3g}"]
@@ -217,27 +142,20 @@ def run_ods(args) -> int:
         text.append(f"pivot ({m.plane[0]}, {m.plane[1]}) = ({m.pivot[0]:.4f}, {m.pivot[1]:.4f}) m")
     for s, u in zip(res.sensors, res.displacement):
         text.append(f"  {s}: |u| = " + ", ".join(f"{abs(v):.3e}" for v in u) + " m")
-    text += [f"plot: {p}" for p in doc["plots"]]
-    emit(args, doc, "\n".join(text))
+    text += [f"plot: {p}" for p in rep.plots]
+    emit(args, rep.to_dict(), "\n".join(text))
     return 0
 
 
 def run_wire(args) -> int:
-    from calib.data.wire import static_friction_from_torque, wire_damping, wire_from_two_resonances
+    from calib.data.wire import identify_wire
 
     length_a = None if args.length_a is None else quantity(args.length_a, "m", "--length-a")
-    k = wire_from_two_resonances(quantity(args.f_a, "Hz", "--f-a"), quantity(args.f_b, "Hz", "--f-b"),
-                                 mass=quantity(args.mass, "kg", "--mass"), length_b=quantity(args.length_b, "m", "--length-b"),
-                                 length_a=length_a)
-    c = wire_damping(quantity(args.f1, "Hz", "--f1"), quantity(args.f2, "Hz", "--f2"), k.frequency_b_hz, stiffness=k)
-    length = quantity(args.length, "m", "--length")
-    doc = {"omega_b_rad_per_s": k.omega_b, "k_a_n_per_m": k.k_a, "k_b_n_per_m": k.k_b,
-           "axial_stiffness_n": k.axial_stiffness, "implied_length_a_m": k.length_a,
-           "series_compliance_m_per_n": k.series_compliance, "eta_0": c.eta,
-           "gamma_coefficient_ns_per_m_sqrt_m": c.gamma_coefficient,
-           "printed_gamma_coefficient_without_mass": c.printed_coefficient,
-           "length_m": length, "k_n_per_m": k.stiffness(length), "gamma_ns_per_m": c.damping(length),
-           "mu_s_eq_4_10": static_friction_from_torque()}
+    wire = identify_wire(quantity(args.f_a, "Hz", "--f-a"), quantity(args.f_b, "Hz", "--f-b"),
+                         quantity(args.f1, "Hz", "--f1"), quantity(args.f2, "Hz", "--f2"),
+                         mass=quantity(args.mass, "kg", "--mass"), length_b=quantity(args.length_b, "m", "--length-b"),
+                         length_a=length_a, length=quantity(args.length, "m", "--length"))
+    k, c, length = wire.stiffness, wire.damping, wire.length
     text = "\n".join([
         f"omega_0,B = {k.omega_b:.2f} rad/s, k_B = {k.k_b:.4g} N/m, k_A = {k.k_a:.4g} N/m",
         f"k L = A E = {k.axial_stiffness:.4g} N  (eq. 4.5: k_x = {k.axial_stiffness:.3g} / L_x)"
@@ -245,14 +163,14 @@ def run_wire(args) -> int:
         f"eta_0 = {c.eta:.5f}; gamma_x = {c.gamma_coefficient:.2f} L_x^-0.5 N s/m "
         f"(printed 25.08 is eta*sqrt(AE) = {c.printed_coefficient:.2f}: the mass is missing)",
         f"at L = {length:g} m: k = {k.stiffness(length):.4g} N/m, gamma = {c.damping(length):.4g} N s/m",
-        f"eq. 4.10 static friction mu_s = {doc['mu_s_eq_4_10']:.4f} (printed 0.34)"])
-    emit(args, doc, text)
+        f"eq. 4.10 static friction mu_s = {wire.mu_s:.4f} (printed 0.34)"])
+    emit(args, wire.to_dict(), text)
     return 0
 
 
 def run_generate(args) -> int:
-    from calib.data.dataset import OperatingCondition, save_dataset
-    from calib.data.synthetic import generate_synthetic
+    from calib.data.dataset import OperatingCondition
+    from calib.data.synthetic import write_synthetic_dataset
 
     condition = OperatingCondition(quantity(args.pressure, "Pa", "--pressure"), quantity(args.speed, "m/s", "--speed"))
     if args.rig is not None and args.synthetic:
@@ -262,16 +180,13 @@ def run_generate(args) -> int:
         return _generate_rig(args, condition)
     if not args.synthetic:
         raise InputError("calib data generate", "needs a RIG file or --synthetic", None, "add --synthetic")
-    ds, truth = generate_synthetic(stick_slip_frequency=quantity(args.stick_slip, "Hz", "--stick-slip"),
-                                   duration=quantity(args.duration, "s", "--duration"), condition=condition, seed=args.seed)
-    sidecar = save_dataset(ds, args.out)
-    doc = {"dataset": str(Path(args.out)), "sidecar": str(sidecar), "n_samples": ds.n_samples,
-           "sample_rate_hz": ds.sample_rate, "true_stick_slip_frequency_hz": truth.stick_slip_frequency_hz,
-           "modes": [{"name": m.name, "frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio}
-                     for m in truth.modes]}
-    emit(args, doc, f"wrote {sidecar} ({ds.n_samples} samples, true stick-slip "
-                    f"{truth.stick_slip_frequency_hz:.4g} Hz, modes "
-                    + ", ".join(f"{m.frequency_hz:g} Hz" for m in truth.modes) + ")")
+    made = write_synthetic_dataset(args.out, stick_slip_frequency=quantity(args.stick_slip, "Hz", "--stick-slip"),
+                                   duration=quantity(args.duration, "s", "--duration"), condition=condition,
+                                   seed=args.seed)
+    ds, truth = made.dataset, made.truth
+    emit(args, made.to_dict(), f"wrote {made.sidecar} ({ds.n_samples} samples, true stick-slip "
+                               f"{truth.stick_slip_frequency_hz:.4g} Hz, modes "
+                               + ", ".join(f"{m.frequency_hz:g} Hz" for m in truth.modes) + ")")
     return 0
 
 

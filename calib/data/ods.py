@@ -195,3 +195,42 @@ def animation_frames(result: ODSResult, n_frames: int = 24, scale: float | None 
         scale = 0.05 * extent / peak if peak > 0 else 1.0
     phases = np.exp(2j * np.pi * np.arange(n_frames) / n_frames)
     return result.positions[None] + scale * np.real(u[None] * phases[:, None, None])
+
+
+@dataclass(frozen=True)
+class ODSReport:
+    """What ``calib ods`` reports: the ODS ``result``, its animation ``frames`` (n_frames, n_sensors, 3) m
+    (:func:`animation_frames`) and the PNG/GIF paths written."""
+
+    result: ODSResult
+    frames: np.ndarray
+    plots: tuple = ()
+
+    def to_dict(self) -> dict:
+        """The ``calib ods --json`` document (SI values)."""
+        doc = self.result.summary()
+        doc["animation_frames_m"] = self.frames.tolist()
+        doc["plots"] = list(self.plots)
+        return doc
+
+
+def ods_report(dataset, frequency: float, *, t_start: float | None = None, t_end: float | None = None,
+               snap_to_peak_hz: float = 0.0, plane: tuple[str, str] | None = None, plot_dir=None,
+               animate: bool = False) -> ODSReport:
+    """:func:`operating_deflection_shape` and its animation frames; with ``plot_dir`` (created if
+    needed) the ODS plot and, if ``animate``, an animated GIF."""
+    res = operating_deflection_shape(dataset, frequency, t_start=t_start, t_end=t_end,
+                                     snap_to_peak_hz=snap_to_peak_hz, plane=plane)
+    frames = animation_frames(res)
+    plots = []
+    if plot_dir:
+        from pathlib import Path
+
+        from calib.data.plots import animate_ods, plot_ods
+
+        d = Path(plot_dir)
+        d.mkdir(parents=True, exist_ok=True)
+        plots.append(str(plot_ods(res, frames, d / f"ods_{res.frequency_hz:.3g}Hz.png")))
+        if animate:
+            plots.append(str(animate_ods(res, frames, d / f"ods_{res.frequency_hz:.3g}Hz.gif")))
+    return ODSReport(res, frames, tuple(plots))

@@ -12,12 +12,13 @@ and pressure the brake pressure. The result goes through :func:`calib.data.senso
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy import signal
 
 from calib.data.channels import ACCELEROMETERS, ILLUSTRATIVE_POSITIONS_M
-from calib.data.dataset import OperatingCondition, RigDataset
+from calib.data.dataset import OperatingCondition, RigDataset, save_dataset
 from calib.data.sensors import SensorChain, apply_sensor_chain
 from core.errors import InputError
 
@@ -124,3 +125,32 @@ def generate_synthetic(modes: tuple[Mode, ...] | None = None, *, stick_slip_freq
     truth = SyntheticTruth(stick_slip_frequency_hz=float(1.0 / np.mean(np.diff(drops))) if drops.size > 1 else float("nan"),
                            periods_s=used, drop_times_s=drops, modes=modes, seed=seed)
     return ds, truth
+
+
+@dataclass(frozen=True)
+class SyntheticDataset:
+    """A synthetic dataset written to disk: its ``directory``, ``sidecar`` file, the ``dataset`` and
+    its ``truth``."""
+
+    directory: str
+    sidecar: str
+    dataset: RigDataset
+    truth: SyntheticTruth
+
+    def to_dict(self) -> dict:
+        """The ``calib data generate --synthetic --json`` document (SI values)."""
+        ds, truth = self.dataset, self.truth
+        return {"dataset": self.directory, "sidecar": self.sidecar, "n_samples": ds.n_samples,
+                "sample_rate_hz": ds.sample_rate, "true_stick_slip_frequency_hz": truth.stick_slip_frequency_hz,
+                "modes": [{"name": m.name, "frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio}
+                          for m in truth.modes]}
+
+
+def write_synthetic_dataset(directory, *, stick_slip_frequency: float = 3.49, duration: float = 6.0,
+                            condition: OperatingCondition = OperatingCondition(8e5, 4e-3),
+                            seed: int = 0) -> SyntheticDataset:
+    """:func:`generate_synthetic` (thesis-like modes) saved to ``directory`` (created if needed)."""
+    ds, truth = generate_synthetic(stick_slip_frequency=stick_slip_frequency, duration=duration, condition=condition,
+                                   seed=seed)
+    sidecar = save_dataset(ds, directory)
+    return SyntheticDataset(str(Path(directory)), str(sidecar), ds, truth)

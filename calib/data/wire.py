@@ -121,6 +121,38 @@ def wire_damping(f1: float = 38.5, f2: float = 40.7, f0: float = 39.4, *,
 
 
 @dataclass(frozen=True)
+class WireIdentification:
+    """What ``calib wire-id`` reports: the wire ``stiffness`` and ``damping`` fitted to the two takes,
+    evaluated at ``length`` m, and eq. (4.10)'s static friction with the printed inputs (``mu_s``)."""
+
+    stiffness: WireStiffness
+    damping: WireDamping
+    length: float
+    mu_s: float
+
+    def to_dict(self) -> dict:
+        """The ``calib wire-id --json`` document (SI values)."""
+        k, c = self.stiffness, self.damping
+        return {"omega_b_rad_per_s": k.omega_b, "k_a_n_per_m": k.k_a, "k_b_n_per_m": k.k_b,
+                "axial_stiffness_n": k.axial_stiffness, "implied_length_a_m": k.length_a,
+                "series_compliance_m_per_n": k.series_compliance, "eta_0": c.eta,
+                "gamma_coefficient_ns_per_m_sqrt_m": c.gamma_coefficient,
+                "printed_gamma_coefficient_without_mass": c.printed_coefficient,
+                "length_m": self.length, "k_n_per_m": k.stiffness(self.length),
+                "gamma_ns_per_m": c.damping(self.length), "mu_s_eq_4_10": self.mu_s}
+
+
+def identify_wire(f_a: float, f_b: float, f1: float, f2: float, *, mass: float, length_b: float,
+                  length_a: float | None, length: float) -> WireIdentification:
+    """Section 4.2 from the two takes' resonances ``f_a``, ``f_b`` (Hz) and take B's half-power points
+    ``f1``, ``f2`` (Hz), evaluated at ``length`` m (see :func:`wire_from_two_resonances`,
+    :func:`wire_damping`)."""
+    k = wire_from_two_resonances(f_a, f_b, mass=mass, length_b=length_b, length_a=length_a)
+    c = wire_damping(f1, f2, k.frequency_b_hz, stiffness=k)
+    return WireIdentification(k, c, length, static_friction_from_torque())
+
+
+@dataclass(frozen=True)
 class HalfPower:
     """From an FRF magnitude: f0 (peak, parabolic), f1, f2 (-3 dB, interpolated), eta = (f2-f1)/f0."""
 
