@@ -126,65 +126,34 @@ def _resume(args) -> int:
     return 130 if result.status == "interrupted" else 0
 
 
-def _storage(args):
-    from calib.storage import open_storage
-    from calib.study_spec import storage_url
-
-    url = storage_url(args.storage)
-    return open_storage(url, create=False), url
-
-
 def _status(args) -> int:
-    import optuna
-
-    from calib.storage import open_stored_study, summary
+    from calib.stored import study_status
 
     _quiet_optuna()
-    storage, url = _storage(args)
-    names = [args.name] if args.name else [s.study_name for s in optuna.get_all_study_summaries(storage, False)]
-    docs = [summary(open_stored_study(storage, n, url)) for n in names]
+    status = study_status(args.storage, args.name)
     text = "\n".join(f"{d['study']}: {d['n_evaluations']}/{d['budget_n_trials']} evaluations "
                      f"({d['n_failed_evaluations']} failed, {d['n_interrupted']} interrupted, {d['n_running']} running), "
                      f"best cost {d['best_cost'] if d['best_cost'] is None else format(d['best_cost'], '.6g')}, "
-                     f"method {d['method']}" for d in docs) or "no studies"
-    emit(args, {"storage": url, "studies": docs}, text)
+                     f"method {d['method']}" for d in status.studies) or "no studies"
+    emit(args, status, text)
     return 0
 
 
 def _list(args) -> int:
-    import optuna
+    from calib.stored import list_studies
 
     _quiet_optuna()
-    storage, url = _storage(args)
-    rows = [{"study": s.study_name, "n_trials": s.n_trials, "method": s.user_attrs.get("method"),
-             "spec_path": s.user_attrs.get("spec_path")} for s in optuna.get_all_study_summaries(storage, False)]
-    emit(args, {"storage": url, "studies": rows},
-         "\n".join(f"{r['study']}  ({r['n_trials']} trials, {r['method']})" for r in rows) or "no studies")
+    listed = list_studies(args.storage)
+    emit(args, listed,
+         "\n".join(f"{r['study']}  ({r['n_trials']} trials, {r['method']})" for r in listed.studies) or "no studies")
     return 0
 
 
-def _load_stored(args):
-    from calib.runner import resume_spec
-    from calib.storage import best_trial
-    from core.errors import CalibError
+def _compare(args) -> int:
+    from calib.stored import compare_stored
 
     _quiet_optuna()
-    study, spec = resume_spec(args.name, args.storage)
-    best = best_trial(study)
-    if best is None:
-        raise CalibError(f"study '{args.name}' has no completed trial yet")
-    return study, spec, spec.problem.space.expand({p: best.params[p] for p in spec.problem.space.paths})
-
-
-def _compare(args) -> int:
-    from calib.compare import compare, load_parameter_set
-
-    study, spec, calibrated = _load_stored(args)
-    others = {}
-    if args.against != "nominal":
-        label, values = load_parameter_set(args.against, spec.problem.model)
-        others[label] = values
-    c = compare(spec.problem, calibrated, others)
+    c = compare_stored(args.name, args.storage, args.against)
     labels = [lab for lab in c.labels if lab not in ("nominal", "calibrated")]
     width = max([14] + [len(r["path"]) for r in c.parameters])
     lines = [f"{'parameter':{width}s} {'unit (SI)':14s} {'nominal':>12s} {'calibrated':>12s} {'ratio':>8s} {'change %':>9s}"
@@ -199,79 +168,50 @@ def _compare(args) -> int:
         vals = "".join(f" {'failed' if r[f'value_{lab}'] is None else format(r[f'value_{lab}'], '16.5g'):>16s}"
                        for lab in c.labels)
         lines.append(f"{r['name']:28s} {r['target']:12.5g} {r['uncertainty']:10.3g}{vals}")
-    emit(args, {"study": study.study_name, **c.to_dict()}, "\n".join(lines))
+    emit(args, {"study": args.name, **c.to_dict()}, "\n".join(lines))
     return 0
 
 
 def _sensitivity(args) -> int:
-    from calib.sensitivity import local, morris, sobol
+    from calib.sensitivity.study import study_sensitivity
     from calib.study_spec import read_study_file
 
     _check_positive(args.samples, "--samples")
     spec = read_study_file(args.study_file)
+    if args.method == "local" and args.at != "nominal":
+        _quiet_optuna()
+    sens = study_sensitivity(spec, args.method, samples=args.samples, seed=args.seed, at=args.at, storage=args.storage)
+    res = sens.result
+    w = max([14] + [len(p) + 1 for p in res.paths])
     if args.method == "local":
-        x, at = None, "nominal"
-        if args.at != "nominal":
-            args.name = args.at
-            _, stored, best = _load_stored(args)
-            if stored.problem.space.paths != spec.problem.space.paths:
-                from core.errors import InputError
-
-                raise InputError(f"--at {args.at}", "the stored study must free the same parameters",
-                                 list(stored.problem.space.paths), "use the study's own file")
-            x, at = spec.problem.space.as_vector(best), f"best trial of {args.at}"
-        res = local.analyze(spec.problem, x, at=at)
-        lines = [f"local sensitivity of {spec.name} at {at}: rank {res.rank}/{len(res.paths)}, "
+        lines = [f"local sensitivity of {spec.name} at {sens.at}: rank {res.rank}/{len(res.paths)}, "
                  f"condition number {res.condition_number:.4g}",
                  "singular values: " + ", ".join(f"{s:.4g}" for s in res.singular_values),
                  "not determined by the targets: " + (", ".join(res.undetermined) or "none")]
         lines += [f"  null direction: {d}" for d in res.null_directions]
         lines.append("normalized sensitivity p/f df/dp:")
-        w = max([14] + [len(p) + 1 for p in res.paths])
         lines.append(" " * 28 + "".join(f"{p:>{w}s}" for p in res.paths))
         for name, row in zip(res.targets, res.sensitivity):
             lines.append(f"{name:28s}" + "".join(f"{v:{w}.4f}" if math.isfinite(v) else f"{'nan':>{w}s}" for v in row))
         lines += [f"collinearity {'+'.join(k)}: {g:.4g}" for k, g in res.collinearity[:5]]
-        claims = _claims(spec.problem, res.values)
-        lines += [c["statement"] for c in claims]
+        lines += [c["statement"] for c in sens.claims]
     elif args.method == "morris":
-        res = morris.analyze(spec.problem, args.samples or 20, seed=args.seed)
-        w = max([14] + [len(p) + 1 for p in res.paths])
         lines = [f"Morris mu* ({res.n_evaluations} evaluations, {res.n_failed} failed):",
                  " " * 28 + "".join(f"{p:>{w}s}" for p in res.paths)]
         lines += [f"{n:28s}" + "".join(f"{v:{w}.4g}" for v in row) for n, row in zip(res.targets, res.mu_star)]
     else:
-        res = sobol.analyze(spec.problem, args.samples or 256, seed=args.seed)
-        w = max([14] + [len(p) + 1 for p in res.paths])
         lines = [f"Sobol total indices ST ({res.n_evaluations} evaluations, {res.n_failed} failed):",
                  " " * 28 + "".join(f"{p:>{w}s}" for p in res.paths)]
         lines += [f"{n:28s}" + "".join(f"{v:{w}.3f}" for v in row) for n, row in zip(res.targets, res.ST)]
-    doc = {"study_file": spec.path, **res.to_dict()}
-    if args.method == "local":
-        doc["claims"] = claims
-    emit(args, doc, "\n".join(lines))
+    emit(args, sens.to_dict(), "\n".join(lines))
     return 0
 
 
-def _claims(problem, values) -> list:
-    """The model's claims (e.g. the thesis's Bushing_3 remark on the rig) checked at ``values``."""
-    from calib.sensitivity.statements import check_claim
-    from core.errors import EvaluationFailure
-
-    out = []
-    for path, moves, still, text in getattr(problem.model, "claims", lambda: ())():
-        try:
-            out.append(check_claim(problem.model, values, path, moves, still, text, problem.targets).to_dict())
-        except EvaluationFailure as exc:
-            out.append({"claim": text, "parameter": path, "confirmed": None, "statement": f"claim check failed: {exc.reason}"})
-    return out
-
-
 def _report(args) -> int:
-    from calib.report import write_report
+    from calib.stored import write_stored_report
 
-    study, spec, _ = _load_stored(args)
-    files = write_report(study, spec, args.out)
-    emit(args, {"study": study.study_name, "html": files.html, "markdown": files.markdown, "data_json": files.data,
+    _quiet_optuna()
+    files = write_stored_report(args.name, args.storage, args.out)
+    emit(args, {"study": args.name, "html": files.html, "markdown": files.markdown, "data_json": files.data,
                 "figures": list(files.figures)}, f"wrote {files.html}, {files.markdown} and {files.data}")
     return 0

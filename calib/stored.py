@@ -1,0 +1,88 @@
+"""What the commands ask of stored studies: the list, their progress, the optimum of one, its
+comparison with nominal (and a parameter-set file) and its report.
+
+``url`` is a SQLAlchemy URL; None means ``$CALIB_STORAGE`` or the default (see
+:func:`calib.study_spec.storage_url`). The storage must exist: nothing here creates one.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import optuna
+
+from calib.runner import resume_spec
+from calib.storage import best_trial, open_storage, open_stored_study, summary
+from calib.study_spec import StudySpec, storage_url
+from core.errors import CalibError
+
+
+@dataclass(frozen=True)
+class StoredStudies:
+    """``storage``: the URL read; ``studies``: one JSON-ready row per study."""
+
+    storage: str
+    studies: list
+
+
+@dataclass(frozen=True)
+class StoredOptimum:
+    """A stored ``study``, its study file as a :class:`~calib.study_spec.StudySpec` and the values
+    ({path: SI}, free and tied) of its best trial."""
+
+    study: optuna.Study
+    spec: StudySpec
+    values: dict
+
+
+def list_studies(url: str | None = None) -> StoredStudies:
+    """Every study in the storage: {study, n_trials, method, spec_path}."""
+    url = storage_url(url)
+    storage = open_storage(url, create=False)
+    rows = [{"study": s.study_name, "n_trials": s.n_trials, "method": s.user_attrs.get("method"),
+             "spec_path": s.user_attrs.get("spec_path")} for s in optuna.get_all_study_summaries(storage, False)]
+    return StoredStudies(url, rows)
+
+
+def study_status(url: str | None = None, name: str | None = None) -> StoredStudies:
+    """Progress (:func:`calib.storage.summary`) of study ``name``, or of every stored study."""
+    url = storage_url(url)
+    storage = open_storage(url, create=False)
+    names = [name] if name else [s.study_name for s in optuna.get_all_study_summaries(storage, False)]
+    return StoredStudies(url, [summary(open_stored_study(storage, n, url)) for n in names])
+
+
+def stored_optimum(name: str, url: str | None = None) -> StoredOptimum:
+    """Study ``name``, its (unchanged) study file and its best trial.
+
+    Raises
+    ------
+    CalibError
+        the study has no completed trial yet (or its files changed, see :func:`calib.runner.resume_spec`).
+    """
+    study, spec = resume_spec(name, url)
+    best = best_trial(study)
+    if best is None:
+        raise CalibError(f"study '{name}' has no completed trial yet")
+    return StoredOptimum(study, spec, spec.problem.space.expand({p: best.params[p] for p in spec.problem.space.paths}))
+
+
+def compare_stored(name: str, url: str | None = None, against: str = "nominal"):
+    """:func:`calib.compare.compare` of the optimum of study ``name`` with nominal and, unless
+    ``against`` is ``"nominal"``, the parameter-set file ``against``."""
+    from calib.compare import compare, load_parameter_set
+
+    opt = stored_optimum(name, url)
+    others = {}
+    if against != "nominal":
+        label, values = load_parameter_set(against, opt.spec.problem.model)
+        others[label] = values
+    return compare(opt.spec.problem, opt.values, others)
+
+
+def write_stored_report(name: str, url: str | None, out_dir):
+    """:func:`calib.report.write_report` of study ``name`` into ``out_dir``; returns its
+    :class:`~calib.report.ReportFiles`."""
+    from calib.report import write_report
+
+    opt = stored_optimum(name, url)
+    return write_report(opt.study, opt.spec, out_dir)
