@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from core.errors import InputError
+from calib.commands._options import rig_overrides
 
 
 def register(subparsers) -> None:
@@ -25,45 +25,21 @@ def register(subparsers) -> None:
     p.set_defaults(func=run_modes)
 
 
-def parse_overrides(items: list[str]) -> dict[str, str]:
-    out = {}
-    for item in items:
-        path, sep, value = item.partition("=")
-        if not sep or not path.strip() or not value.strip():
-            raise InputError("--set", "must be PATH=VALUE", item, 'write e.g. --set bushing.B3.k.z="900 N/mm"')
-        value = value.strip().strip("'\"")
-        try:
-            out[path.strip()] = float(value)
-        except ValueError:
-            out[path.strip()] = value
-    return out
-
-
 def run_modes(args: argparse.Namespace) -> int:
     from calib.cli import emit
-    from model.rig.compile import compile_rig
-    from model.rig.spec.load import load_rig
-    from model.rig.modes import modes
+    from calib.rig_modes import rig_mode_table
 
-    spec = load_rig(args.rig, args.bushings)
-    model = compile_rig(spec, parse_overrides(args.overrides))
-    result = modes(model, args.state, f_max_hz=args.max_frequency)
-    rows = [{"mode": m.number, "frequency_hz": m.frequency_hz, "damped_frequency_hz": m.damped_frequency_hz,
-             "damping_ratio": m.damping_ratio, "label": m.label, "translation_score": m.translation_score,
-             "rotation_score": m.rotation_score, "pivot_m": [None if x != x else x for x in m.pivot]}
-            for m in result.modes]
-    doc = {"rig": spec.path, "bushings": spec.bushing_set, "state": result.state, "overrides": parse_overrides(args.overrides),
-           "n_overdamped_filtered": result.n_overdamped, "n_rigid_filtered": result.n_rigid, "modes": rows}
-    lines = [f"{spec.name} ({spec.bushing_set} bushings), {result.state} state: "
+    table = rig_mode_table(args.rig, args.bushings, rig_overrides(args.overrides), args.state, args.max_frequency,
+                           plot=args.plot)
+    rows, result = table.rows(), table.result
+    lines = [f"{table.name} ({table.bushings} bushings), {result.state} state: "
              f"{len(rows)} modes <= {args.max_frequency:g} Hz; filtered {result.n_overdamped} overdamped, {result.n_rigid} rigid",
              f"{'mode':>4} {'f [Hz]':>9} {'zeta':>8} {'trans':>6} {'rot':>6}  label"]
     for r in rows:
         label = {"A": "A (translational)", "B": "B (rotational)"}.get(r["label"], "")
         lines.append(f"{r['mode']:>4} {r['frequency_hz']:9.2f} {r['damping_ratio']:8.4f} {r['translation_score']:6.2f} "
                      f"{r['rotation_score']:6.2f}  {label}")
-    if args.plot:
-        from model.rig.plots.modes import plot_mode_shapes
-        doc["plot"] = str(plot_mode_shapes(model, result, args.plot))
-        lines.append(f"plot: {doc['plot']}")
-    emit(args, doc, "\n".join(lines))
+    if table.plot:
+        lines.append(f"plot: {table.plot}")
+    emit(args, table.to_dict(), "\n".join(lines))
     return 0
