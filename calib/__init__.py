@@ -1,4 +1,4 @@
-"""Everything around the model: signal features, targets, studies, optimizers, reports."""
+"""Everything around the model: rig data, targets, studies, optimizers, storage, sensitivity, reports, the CLI."""
 from core.errors import CalibError, EvaluationFailure, InputError, UnitError
 
 __all__ = ["CalibError", "EvaluationFailure", "InputError", "UnitError"]
