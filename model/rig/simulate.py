@@ -8,8 +8,10 @@ the pad and wire loads) with the nonlinear wire (clipped tension) and the nonlin
   :class:`~model.friction.ExponentialLaw`, ...): one stiff ODE, integrated by casadi's CVODES (BDF,
   AD Jacobian; the default, measured fastest, see bench/bench_rig_simulate.py) or by scipy
   (LSODA/Radau/BDF) with the exact analytic Jacobian of :mod:`model.rig.sim_smooth`;
-* :class:`~model.friction.SwitchLaw`: event-driven, each pad's stick an exact constraint
-  (:mod:`model.rig.sim_switch`).
+* :class:`~model.friction.SwitchLaw`: event-driven. Without velocity decay (``delta = 0``) the
+  default is the exact closed-form path (:mod:`model.rig.sim_exact`, ``solver="exact"``); the
+  integrator path (:mod:`model.rig.sim_switch`, LSODA per phase, ``solver="integrator"``) handles a
+  decaying slip friction and stays as the cross-check.
 
 Output channels follow Table 3.1: a1x..a9z (sensor rows times the reduced acceleration), the rod
 force F = wire tension (the load cell sits on the cylinder rod, in series with the wire), the rod
@@ -33,6 +35,7 @@ from model.rig.sim_smooth import SmoothEquations, casadi_ode
 
 PISTON_RADIUS = 0.030   # m, thesis sec. 4.3.2 (r_p = 30 mm)
 SOLVERS = ("cvodes", "LSODA", "Radau", "BDF")
+SWITCH_SOLVERS = ("exact", "integrator")
 
 
 @dataclass(frozen=True, eq=False)
@@ -157,7 +160,7 @@ def _smooth(rig, law, grid, solver, rtol, atol, max_step, radial, energy):
 
 
 def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_500.0, cutoff_hz: float | None = 400.0,
-                 solver: str = "cvodes", rtol: float = 1e-6, atol: float = 1e-9, max_step: float = np.inf,
+                 solver: str | None = None, rtol: float = 1e-6, atol: float = 1e-9, max_step: float = np.inf,
                  stick_tolerance: float = 1e-4, reduced: ReducedRig | None = None,
                  radial_friction: bool = False, energy: bool = False, pads: str = "separate") -> RigTrajectory:
     """Simulate the driven rig for ``duration`` s from its static state (see the module docstring).
@@ -169,7 +172,8 @@ def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_50
         :class:`~model.friction.SwitchLaw` selects the event-driven solver.
     sample_rate : Hz, output grid (the dataset rate of Appendix C is 12.5 kHz)
     cutoff_hz : modal truncation of the free state (None: all coordinates, slow)
-    solver : "cvodes" (casadi, AD Jacobian) or a scipy method with the analytic Jacobian (smooth laws)
+    solver : smooth laws: "cvodes" (casadi, AD Jacobian; default) or a scipy method with the analytic
+        Jacobian; switch law: "exact" (closed form, default when ``law.delta == 0``) or "integrator"
     rtol, atol : integrator tolerances (atol on q ~ sqrt(kg)*m)
     stick_tolerance : m/s, ``|u| <`` this counts as stick for a smooth law
     reduced : a ready :class:`ReducedRig` (skips the reduction; ``cutoff_hz`` is then ignored)
@@ -191,10 +195,20 @@ def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_50
     if pads == "combined":
         rig = combine_pads(rig)
     if isinstance(law, SwitchLaw):
-        from model.rig.sim_switch import simulate_switch_rig
+        choice = solver if solver is not None else ("exact" if law.delta == 0 else "integrator")
+        if choice not in SWITCH_SOLVERS:
+            raise InputError("solver", f"must be one of {SWITCH_SOLVERS} for the switch law", solver,
+                             'use "exact" (delta = 0) or "integrator"')
+        if choice == "exact":
+            from model.rig.sim_exact import simulate_exact_rig
 
-        out = simulate_switch_rig(rig, law, grid, rtol=rtol, atol=atol)
+            out = simulate_exact_rig(rig, law, grid)
+        else:
+            from model.rig.sim_switch import simulate_switch_rig
+
+            out = simulate_switch_rig(rig, law, grid, rtol=rtol, atol=atol)
     else:
+        solver = "cvodes" if solver is None else solver
         if solver not in SOLVERS:
             raise InputError("solver", f"must be one of {SOLVERS}", solver, "use cvodes")
         out = _smooth(rig, law, grid, solver, rtol, atol, max_step, radial_friction, energy)

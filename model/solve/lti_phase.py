@@ -224,6 +224,8 @@ class LTIPhase:
             return None
         h, dh = self.values(amp, taus, E)
         if at_start:
+            # round-off of the closed form itself: ~eps times the size of its terms
+            zero_tol = np.maximum(zero_tol, 1e-12 * (np.abs(amp[0]) + np.abs(amp[2]).sum(axis=1)))
             h0 = h[0].copy()
             at_zero = h0 <= zero_tol
             now = at_zero & ((dh[0] < 0) | (h0 < -zero_tol))

@@ -440,3 +440,27 @@ def simulate_exact(system: ContactSystem, law: Friction, grid: np.ndarray, X0: n
     sl = slice(k_first, k_next)
     return ExactRun(grid[sl], res[sl, :L.n], res[sl, L.n:], mds[sl], events, X, modes, float(X[L.t]), wall, n_eval,
                     n_phases, unresolved)
+
+
+def from_reference(system, law) -> tuple[ContactSystem, Friction, np.ndarray]:
+    """The exact path's form of a :class:`model.reference.system.LinearFrictionSystem` (one contact,
+    rigid stick) with a constant force and a constant surface speed (checked at a few times): the
+    system, the law and the start state X0. Coordinates are mass-normalised, ``q = L^T x`` with
+    ``M = L L^T``; the contact force of this module is minus the reference's ``F`` (sign of ``v_rel``)."""
+    if getattr(law, "delta", 0) != 0:
+        raise InputError("switch law delta", "must be 0 for the exact path", law.delta, "use simulate_switch")
+    probe = (0.0, 0.37, 1.3, 10.0)
+    f = np.asarray(system.force(0.0), float)
+    v = float(system.surface_velocity(0.0))
+    if any(not np.allclose(system.force(t), f, rtol=0, atol=0) or system.surface_velocity(t) != v for t in probe):
+        raise InputError(f"system '{system.name}'", "needs a constant force and surface speed for the exact path",
+                         "time-varying", "use model.solve.simulate_switch")
+    Lc = np.linalg.cholesky(np.asarray(system.M, float))
+    Li = np.linalg.inv(Lc)
+    n = Lc.shape[0]
+    cs = ContactSystem(K=Li @ system.K @ Li.T, C=Li @ system.C @ Li.T, f0=Li @ f, w=(Li @ system.w)[None, :],
+                       g=np.zeros((1, n)), N0=np.array([float(system.normal_force)]), k_n=np.zeros(1), c_n=np.zeros(1),
+                       u0=np.array([v]))
+    eng = Engine(cs, Friction(float(law.mu_s), float(law.mu_k)))
+    X0 = eng.initial_state(Lc.T @ system.x0, Lc.T @ system.v0)
+    return cs, eng.law, X0
