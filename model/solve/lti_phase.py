@@ -35,7 +35,7 @@ from scipy.optimize import brentq
 
 from model.errors import EvaluationFailure
 
-MAX_CONDITION = 1e10     # eigenvector condition above which the closed form is refused (accuracy ~ cond * eps)
+MAX_CONDITION = 1e8      # eigenvector condition above which the closed form is refused (accuracy ~ cond * eps)
 ROOT_XTOL = 1e-14        # s, absolute tolerance of the located roots (the issue asks 1e-10 s)
 MIN_INTERVAL = 1e-12     # s, bisection stops here: a tangency that is not resolved at this scale is skipped
 
@@ -93,6 +93,8 @@ class LTIPhase:
         self.Vinv = Vinv[keep, :]
         self.n, self.n_u = A.shape[0], N.shape[0]
         self.unresolved = 0
+        # relative round-off of a closed-form value (the eigenbasis reconstructs x0 to ~cond(V) eps)
+        self.noise_level = max(1e-13, 4 * self.condition * np.finfo(float).eps)
 
     # -- pieces -------------------------------------------------------------------------------
     def rows(self, C: np.ndarray) -> Rows:
@@ -222,17 +224,20 @@ class LTIPhase:
         ``E``, ``absE``: exp(lam taus) and its modulus if at hand (see :meth:`sample`)."""
         if taus.size < 2:
             return None
+        # round-off of the closed form itself (~eps times the size of its terms): a functional counts as
+        # crossed only below -noise, so a start on the boundary cannot produce a spurious root at tau ~ 0
+        noise = self.noise_level * (np.abs(amp[0]) + np.abs(amp[2]).sum(axis=1)) + 1e-300
+        amp = (amp[0] + noise, amp[1], amp[2])
         h, dh = self.values(amp, taus, E)
         if at_start:
-            # round-off of the closed form itself: ~eps times the size of its terms
-            zero_tol = np.maximum(zero_tol, 1e-12 * (np.abs(amp[0]) + np.abs(amp[2]).sum(axis=1)))
-            h0 = h[0].copy()
+            zero_tol = np.maximum(zero_tol, noise)
+            h0 = h[0] - noise
             at_zero = h0 <= zero_tol
             now = at_zero & ((dh[0] < 0) | (h0 < -zero_tol))
             if np.any(now):
                 k = int(np.flatnonzero(now)[np.argmin(h0[now])])
                 return 0.0, k
-            h[0] = np.where(at_zero, 0.0, h0)
+            h[0] = np.where(at_zero, noise, h[0])
         else:
             h[0] = np.maximum(h[0], 0.0)
         dt = np.diff(taus)

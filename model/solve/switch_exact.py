@@ -31,6 +31,7 @@ State ``X = [q (m), q' (m), s (n_c), 1, t]``; every record of a run (events, sam
 """
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass, field
 
@@ -95,7 +96,8 @@ class Friction:
 @dataclass
 class Event:
     """One transition: time s, contact index (-1: none), kind ("slip"|"stick"|"reversal"), the state
-    just before (X_minus) and after (X_plus) the transition, the pad modes before and after."""
+    just before (X_minus) and after (X_plus) the transition, the pad modes before and after, and the
+    phase event that fired (``Phase.events`` entry: kind, contact, new mode) as ``trigger``."""
     t: float
     contact: int
     kind: str
@@ -103,6 +105,7 @@ class Event:
     X_plus: np.ndarray
     modes_minus: tuple
     modes_plus: tuple
+    trigger: tuple = ()
 
 
 @dataclass
@@ -142,7 +145,7 @@ class Phase:
     Ebar (nX, nz) / Pi (nz, nX) embedding of the phase coordinates z = [x; u] (rigid stuck contacts
     removed); lti the closed form of z; events [(kind, contact, new_mode)] with rows (n_ev, nX)."""
 
-    def __init__(self, system: ContactSystem, law: Friction, modes: tuple, rows=None):
+    def __init__(self, system: ContactSystem, law: Friction, modes: tuple):
         s, L = system, Layout(system.m, system.n_contacts)
         self.modes, self.layout = modes, L
         m, nc, nX = s.m, s.n_contacts, L.n
@@ -212,8 +215,6 @@ class Phase:
         Rdot[L.v] = a
         Rdot[L.t, L.one] = 1.0
         self.Rdot = Rdot
-        Z = Pi @ Rdot @ Ebar
-        self.lti = LTIPhase(Z[:nx, :nx], Z[:nx, nx:], Z[nx:, nx:], name=f"phase {modes}")
         # events
         ev, rws = [], []
         for i, md in enumerate(modes):
@@ -232,7 +233,16 @@ class Phase:
                 rws.append(N[i])
         self.events = ev
         self.event_rows = np.array(rws).reshape(len(ev), nX)
-        self.event_closed = self.lti.rows(self.event_rows @ Ebar)
+
+    @functools.cached_property
+    def lti(self) -> LTIPhase:
+        """The closed form of the phase coordinates (built on first use: the rows alone serve derivatives)."""
+        nx, Z = self.nx, self.Pi @ self.Rdot @ self.Ebar
+        return LTIPhase(Z[:nx, :nx], Z[:nx, nx:], Z[nx:, nx:], name=f"phase {self.modes}")
+
+    @functools.cached_property
+    def event_closed(self):
+        return self.lti.rows(self.event_rows @ self.Ebar)
 
     def output_rows(self) -> np.ndarray:
         """(n_out, nX): q'' (m), F (n_c), N (n_c), T (1, zero row without a wire)."""
@@ -242,7 +252,7 @@ class Phase:
     def sample_maps(self):
         """(MX, MU): ``[X | outputs] = [Re y, Im y] @ MX + u @ MU`` for modal samples
         ``y = exp(lam tau) * eta * weight`` and inputs ``u(tau)`` (outputs as :meth:`output_rows`)."""
-        if not hasattr(self, "_maps"):
+        if "_maps" not in self.__dict__:
             lti, nx = self.lti, self.nx
             Q = np.hstack([np.eye(self.layout.n), self.output_rows().T])
             W = self.Ebar[:, :nx] @ lti.V
@@ -341,6 +351,40 @@ class Engine:
         new, X = self.settle(X, trial)
         return new, X, ("stick" if new[i] == STICK else "reversal")
 
+    def projector(self, modes) -> np.ndarray:
+        """(nX, nX) the linear map of :meth:`project` (identity for compliant contacts)."""
+        s, L = self.system, self.layout
+        P = np.eye(L.n)
+        stuck = [i for i, md in enumerate(modes) if md == STICK]
+        if s.compliant or not stuck:
+            return P
+        W = s.w[stuck]
+        u0 = np.zeros(s.n_contacts) if s.u0 is None else s.u0
+        S = W.T @ np.linalg.inv(W @ W.T)
+        P[L.v, L.v] -= S @ W
+        P[L.v, L.one] -= S @ u0[stuck]
+        return P
+
+    def reset_map(self, modes, trigger, new_modes) -> np.ndarray:
+        """(nX, nX) R with X_plus = R X_minus for a transition with the given outcome (all transitions are
+        linear in X once the discrete outcome is fixed): a break releases (projection on the contacts
+        still stuck), a re-stick re-anchors the spring (compliant) or projects on the new constraint."""
+        kind, i, _ = trigger
+        if kind == "break":
+            return self.projector(new_modes)
+        s, L = self.system, self.layout
+        R = np.eye(L.n)
+        if s.compliant:
+            ph = self.phase(modes)
+            u0 = 0.0 if s.u0 is None else s.u0[i]
+            row = (ph.force[i] + s.c_t[i] * ph.slip[i]) / s.k_t[i]
+            row[L.q] += s.w[i]
+            row[L.t] += u0
+            R[L.s.start + i] = row
+        trial = list(modes)
+        trial[i] = STICK
+        return self.projector(trial) @ R
+
     def zero_tolerance(self, ph: Phase, X) -> np.ndarray:
         """|h| below which an event function counts as zero at a phase start (round-off of its terms)."""
         return 1e-11 * (np.abs(ph.event_rows) @ np.abs(X)) + 1e-300
@@ -372,7 +416,7 @@ def simulate_exact(system: ContactSystem, law: Friction, grid: np.ndarray, X0: n
     res = np.empty((grid.size, L.n + n_out))
     mds = np.empty((grid.size, system.n_contacts), int)
     events = []
-    n_eval, n_phases, unresolved = 0, 0, 0
+    n_eval, n_phases, unresolved, same_time = 0, 0, 0, 0
     start = time.perf_counter()
     while True:
         t0 = float(X[L.t])
@@ -431,7 +475,11 @@ def simulate_exact(system: ContactSystem, law: Friction, grid: np.ndarray, X0: n
         X_minus = ph.Ebar @ lti.states(z0, np.array([tau]))[0]
         X_minus[L.t] = t0 + tau
         new_modes, X_plus, kind = eng.transition(X_minus, modes, ph.events[k])
-        ev = Event(float(X_minus[L.t]), ph.events[k][1], kind, X_minus, X_plus, modes, new_modes)
+        ev = Event(float(X_minus[L.t]), ph.events[k][1], kind, X_minus, X_plus, modes, new_modes, ph.events[k])
+        same_time = same_time + 1 if events and ev.t - events[-1].t <= 1e-12 else 0
+        if same_time > 4 * system.n_contacts + 4:
+            raise EvaluationFailure(f"contacts chatter at t = {ev.t:.12g} s ({same_time} transitions at one instant: "
+                                    f"{[(e.contact, e.kind) for e in events[-4:]]})")
         events.append(ev)
         X, modes = X_plus, new_modes
         if stop is not None and stop(ev):

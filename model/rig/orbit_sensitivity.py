@@ -1,0 +1,130 @@
+"""The rig's stick-slip orbit as a function of named parameters, with exact-through-the-orbit derivatives.
+
+:func:`stick_slip_orbit` (front door): compile the rig spec with ``values``, reduce it, find the
+limit cycle of the exact switch-law path (:func:`model.rig.limit_cycle.find_limit_cycle`) and, for
+each path in ``derivatives``, d f_ss / d parameter.
+
+Where the derivative comes from. The orbit is differentiated exactly (implicit function theorem on
+the shooting equations, forward sensitivities through the closed forms) given the derivatives of
+the reduced system's fields (K, C, f0, N0, k_n, c_n, e0, anchors, k_t, c_t, drive speed, mu_s, mu_d).
+Those come from central differences of the compile step on a FIXED reduction basis (the nominal
+point's ``P``, :func:`reduce_on_basis`):
+
+* fixed basis, because the basis itself (eigenvectors, modes kept below the cut-off) is not a smooth
+  function of the parameters (a mode crossing the cut-off switches it), while the projection of the
+  compiled M, C, K on a fixed P is;
+* the compile step is smooth in the supported parameters: K and C are linear in the bushing
+  stiffness and in ``contact_law.tangential_stiffness``; the static state solves a smooth equation
+  (Newton on eq. 5.1's power law at a penetration > 0, converged quadratically, so its residual
+  does not move the differences); the pad damping is ``c_max`` on the saturated side of its STEP
+  (constant); ``friction.*`` and ``drive.speed`` enter linearly. A relative step of 1e-4 leaves a
+  truncation error ~1e-8 and a round-off error ~1e-12 of the fields.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from model.friction import SwitchLaw
+from model.rig.limit_cycle import LimitCycle, Point, _axpy, find_limit_cycle, zero_direction
+from model.rig.sim_exact import contact_system, friction_of
+from model.rig.sim_reduce import ReducedRig, combine_pads, reduce_rig, _caliper_angle_row, _stick_springs
+
+SUPPORTED = ("bushing.", "friction.mu_s", "friction.mu_d", "contact_law.tangential_stiffness", "drive.speed")
+
+
+def reduce_on_basis(model, P: np.ndarray, cutoff_hz: float | None = None) -> ReducedRig:
+    """:func:`model.rig.sim_reduce.reduce_rig`'s fields on a given basis P (n_free, m) (same expressions,
+    so ``reduce_on_basis(model, reduce_rig(model).P)`` reproduces ``reduce_rig(model)``'s matrices; K is
+    then not diagonal at other parameter values)."""
+    fr = model.free
+    d = model.drive
+    W = np.vstack([c.w for c in model.contacts])
+    R = np.vstack([c.r for c in model.contacts])
+    G = np.vstack([c.g for c in model.contacts])
+    Kl = fr.K - d.k * np.outer(d.g, d.g)
+    Cl = fr.C - d.c * np.outer(d.g, d.g)
+    N0 = np.array([c.normal_force for c in model.contacts])
+    kn = np.array([c.k_n for c in model.contacts])
+    cn = np.array([c.c_n for c in model.contacts])
+    zs = model.static.z
+    f_ch = model.static.f - model.static.wire_tension * d.g
+    K_struct = Kl - (G.T * kn) @ G
+    f0 = f_ch - K_struct @ zs - G.T @ N0
+    Kb = P.T @ fr.K @ P
+    w2 = np.linalg.eigvalsh(0.5 * (Kb + Kb.T))
+    return ReducedRig(P=P, M=P.T @ fr.M @ P, C=P.T @ Cl @ P, K=P.T @ Kl @ P, f0=P.T @ f0,
+                      w=W @ P, r=R @ P, g=G @ P, normal_force=N0, k_n=kn, c_n=cn,
+                      wire_g=d.g @ P, wire_k=float(d.k), wire_c=float(d.c), speed=float(d.speed),
+                      elongation0=float(d.s0 - d.g @ zs), sensors=fr.sensors @ P,
+                      disc_spin=model.disc_spin @ P, caliper_angle=_caliper_angle_row(model) @ P,
+                      frequencies_hz=np.sqrt(np.abs(w2)) / (2 * np.pi), cutoff_hz=cutoff_hz,
+                      contact_names=tuple(c.name for c in model.contacts), **_stick_springs(model, W, zs))
+
+
+def disc_spin_direction(rig: ReducedRig) -> np.ndarray:
+    """d (m,): the reduced coordinates of the pure disc spin (P d = the free coordinate z[0]; exact, the
+    basis holds it as the static response to the wire load)."""
+    e0 = np.zeros(rig.P.shape[0])
+    e0[0] = 1.0
+    return np.linalg.lstsq(rig.P, e0, rcond=None)[0]
+
+
+def rig_point(rig: ReducedRig, law) -> Point:
+    """The exact path's :class:`Point` of a reduced rig and a switch law (delta = 0)."""
+    return Point(contact_system(rig), friction_of(law), disc_spin_direction(rig))
+
+
+def _law(spec) -> SwitchLaw:
+    return SwitchLaw(mu_s=spec.friction.mu_s, mu_k=spec.friction.mu_d)
+
+
+def _point_at(spec, values, P, pads, cutoff_hz):
+    from model.rig.compile import compile_rig
+    from model.rig.params import with_values
+
+    s = with_values(spec, values)
+    rig = reduce_on_basis(compile_rig(s), P, cutoff_hz)
+    if pads == "combined":
+        rig = combine_pads(rig)
+    return rig_point(rig, _law(s))
+
+
+def field_derivative(spec, path: str, P: np.ndarray, *, pads: str = "separate", cutoff_hz=None,
+                     rel_step: float = 1e-4) -> Point:
+    """d(system fields, law)/d(path) by central differences of the compile step on the basis P
+    (a :class:`Point` holding derivatives; see the module docstring for why this is smooth)."""
+    from model.errors import InputError
+    from model.rig.params import get_parameter
+
+    if not any(path == p or (p.endswith(".") and path.startswith(p)) for p in SUPPORTED):
+        raise InputError("derivative parameter", f"must be one of {SUPPORTED}", path,
+                         "use a bushing stiffness, friction.mu_s/mu_d, contact_law.tangential_stiffness or drive.speed")
+    p0, _ = get_parameter(spec, path)
+    h = rel_step * abs(p0) if p0 != 0 else rel_step
+    plus = _point_at(spec, {path: p0 + h}, P, pads, cutoff_hz)
+    minus = _point_at(spec, {path: p0 - h}, P, pads, cutoff_hz)
+    diff = _axpy(plus, -1.0, minus)                       # field by field: (plus - minus) / 2h
+    return _axpy(zero_direction(diff), 1.0 / (2 * h), diff)
+
+
+def stick_slip_orbit(spec, values: dict | None = None, *, derivatives=(), cutoff_hz: float | None = 400.0,
+                     pads: str = "separate", basis: np.ndarray | None = None, transient: float = 3.0,
+                     max_period: int = 4, start: LimitCycle | None = None) -> LimitCycle:
+    """The stick-slip limit cycle of ``spec`` (+ ``values``) with the switch law of its friction block
+    (mu_s, mu_d), and d f_ss / d p for each path in ``derivatives`` (Hz per SI unit).
+
+    ``basis``: a fixed reduction basis (default: the reduction of this point); finite differences of
+    the orbit must use one basis for all points to be comparable with the derivatives. ``start``: an
+    orbit of a nearby point to continue from (Newton from its section state, no transient)."""
+    from model.rig.compile import compile_rig
+    from model.rig.params import with_values
+
+    s = with_values(spec, values or {})
+    model = compile_rig(s)
+    rig = reduce_rig(model, cutoff_hz) if basis is None else reduce_on_basis(model, basis, cutoff_hz)
+    P = rig.P
+    if pads == "combined":
+        rig = combine_pads(rig)
+    point = rig_point(rig, _law(s))
+    directions = {path: field_derivative(s, path, P, pads=pads, cutoff_hz=cutoff_hz) for path in derivatives}
+    return find_limit_cycle(point, transient=transient, max_period=max_period, directions=directions, start=start)
