@@ -88,9 +88,11 @@ class ContactSystem:
 
 @dataclass(frozen=True)
 class Friction:
-    """The switch law's two coefficients (no velocity decay: the slip force is then linear in the state)."""
+    """The switch law's coefficients: slip ``mu_k / (1 + delta |u|)``. With ``delta = 0`` (Coulomb) every
+    phase is linear; with ``delta > 0`` the slip phases are integrated (:mod:`model.solve.switch_decay`)."""
     mu_s: float
     mu_k: float
+    delta: float = 0.0
 
 
 @dataclass
@@ -175,6 +177,7 @@ class Phase:
         for i in range(nc):
             if i not in stuck_rigid:
                 a += np.outer(s.w[i], F[i])
+        self.accel_free = a.copy()     # before the rigid constraints' forces (the decaying-slip phases need it)
         if stuck_rigid:
             W = s.w[stuck_rigid]
             WWt = W @ W.T
@@ -390,6 +393,60 @@ class Engine:
         return 1e-11 * (np.abs(ph.event_rows) @ np.abs(X)) + 1e-300
 
 
+def _closed_form_phase(eng, ph, X, modes, grid, k_next, res, mds, delta, n_sub):
+    """Scan one closed-form phase from X to its first event (or the end of the grid), writing the grid
+    samples it covers into ``res``/``mds``: (event index or None, X at the event (before the
+    transition) or at the end, next grid index, evaluations, unresolved tangencies)."""
+    L = eng.layout
+    t0, t_end = float(X[L.t]), float(grid[-1])
+    lti = ph.lti
+    z0 = ph.Pi @ X
+    amp = lti.amplitudes(ph.event_closed, z0)
+    weighted_eta = lti.eta(z0) * lti.weight
+    MX, MU = ph.sample_maps()
+    tol = eng.zero_tolerance(ph, X)
+    before = lti.unresolved
+    hit, n_chunk, first, n_eval = None, 32, True, 0
+    span = t_end - t0
+    tau_b0 = float(grid[k_next] - t0) if k_next < grid.size else span
+    tau_a = None if tau_b0 <= 1e-15 else 0.0
+    J = 0                                      # uniform points p_J = tau_b0 + J delta; outputs where J % n_sub == 0
+    while True:
+        tau_b = tau_b0 + J * delta
+        n_left = int(np.floor((span - tau_b) / delta + 1e-6)) + 1
+        n = max(1, min(n_chunk * n_sub, n_left))
+        taus, E, absE = lti.sample(tau_a, tau_b, delta, n)
+        n_eval += taus.size
+        r = lti.first_root(amp, taus, tol, at_start=first, E=E, absE=absE)
+        first = False
+        tau_hit = r[0] if r is not None else np.inf
+        j0 = 0 if tau_a is None else 1
+        first_out = j0 + (-J) % n_sub
+        n_take = len(range(first_out, taus.size, n_sub))
+        if r is not None:
+            n_take = min(n_take, int(np.searchsorted(taus[first_out::n_sub], tau_hit, side="left")))
+        n_take = min(n_take, grid.size - k_next)
+        if n_take:
+            sl = slice(first_out, first_out + n_sub * (n_take - 1) + 1, n_sub)
+            Y = E[sl] * weighted_eta
+            U = lti.u_at(z0[lti.n:], taus[sl])
+            res[k_next:k_next + n_take] = Y.view(float) @ MX + U @ MU
+            mds[k_next:k_next + n_take] = modes
+            k_next += n_take
+        if r is not None:
+            hit = r
+            break
+        if n >= n_left or k_next >= grid.size:
+            break
+        J += n
+        tau_a = float(taus[-1])
+        n_chunk = min(2 * n_chunk, 4096)
+    tau = span if hit is None else hit[0]
+    X_out = ph.Ebar @ lti.states(z0, np.array([tau]))[0]
+    X_out[L.t] = t0 + tau
+    return (None if hit is None else hit[1]), X_out, k_next, n_eval, lti.unresolved - before
+
+
 def simulate_exact(system: ContactSystem, law: Friction, grid: np.ndarray, X0: np.ndarray | None = None,
                    modes0=None, *, max_step: float = 1e-4, max_events: int = 100_000,
                    stop=None, engine: Engine | None = None) -> ExactRun:
@@ -424,56 +481,18 @@ def simulate_exact(system: ContactSystem, law: Friction, grid: np.ndarray, X0: n
         n_phases += 1
         if len(events) > max_events:
             raise EvaluationFailure(f"more than {max_events} stick/slip transitions before t = {t0:.6g} s (chattering contacts)")
-        lti = ph.lti
-        z0 = ph.Pi @ X
-        amp = lti.amplitudes(ph.event_closed, z0)
-        weighted_eta = lti.eta(z0) * lti.weight
-        MX, MU = ph.sample_maps()
-        tol = eng.zero_tolerance(ph, X)
-        before = lti.unresolved
-        hit, n_chunk, first = None, 32, True
-        span = t_end - t0
-        tau_b0 = float(grid[k_next] - t0) if k_next < grid.size else span
-        tau_a = None if tau_b0 <= 1e-15 else 0.0
-        J = 0                                  # uniform points p_J = tau_b0 + J delta; outputs where J % n_sub == 0
-        while True:
-            tau_b = tau_b0 + J * delta
-            n_left = int(np.floor((span - tau_b) / delta + 1e-6)) + 1
-            n = max(1, min(n_chunk * n_sub, n_left))
-            taus, E, absE = lti.sample(tau_a, tau_b, delta, n)
-            n_eval += taus.size
-            r = lti.first_root(amp, taus, tol, at_start=first, E=E, absE=absE)
-            first = False
-            tau_hit = r[0] if r is not None else np.inf
-            j0 = 0 if tau_a is None else 1
-            first_out = j0 + (-J) % n_sub
-            n_take = len(range(first_out, taus.size, n_sub))
-            if r is not None:
-                n_take = min(n_take, int(np.searchsorted(taus[first_out::n_sub], tau_hit, side="left")))
-            n_take = min(n_take, grid.size - k_next)
-            if n_take:
-                sl = slice(first_out, first_out + n_sub * (n_take - 1) + 1, n_sub)
-                Y = E[sl] * weighted_eta
-                U = lti.u_at(z0[lti.n:], taus[sl])
-                res[k_next:k_next + n_take] = Y.view(float) @ MX + U @ MU
-                mds[k_next:k_next + n_take] = modes
-                k_next += n_take
-            if r is not None:
-                hit = r
-                break
-            if n >= n_left or k_next >= grid.size:
-                break
-            J += n
-            tau_a = float(taus[-1])
-            n_chunk = min(2 * n_chunk, 4096)
-        unresolved += lti.unresolved - before
+        if eng.law.delta > 0 and any(md != STICK for md in modes):
+            from model.solve.switch_decay import integrated_phase
+
+            hit, X_end, k_next, n = integrated_phase(eng, ph, X, modes, grid, k_next, res, mds)
+        else:
+            hit, X_end, k_next, n, unres = _closed_form_phase(eng, ph, X, modes, grid, k_next, res, mds, delta, n_sub)
+            unresolved += unres
+        n_eval += n
         if hit is None:
-            X = ph.Ebar @ lti.states(z0, np.array([span]))[0]
-            X[L.t] = t_end
+            X = X_end
             break
-        tau, k = hit
-        X_minus = ph.Ebar @ lti.states(z0, np.array([tau]))[0]
-        X_minus[L.t] = t0 + tau
+        k, X_minus = hit, X_end
         new_modes, X_plus, kind = eng.transition(X_minus, modes, ph.events[k])
         ev = Event(float(X_minus[L.t]), ph.events[k][1], kind, X_minus, X_plus, modes, new_modes, ph.events[k])
         same_time = same_time + 1 if events and ev.t - events[-1].t <= 1e-12 else 0
@@ -492,11 +511,10 @@ def simulate_exact(system: ContactSystem, law: Friction, grid: np.ndarray, X0: n
 
 def from_reference(system, law) -> tuple[ContactSystem, Friction, np.ndarray]:
     """The exact path's form of a :class:`model.reference.system.LinearFrictionSystem` (one contact,
-    rigid stick) with a constant force and a constant surface speed (checked at a few times): the
+    rigid stick) with a constant force and a constant surface speed (checked at a few times; a decaying
+    slip law, ``delta > 0``, has its slip phases integrated, the rest stays closed form): the
     system, the law and the start state X0. Coordinates are mass-normalised, ``q = L^T x`` with
     ``M = L L^T``; the contact force of this module is minus the reference's ``F`` (sign of ``v_rel``)."""
-    if getattr(law, "delta", 0) != 0:
-        raise InputError("switch law delta", "must be 0 for the exact path", law.delta, "use simulate_switch")
     probe = (0.0, 0.37, 1.3, 10.0)
     f = np.asarray(system.force(0.0), float)
     v = float(system.surface_velocity(0.0))
@@ -509,6 +527,6 @@ def from_reference(system, law) -> tuple[ContactSystem, Friction, np.ndarray]:
     cs = ContactSystem(K=Li @ system.K @ Li.T, C=Li @ system.C @ Li.T, f0=Li @ f, w=(Li @ system.w)[None, :],
                        g=np.zeros((1, n)), N0=np.array([float(system.normal_force)]), k_n=np.zeros(1), c_n=np.zeros(1),
                        u0=np.array([v]))
-    eng = Engine(cs, Friction(float(law.mu_s), float(law.mu_k)))
+    eng = Engine(cs, Friction(float(law.mu_s), float(law.mu_k), float(getattr(law, "delta", 0.0))))
     X0 = eng.initial_state(Lc.T @ system.x0, Lc.T @ system.v0)
     return cs, eng.law, X0
