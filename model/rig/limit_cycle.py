@@ -70,8 +70,9 @@ class LimitCycle:
     multipliers : (n,) complex, Floquet multipliers of the k-fold Poincare map, by |mu| descending;
     stable : all |mu| < 1; pattern : ((t s from the section, contact, kind), ...) over the orbit;
     state : (nX,) the section state Y* at t = 0; section; residual : scaled |P(Y*) - Y*|;
-    newton_iterations; run_frequency_hz / run_period_spread : from the transient's section events
-    (mean rate, relative std of their intervals: the honest numbers for an irregular run);
+    newton_iterations; run_frequency_hz / run_period_spread : from the transient's gross slip onsets
+    (any pad breaking away while all stick: mean rate, relative std of their intervals; the honest
+    numbers for an irregular run);
     frequency_gradient : {parameter: d f_ss / d parameter (Hz per SI unit)} when asked for."""
     status: str
     reason: str
@@ -338,18 +339,19 @@ def _approach(point, eng, Y_run, Y_orbit, section, scale, period, cycles) -> flo
 
 def find_limit_cycle(point: Point, *, transient: float = 3.0, max_period: int = 4, tol: float = 1e-11,
                      directions: dict | None = None, t_max: float = 10.0, settle_cycles: int = 200,
-                     start: LimitCycle | None = None) -> LimitCycle:
+                     start: LimitCycle | None = None, X0: np.ndarray | None = None) -> LimitCycle:
     """Run the exact path for ``transient`` s from rest at the static state, pick the section, and
     shoot for a period-k orbit (k = 1..max_period) from the run's last section state (see the module
     docstring). A stable orbit counts for the run if the run, continued for up to ``settle_cycles``
     cycles, comes within APPROACH_TOL of it. ``directions`` {name: Point of field derivatives}:
     d f_ss / d name for a stable orbit. ``start``: a periodic orbit of a nearby point (same section
-    and k) to shoot from instead of a transient (continuation; the run is then not looked at)."""
+    and k) to shoot from instead of a transient (continuation; the run is then not looked at).
+    ``X0``: the transient's start state (default: rest at the static state, all pads stuck)."""
     eng = Engine(point.system, point.law)
     if start is not None and start.periodic:
         return _continue(point, eng, start, tol, directions, t_max)
     try:
-        run = simulate_exact(eng.system, eng.law, np.array([0.0, transient]), engine=eng)
+        run = simulate_exact(eng.system, eng.law, np.array([0.0, transient]), X0=X0, engine=eng)
     except EvaluationFailure as exc:
         return LimitCycle("failed", f"transient run failed: {exc.reason}")
     section = choose_section(run.events, transient / 3)
@@ -359,7 +361,10 @@ def find_limit_cycle(point: Point, *, transient: float = 3.0, max_period: int = 
     if len(hits) < 3:
         return LimitCycle("failed", f"no sustained stick-slip: {len(hits)} break-aways of pad {section.contact} in "
                           f"{transient * 2 / 3:.3g} s", section=section)
-    times = np.array([ev.t for ev in hits])
+    # the run's own cycle rate: every gross slip onset (any pad breaking away while all stick), else the section's
+    onsets = [ev for ev in run.events if ev.t >= transient / 3 and ev.kind == "slip"
+              and all(md == STICK for md in ev.modes_minus)]
+    times = np.array([ev.t for ev in (onsets if len(onsets) >= 3 else hits)])
     intervals = np.diff(times)
     run_f = float(1.0 / intervals.mean())
     spread = float(intervals.std() / intervals.mean())

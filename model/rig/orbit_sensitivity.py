@@ -22,11 +22,14 @@ point's ``P``, :func:`reduce_on_basis`):
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from model.friction import SwitchLaw
 from model.rig.limit_cycle import LimitCycle, Point, _axpy, find_limit_cycle, zero_direction
 from model.rig.sim_exact import contact_system, friction_of
+from model.solve.switch_exact import Friction
 from model.rig.sim_reduce import ReducedRig, combine_pads, reduce_rig, _caliper_angle_row, _stick_springs
 
 SUPPORTED = ("bushing.", "friction.mu_s", "friction.mu_d", "contact_law.tangential_stiffness", "drive.speed")
@@ -89,16 +92,25 @@ def _point_at(spec, values, P, pads, cutoff_hz):
     return rig_point(rig, _law(s))
 
 
-def field_derivative(spec, path: str, P: np.ndarray, *, pads: str = "separate", cutoff_hz=None,
+def field_derivative(spec, path: str, P: np.ndarray, point: Point, *, pads: str = "separate", cutoff_hz=None,
                      rel_step: float = 1e-4) -> Point:
-    """d(system fields, law)/d(path) by central differences of the compile step on the basis P
-    (a :class:`Point` holding derivatives; see the module docstring for why this is smooth)."""
+    """d(system fields, law)/d(path) at ``point`` (the reduced system of ``spec`` on the basis P), as a
+    :class:`Point` holding derivatives. ``friction.mu_s|mu_d`` and ``drive.speed`` enter the reduced
+    system linearly and nowhere else (the compiled matrices do not depend on them): exact directions.
+    Other paths: central differences of the compile step on the basis P (see the module docstring)."""
     from model.errors import InputError
     from model.rig.params import get_parameter
 
     if not any(path == p or (p.endswith(".") and path.startswith(p)) for p in SUPPORTED):
         raise InputError("derivative parameter", f"must be one of {SUPPORTED}", path,
                          "use a bushing stiffness, friction.mu_s/mu_d, contact_law.tangential_stiffness or drive.speed")
+    zero = zero_direction(point)
+    if path == "friction.mu_s":
+        return replace(zero, law=Friction(1.0, 0.0))
+    if path == "friction.mu_d":
+        return replace(zero, law=Friction(0.0, 1.0))
+    if path == "drive.speed":
+        return replace(zero, system=replace(zero.system, wire_speed=1.0))
     p0, _ = get_parameter(spec, path)
     h = rel_step * abs(p0) if p0 != 0 else rel_step
     plus = _point_at(spec, {path: p0 + h}, P, pads, cutoff_hz)
@@ -126,5 +138,5 @@ def stick_slip_orbit(spec, values: dict | None = None, *, derivatives=(), cutoff
     if pads == "combined":
         rig = combine_pads(rig)
     point = rig_point(rig, _law(s))
-    directions = {path: field_derivative(s, path, P, pads=pads, cutoff_hz=cutoff_hz) for path in derivatives}
+    directions = {path: field_derivative(s, path, P, point, pads=pads, cutoff_hz=cutoff_hz) for path in derivatives}
     return find_limit_cycle(point, transient=transient, max_period=max_period, directions=directions, start=start)

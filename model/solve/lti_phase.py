@@ -208,11 +208,12 @@ class LTIPhase:
 
     def _table(self, delta, n):
         cache = self.__dict__.setdefault("_tables", {})
-        tab = cache.get(delta)
+        key = round(delta * 1e15)          # steps equal to 1 fs share a table (its own delta is used)
+        tab = cache.get(key)
         if tab is None or tab[0].shape[0] < n:
             j = np.arange(max(n, 2 * (0 if tab is None else tab[0].shape[0]), 64))
             tab = (np.exp(np.multiply.outer(j * delta, self.lam)), np.exp(np.multiply.outer(j * delta, self.lam.real)))
-            cache[delta] = tab
+            cache[key] = tab
         return tab
 
     def first_root(self, amp, taus: np.ndarray, zero_tol: np.ndarray, at_start: bool = True, E=None, absE=None):
@@ -259,31 +260,38 @@ class LTIPhase:
         e = np.exp(self.lam * tau)
         return float((a[k] @ e).real + p0[k] + p1[k] * tau), float(((a[k] * self.lam) @ e).real + p1[k])
 
-    def _bound(self, amp, k, t1, t2):
-        a = amp[2][k]
+    def _refine(self, amp, k, a, b, ha, da, hb, db, pieces: int = 16):
+        """First root of functional k in [a, b] (ha >= 0), or None. The interval is cut into ``pieces``
+        (vectorised); sub-intervals are certified or searched left to right, so the first root is found
+        even when a root pair hides before a sign change."""
+        p0, p1, amps = amp
+        t = np.linspace(a, b, pieces + 1)
+        E = np.exp(np.multiply.outer(t[1:-1], self.lam))
+        H = np.r_[ha, (E @ amps[k]).real + p0[k] + p1[k] * t[1:-1], hb]
+        D = np.r_[da, (E @ (amps[k] * self.lam)).real + p1[k], db]
         re = self.lam.real
-        return float(np.sum(np.abs(a) * np.abs(self.lam) ** 2 * np.exp(re * t1) * np.maximum(1.0, np.exp(re * (t2 - t1)))))
-
-    def _refine(self, amp, k, a, b, ha, da, hb, db):
-        """First root of functional k in [a, b] (ha >= 0), or None; left half first, so the first root
-        is found even when a root pair hides before a sign change."""
-        B = self._bound(amp, k, a, b)
-        if hb <= 0:
-            if ha <= 0:
-                return a
-            if (da + db + B * (b - a)) / 2 < 0 or b - a <= MIN_INTERVAL:   # h' < 0 on [a, b]: one root
-                return brentq(lambda s: self._one(amp, k, s)[0], a, b, xtol=ROOT_XTOL, rtol=4 * np.finfo(float).eps)
-        elif _certified(ha, da, hb, db, B, b - a):
-            return None
-        elif b - a <= MIN_INTERVAL:
-            self.unresolved += 1      # a tangency below the time resolution: not an event
-            return None
-        m = 0.5 * (a + b)
-        hm, dm = self._one(amp, k, m)
-        r = self._refine(amp, k, a, m, ha, da, hm, dm)
-        if r is not None or hm <= 0:
-            return r
-        return self._refine(amp, k, m, b, hm, dm, hb, db)
+        dt = (b - a) / pieces
+        c = np.abs(amps[k]) * np.abs(self.lam) ** 2 * np.maximum(1.0, np.exp(re * dt))
+        B = np.exp(np.multiply.outer(t[:-1], re)) @ c
+        ok = _certified(H[:-1], D[:-1], H[1:], D[1:], B, dt)
+        for i in range(pieces):
+            lo, hi = t[i], t[i + 1]
+            if H[i + 1] <= 0:                      # the first sign change: the root is in [lo, hi]
+                if H[i] <= 0:
+                    return lo
+                if (D[i] + D[i + 1] + B[i] * dt) / 2 < 0 or dt <= MIN_INTERVAL:   # h' < 0 there: one root
+                    return brentq(lambda s: self._one(amp, k, s)[0], lo, hi, xtol=ROOT_XTOL,
+                                  rtol=4 * np.finfo(float).eps)
+                return self._refine(amp, k, lo, hi, H[i], D[i], H[i + 1], D[i + 1], pieces)
+            if ok[i]:
+                continue
+            if dt <= MIN_INTERVAL:
+                self.unresolved += 1      # a tangency below the time resolution: not an event
+                continue
+            r = self._refine(amp, k, lo, hi, H[i], D[i], H[i + 1], D[i + 1], pieces)
+            if r is not None:
+                return r
+        return None
 
 
 def _reach(h, d, B):

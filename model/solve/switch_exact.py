@@ -414,7 +414,7 @@ def _closed_form_phase(eng, ph, X, modes, grid, k_next, res, mds, delta, n_sub):
     while True:
         tau_b = tau_b0 + J * delta
         n_left = int(np.floor((span - tau_b) / delta + 1e-6)) + 1
-        n = max(1, min(n_chunk * n_sub, n_left))
+        n = max(1, min(n_chunk, n_left))            # detection points per chunk (grows to 4096)
         taus, E, absE = lti.sample(tau_a, tau_b, delta, n)
         n_eval += taus.size
         r = lti.first_root(amp, taus, tol, at_start=first, E=E, absE=absE)

@@ -1,0 +1,168 @@
+"""Periodic stick-slip orbits: shooting, Floquet multipliers, classification and d f_ss / dp.
+
+Known truths: the SDOF mass on belt's closed-form period (and its derivative); finite differences of
+the Poincare map and of the orbit itself (the issue's acceptance: 1e-4 relative for the f_ss
+derivatives). Rig cases (compliant pads with the rig file's stick springs, 400 Hz cut-off):
+
+* STABLE: thesis-calibrated bushings, separate pads, friction.mu_d = 0.3 -- a stable period-1 orbit
+  (measured 5.6427 Hz, max |multiplier| 0.885);
+* the anchor (mu_d = 0.26): irregular; its period-1 orbit exists but is unstable.
+"""
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from threadpoolctl import threadpool_limits
+
+from model.friction import SwitchLaw
+from model.reference import sdof_system
+from model.rig.compile import compile_rig
+from model.rig.limit_cycle import Point, find_limit_cycle, free_indices, return_map, zero_direction
+from model.rig.orbit_sensitivity import reduce_on_basis, stick_slip_orbit
+from model.rig.params import get_parameter, with_values
+from model.rig.sim_reduce import reduce_rig
+from model.solve.switch_exact import Friction, from_reference
+
+STABLE = {"friction.mu_d": 0.3}
+PARAMETERS = ("bushing.B1.k.z", "friction.mu_s", "friction.mu_d", "contact_law.tangential_stiffness", "drive.speed")
+
+
+@pytest.fixture(autouse=True)
+def _one_thread():
+    with threadpool_limits(1):
+        yield
+
+
+def sdof_period(mu_s, mu_k, m=2.0, k=1e4, N=1e4, v=1.0):
+    """Closed form of tests/model/test_switch_exact.py (undamped mass on belt, Coulomb friction)."""
+    D, w = (mu_s - mu_k) * N / k, math.sqrt(k / m)
+    return 2 * D / v + (2 * math.pi - 2 * math.atan(D * w / v)) / w
+
+
+def test_sdof_orbit_period_multipliers_and_derivative_are_the_closed_forms():
+    cs, law, X0 = from_reference(sdof_system(), SwitchLaw(0.5, 0.4))
+    point = Point(cs, law)                               # no wire, no cyclic coordinate: time shift only
+    d_mu_s = replace(zero_direction(point), law=Friction(1.0, 0.0))
+    lc = find_limit_cycle(point, transient=1.5, X0=X0, directions={"mu_s": d_mu_s})
+    assert lc.status == "periodic" and lc.stable
+    T = sdof_period(0.5, 0.4)
+    assert lc.period_s == pytest.approx(T, rel=1e-11)
+    # a rigid re-stick fixes the state (x' = v, x = the stick position), so the map forgets everything
+    # in one cycle: all multipliers vanish (to the round-off of the Jacobian)
+    assert np.abs(lc.multipliers).max() < 1e-9
+    # d f / d mu_s from the closed form by central differences (h = 1e-6: truncation ~1e-12, round-off ~1e-10)
+    h = 1e-6
+    ref = (1 / sdof_period(0.5 + h, 0.4) - 1 / sdof_period(0.5 - h, 0.4)) / (2 * h)
+    assert lc.frequency_gradient["mu_s"] == pytest.approx(ref, rel=1e-7)
+
+
+@pytest.fixture(scope="module")
+def stable_spec(spec_calibrated):
+    return with_values(spec_calibrated, STABLE)
+
+
+@pytest.fixture(scope="module")
+def basis(stable_spec):
+    return reduce_rig(compile_rig(stable_spec), 400.0).P
+
+
+@pytest.fixture(scope="module")
+def stable_orbit(stable_spec, basis):
+    # the exact derivative directions only (friction, drive speed): no compile-step differences, fast
+    with threadpool_limits(1):
+        return stick_slip_orbit(stable_spec, derivatives=("friction.mu_s", "friction.mu_d", "drive.speed"), basis=basis)
+
+
+def test_reduce_on_basis_reproduces_reduce_rig(model_calibrated):
+    # the derivatives' fixed-basis projection must be the simulation's reduction at the nominal point
+    ref = reduce_rig(model_calibrated, 400.0)
+    got = reduce_on_basis(model_calibrated, ref.P, 400.0)
+    for name in ("M", "C", "K", "f0", "w", "r", "g", "wire_g", "sensors", "anchor0", "normal_force", "k_n"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(ref, name), err_msg=name)
+    assert got.elongation0 == ref.elongation0
+
+
+def test_stable_orbit_of_the_separate_pads(stable_orbit):
+    lc = stable_orbit
+    assert lc.status == "periodic" and lc.stable and lc.k == 1, lc.reason
+    assert lc.residual < 1e-10
+    # measured 5.6427 Hz; the run's own section rate over its transient agrees to its spread
+    assert lc.frequency_hz == pytest.approx(5.6427, rel=1e-4)
+    assert abs(lc.run_frequency_hz / lc.frequency_hz - 1) < max(lc.run_period_spread, 0.01)
+    assert 0.5 < np.abs(lc.multipliers).max() < 1.0
+    # both pads take part: the pattern holds slips and re-sticks of both
+    assert {(c, k) for _, c, k in lc.pattern} >= {(0, "slip"), (1, "slip"), (0, "stick"), (1, "stick")}
+    assert 600.0 < lc.rod_force_trough < lc.rod_force_peak < 1200.0
+    assert lc.stick_slip_ratio > 1.0
+
+
+def test_poincare_map_jacobian_equals_finite_differences(stable_spec, basis, stable_orbit):
+    # truth: central differences of the map itself (closed forms, events to ~1e-14 s) along random
+    # directions, step 1e-7 of each block's scale; 1e-5 relative (truncation of the differences)
+    from model.rig.orbit_sensitivity import rig_point
+
+    rig = reduce_on_basis(compile_rig(stable_spec), basis, 400.0)
+    point = rig_point(rig, SwitchLaw(stable_spec.friction.mu_s, stable_spec.friction.mu_d))
+    lc = stable_orbit
+    Y = lc.state
+    free = free_indices(point.system)
+    _, T, _, DP, dT, _ = return_map(point, Y, lc.section, 1)
+    scale = np.abs(Y[free]).max() * np.ones(free.size)
+    rng = np.random.default_rng(4)
+    for _ in range(2):
+        dy = rng.normal(size=free.size) * scale * 1e-7
+        Yp, Ym = Y.copy(), Y.copy()
+        Yp[free] += dy
+        Ym[free] -= dy
+        a, b = return_map(point, Yp, lc.section, 1), return_map(point, Ym, lc.section, 1)
+        fd = (a[0][free] - b[0][free]) / 2
+        assert np.max(np.abs(fd - DP @ dy)) <= 1e-5 * np.max(np.abs(DP @ dy))
+        assert (a[1] - b[1]) / 2 == pytest.approx(dT @ dy, rel=1e-5)
+
+
+@pytest.mark.slow
+def test_frequency_derivatives_agree_with_finite_differences_of_the_orbit(stable_spec, basis, stable_orbit):
+    # issue acceptance: 1e-4 relative. Truth: the orbit (Newton from the nominal orbit, same basis) at
+    # p (1 +- 1e-4), central difference. Measured: B1.k.z 3e-6, mu_s 8e-8, mu_d 6e-8, k_t 3.5e-5, v 1e-8
+    # (the bushing and k_t entries carry the compile step's own central differences, see orbit_sensitivity)
+    lc = stick_slip_orbit(stable_spec, derivatives=PARAMETERS, basis=basis, start=stable_orbit)
+    assert lc.periodic and set(lc.frequency_gradient) == set(PARAMETERS)
+    for path in PARAMETERS:
+        p0, _ = get_parameter(stable_spec, path)
+        h = 1e-4 * abs(p0)
+        f = [stick_slip_orbit(stable_spec, {path: p0 + s * h}, basis=basis, start=lc).frequency_hz for s in (1, -1)]
+        fd = (f[0] - f[1]) / (2 * h)
+        assert lc.frequency_gradient[path] == pytest.approx(fd, rel=1e-4), path
+
+
+def test_frequency_derivative_wrt_friction_and_drive_speed(stable_spec, basis, stable_orbit):
+    # the fast part of the acceptance above (exact directions, no compile-step differences); 1e-4 relative
+    lc = stable_orbit
+    for path in ("friction.mu_s", "friction.mu_d", "drive.speed"):
+        p0, _ = get_parameter(stable_spec, path)
+        h = 1e-4 * abs(p0)
+        f = [stick_slip_orbit(stable_spec, {path: p0 + s * h}, basis=basis, start=lc).frequency_hz for s in (1, -1)]
+        assert lc.frequency_gradient[path] == pytest.approx((f[0] - f[1]) / (2 * h), rel=1e-4), path
+
+
+def test_the_anchor_regime_is_irregular_and_says_why(spec_calibrated):
+    # the thesis-calibrated rig with the file's mu_d = 0.26 (docs/rig_simulation.md: "irregular 3.4-3.6 Hz"):
+    # no stable orbit near the run, so no frequency is invented; the run's mean rate is reported with its spread
+    lc = stick_slip_orbit(spec_calibrated)
+    assert lc.status == "irregular" and lc.frequency_hz is None
+    assert "unstable" in lc.reason or "no periodic orbit" in lc.reason
+    assert lc.run_frequency_hz is not None and lc.run_period_spread > 0.01
+    assert 3.0 < lc.run_frequency_hz < 4.0          # measured 3.14 Hz over 1-3 s (6 s rod-force analysis: 3.59 Hz)
+    if lc.multipliers.size:
+        assert np.abs(lc.multipliers).max() > 1.0
+
+
+def test_the_regular_looking_stiff_knuckle_run_sits_on_a_flip_unstable_orbit(spec_calibrated):
+    # stiff knuckle, pads with springs: the run looks regular for several cycles (tests/model/rig/
+    # test_exudyn_crosscheck.py compares 5 of them), but its period-1 orbit has a real multiplier < -1
+    # (measured -1.72): a flip (period-doubling) instability, which is why "later cycles come in two variants"
+    lc = stick_slip_orbit(spec_calibrated, {"flex.knuckle.stiffness_scale": 2.717})
+    assert lc.status == "irregular" and lc.frequency_hz is None
+    mu = lc.multipliers[0]
+    assert abs(mu.imag) < 1e-9 and mu.real < -1.0
