@@ -260,6 +260,16 @@ class LTIPhase:
         e = np.exp(self.lam * tau)
         return float((a[k] @ e).real + p0[k] + p1[k] * tau), float(((a[k] * self.lam) @ e).real + p1[k])
 
+    def _root(self, amp, k, lo, hi):
+        """brentq on [lo, hi]; the vectorised and the scalar sums differ by round-off, so an end value
+        of the wrong sign means the root is at that end within the noise."""
+        f = lambda s: self._one(amp, k, s)[0]   # noqa: E731
+        if f(lo) <= 0:
+            return lo
+        if f(hi) > 0:
+            return hi
+        return brentq(f, lo, hi, xtol=ROOT_XTOL, rtol=4 * np.finfo(float).eps)
+
     def _refine(self, amp, k, a, b, ha, da, hb, db, pieces: int = 16):
         """First root of functional k in [a, b] (ha >= 0), or None. The interval is cut into ``pieces``
         (vectorised); sub-intervals are certified or searched left to right, so the first root is found
@@ -280,8 +290,7 @@ class LTIPhase:
                 if H[i] <= 0:
                     return lo
                 if (D[i] + D[i + 1] + B[i] * dt) / 2 < 0 or dt <= MIN_INTERVAL:   # h' < 0 there: one root
-                    return brentq(lambda s: self._one(amp, k, s)[0], lo, hi, xtol=ROOT_XTOL,
-                                  rtol=4 * np.finfo(float).eps)
+                    return self._root(amp, k, lo, hi)
                 return self._refine(amp, k, lo, hi, H[i], D[i], H[i + 1], D[i + 1], pieces)
             if ok[i]:
                 continue
