@@ -143,10 +143,27 @@ def zero_direction(point: Point) -> Point:
     return Point(ContactSystem(**kw), Friction(0.0, 0.0), point.d)
 
 
-class _Rows:
-    """Directional derivatives of a phase's rows and of the reset maps (exact: degree <= 2 in the fields)."""
+def _relative_size(point: Point, dpoint: Point) -> float:
+    """Largest relative change of a field per unit step along ``dpoint``."""
+    r = max(abs(dpoint.law.mu_s) / point.law.mu_s, abs(dpoint.law.mu_k) / max(point.law.mu_k, 1e-300))
+    for f in dataclasses.fields(ContactSystem):
+        a, b = getattr(point.system, f.name), getattr(dpoint.system, f.name)
+        if a is None or b is None:
+            continue
+        size = float(np.max(np.abs(a))) if np.size(a) else 0.0
+        if size > 0:
+            r = max(r, float(np.max(np.abs(b))) / size)
+    return r
 
-    def __init__(self, point: Point, dpoint: Point, eps: float = 1e-3):
+
+class _Rows:
+    """Directional derivatives of a phase's rows and of the reset maps by central differences with a
+    step changing the fields by 1e-6 relative: the rows are polynomials of degree <= 2 in the fields
+    (no truncation error) except the re-stick anchor's 1/k_t (truncation ~1e-12); round-off ~1e-10."""
+
+    def __init__(self, point: Point, dpoint: Point):
+        r = _relative_size(point, dpoint)
+        eps = 1e-6 / r if r > 0 else 1.0
         self.eps = eps
         self.plus = Engine(_axpy(point, eps, dpoint).system, _axpy(point, eps, dpoint).law)
         self.minus = Engine(_axpy(point, -eps, dpoint).system, _axpy(point, -eps, dpoint).law)

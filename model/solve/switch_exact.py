@@ -430,7 +430,9 @@ def _closed_form_phase(eng, ph, X, modes, grid, k_next, res, mds, delta, n_sub):
             sl = slice(first_out, first_out + n_sub * (n_take - 1) + 1, n_sub)
             Y = E[sl] * weighted_eta
             U = lti.u_at(z0[lti.n:], taus[sl])
-            res[k_next:k_next + n_take] = Y.view(float) @ MX + U @ MU
+            dst = res[k_next:k_next + n_take]
+            np.matmul(Y.view(float), MX, out=dst)
+            dst += U @ MU
             mds[k_next:k_next + n_take] = modes
             k_next += n_take
         if r is not None:

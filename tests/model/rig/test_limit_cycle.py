@@ -124,8 +124,8 @@ def test_poincare_map_jacobian_equals_finite_differences(stable_spec, basis, sta
 @pytest.mark.slow
 def test_frequency_derivatives_agree_with_finite_differences_of_the_orbit(stable_spec, basis, stable_orbit):
     # issue acceptance: 1e-4 relative. Truth: the orbit (Newton from the nominal orbit, same basis) at
-    # p (1 +- 1e-4), central difference. Measured: B1.k.z 3e-6, mu_s 8e-8, mu_d 6e-8, k_t 3.5e-5, v 1e-8
-    # (the bushing and k_t entries carry the compile step's own central differences, see orbit_sensitivity)
+    # p (1 +- 1e-4), central difference. Measured (bench/bench_limit_cycle.py): B1.k.z 3e-9, mu_s 8e-8,
+    # mu_d 6e-8, k_t 8e-8, v 1e-8 (bushing and k_t through the compile step's central differences)
     lc = stick_slip_orbit(stable_spec, derivatives=PARAMETERS, basis=basis, start=stable_orbit)
     assert lc.periodic and set(lc.frequency_gradient) == set(PARAMETERS)
     for path in PARAMETERS:
