@@ -354,33 +354,48 @@ def _approach(point, eng, Y_run, Y_orbit, section, scale, period, cycles) -> flo
     return dist[-1]
 
 
-def find_limit_cycle(point: Point, *, transient: float = 3.0, max_period: int = 4, tol: float = 1e-11,
-                     directions: dict | None = None, t_max: float = 10.0, settle_cycles: int = 200,
-                     start: LimitCycle | None = None, X0: np.ndarray | None = None) -> LimitCycle:
+def find_limit_cycle(point: Point, *, transient: float = 3.0, max_transient: float = 12.0, max_period: int = 4,
+                     tol: float = 1e-11, directions: dict | None = None, t_max: float = 10.0,
+                     settle_cycles: int = 200, start: LimitCycle | None = None,
+                     X0: np.ndarray | None = None) -> LimitCycle:
     """Run the exact path for ``transient`` s from rest at the static state, pick the section, and
     shoot for a period-k orbit (k = 1..max_period) from the run's last section state (see the module
-    docstring). A stable orbit counts for the run if the run, continued for up to ``settle_cycles``
-    cycles, comes within APPROACH_TOL of it. ``directions`` {name: Point of field derivatives}:
-    d f_ss / d name for a stable orbit. ``start``: a periodic orbit of a nearby point (same section
-    and k) to shoot from instead of a transient (continuation; the run is then not looked at).
-    ``X0``: the transient's start state (default: rest at the static state, all pads stuck)."""
+    docstring). Without a stable orbit the run is continued (its length doubled, up to
+    ``max_transient`` s) and the search repeated: a run may hover near an unstable orbit for seconds
+    before it settles. A stable orbit counts for the run if the run, continued for up to
+    ``settle_cycles`` cycles, comes within APPROACH_TOL of it. ``directions`` {name: Point of field
+    derivatives}: d f_ss / d name for a stable orbit. ``start``: a periodic orbit of a nearby point
+    (same section and k) to shoot from instead of a transient (continuation; the run is then not
+    looked at). ``X0``: the transient's start state (default: rest at the static state)."""
     eng = Engine(point.system, point.law)
     if start is not None and start.periodic:
         return _continue(point, eng, start, tol, directions, t_max)
-    try:
-        run = simulate_exact(eng.system, eng.law, np.array([0.0, transient]), X0=X0, engine=eng)
-    except EvaluationFailure as exc:
-        return LimitCycle("failed", f"transient run failed: {exc.reason}")
-    section = choose_section(run.events, transient / 3)
+    events, X, modes, t_run, t_from = [], X0, None, 0.0, 0.0
+    while True:
+        t_next = transient if t_run == 0.0 else min(2 * t_run, max_transient)
+        try:
+            run = simulate_exact(eng.system, eng.law, np.array([t_run, t_next]), X0=X, modes0=modes, engine=eng)
+        except EvaluationFailure as exc:
+            return LimitCycle("failed", f"transient run failed: {exc.reason}")
+        events += run.events
+        X, modes, t_run = run.X_end, run.modes_end, t_next
+        t_from = t_run / 3 if t_run <= transient else t_run / 2      # the window the run is judged on
+        result = _search(point, eng, events, t_from, t_run, max_period, tol, directions, t_max, settle_cycles)
+        if result.status in ("periodic", "failed") or result.status.startswith("period-") or t_run >= max_transient:
+            return result
+
+
+def _search(point, eng, events, t_from, t_run, max_period, tol, directions, t_max, settle_cycles) -> LimitCycle:
+    """One shooting attempt on the run's events after ``t_from`` (see :func:`find_limit_cycle`)."""
+    section = choose_section(events, t_from)
     if section is None:
-        return LimitCycle("failed", f"no stick-slip: no break-away after {transient / 3:.3g} s of a {transient:g} s run")
-    hits = [ev for ev in run.events if ev.t >= transient / 3 and section.matches(ev)]
+        return LimitCycle("failed", f"no stick-slip: no break-away after {t_from:.3g} s of a {t_run:g} s run")
+    hits = [ev for ev in events if ev.t >= t_from and section.matches(ev)]
     if len(hits) < 3:
         return LimitCycle("failed", f"no sustained stick-slip: {len(hits)} break-aways of pad {section.contact} in "
-                          f"{transient * 2 / 3:.3g} s", section=section)
+                          f"{t_run - t_from:.3g} s", section=section)
     # the run's own cycle rate: every gross slip onset (any pad breaking away while all stick), else the section's
-    onsets = [ev for ev in run.events if ev.t >= transient / 3 and ev.kind == "slip"
-              and all(md == STICK for md in ev.modes_minus)]
+    onsets = [ev for ev in events if ev.t >= t_from and ev.kind == "slip" and all(md == STICK for md in ev.modes_minus)]
     times = np.array([ev.t for ev in (onsets if len(onsets) >= 3 else hits)])
     intervals = np.diff(times)
     run_f = float(1.0 / intervals.mean())
@@ -425,11 +440,12 @@ def find_limit_cycle(point: Point, *, transient: float = 3.0, max_period: int = 
         return LimitCycle(status, f"stable period-{k} orbit (max |multiplier| {np.abs(mu).max():.3g}), "
                           f"Newton residual {res:.2g} in {it} iterations", frequency_hz=k / T,
                           frequency_gradient=grad, **orbit)
+    window = f"{t_from:.3g}..{t_run:.3g} s"
     if unstable:
         k, mu_max, orbit = min(unstable, key=lambda u: u[1])
         return LimitCycle("irregular", f"the period-{k} orbit is unstable (max |multiplier| {mu_max:.3g}); "
-                          f"the run does not settle (section interval spread {spread:.2g})", **orbit)
-    return LimitCycle("irregular", "no periodic orbit near the run (" + "; ".join(failures) + ")", **base)
+                          f"the run does not settle over {window} (cycle spread {spread:.2g})", **orbit)
+    return LimitCycle("irregular", f"no periodic orbit near the run over {window} (" + "; ".join(failures) + ")", **base)
 
 
 def _continue(point, eng, start, tol, directions, t_max) -> LimitCycle:

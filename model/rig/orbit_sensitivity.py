@@ -121,7 +121,7 @@ def field_derivative(spec, path: str, P: np.ndarray, point: Point, *, pads: str 
 
 def stick_slip_orbit(spec, values: dict | None = None, *, derivatives=(), cutoff_hz: float | None = 400.0,
                      pads: str = "separate", basis: np.ndarray | None = None, transient: float = 3.0,
-                     max_period: int = 4, start: LimitCycle | None = None) -> LimitCycle:
+                     max_transient: float = 12.0, max_period: int = 4, start: LimitCycle | None = None) -> LimitCycle:
     """The stick-slip limit cycle of ``spec`` (+ ``values``) with the switch law of its friction block
     (mu_s, mu_d), and d f_ss / d p for each path in ``derivatives`` (Hz per SI unit).
 
@@ -139,4 +139,5 @@ def stick_slip_orbit(spec, values: dict | None = None, *, derivatives=(), cutoff
         rig = combine_pads(rig)
     point = rig_point(rig, _law(s))
     directions = {path: field_derivative(s, path, P, point, pads=pads, cutoff_hz=cutoff_hz) for path in derivatives}
-    return find_limit_cycle(point, transient=transient, max_period=max_period, directions=directions, start=start)
+    return find_limit_cycle(point, transient=transient, max_transient=max_transient, max_period=max_period,
+                            directions=directions, start=start)

@@ -149,11 +149,11 @@ def test_frequency_derivative_wrt_friction_and_drive_speed(stable_spec, basis, s
 def test_the_anchor_regime_is_irregular_and_says_why(spec_calibrated):
     # the thesis-calibrated rig with the file's mu_d = 0.26 (docs/rig_simulation.md: "irregular 3.4-3.6 Hz"):
     # no stable orbit near the run, so no frequency is invented; the run's mean rate is reported with its spread
-    lc = stick_slip_orbit(spec_calibrated)
+    lc = stick_slip_orbit(spec_calibrated, max_transient=6.0)
     assert lc.status == "irregular" and lc.frequency_hz is None
     assert "unstable" in lc.reason or "no periodic orbit" in lc.reason
     assert lc.run_frequency_hz is not None and lc.run_period_spread > 0.01
-    assert 3.0 < lc.run_frequency_hz < 4.0          # measured 3.14 Hz over 1-3 s (6 s rod-force analysis: 3.59 Hz)
+    assert 3.0 < lc.run_frequency_hz < 4.0          # measured 3.2-3.3 Hz (3-12 s windows; 6 s rod force: 3.41 Hz)
     if lc.multipliers.size:
         assert np.abs(lc.multipliers).max() > 1.0
 
@@ -162,7 +162,17 @@ def test_the_regular_looking_stiff_knuckle_run_sits_on_a_flip_unstable_orbit(spe
     # stiff knuckle, pads with springs: the run looks regular for several cycles (tests/model/rig/
     # test_exudyn_crosscheck.py compares 5 of them), but its period-1 orbit has a real multiplier < -1
     # (measured -1.72): a flip (period-doubling) instability, which is why "later cycles come in two variants"
-    lc = stick_slip_orbit(spec_calibrated, {"flex.knuckle.stiffness_scale": 2.717})
+    lc = stick_slip_orbit(spec_calibrated, {"flex.knuckle.stiffness_scale": 2.717}, max_transient=6.0)
     assert lc.status == "irregular" and lc.frequency_hz is None
     mu = lc.multipliers[0]
     assert abs(mu.imag) < 1e-9 and mu.real < -1.0
+
+
+def test_a_run_hovering_near_an_unstable_orbit_is_followed_until_it_settles(spec_calibrated):
+    # pads combined: for ~3 s the run stays near an unstable period-1 orbit (0.403 s, multiplier -1.92), then
+    # settles on a stable one (0.4619 s; measured by a 20 s exact run: intervals 0.4619 +- 1e-4 s from 3.5 s on).
+    # A 3 s transient alone would call it irregular; the search extends the run and finds the stable orbit.
+    lc = stick_slip_orbit(spec_calibrated, pads="combined")
+    assert lc.status == "periodic" and lc.stable, lc.reason
+    assert lc.frequency_hz == pytest.approx(2.16489, rel=1e-5)
+    assert np.abs(lc.multipliers).max() == pytest.approx(0.70, abs=0.01)

@@ -211,7 +211,7 @@ def test_elasto_plastic_stick_holds_its_spring_and_slips_at_mu_s_n():
 @pytest.mark.xfail(strict=True, reason=(
     "not met with converged numerics: the exact switch path (now the default) gives 3.409 Hz over 6 s "
     "(-5.6 % vs 3.61 Hz), and so does the integrator path at rtol 1e-10 (3.40872 Hz; rtol 1e-8: 3.4285, "
-    "rtol 1e-6: 3.622 Hz). The regime is irregular (unstable period-1 orbit, multiplier -1.53, "
+    "rtol 1e-6: 3.622 Hz). The regime is irregular (unstable period-1 orbit, multiplier -1.59, "
     "model/rig/limit_cycle.py), so the earlier pass measured the integrator's error; see docs/rig_simulation.md"))
 def test_anchor_stick_slip_frequency_within_5_percent_of_the_thesis_adams_model(calibrated):
     # issue 3 acceptance (model-to-model anchor): thesis sec. 6.1, ADAMS f_ss = 3.61 Hz with the
