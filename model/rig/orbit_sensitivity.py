@@ -27,7 +27,8 @@ from dataclasses import replace
 import numpy as np
 
 from model.friction import SwitchLaw
-from model.rig.limit_cycle import LimitCycle, Point, _axpy, find_limit_cycle, zero_direction
+from model.rig.limit_cycle import LimitCycle, find_limit_cycle
+from model.rig.poincare import Point, _axpy, zero_direction
 from model.rig.sim_exact import contact_system, friction_of
 from model.solve.switch_exact import Friction
 from model.rig.sim_reduce import ReducedRig, combine_pads, reduce_rig, _caliper_angle_row, _stick_springs
