@@ -69,9 +69,8 @@ def basis(stable_spec):
 
 @pytest.fixture(scope="module")
 def stable_orbit(stable_spec, basis):
-    # the exact derivative directions only (friction, drive speed): no compile-step differences, fast
     with threadpool_limits(1):
-        return stick_slip_orbit(stable_spec, derivatives=("friction.mu_s", "friction.mu_d", "drive.speed"), basis=basis)
+        return stick_slip_orbit(stable_spec, basis=basis)
 
 
 def test_reduce_on_basis_reproduces_reduce_rig(model_calibrated):
@@ -121,7 +120,6 @@ def test_poincare_map_jacobian_equals_finite_differences(stable_spec, basis, sta
         assert (a[1] - b[1]) / 2 == pytest.approx(dT @ dy, rel=1e-5)
 
 
-@pytest.mark.slow
 def test_frequency_derivatives_agree_with_finite_differences_of_the_orbit(stable_spec, basis, stable_orbit):
     # issue acceptance: 1e-4 relative. Truth: the orbit (Newton from the nominal orbit, same basis) at
     # p (1 +- 1e-4), central difference. Measured (bench/bench_limit_cycle.py): B1.k.z 3e-9, mu_s 8e-8,
@@ -134,16 +132,6 @@ def test_frequency_derivatives_agree_with_finite_differences_of_the_orbit(stable
         f = [stick_slip_orbit(stable_spec, {path: p0 + s * h}, basis=basis, start=lc).frequency_hz for s in (1, -1)]
         fd = (f[0] - f[1]) / (2 * h)
         assert lc.frequency_gradient[path] == pytest.approx(fd, rel=1e-4), path
-
-
-def test_frequency_derivative_wrt_friction_and_drive_speed(stable_spec, basis, stable_orbit):
-    # the fast part of the acceptance above (exact directions, no compile-step differences); 1e-4 relative
-    lc = stable_orbit
-    for path in ("friction.mu_s", "friction.mu_d", "drive.speed"):
-        p0, _ = get_parameter(stable_spec, path)
-        h = 1e-4 * abs(p0)
-        f = [stick_slip_orbit(stable_spec, {path: p0 + s * h}, basis=basis, start=lc).frequency_hz for s in (1, -1)]
-        assert lc.frequency_gradient[path] == pytest.approx((f[0] - f[1]) / (2 * h), rel=1e-4), path
 
 
 def test_the_anchor_regime_is_irregular_and_says_why(spec_calibrated):
