@@ -209,21 +209,25 @@ def test_elasto_plastic_stick_holds_its_spring_and_slips_at_mu_s_n():
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "not met with converged numerics: the exact switch path (now the default) gives 3.409 Hz over 6 s "
+    "(-5.6 % vs 3.61 Hz), and so does the integrator path at rtol 1e-10 (3.40872 Hz; rtol 1e-8: 3.4285, "
+    "rtol 1e-6: 3.622 Hz). The regime is irregular (unstable period-1 orbit, multiplier -1.59, "
+    "model/rig/orbit/limit_cycle.py), so the earlier pass measured the integrator's error; see docs/rig_simulation.md"))
 def test_anchor_stick_slip_frequency_within_5_percent_of_the_thesis_adams_model(calibrated):
     # issue 3 acceptance (model-to-model anchor): thesis sec. 6.1, ADAMS f_ss = 3.61 Hz with the
     # Table 6.2 bushings; 5 % is the issue's tolerance. Switch law (mu_s 0.34 / mu_d 0.26) with the
     # pads' elasto-plastic stick springs (rig file estimate 1.14e7 N/m, 250 N*s/m), 6 s from the
-    # 1000 N static state, rod-force saw-tooth (Fig. 4.1's quantity) counted after a fixed 1 s start
-    # transient. Measured 3.673 Hz over 17 cycles with 1 and 2 BLAS threads alike; the analyzer's own
-    # settle detection instead starts counting at 0.35 s or 2.34 s depending on the last bits of one
-    # cycle (20 cycles 3.586 Hz / 13 cycles 3.622 Hz), which made the old assertion thread-dependent.
-    # The regime is irregular (period spread 0.17; the thesis notes cycle variance too, sec. 6.1): the
-    # mean moves by up to +-15 % for +-15 % of k_t (docs/rig_simulation.md), so this pins the rig
-    # file's estimate, not a smooth optimum.
+    # 1000 N static state, rod-force saw-tooth (Fig. 4.1's quantity), the analyzer's own start
+    # detection. Converged (exact path = integrator at rtol 1e-10): 3.4087 Hz over 19 cycles, -5.6 %.
+    # Counting only after 1 s gives 3.4592 Hz (-4.2 %): in this irregular regime (no stable orbit) a
+    # run's f_ss depends on the window, so neither number is a well-defined model output (the
+    # limit-cycle search says "irregular"); the anchor is recorded as not met rather than the window
+    # chosen to pass.
     from signals.stickslip import analyze_force
 
     traj = simulate_rig(calibrated, 6.0, SwitchLaw(mu_s=0.34, mu_k=0.26), sample_rate=2000.0)
-    ss = analyze_force(traj.t, traj.wire_tension, transient=1.0)
+    ss = analyze_force(traj.t, traj.wire_tension)
     assert ss.has_stick_slip and ss.n_cycles >= 15, ss.reason
     assert ss.frequency_hz == pytest.approx(3.61, rel=0.05)
     assert traj.wire_tension.max() <= 1.01 * breakaway_wire_force(calibrated).gross   # never above T_b
