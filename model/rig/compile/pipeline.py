@@ -37,6 +37,7 @@ from model.rig.spec import types as S
 from model.rig.compile.assemble import Layout, interface_nodes, joint_rows, merge_rigid
 from model.rig.compile.craig_bampton import CBBody, reduce
 from model.rig.compile.fe import build_fe
+from model.rig.spec.geometry import contact_directions, disc_joint, wire_direction
 from model.rig.spec.params import with_values
 
 
@@ -262,9 +263,7 @@ def compile_structure(spec: S.RigSpec, effects=(), modes: int | str | None = Non
         g = e @ (L.point(s.b, s.b_at)[:3] - L.point(s.a, s.a_at)[:3])
         after.append((s.k * np.outer(g, g), s.c * np.outer(g, g)))
     # wire: elongation = s - e_w . u_disc(a_at); e_w from the attachment towards the slider
-    slider_at = np.array(spec.rigid[spec.wire.b].com) if spec.wire.b in spec.rigid else np.array(spec.endpoint_position(spec.wire.b))
-    e_w = slider_at - np.array(spec.wire.a_at)
-    e_w /= np.linalg.norm(e_w)
+    e_w = wire_direction(spec)
     g_wire = e_w @ L.point(spec.wire.a, spec.wire.a_at)[:3]
     after.append((spec.wire.k * np.outer(g_wire, g_wire), spec.wire.c * np.outer(g_wire, g_wire)))
     # constraints: the joints and the drive motion
@@ -275,7 +274,7 @@ def compile_structure(spec: S.RigSpec, effects=(), modes: int | str | None = Non
     # disc spin (relative to the knuckle, about the revolute axis) as the first free coordinate: its
     # column is the pure spin of the disc (everything else at rest); the other columns span the
     # motions with zero relative spin
-    rev = _disc_joint(spec)
+    rev = disc_joint(spec)
     disc = spec.contacts[next(iter(spec.contacts))].disc
     axis = np.array(rev.axis)
     spin_full = axis @ (L.point(rev.b, rev.at) - L.point(rev.a, rev.at))[3:]
@@ -295,14 +294,10 @@ def compile_structure(spec: S.RigSpec, effects=(), modes: int | str | None = Non
     Mf = T.T @ M @ T
     g_wire_f = g_wire @ T
     # contacts: geometry rows in free coordinates
-    torque_sign = np.sign(np.array(rev.axis) @ np.cross(np.array(spec.wire.a_at) - np.array(rev.at), e_w))
     cgeo = []
     for c in spec.contacts.values():
         p, nrm = np.array(c.at), np.array(c.normal)
-        rad = p - np.array(rev.at)
-        rad -= np.array(rev.axis) * (rad @ np.array(rev.axis))
-        rhat = rad / np.linalg.norm(rad)
-        direction = torque_sign * np.cross(np.array(rev.axis), rhat)
+        rhat, direction = contact_directions(spec, c)
         Drel = (L.point(c.disc, p) - L.point(c.pad, p))[:3] @ T
         cgeo.append(ContactGeometry(c, p, nrm, direction, direction @ Drel, rhat @ Drel, -(nrm @ Drel)))
     lock = np.vstack([np.vstack([geo.w, geo.r]) for geo in cgeo])
@@ -389,14 +384,6 @@ def finish(st: Structure, spec: S.RigSpec, truncate_hz: float | None = None) -> 
                             spec.wire.preload)
     return RigModel(spec, st.full_names, free, stick, slip, Ts, lock, tuple(contacts), drive, static,
                     np.eye(nf)[0], channels, law, st.cb, st.rigid_groups, truncate_hz, st.effects)
-
-
-def _disc_joint(spec: S.RigSpec) -> S.Joint:
-    disc = next(iter(spec.contacts.values())).disc
-    for j in spec.joints.values():
-        if j.type == "revolute" and disc in (j.a, j.b):
-            return j
-    raise InputError(f"disc '{disc}'", "must be carried by a revolute joint", None, "add the hub bearing joint", spec.path)
 
 
 def _chamber_force(spec: S.RigSpec, L: Layout) -> np.ndarray:
