@@ -23,11 +23,15 @@ class Breakaway:
 
 
 def breakaway_wire_force(model, mu_s: float | None = None) -> Breakaway:
-    """Break-away wire tension (N) of a compiled rig from its stick statics."""
+    """Break-away wire tension (N) of a compiled rig from its stick statics.
+
+    ``mu_s`` defaults to the static coefficient of the compiled friction law, its peak
+    (``model.friction_law.peak()``: the rig file's mu_s for eq. 5.2, with the model's friction
+    effects applied)."""
     st = model.static
     if st.wire_tension <= 0:
         raise EvaluationFailure("break-away: the static configuration has no wire preload to scale")
-    mu_s = model.spec.friction.mu_s if mu_s is None else mu_s
+    mu_s = float(model.friction_law.peak()[1]) if mu_s is None else mu_s
     N = np.array([c.normal_force for c in model.contacts])
     per_tension = st.pad_tangential_force / st.wire_tension          # (n_contacts, 2) N per N of wire
     gross = mu_s * N.sum() / per_tension[:, 0].sum()

@@ -7,14 +7,12 @@ its fields (e.g. from a TOML table). Parameters of the effects of a model are ad
 from __future__ import annotations
 
 from core.errors import InputError
-from model.rig.effects.base import CATEGORIES, Effect, EffectParameter
-from model.rig.effects.library import AddedMass, CompliantMount, FrictionLawOverride
+from model.rig.effects.base import ANALYSIS_PATHS, CATEGORIES, Effect, EffectParameter
+from model.rig.effects.library import (LIBRARY, AddedMass, CompliantMount, FramedMount, FrictionLawOverride,
+                                       FrictionLevels, PadCompliance, PressureCalibration, PressureCentroid,
+                                       SlipVelocityDecay, StructuralStiffness, WireDamping)
 
-EFFECTS: dict[str, type[Effect]] = {
-    "added_mass": AddedMass,
-    "compliant_mount": CompliantMount,
-    "friction_law_override": FrictionLawOverride,
-}
+EFFECTS: dict[str, type[Effect]] = {cls.kind: cls for cls in LIBRARY}
 
 PREFIX = "effect."
 
@@ -31,7 +29,8 @@ def build_effect(kind: str, name: str, **fields) -> Effect:
 
 
 def check_effects(spec, effects) -> tuple[Effect, ...]:
-    """The effects as a tuple, each checked against ``spec``, names unique."""
+    """The effects as a tuple, names unique, each checked against ``spec`` as the effects before it
+    left it (so two effects that replace the same joint are an error, not a crash)."""
     effects = tuple(effects)
     seen = set()
     for e in effects:
@@ -43,6 +42,7 @@ def check_effects(spec, effects) -> tuple[Effect, ...]:
                              "rename one of them")
         seen.add(e.name)
         e.check(spec)
+        spec = e.transform_spec(spec)
     return effects
 
 
@@ -69,7 +69,7 @@ def with_effect_values(effects, values: dict) -> tuple[Effect, ...]:
     effects = list(effects)
     names = {e.name: i for i, e in enumerate(effects)}
     for path, value in values.items():
-        name, _, parameter = path[len(PREFIX):].partition(".")
+        name, _, parameter = path[len(PREFIX):].rpartition(".")   # names may hold dots (mass@knuckle.hub)
         if not path.startswith(PREFIX) or name not in names:
             raise InputError("parameter path", f"must be effect.<name>.<parameter> of an effect of the model "
                              f"{sorted(names)}", path, "name an effect the model has")
@@ -78,6 +78,7 @@ def with_effect_values(effects, values: dict) -> tuple[Effect, ...]:
     return tuple(effects)
 
 
-__all__ = ["AddedMass", "CATEGORIES", "CompliantMount", "EFFECTS", "Effect", "EffectParameter", "FrictionLawOverride",
-           "apply_transforms", "build_effect", "check_effects", "effect_parameters", "split_values",
-           "with_effect_values"]
+__all__ = ["ANALYSIS_PATHS", "AddedMass", "CATEGORIES", "CompliantMount", "EFFECTS", "Effect", "EffectParameter",
+           "FramedMount", "FrictionLawOverride", "FrictionLevels", "PadCompliance", "PressureCalibration",
+           "PressureCentroid", "SlipVelocityDecay", "StructuralStiffness", "WireDamping", "apply_transforms",
+           "build_effect", "check_effects", "effect_parameters", "split_values", "with_effect_values"]

@@ -18,6 +18,9 @@ Every effect has a ``name`` (unique among the effects of one model; its paramete
 ``effect.<name>.<parameter>``), a registry ``kind``, a ``category`` from :data:`CATEGORIES`, a
 ``location`` and its ``story`` (what the thesis says about it). Its 1-3 numeric parameters are
 :class:`EffectParameter` records (SI value, unit, physical bounds, scale) so a study can free them.
+``reaches`` names the analysis paths (:data:`ANALYSIS_PATHS`) the effect changes; the tests check
+both ways (a path it names changes, every other path stays bitwise the same), so a diagnosis can
+tell which features an effect can explain.
 """
 from __future__ import annotations
 
@@ -29,7 +32,12 @@ from typing import ClassVar
 from core.errors import InputError
 
 CATEGORIES = ("added_mass", "compliant_mount", "structural_stiffness", "friction_law", "pad_compliance",
-              "wire_damping", "pressure_calibration", "friction_variation")
+              "wire_damping", "pressure_calibration", "pressure_distribution", "friction_variation")
+
+# what an effect can change: stick / slip linear states (modes), static pad load split, break-away
+# wire force (model.rig.compile.statics), the pad friction law of any kind (and its peak, the static
+# friction feature), the driven run with eq. 5.2 (smooth) and with the switch law (event-driven)
+ANALYSIS_PATHS = ("stick_modes", "slip_modes", "pad_split", "break_away", "friction_law", "adams_run", "switch_run")
 
 
 @dataclass(frozen=True)
@@ -60,6 +68,7 @@ class Effect:
     bounds: ClassVar[dict] = {}
     scales: ClassVar[dict] = {}
     meanings: ClassVar[dict] = {}
+    reaches: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self):
         for p in self.parameter_fields:
