@@ -414,7 +414,13 @@ def _static(spec, Ts, K0, f, g_rows):
         if np.linalg.norm(step) <= 1e-10 * max(np.linalg.norm(y), 1e-12):
             break
     else:
-        raise EvaluationFailure("static equilibrium: Newton did not converge in 50 iterations")
+        # very stiff elements (>= 1e11 N/m, e.g. an effect's stiff limit) make the tangent's condition
+        # number ~1e9: the steps then stall at round-off above 1e-10 while the force balance holds;
+        # accept that, and only that
+        d = G @ y
+        res = K0s @ y + G.T @ (law.k * d ** law.exponent) - fs
+        if not (np.all(d > 0) and np.linalg.norm(res) <= 1e-8 * np.linalg.norm(fs)):
+            raise EvaluationFailure("static equilibrium: Newton did not converge in 50 iterations")
     z = Ts @ y
     return z, G @ y
 
