@@ -140,8 +140,8 @@ class PadCompliance(Effect):
     in-plane direction, in series with the friction interface (friction-layer shear, asperities).
     Sets the rig file's ``contact_law.tangential_stiffness`` / ``tangential_damping``: the statics'
     pad load split, the stick state and the switch-law run's elasto-plastic stick. The eq. (5.2) run
-    has no stick spring (its stick is the law's creep below v_s): it sees the effect only through
-    the static state it starts from."""
+    and the slip state have no stick spring (eq. 5.2's stick is the law's creep below v_s): they see
+    the effect only through the static state they start from."""
     name: str
     stiffness: float
     damping: float = 0.0
@@ -156,7 +156,8 @@ class PadCompliance(Effect):
     scales = {"damping": "lin"}
     meanings = {"stiffness": "tangential stick stiffness per pad and direction",
                 "damping": "tangential stick damping per pad and direction"}
-    reaches = ("stick_modes", "pad_split", "break_away", "adams_run", "switch_run")
+    # the slip state and the eq. 5.2 run only through the static configuration (slip eigenvalues ~1e-7)
+    reaches = ("stick_modes", "slip_modes", "pad_split", "break_away", "adams_run", "switch_run")
 
     @property
     def location(self) -> str:

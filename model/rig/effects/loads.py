@@ -57,7 +57,8 @@ class PressureCalibration(Effect):
     bounds = {"scale": (0.5, 1.5)}
     scales = {"scale": "lin"}
     meanings = {"scale": "actual chamber force / the rig file's"}
-    reaches = ("stick_modes", "slip_modes", "pad_split", "break_away", "adams_run", "switch_run")
+    # the pad split is linear elastic and independent of N (measured change 4e-12, round-off)
+    reaches = ("stick_modes", "slip_modes", "break_away", "adams_run", "switch_run")
 
     @property
     def location(self) -> str:

@@ -17,6 +17,9 @@ from model.rig.spec import types as S
 
 FRAME_RADIUS_OF_GYRATION = 0.1   # m, ESTIMATE: a compact frame piece ~0.3 m across under one console
 _STRUCTURE = ("stick_modes", "slip_modes", "pad_split", "break_away", "adams_run", "switch_run")
+# a mount sits outside the loop disc - hub - knuckle - guide pins - caliper - pads that splits the wire
+# load between the pads: the split and the break-away move by < 1e-10 (relative, measured), round-off
+_MOUNT = ("stick_modes", "slip_modes", "adams_run", "switch_run")
 _MOUNT_STORY = ("thesis sec. 6.3: the boundaries of FLEX_BODY_CON_1 and FLEX_BODY_CON_2 are fixed to inertial space "
                 "as opposed to being attached to a softer frame, which skews the modes upward; sec. 3.1: the rig is "
                 "mounted on a rigid steel frame clamped to a beam table")
@@ -88,7 +91,7 @@ class CompliantMount(Effect):
     scales = {"damping": "lin"}
     meanings = {"stiffness": "translational mount stiffness per axis", "rotational_stiffness":
                 "rotational mount stiffness per axis", "damping": "translational mount damping per axis"}
-    reaches = _STRUCTURE
+    reaches = _MOUNT
 
     @property
     def location(self) -> str:
@@ -127,7 +130,7 @@ class FramedMount(Effect):
     meanings = {"frame_mass": "mass of the frame piece that moves with the console",
                 "stiffness": "translational frame stiffness to ground per axis",
                 "rotational_stiffness": "rotational frame stiffness to ground per axis"}
-    reaches = _STRUCTURE
+    reaches = _MOUNT
 
     @property
     def location(self) -> str:

@@ -43,10 +43,10 @@ def test_framed_mount_adds_its_frame_body_and_bushing(spec_calibrated):
 
 
 def test_framed_mount_limits_and_its_mass_lowers_every_mode(spec_calibrated, model_calibrated):
-    # (a) stiff springs, negligible frame: the fixed joint again (the 40 lowest stick modes, 1e-3: 1e11 N/m
-    # in series with <= 4.5e7 N/m bushings; at 1e12 N/m the statics' Newton stalls at its round-off floor)
+    # (a) stiff springs, negligible frame: the fixed joint again (the 40 lowest stick modes, 1e-3 as the
+    # massless mount's test: 1e12 N/m in series with <= 4.5e7 N/m bushings)
     ref = _undamped(model_calibrated.stick)
-    stiff = compile_rig(spec_calibrated, effects=(FramedMount("f", "JOINT_13", 1e-3, 1e11, 1e9),))
+    stiff = compile_rig(spec_calibrated, effects=(FramedMount("f", "JOINT_13", 1e-3, 1e12, 1e10),))
     assert _undamped(stiff.stick)[:40] == pytest.approx(ref[:40], rel=1e-3)
     # (b) same springs: the frame's mass sits on the console node's coordinates, so the stiffness is the
     # massless mount's and the mass only grows: every frequency can only fall (Rayleigh quotient)
