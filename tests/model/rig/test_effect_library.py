@@ -199,3 +199,26 @@ def test_pressure_calibration_scales_the_normal_forces_and_the_break_away(spec_c
                                                           rel=1e-12)
     same = compile_rig(with_values(spec_calibrated, {"chamber.force": 2200.0 * (2262.0 / 2200.0)}))
     np.testing.assert_array_equal(m.stick.K, same.stick.K)
+
+
+def test_friction_effects_reach_both_driven_runs_as_their_laws_say(spec_calibrated):
+    # 1100 N preload: the inner pad (break-away 870 N) slips from the start. Switch law: every slipping
+    # sample carries mu_k' N / (1 + delta |u|), the decay of the effect on the levels of the other effect
+    # (1e-9: the same expression evaluated twice); eq. 5.2: the smooth solver's force is mu(|u|) N along
+    # -u (1e-6: its speed floor 1e-12 m/s is 1e-6 of the slowest slip counted)
+    effects = (FrictionLevels("friction_levels", 1.1, 0.7), SlipVelocityDecay("slip_decay", 50.0))
+    m = compile_rig(with_values(spec_calibrated, {"wire.preload": "1100 N"}), effects=effects)
+    from model.rig.sim.simulate import simulate_rig
+
+    switch = rig_friction_law(m.spec, "switch", m.effects)
+    assert switch == SwitchLaw(mu_s=1.1 * 0.34, mu_k=0.7 * 1.1 * 0.34, delta=50.0)
+    run = simulate_rig(m, 0.1, switch, cutoff_hz=200.0, sample_rate=2000.0)
+    slipping = ~run.stick
+    assert slipping.sum() > 10
+    u, N, F = run.slip_velocity[slipping], run.normal_force[slipping], run.friction_force[slipping]
+    np.testing.assert_allclose(np.abs(F), switch.mu_k / (1 + 50.0 * np.abs(u)) * N, rtol=1e-9)
+    adams = rig_friction_law(m.spec, "adams", m.effects)
+    run = simulate_rig(m, 0.1, adams, cutoff_hz=200.0, sample_rate=2000.0)
+    moving = np.abs(run.slip_velocity) > 1e-6
+    u, N, F = run.slip_velocity[moving], run.normal_force[moving], run.friction_force[moving]
+    np.testing.assert_allclose(F, -adams.mu(u) * N, rtol=1e-6)
