@@ -1,4 +1,5 @@
-"""Effects added to a rig by composition (protocol: :mod:`.base`; effects: :mod:`.library`).
+"""Effects added to a rig by composition (protocol: :mod:`.base`; effects: :mod:`.library`; the
+default candidates of a rig: :mod:`.candidates`; higher-fidelity twins: :mod:`.twins`; docs/effects.md).
 
 ``EFFECTS`` is the explicit registry ``kind -> class``; :func:`build_effect` makes one from a kind and
 its fields (e.g. from a TOML table). Parameters of the effects of a model are addressed as

@@ -75,8 +75,9 @@ class Effect:
             v = getattr(self, p)
             lo, hi = self.bounds[p]
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
-                raise InputError(f"effect '{self.name}' ({self.kind})", f"{p} must be a number in [{lo:g}, {hi:g}] "
-                                 f"{self.units[p]}", v, f"give {p} within its physical bounds")
+                unit = f" {self.units[p]}" if self.units[p] else ""
+                raise InputError(f"effect '{self.name}' ({self.kind})", f"{p} must be a number in [{lo:g}, {hi:g}]"
+                                 f"{unit}", v, f"give {p} within its physical bounds")
 
     # -- description --------------------------------------------------------------------------
     @property

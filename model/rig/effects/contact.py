@@ -5,7 +5,7 @@ Friction effects act through the ``friction_law`` hook on the law of every kind 
 :func:`model.rig.friction.rig_friction_law` builds ("adams" eq. 5.2, "regularized", "switch"), so they
 reach the slip-state linearisation, the break-away (the law's peak), the static-friction feature and
 both driven runs. Path dependence (LuGre, thesis discussion D) is not here: the rig's time paths take
-memoryless laws ``mu(v)`` only (see the package README in :mod:`model.rig.effects`).
+memoryless laws ``mu(v)`` only (docs/effects.md, "Not in the library").
 """
 from __future__ import annotations
 

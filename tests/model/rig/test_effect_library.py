@@ -14,7 +14,7 @@ from model.friction.shaped import VelocityDecayLaw
 from model.rig.compile import compile_rig, compile_structure
 from model.rig.compile.pipeline import LOCK_STIFFNESS
 from model.rig.compile.statics import breakaway_wire_force
-from model.rig.effects import (CompliantMount, FramedMount, FrictionLevels, PadCompliance, PressureCalibration,
+from model.rig.effects import (AddedMass, CompliantMount, FramedMount, FrictionLevels, PadCompliance, PressureCalibration,
                                PressureCentroid, SlipVelocityDecay, StructuralStiffness, WireDamping)
 from model.rig.effects.loads import WIRE_DAMPING_EQ_4_7
 from model.rig.friction import rig_friction_law
@@ -222,3 +222,42 @@ def test_friction_effects_reach_both_driven_runs_as_their_laws_say(spec_calibrat
     moving = np.abs(run.slip_velocity) > 1e-6
     u, N, F = run.slip_velocity[moving], run.normal_force[moving], run.friction_force[moving]
     np.testing.assert_allclose(F, -adams.mu(u) * N, rtol=1e-6)
+
+
+@pytest.mark.parametrize("effects, message", [
+    ((AddedMass("m", "wheel", 1.0),),
+     "effect 'm' (added_mass) on 'wheel': must name a rigid body or '<flex>.<node>', got 'wheel'; use a body of the "
+     "rig, e.g. caliper"),
+    ((AddedMass("m", "knuckle.nowhere", 1.0),),
+     "effect 'm' (added_mass) on 'knuckle.nowhere': must name a rigid body or '<flex>.<node>', got "
+     "'knuckle.nowhere'; use a body of the rig, e.g. caliper"),
+    ((CompliantMount("m", "JOINT_99", 1e6, 1e4),),
+     "effect 'm' (compliant_mount) at 'JOINT_99': must name a fixed joint to ground, got 'JOINT_99'; use one of "
+     "['JOINT_13', 'JOINT_14', 'JOINT_9']"),
+    ((StructuralStiffness("s", "disc", 2.0),),
+     "effect 's' (structural_stiffness) on 'disc': must name a flexible body, got 'disc'; use one of ['bjb', 'con1', "
+     "'con2', 'con3', 'fork', 'knuckle', 'lca', 'tierod', 'uca']"),
+    ((FramedMount("frame.13", "JOINT_13", 1.0, 1e6, 1e4),),
+     "effect 'frame.13' (framed_mount): its name becomes a bushing and must not contain '.', got 'frame.13'; use "
+     "'@', '_' or '-' instead"),
+    ((CompliantMount("B3", "JOINT_13", 1e6, 1e4),),
+     "effect 'B3' (compliant_mount): its name becomes a bushing and must not be a body, bushing or spring of the "
+     "rig, got 'B3'; rename the effect"),
+    ((WireDamping("w", 2.0), PressureCalibration("w", 1.1)),
+     "effect 'w': names must be unique among a model's effects, got 'w'; rename one of them"),
+], ids=["unknown body", "unknown node", "unknown joint", "not flexible", "dotted name", "taken name", "duplicate"])
+def test_bad_effects_word_for_word(spec_calibrated, effects, message):
+    with pytest.raises(InputError) as err:
+        compile_rig(spec_calibrated, effects=effects)
+    assert str(err.value) == message
+
+
+def test_out_of_bounds_values_word_for_word():
+    with pytest.raises(InputError) as err:
+        FrictionLevels("friction_levels", 3.0, 0.7)
+    assert str(err.value) == ("effect 'friction_levels' (friction_levels): static_scale must be a number in [0.5, 2], "
+                              "got 3.0; give static_scale within its physical bounds")
+    with pytest.raises(InputError) as err:
+        SlipVelocityDecay("slip_decay", float("nan"))
+    assert str(err.value) == ("effect 'slip_decay' (slip_velocity_decay): decay must be a number in [0, 300] s/m, got "
+                              "nan; give decay within its physical bounds")
