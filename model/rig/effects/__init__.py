@@ -8,7 +8,7 @@ its fields (e.g. from a TOML table). Parameters of the effects of a model are ad
 from __future__ import annotations
 
 from core.errors import InputError
-from model.rig.effects.base import ANALYSIS_PATHS, CATEGORIES, Effect, EffectParameter
+from model.rig.effects.base import ANALYSIS_PATHS, CATEGORIES, Effect, EffectParameter, build_registered
 from model.rig.effects.library import (LIBRARY, AddedMass, CompliantMount, FramedMount, FrictionLawOverride,
                                        FrictionLevels, PadCompliance, PressureCalibration, PressureCentroid,
                                        SlipVelocityDecay, StructuralStiffness, WireDamping)
@@ -20,13 +20,7 @@ PREFIX = "effect."
 
 def build_effect(kind: str, name: str, **fields) -> Effect:
     """An effect of the registered ``kind`` named ``name`` with ``fields`` (SI)."""
-    if kind not in EFFECTS:
-        raise InputError(f"effect '{name}'", f"kind must be one of {sorted(EFFECTS)}", kind, "choose a registered effect")
-    try:
-        return EFFECTS[kind](name, **fields)
-    except TypeError as exc:
-        raise InputError(f"effect '{name}' ({kind})", "fields must match the effect", sorted(fields),
-                         f"see {EFFECTS[kind].__name__}: {exc}") from None
+    return build_registered(EFFECTS, kind, name, fields)
 
 
 def check_effects(spec, effects) -> tuple[Effect, ...]:

@@ -117,3 +117,15 @@ class Effect:
 
     def friction_law(self, law, kind: str, spec):
         return law
+
+
+def build_registered(registry: dict, kind: str, name: str, fields: dict, what: str = "effect"):
+    """An instance of ``registry[kind]`` named ``name`` with ``fields`` (SI); InputError for an unknown
+    kind or fields that do not match the class."""
+    if kind not in registry:
+        raise InputError(f"{what} '{name}'", f"kind must be one of {sorted(registry)}", kind, f"choose a registered {what}")
+    try:
+        return registry[kind](name, **fields)
+    except TypeError as exc:
+        raise InputError(f"{what} '{name}' ({kind})", f"fields must match the {what}", sorted(fields),
+                         f"see {registry[kind].__name__}: {exc}") from None

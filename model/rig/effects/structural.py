@@ -25,11 +25,20 @@ _MOUNT_STORY = ("thesis sec. 6.3: the boundaries of FLEX_BODY_CON_1 and FLEX_BOD
                 "mounted on a rigid steel frame clamped to a beam table")
 
 
-def _check_mount(effect, spec) -> None:
-    if effect.joint not in _edit.grounded_fixed_joints(spec):
-        raise InputError(f"effect '{effect.name}' ({effect.kind}) at '{effect.joint}'", "must name a fixed joint to "
-                         "ground", effect.joint, f"use one of {_edit.grounded_fixed_joints(spec)}")
-    _edit.require_new_name(effect, spec, "a bushing")
+class _Mount(Effect):
+    """What the mounts share: a fixed joint to ground ``joint`` they replace, their category and paths."""
+    category = "compliant_mount"
+    reaches = _MOUNT
+
+    @property
+    def location(self) -> str:
+        return self.joint
+
+    def check(self, spec) -> None:
+        if self.joint not in _edit.grounded_fixed_joints(spec):
+            raise InputError(f"effect '{self.name}' ({self.kind}) at '{self.joint}'", "must name a fixed joint to "
+                             "ground", self.joint, f"use one of {_edit.grounded_fixed_joints(spec)}")
+        _edit.require_new_name(self, spec, "a bushing")
 
 
 @dataclass(frozen=True)
@@ -71,7 +80,7 @@ class AddedMass(Effect):
 
 
 @dataclass(frozen=True)
-class CompliantMount(Effect):
+class CompliantMount(_Mount):
     """A fixed joint to ground replaced by a massless bushing: ``stiffness`` N/m on x, y, z,
     ``rotational_stiffness`` N*m/rad on rx, ry, rz (global axes) and ``damping`` N*s/m on x, y, z:
     the "softer frame" under the consoles that the rig has and the model's ground lacks. The
@@ -83,7 +92,6 @@ class CompliantMount(Effect):
     damping: float = 0.0
 
     kind = "compliant_mount"
-    category = "compliant_mount"
     story = _MOUNT_STORY
     parameter_fields = ("stiffness", "rotational_stiffness", "damping")
     units = {"stiffness": "N/m", "rotational_stiffness": "N*m/rad", "damping": "N*s/m"}
@@ -91,14 +99,6 @@ class CompliantMount(Effect):
     scales = {"damping": "lin"}
     meanings = {"stiffness": "translational mount stiffness per axis", "rotational_stiffness":
                 "rotational mount stiffness per axis", "damping": "translational mount damping per axis"}
-    reaches = _MOUNT
-
-    @property
-    def location(self) -> str:
-        return self.joint
-
-    def check(self, spec) -> None:
-        _check_mount(self, spec)
 
     def transform_spec(self, spec):
         j = spec.joints[self.joint]
@@ -109,7 +109,7 @@ class CompliantMount(Effect):
 
 
 @dataclass(frozen=True)
-class FramedMount(Effect):
+class FramedMount(_Mount):
     """A fixed joint to ground replaced by a frame mass on springs: the console is fixed to a rigid
     frame body (``frame_mass`` kg at the joint, radius of gyration :data:`FRAME_RADIUS_OF_GYRATION`),
     and the frame sits on a bushing to ground (``stiffness`` N/m per axis, ``rotational_stiffness``
@@ -122,7 +122,6 @@ class FramedMount(Effect):
     rotational_stiffness: float
 
     kind = "framed_mount"
-    category = "compliant_mount"
     story = _MOUNT_STORY + "; the frame itself has mass that moves with the console"
     parameter_fields = ("frame_mass", "stiffness", "rotational_stiffness")
     units = {"frame_mass": "kg", "stiffness": "N/m", "rotational_stiffness": "N*m/rad"}
@@ -130,14 +129,6 @@ class FramedMount(Effect):
     meanings = {"frame_mass": "mass of the frame piece that moves with the console",
                 "stiffness": "translational frame stiffness to ground per axis",
                 "rotational_stiffness": "rotational frame stiffness to ground per axis"}
-    reaches = _MOUNT
-
-    @property
-    def location(self) -> str:
-        return self.joint
-
-    def check(self, spec) -> None:
-        _check_mount(self, spec)
 
     def transform_spec(self, spec):
         j = spec.joints[self.joint]

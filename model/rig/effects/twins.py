@@ -49,7 +49,7 @@ from core.errors import InputError
 from model.friction.shaped import StribeckStepLaw
 from model.rig.compile.assemble import perpendicular_pair
 from model.rig.effects import _edit
-from model.rig.effects.base import Effect
+from model.rig.effects.base import Effect, build_registered
 from model.rig.spec import types as S
 from model.rig.spec.geometry import contact_directions, disc_joint
 
@@ -372,13 +372,7 @@ TWINS: dict[str, type[Twin]] = {cls.kind: cls for cls in (BearingBody, RigFrame,
 
 def build_twin(kind: str, name: str, **fields) -> Twin:
     """A twin of the registered ``kind`` named ``name`` with ``fields`` (SI)."""
-    if kind not in TWINS:
-        raise InputError(f"twin '{name}'", f"kind must be one of {sorted(TWINS)}", kind, "choose a registered twin")
-    try:
-        return TWINS[kind](name, **fields)
-    except TypeError as exc:
-        raise InputError(f"twin '{name}' ({kind})", "fields must match the twin", sorted(fields),
-                         f"see {TWINS[kind].__name__}: {exc}") from None
+    return build_registered(TWINS, kind, name, fields, "twin")
 
 
 def twin_spec(spec, twin: Twin):
