@@ -1,4 +1,5 @@
-"""Effects added to a rig by composition (protocol: :mod:`.base`; effects: :mod:`.library`).
+"""Effects added to a rig by composition (protocol: :mod:`.base`; effects: :mod:`.library`; the
+default candidates of a rig: :mod:`.candidates`; higher-fidelity twins: :mod:`.twins`; docs/effects.md).
 
 ``EFFECTS`` is the explicit registry ``kind -> class``; :func:`build_effect` makes one from a kind and
 its fields (e.g. from a TOML table). Parameters of the effects of a model are addressed as
@@ -7,31 +8,24 @@ its fields (e.g. from a TOML table). Parameters of the effects of a model are ad
 from __future__ import annotations
 
 from core.errors import InputError
-from model.rig.effects.base import CATEGORIES, Effect, EffectParameter
-from model.rig.effects.library import AddedMass, CompliantMount, FrictionLawOverride
+from model.rig.effects.base import ANALYSIS_PATHS, CATEGORIES, Effect, EffectParameter, build_registered
+from model.rig.effects.library import (LIBRARY, AddedMass, CompliantMount, FramedMount, FrictionLawOverride,
+                                       FrictionLevels, PadCompliance, PressureCalibration, PressureCentroid,
+                                       SlipVelocityDecay, StructuralStiffness, WireDamping)
 
-EFFECTS: dict[str, type[Effect]] = {
-    "added_mass": AddedMass,
-    "compliant_mount": CompliantMount,
-    "friction_law_override": FrictionLawOverride,
-}
+EFFECTS: dict[str, type[Effect]] = {cls.kind: cls for cls in LIBRARY}
 
 PREFIX = "effect."
 
 
 def build_effect(kind: str, name: str, **fields) -> Effect:
     """An effect of the registered ``kind`` named ``name`` with ``fields`` (SI)."""
-    if kind not in EFFECTS:
-        raise InputError(f"effect '{name}'", f"kind must be one of {sorted(EFFECTS)}", kind, "choose a registered effect")
-    try:
-        return EFFECTS[kind](name, **fields)
-    except TypeError as exc:
-        raise InputError(f"effect '{name}' ({kind})", "fields must match the effect", sorted(fields),
-                         f"see {EFFECTS[kind].__name__}: {exc}") from None
+    return build_registered(EFFECTS, kind, name, fields)
 
 
 def check_effects(spec, effects) -> tuple[Effect, ...]:
-    """The effects as a tuple, each checked against ``spec``, names unique."""
+    """The effects as a tuple, names unique, each checked against ``spec`` as the effects before it
+    left it (so two effects that replace the same joint are an error, not a crash)."""
     effects = tuple(effects)
     seen = set()
     for e in effects:
@@ -43,6 +37,7 @@ def check_effects(spec, effects) -> tuple[Effect, ...]:
                              "rename one of them")
         seen.add(e.name)
         e.check(spec)
+        spec = e.transform_spec(spec)
     return effects
 
 
@@ -69,7 +64,7 @@ def with_effect_values(effects, values: dict) -> tuple[Effect, ...]:
     effects = list(effects)
     names = {e.name: i for i, e in enumerate(effects)}
     for path, value in values.items():
-        name, _, parameter = path[len(PREFIX):].partition(".")
+        name, _, parameter = path[len(PREFIX):].rpartition(".")   # names may hold dots (mass@knuckle.hub)
         if not path.startswith(PREFIX) or name not in names:
             raise InputError("parameter path", f"must be effect.<name>.<parameter> of an effect of the model "
                              f"{sorted(names)}", path, "name an effect the model has")
@@ -78,6 +73,7 @@ def with_effect_values(effects, values: dict) -> tuple[Effect, ...]:
     return tuple(effects)
 
 
-__all__ = ["AddedMass", "CATEGORIES", "CompliantMount", "EFFECTS", "Effect", "EffectParameter", "FrictionLawOverride",
-           "apply_transforms", "build_effect", "check_effects", "effect_parameters", "split_values",
-           "with_effect_values"]
+__all__ = ["ANALYSIS_PATHS", "AddedMass", "CATEGORIES", "CompliantMount", "EFFECTS", "Effect", "EffectParameter",
+           "FramedMount", "FrictionLawOverride", "FrictionLevels", "PadCompliance", "PressureCalibration",
+           "PressureCentroid", "SlipVelocityDecay", "StructuralStiffness", "WireDamping", "apply_transforms",
+           "build_effect", "check_effects", "effect_parameters", "split_values", "with_effect_values"]
