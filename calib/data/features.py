@@ -1,0 +1,203 @@
+"""Features of a rig dataset, measured or simulated alike: the one extraction path of the gap diagnosis.
+
+:func:`extract_features` turns one :class:`~calib.data.dataset.RigDataset` (one operating
+condition) into the quantities a rig measurement gives, each with its uncertainty:
+
+* from the rod force ``F`` (:func:`signals.sawtooth.sawtooth_cycles`, ringing not counted as
+  cycles): ``stick_slip_frequency`` Hz (cycles per second of the counted cycles),
+  ``stick_slip_ratio`` - (stick time over the force's fall time), ``peak_rod_force`` N (mean raw
+  peak at slip onset, eq. 4.10's force) and ``trough_rod_force`` N (mean filtered trough after a drop);
+* per accelerometer (a1..a9, the magnitude of its three axes), the band levels
+  ``band_level_<lo>_<hi>hz`` in dB re 1 m/s^2 of the zero-phase band-passed acceleration;
+* from the F -> acceleration FRF (H1, Welch; :mod:`signals.frf`): ``resonance_frequency`` Hz and
+  ``resonance_damping`` - of each resonance in 10..200 Hz, with its shape at the 24 ODS channels
+  (a1..a8 x, y, z) for the MAC against another dataset. The rod force is the wire tension, so
+  these are the modes of the stuck rig *without* the wire (the wire is the input), not the stick
+  modes of Table 6.1.
+
+Uncertainties. The cycle features and band levels come from the same moving-block bootstrap over
+the counted cycles (:func:`signals.bootstrap.block_bootstrap`; band levels over fixed 0.25 s blocks
+when the force shows no cycles), so their covariance is known (``covariance``). The resonances
+carry the jackknife over Welch segments and the bin-interpolation floor
+(:func:`signals.frf.resonance_uncertainty`).
+
+Windows. A run from rest settles over its first seconds: cycle features and band levels use
+``t >= t0 + transient`` (default :func:`default_transient`: a third of the record, at most 2 s);
+the FRF uses the whole record (the stuck rig's response to the wire force does not need a
+settled cycle) with segments of 1/2.5 of it at 50 % overlap (4 segments; 2.4 s, 0.42 Hz on 6 s).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import signal
+
+from calib.data.channels import ACCELEROMETERS, AXES, ODS_SENSORS
+from calib.data.dataset import OperatingCondition, RigDataset
+from core.errors import InputError
+from signals.bootstrap import block_bootstrap
+from signals.frf import FRF, Resonance, h1_frf, resonance_uncertainty, resonances
+from signals.sawtooth import DEFAULT_LOWPASS_HZ, SawtoothCycles, sawtooth_cycles
+
+CYCLE_FEATURES = {"stick_slip_frequency": "Hz", "stick_slip_ratio": "dimensionless", "peak_rod_force": "N",
+                  "trough_rod_force": "N"}
+RESONANCE_FEATURES = {"resonance_frequency": "Hz", "resonance_damping": "dimensionless"}
+LEVEL_UNIT = "dB re 1 m/s^2"
+SENSORS = tuple(s for s, _ in ACCELEROMETERS)
+FRF_CHANNELS = tuple(f"{s}{a}" for s in ODS_SENSORS for a in AXES)
+
+
+@dataclass(frozen=True)
+class FeatureSettings:
+    """How features are extracted (the same for measured and simulated data).
+
+    transient_s : None = :func:`default_transient`; lowpass_hz : sawtooth detection cut-off;
+    bands : ((lo, hi), ...) Hz of the band levels; frf_band : (lo, hi) Hz of the resonance search;
+    frf_segments : record length / segment length; max_resonances; n_boot; seed (bootstrap)."""
+
+    transient_s: float | None = None
+    lowpass_hz: float = DEFAULT_LOWPASS_HZ
+    bands: tuple = ((10.0, 80.0), (80.0, 400.0))
+    frf_band: tuple = (10.0, 200.0)
+    frf_segments: float = 2.5
+    max_resonances: int = 6
+    n_boot: int = 400
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class Feature:
+    """One scalar feature: ``name`` (a key of :data:`CYCLE_FEATURES`, ``band_level_*`` or
+    :data:`RESONANCE_FEATURES`), ``sensor`` ("F", "a1".., or "FRF"), value and one-sigma ``sigma``
+    in ``unit``; ``key`` is unique within a dataset (``name@sensor``, resonances ``name@FRF#i``)."""
+
+    name: str
+    sensor: str
+    value: float
+    sigma: float
+    unit: str
+    key: str
+
+
+@dataclass(frozen=True, eq=False)
+class DatasetFeatures:
+    """What :func:`extract_features` found in one dataset.
+
+    condition; duration_s; features (cycle features, band levels, then resonance frequency and
+    damping per resonance); covariance (k, k) of the first ``n_bootstrap`` features (bootstrap);
+    resonances : the :class:`~signals.frf.Resonance` records (shape over :data:`FRF_CHANNELS`);
+    cycles : the sawtooth cycles; frf : the FRF; notes : what could not be extracted and why;
+    spectrum : {"frequency_hz", "a1z"} Hann amplitude spectrum of the caliper z after the transient."""
+
+    condition: OperatingCondition
+    duration_s: float
+    features: tuple[Feature, ...]
+    covariance: np.ndarray
+    n_bootstrap: int
+    resonances: tuple[Resonance, ...]
+    cycles: SawtoothCycles
+    frf: FRF
+    notes: tuple[str, ...] = ()
+    spectrum: dict = field(default_factory=dict)
+
+    def by_key(self) -> dict[str, Feature]:
+        return {f.key: f for f in self.features}
+
+
+def default_transient(duration: float) -> float:
+    """s: a third of the record, at most 2 s (the thesis rig model settles in ~1-2.5 s from rest)."""
+    return float(min(2.0, duration / 3.0))
+
+
+def _band_energy(dataset: RigDataset, bands, start: int, bounds: np.ndarray) -> np.ndarray:
+    """(n_blocks, n_sensors * n_bands) summed squared band-passed acceleration magnitude per block
+    [bounds[i], bounds[i+1]) (sample indices)."""
+    fs = dataset.sample_rate
+    acc = np.column_stack([dataset.column(f"{s}{a}") for s in SENSORS for a in AXES])
+    cols = []
+    for lo, hi in bands:
+        if not 0 < lo < hi < 0.5 * fs:
+            raise InputError("band", f"must satisfy 0 < lo < hi < {0.5 * fs:g} Hz", (lo, hi), "choose a band below Nyquist")
+        sos = signal.butter(4, [lo, hi], btype="bandpass", fs=fs, output="sos")
+        y = signal.sosfiltfilt(sos, acc, axis=0)
+        mag2 = (y ** 2).reshape(y.shape[0], len(SENSORS), 3).sum(axis=2)
+        c = np.cumsum(np.vstack([np.zeros((1, len(SENSORS))), mag2]), axis=0)
+        cols.append(c[bounds[1:]] - c[bounds[:-1]])
+    return np.hstack(cols)
+
+
+def _frf(dataset: RigDataset, settings: FeatureSettings) -> FRF:
+    n = dataset.n_samples
+    nper = int(n / settings.frf_segments)
+    return h1_frf(dataset.column("F"), np.column_stack([dataset.column(c) for c in FRF_CHANNELS]),
+                  dataset.sample_rate, nper)
+
+
+def extract_features(dataset: RigDataset, settings: FeatureSettings = FeatureSettings()) -> DatasetFeatures:
+    """Features of ``dataset`` with uncertainties (module docstring)."""
+    missing = [c for c in ("F",) + tuple(f"{s}{a}" for s in SENSORS for a in AXES) if c not in dataset.channel_names]
+    if missing:
+        raise InputError("dataset", "must have the rod force F and the accelerometers a1..a9 (Table 3.1)", missing,
+                         "give a complete rig dataset (not a --partial import)")
+    t = dataset.time
+    transient = default_transient(dataset.duration) if settings.transient_s is None else settings.transient_s
+    notes = []
+    cycles = sawtooth_cycles(t, dataset.column("F"), lowpass_hz=settings.lowpass_hz, transient=transient)
+    fs = dataset.sample_rate
+    i0 = int(np.searchsorted(t, t[0] + transient))
+    if cycles.has_cycles:
+        edges = np.searchsorted(t, cycles.drop_times_s)
+    else:
+        notes.append(f"rod force: {cycles.reason}")
+        step = int(0.25 * fs)
+        edges = np.arange(i0, dataset.n_samples + 1, step)
+    energy = _band_energy(dataset, settings.bands, i0, edges)
+    counts = np.diff(edges).astype(float)
+    has = cycles.has_cycles
+    n_blocks = energy.shape[0]
+
+    def statistic(idx):
+        out = []
+        if has:
+            period, fall = cycles.period_s[idx], cycles.fall_s[idx]
+            out += [idx.size / period.sum(), (period.sum() - fall.sum()) / fall.sum(), cycles.peak_n[idx].mean(),
+                    cycles.trough_n[idx].mean()]
+        e = energy[idx].sum(axis=0) / counts[idx].sum()
+        out += list(10.0 * np.log10(np.maximum(e, 1e-300)))
+        return np.array(out)
+
+    boot = block_bootstrap(n_blocks, statistic, n_boot=settings.n_boot, seed=settings.seed)
+    features = []
+    k = 0
+    if has:
+        for name, unit in CYCLE_FEATURES.items():
+            features.append(Feature(name, "F", float(boot.estimate[k]), float(boot.sigma[k]), unit, f"{name}@F"))
+            k += 1
+    for lo, hi in settings.bands:
+        name = f"band_level_{lo:g}_{hi:g}hz"
+        for s in SENSORS:
+            features.append(Feature(name, s, float(boot.estimate[k]), float(boot.sigma[k]), LEVEL_UNIT, f"{name}@{s}"))
+            k += 1
+    n_boot_features = k
+    frf = _frf(dataset, settings)
+    lo, hi = settings.frf_band
+    found = tuple(resonances(frf, f_min=lo, f_max=hi, max_peaks=settings.max_resonances))
+    if not found:
+        notes.append(f"FRF F -> acceleration: no resonance in {lo:g}..{hi:g} Hz")
+    for i, r in enumerate(found):
+        sf, sz = resonance_uncertainty(frf, r, lo, hi)
+        features.append(Feature("resonance_frequency", "FRF", r.frequency_hz, sf, "Hz", f"resonance_frequency@FRF#{i}"))
+        features.append(Feature("resonance_damping", "FRF", r.damping_ratio, sz, "dimensionless",
+                                f"resonance_damping@FRF#{i}"))
+    spec = _caliper_spectrum(dataset, i0)
+    return DatasetFeatures(dataset.condition, float(dataset.duration), tuple(features), boot.covariance,
+                           n_boot_features, found, cycles, frf, tuple(notes), spec)
+
+
+def _caliper_spectrum(dataset: RigDataset, i0: int, channel: str = "a1z") -> dict:
+    from signals.spectra import amplitude_spectrum
+
+    s = amplitude_spectrum(dataset.column(channel)[i0:], dataset.sample_rate)
+    keep = s.frequency_hz <= 400.0
+    return {"frequency_hz": s.frequency_hz[keep], channel: np.abs(s.amplitude[keep, 0])}
