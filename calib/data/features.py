@@ -9,14 +9,18 @@ condition) into the quantities a rig measurement gives, each with its uncertaint
   peak at slip onset, eq. 4.10's force) and ``trough_rod_force`` N (mean filtered trough after a drop);
 * per accelerometer (a1..a9, the magnitude of its three axes), the band levels
   ``band_level_<lo>_<hi>hz`` in dB re 1 m/s^2 of the zero-phase band-passed acceleration;
+* the stick modes from the free vibration during every stick phase (the rig with its wire, pads
+  held: the modes of Table 6.1 and the rig's ODS modes): ERA on each stick window of the 24 ODS
+  channels (:mod:`signals.era`), poles clustered across windows: ``stick_mode_frequency`` Hz and
+  ``stick_mode_damping`` - per mode found in at least half the windows, with its shape (for the MAC);
 * from the F -> acceleration FRF (H1, Welch; :mod:`signals.frf`): ``resonance_frequency`` Hz and
   ``resonance_damping`` - of each resonance in 10..200 Hz, with its shape at the 24 ODS channels
   (a1..a8 x, y, z) for the MAC against another dataset. The rod force is the wire tension, so
   these are the modes of the stuck rig *without* the wire (the wire is the input), not the stick
   modes of Table 6.1.
 
-Uncertainties. The cycle features and band levels come from the same moving-block bootstrap over
-the counted cycles (:func:`signals.bootstrap.block_bootstrap`; band levels over fixed 0.25 s blocks
+Uncertainties. The cycle features, stick modes and band levels come from the same moving-block
+bootstrap over the counted cycles (:func:`signals.bootstrap.block_bootstrap`; band levels over fixed 0.25 s blocks
 when the force shows no cycles), so their covariance is known (``covariance``). The resonances
 carry the jackknife over Welch segments and the bin-interpolation floor
 (:func:`signals.frf.resonance_uncertainty`).
@@ -37,12 +41,13 @@ from calib.data.channels import ACCELEROMETERS, AXES, ODS_SENSORS
 from calib.data.dataset import OperatingCondition, RigDataset
 from core.errors import InputError
 from signals.bootstrap import block_bootstrap
-from signals.frf import FRF, Resonance, h1_frf, resonance_uncertainty, resonances
+from signals.frf import FRF, Resonance, h1_frf, resonance_uncertainties, resonances
 from signals.sawtooth import DEFAULT_LOWPASS_HZ, SawtoothCycles, sawtooth_cycles
 
 CYCLE_FEATURES = {"stick_slip_frequency": "Hz", "stick_slip_ratio": "dimensionless", "peak_rod_force": "N",
                   "trough_rod_force": "N"}
 RESONANCE_FEATURES = {"resonance_frequency": "Hz", "resonance_damping": "dimensionless"}
+STICK_MODE_FEATURES = {"stick_mode_frequency": "Hz", "stick_mode_damping": "dimensionless"}
 LEVEL_UNIT = "dB re 1 m/s^2"
 SENSORS = tuple(s for s, _ in ACCELEROMETERS)
 FRF_CHANNELS = tuple(f"{s}{a}" for s in ODS_SENSORS for a in AXES)
@@ -54,7 +59,10 @@ class FeatureSettings:
 
     transient_s : None = :func:`default_transient`; lowpass_hz : sawtooth detection cut-off;
     bands : ((lo, hi), ...) Hz of the band levels; frf_band : (lo, hi) Hz of the resonance search;
-    frf_segments : record length / segment length; max_resonances; n_boot; seed (bootstrap)."""
+    frf_segments : record length / segment length; max_resonances; n_boot; seed (bootstrap);
+    modal_band : (lo, hi) Hz of the stick modes; modal_rate : Hz the ERA works at (decimated);
+    era_order, era_rows : realisation order and Hankel block rows; stick_margin_s : trimmed from both
+    ends of a stick phase."""
 
     transient_s: float | None = None
     lowpass_hz: float = DEFAULT_LOWPASS_HZ
@@ -64,6 +72,11 @@ class FeatureSettings:
     max_resonances: int = 6
     n_boot: int = 400
     seed: int = 0
+    modal_band: tuple = (15.0, 220.0)
+    modal_rate: float = 1250.0
+    era_order: int = 30
+    era_rows: int = 15
+    stick_margin_s: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -84,9 +97,10 @@ class Feature:
 class DatasetFeatures:
     """What :func:`extract_features` found in one dataset.
 
-    condition; duration_s; features (cycle features, band levels, then resonance frequency and
-    damping per resonance); covariance (k, k) of the first ``n_bootstrap`` features (bootstrap);
-    resonances : the :class:`~signals.frf.Resonance` records (shape over :data:`FRF_CHANNELS`);
+    condition; duration_s; features (cycle features, stick modes, band levels, then resonance
+    frequency and damping per resonance); covariance (k, k) of the first ``n_bootstrap`` features
+    (bootstrap); resonances : the :class:`~signals.frf.Resonance` records (shape over
+    :data:`FRF_CHANNELS`); stick_modes : the :class:`~signals.era.ModeCluster` records (same channels);
     cycles : the sawtooth cycles; frf : the FRF; notes : what could not be extracted and why;
     spectrum : {"frequency_hz", "a1z"} Hann amplitude spectrum of the caliper z after the transient."""
 
@@ -97,6 +111,7 @@ class DatasetFeatures:
     n_bootstrap: int
     resonances: tuple[Resonance, ...]
     cycles: SawtoothCycles
+    stick_modes: tuple
     frf: FRF
     notes: tuple[str, ...] = ()
     spectrum: dict = field(default_factory=dict)
@@ -114,7 +129,13 @@ def _band_energy(dataset: RigDataset, bands, start: int, bounds: np.ndarray) -> 
     """(n_blocks, n_sensors * n_bands) summed squared band-passed acceleration magnitude per block
     [bounds[i], bounds[i+1]) (sample indices)."""
     fs = dataset.sample_rate
-    acc = np.column_stack([dataset.column(f"{s}{a}") for s in SENSORS for a in AXES])
+    acc = dataset.signals[:, [dataset.index(f"{s}{a}") for s in SENSORS for a in AXES]]
+    top = max(hi for _, hi in bands)
+    q = max(int(fs // (5.0 * top)), 1)    # decimate to >= 5x the highest band edge (polyphase FIR)
+    if q > 1:
+        acc = signal.resample_poly(acc, 1, q, axis=0)
+        fs = fs / q
+        bounds = bounds // q
     cols = []
     for lo, hi in bands:
         if not 0 < lo < hi < 0.5 * fs:
@@ -124,14 +145,14 @@ def _band_energy(dataset: RigDataset, bands, start: int, bounds: np.ndarray) -> 
         mag2 = (y ** 2).reshape(y.shape[0], len(SENSORS), 3).sum(axis=2)
         c = np.cumsum(np.vstack([np.zeros((1, len(SENSORS))), mag2]), axis=0)
         cols.append(c[bounds[1:]] - c[bounds[:-1]])
-    return np.hstack(cols)
+    return np.hstack(cols) * q   # per original sample
 
 
 def _frf(dataset: RigDataset, settings: FeatureSettings) -> FRF:
     n = dataset.n_samples
     nper = int(n / settings.frf_segments)
-    return h1_frf(dataset.column("F"), np.column_stack([dataset.column(c) for c in FRF_CHANNELS]),
-                  dataset.sample_rate, nper)
+    return h1_frf(dataset.column("F"), dataset.signals[:, [dataset.index(c) for c in FRF_CHANNELS]],
+                  dataset.sample_rate, nper, f_max=1.5 * settings.frf_band[1])
 
 
 def extract_features(dataset: RigDataset, settings: FeatureSettings = FeatureSettings()) -> DatasetFeatures:
@@ -156,6 +177,9 @@ def extract_features(dataset: RigDataset, settings: FeatureSettings = FeatureSet
     counts = np.diff(edges).astype(float)
     has = cycles.has_cycles
     n_blocks = energy.shape[0]
+    modes = _stick_modes(dataset, cycles, settings) if has else []
+    mode_f = np.array([m.frequencies for m in modes]).T if modes else np.zeros((n_blocks, 0))
+    mode_z = np.array([m.dampings for m in modes]).T if modes else np.zeros((n_blocks, 0))
 
     def statistic(idx):
         out = []
@@ -163,6 +187,7 @@ def extract_features(dataset: RigDataset, settings: FeatureSettings = FeatureSet
             period, fall = cycles.period_s[idx], cycles.fall_s[idx]
             out += [idx.size / period.sum(), (period.sum() - fall.sum()) / fall.sum(), cycles.peak_n[idx].mean(),
                     cycles.trough_n[idx].mean()]
+            out += list(_nanmean(mode_f[idx])) + list(_nanmean(mode_z[idx]))
         e = energy[idx].sum(axis=0) / counts[idx].sum()
         out += list(10.0 * np.log10(np.maximum(e, 1e-300)))
         return np.array(out)
@@ -174,6 +199,13 @@ def extract_features(dataset: RigDataset, settings: FeatureSettings = FeatureSet
         for name, unit in CYCLE_FEATURES.items():
             features.append(Feature(name, "F", float(boot.estimate[k]), float(boot.sigma[k]), unit, f"{name}@F"))
             k += 1
+        for name in STICK_MODE_FEATURES:
+            for i in range(len(modes)):
+                features.append(Feature(name, "ERA", float(boot.estimate[k]), float(boot.sigma[k]),
+                                        STICK_MODE_FEATURES[name], f"{name}@ERA#{i}"))
+                k += 1
+        if not modes:
+            notes.append("stick phases: no mode found in half of the windows")
     for lo, hi in settings.bands:
         name = f"band_level_{lo:g}_{hi:g}hz"
         for s in SENSORS:
@@ -185,14 +217,46 @@ def extract_features(dataset: RigDataset, settings: FeatureSettings = FeatureSet
     found = tuple(resonances(frf, f_min=lo, f_max=hi, max_peaks=settings.max_resonances))
     if not found:
         notes.append(f"FRF F -> acceleration: no resonance in {lo:g}..{hi:g} Hz")
-    for i, r in enumerate(found):
-        sf, sz = resonance_uncertainty(frf, r, lo, hi)
+    for i, (r, (sf, sz)) in enumerate(zip(found, resonance_uncertainties(frf, list(found), lo, hi))):
         features.append(Feature("resonance_frequency", "FRF", r.frequency_hz, sf, "Hz", f"resonance_frequency@FRF#{i}"))
         features.append(Feature("resonance_damping", "FRF", r.damping_ratio, sz, "dimensionless",
                                 f"resonance_damping@FRF#{i}"))
     spec = _caliper_spectrum(dataset, i0)
     return DatasetFeatures(dataset.condition, float(dataset.duration), tuple(features), boot.covariance,
-                           n_boot_features, found, cycles, frf, tuple(notes), spec)
+                           n_boot_features, found, cycles, tuple(modes), frf, tuple(notes), spec)
+
+
+def _nanmean(x: np.ndarray) -> np.ndarray:
+    """Column means over the finite entries of ``x`` (n, k); nan for a column without any."""
+    ok = np.isfinite(x)
+    n = ok.sum(axis=0)
+    return np.where(n > 0, np.where(ok, x, 0.0).sum(axis=0) / np.maximum(n, 1), np.nan)
+
+
+def _stick_modes(dataset: RigDataset, cycles: SawtoothCycles, settings: FeatureSettings) -> list:
+    """Mode clusters of the free vibration in the stick phases (module docstring); one window per cycle."""
+    from signals.era import cluster_modes, free_decay_poles
+
+    fs = dataset.sample_rate
+    q = max(int(round(fs / settings.modal_rate)), 1)
+    acc = dataset.signals[:, [dataset.index(c) for c in FRF_CHANNELS]]
+    if q > 1:
+        acc = signal.resample_poly(acc, 1, q, axis=0)
+    fsd = fs / q
+    lo, hi = settings.modal_band
+    sos = signal.butter(4, [lo * 0.8, min(hi * 1.2, 0.45 * fsd)], btype="bandpass", fs=fsd, output="sos")
+    acc = signal.sosfiltfilt(sos, acc, axis=0)
+    t0 = dataset.start_time
+    windows = []
+    need = settings.era_rows + settings.era_order + 10
+    for a, b in zip(cycles.trough_time_s, cycles.peak_time_s):
+        i0 = int(np.ceil((a + settings.stick_margin_s - t0) * fsd))
+        i1 = int(np.floor((b - settings.stick_margin_s - t0) * fsd))
+        if i1 - i0 < need:
+            windows.append((np.zeros(0, complex), np.zeros((acc.shape[1], 0), complex)))
+            continue
+        windows.append(free_decay_poles(acc[i0:i1], 1.0 / fsd, settings.era_order, settings.era_rows))
+    return cluster_modes(windows, f_min=lo, f_max=hi)
 
 
 def _caliper_spectrum(dataset: RigDataset, i0: int, channel: str = "a1z") -> dict:
