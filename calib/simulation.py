@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from calib.jsonout import to_json_ready
+from core.errors import InputError
 
 # the thesis's driven-run results, sec. 6.1: ADAMS model and rig stick-slip frequency, stick:slip time
 THESIS_STICK_SLIP = {"adams_f_ss_hz": 3.61, "rig_f_ss_hz": 3.49, "stick_slip_ratio": 9.0}
@@ -28,7 +29,8 @@ class RigSimulation:
     :func:`model.rig.sim.analysis.stick_slip`); stick_slip_frequency_hz / stick_slip_ratio : of the
     disc-vs-caliper slip velocity, None without stick-slip; deviation_from_adams / _rig : relative to
     :data:`THESIS_STICK_SLIP`; rod_force_after_transient_n : {"max", "min"} N over the second half;
-    breakaway_wire_force_n : {"gross", "first_pad"} N (statics); caliper_z_spectrum : {channel,
+    breakaway_wire_force_n : {"gross", "first_pad"} N (statics); effects : the effects built in (written
+    to ``summary.json``, never into the dataset, so a benchmark's answer stays apart from its data); caliper_z_spectrum : {channel,
     resolution_hz, window_s, peaks: [{frequency_hz, amplitude_m_per_s2}]}; files : {name: path} written;
     dataset_stick_slip_frequency_rod_force_hz : the rod-force analysis of the written dataset (None
     when no dataset was written).
@@ -59,6 +61,7 @@ class RigSimulation:
     caliper_z_spectrum: dict
     files: dict
     dataset_stick_slip_frequency_rod_force_hz: float | None = None
+    effects: tuple = ()
 
     def to_dict(self) -> dict:
         """The summary document (``summary.json``, ``calib simulate --json``), SI values; the
@@ -75,14 +78,16 @@ class RigSimulation:
                "deviation_from_rig": self.deviation_from_rig,
                "rod_force_after_transient_n": self.rod_force_after_transient_n,
                "breakaway_wire_force_n": self.breakaway_wire_force_n,
-               "caliper_z_spectrum": self.caliper_z_spectrum, "files": self.files}
+               "caliper_z_spectrum": self.caliper_z_spectrum, "files": self.files,
+               "effects": [e.describe() for e in self.effects]}
         if "dataset" in self.files:
             doc["dataset_stick_slip_frequency_rod_force_hz"] = self.dataset_stick_slip_frequency_rod_force_hz
         return doc
 
 
 def run_rig_simulation(rig, bushings: str, duration: float, friction: str, overrides: dict, cutoff_hz: float,
-                       out=None, *, seed: int = 0, plots: bool = True, pads: str = "separate") -> RigSimulation:
+                       out=None, *, seed: int = 0, plots: bool = True, pads: str = "separate",
+                       effects: tuple = ()) -> RigSimulation:
     """Simulate ``rig`` driven for ``duration`` s and analyse the run; write files into ``out`` if given.
 
     Parameters
@@ -96,6 +101,7 @@ def run_rig_simulation(rig, bushings: str, duration: float, friction: str, overr
     out : output directory for ``dataset/``, the PNG plots (if ``plots``) and ``summary.json``
     seed : sensor noise seed of the dataset
     pads : ``separate`` or ``combined`` (one equivalent contact)
+    effects : unmodelled effects (or twins) built into the simulated rig (:mod:`model.rig.effects`)
     """
     from model.rig.compile import compile_rig
     from model.rig.compile.statics import breakaway_wire_force
@@ -105,7 +111,7 @@ def run_rig_simulation(rig, bushings: str, duration: float, friction: str, overr
     from model.rig.spec.load import load_rig
 
     spec = load_rig(rig, bushings)
-    model = compile_rig(spec, overrides)
+    model = compile_rig(spec, overrides, effects=effects)
     law = rig_friction_law(model.spec, friction, model.effects)
     traj = simulate_rig(model, duration, law, cutoff_hz=cutoff_hz, pads=pads)
     ss = stick_slip(traj)
@@ -135,21 +141,29 @@ def run_rig_simulation(rig, bushings: str, duration: float, friction: str, overr
         caliper_z_spectrum={"channel": spectrum.channel, "resolution_hz": spectrum.resolution_hz,
                             "window_s": spectrum.window,
                             "peaks": [{"frequency_hz": a, "amplitude_m_per_s2": b} for a, b in spectrum.peaks]},
-        files=files, dataset_stick_slip_frequency_rod_force_hz=dataset_frequency)
+        files=files, dataset_stick_slip_frequency_rod_force_hz=dataset_frequency, effects=tuple(model.effects))
     if out:
         Path(files["summary"]).write_text(json.dumps(to_json_ready(result.to_dict()), indent=2))
     return result
 
 
 def simulate_rig_dataset(rig, condition, *, bushings: str, duration: float, friction: str, overrides: dict,
-                         cutoff_hz: float, out, seed: int = 0) -> RigSimulation:
+                         cutoff_hz: float, out, seed: int = 0, effects: tuple = ()) -> RigSimulation:
     """:func:`run_rig_simulation` at ``condition`` (a :class:`~calib.data.dataset.OperatingCondition`:
-    brake pressure -> chamber force, speed -> drive speed, over ``overrides``), writing the dataset and
-    ``summary.json`` into ``out``, no plots."""
+    brake pressure -> chamber force of the rig file's chamber, speed -> drive speed,
+    :func:`calib.data.rig_sim.operating_overrides`) with ``effects``, writing the dataset and
+    ``summary.json`` into ``out``, no plots. ``overrides`` must not set the operating condition itself."""
     from calib.data.rig_sim import operating_overrides
+    from model.rig.spec.load import load_rig
 
-    overrides = {**overrides, **operating_overrides(condition.brake_pressure, condition.ramp_speed)}
-    return run_rig_simulation(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=seed, plots=False)
+    clash = sorted(set(overrides) & {"chamber.force", "chamber.pressure", "drive.speed"})
+    if clash:
+        raise InputError("--set", "must not set the operating condition (it comes from --pressure and --speed)", clash,
+                         "drop the --set and give --pressure / --speed")
+    spec = load_rig(rig, bushings)
+    overrides = {**overrides, **operating_overrides(spec, condition.brake_pressure, condition.ramp_speed)}
+    return run_rig_simulation(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=seed, plots=False,
+                              effects=effects)
 
 
 def _write_dataset(traj, spec, directory: Path, seed: int, friction: str) -> float | None:

@@ -40,7 +40,8 @@ def register(subparsers) -> None:
     gen = sub.add_parser("generate", help="write a synthetic dataset (or, later, a rig simulation)")
     gen.add_argument("rig", nargs="?", help="rig TOML path or packaged rig name: simulate it (model.rig.sim.simulate)")
     gen.add_argument("--synthetic", action="store_true", help="modal synthesis with two thesis-like modes")
-    gen.add_argument("--pressure", default="8 bar", help="brake pressure (Pa), default 8 bar")
+    gen.add_argument("--pressure", help="brake pressure (Pa); default: the rig file's chamber pressure (RIG), 8 bar "
+                     "(--synthetic); the chamber force is pressure * pi * r_p^2 with the rig file's piston radius")
     gen.add_argument("--speed", default="4 mm/s", help="ramp speed (m/s), default 4 mm/s")
     gen.add_argument("--stick-slip", default="3.49 Hz", help="stick-slip frequency (Hz), synthetic only")
     gen.add_argument("--duration", default="6 s", help="record length (s)")
@@ -48,6 +49,11 @@ def register(subparsers) -> None:
     gen.add_argument("--friction", default="adams", choices=("adams", "regularized", "switch"), help="friction law (RIG only)")
     gen.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
                      help="rig parameter override, repeatable (RIG only)")
+    gen.add_argument("--effect", dest="effects", action="append", default=[], metavar="FIELDS",
+                     help='an effect or twin built into the simulated rig, repeatable: "kind=added_mass, name=m, '
+                          'body=knuckle.hub, mass=0.8 kg" (RIG only; see calib.effect_specs)')
+    gen.add_argument("--effects", dest="effects_file", metavar="FILE",
+                     help="TOML file of [[effect]] tables (kind, name, fields with units), RIG only")
     gen.add_argument("--cutoff", default="400 Hz", help="modal truncation (Hz), RIG only")
     gen.add_argument("--seed", type=int, default=0, help="noise and jitter seed")
     gen.add_argument("--out", required=True, help="output dataset directory")
@@ -172,14 +178,18 @@ def run_generate(args) -> int:
     from calib.data.dataset import OperatingCondition
     from calib.data.synthetic import write_synthetic_dataset
 
-    condition = OperatingCondition(quantity(args.pressure, "Pa", "--pressure"), quantity(args.speed, "m/s", "--speed"))
     if args.rig is not None and args.synthetic:
         raise InputError("calib data generate", "takes either a RIG file or --synthetic", args.rig,
                          "drop one of them")
     if args.rig is not None:
-        return _generate_rig(args, condition)
+        return _generate_rig(args)
     if not args.synthetic:
         raise InputError("calib data generate", "needs a RIG file or --synthetic", None, "add --synthetic")
+    if args.effects or args.effects_file:
+        raise InputError("--effect/--effects", "act on a simulated RIG, not on --synthetic data", args.effects or
+                         args.effects_file, "give a RIG file instead of --synthetic")
+    condition = OperatingCondition(quantity(args.pressure or "8 bar", "Pa", "--pressure"),
+                                   quantity(args.speed, "m/s", "--speed"))
     made = write_synthetic_dataset(args.out, stick_slip_frequency=quantity(args.stick_slip, "Hz", "--stick-slip"),
                                    duration=quantity(args.duration, "s", "--duration"), condition=condition,
                                    seed=args.seed)
@@ -190,14 +200,29 @@ def run_generate(args) -> int:
     return 0
 
 
-def _generate_rig(args, condition) -> int:
+def _generate_rig(args) -> int:
     """``calib data generate RIG``: the rig simulation at the given pressure and speed, as a dataset."""
+    from calib.data.dataset import OperatingCondition
+    from calib.effect_specs import load_effects_file, parse_effect_option
     from calib.simulation import simulate_rig_dataset
+    from model.rig.spec.load import load_rig
 
+    effects = tuple(parse_effect_option(e) for e in args.effects)
+    if args.effects_file:
+        effects += load_effects_file(args.effects_file)
+    if args.pressure is None:
+        reading = load_rig(args.rig, args.bushings).chamber.reading()
+        if reading is None:
+            raise InputError("--pressure", "is needed: the rig file's chamber gives no pressure", None,
+                             'give --pressure "8 bar"')
+        pressure = reading
+    else:
+        pressure = quantity(args.pressure, "Pa", "--pressure")
+    condition = OperatingCondition(pressure, quantity(args.speed, "m/s", "--speed"))
     duration = quantity(args.duration, "s", "--duration")
     sim = simulate_rig_dataset(args.rig, condition, bushings=args.bushings, duration=duration, friction=args.friction,
                                overrides=rig_overrides(args.overrides), cutoff_hz=quantity(args.cutoff, "Hz", "--cutoff"),
-                               out=args.out, seed=args.seed)
+                               out=args.out, seed=args.seed, effects=effects)
     out = {"dataset": sim.files["dataset"], "summary": sim.files["summary"],
            "brake_pressure_pa": condition.brake_pressure, "ramp_speed_m_per_s": condition.ramp_speed,
            "stick_slip_frequency_hz": sim.stick_slip_frequency_hz,

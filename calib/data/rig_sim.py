@@ -5,8 +5,10 @@ Table 3.1 signals (rig-frame accelerations at a1..a9, rod force, rod position, p
 :func:`calib.data.sensors.apply_sensor_chain` (anti-alias, AC coupling, noise), so measured and
 simulated data share one pipeline from here on. Channel positions are the rig file's sensor points.
 
-``operating_overrides(pressure, speed)`` turns an operating condition into parameter overrides:
-brake pressure -> chamber force ``p * pi * r_p^2`` (r_p = 30 mm, sec. 4.3.2), speed -> drive speed.
+``operating_overrides(spec, pressure, speed)`` turns an operating condition into parameter overrides:
+brake pressure -> chamber force ``p * pi * r_p^2`` with the rig file's piston radius
+(:meth:`model.rig.spec.types.Chamber.force_at`) and the transducer reading ``chamber.pressure = p``,
+speed -> drive speed.
 """
 from __future__ import annotations
 
@@ -16,16 +18,18 @@ from calib.data.build import default_channels
 from calib.data.dataset import OperatingCondition, RigDataset
 from calib.data.sensors import SensorChain, apply_sensor_chain
 from core.errors import InputError
-from model.rig.sim.simulate import PISTON_RADIUS, simulate_rig
+from model.rig.sim.simulate import simulate_rig
 
 
-def operating_overrides(pressure: float, speed: float) -> dict:
-    """{path: SI value} for a brake pressure (Pa) and a cylinder speed (m/s)."""
+def operating_overrides(spec, pressure: float, speed: float) -> dict:
+    """{path: SI value} for a brake pressure (Pa) and a cylinder speed (m/s) on rig ``spec``
+    (the chamber force from the rig's own chamber, module docstring)."""
     if not (np.isfinite(pressure) and pressure > 0):
         raise InputError("--pressure", "must be > 0 Pa", pressure, "give e.g. 8 bar")
     if not (np.isfinite(speed) and speed > 0):
         raise InputError("--speed", "must be > 0 m/s", speed, "give e.g. 4 mm/s")
-    return {"chamber.force": float(pressure * np.pi * PISTON_RADIUS ** 2), "drive.speed": float(speed)}
+    return {"chamber.force": spec.chamber.force_at(pressure), "chamber.pressure": float(pressure),
+            "drive.speed": float(speed)}
 
 
 def sensor_positions(spec) -> dict:
@@ -38,8 +42,9 @@ def sensor_positions(spec) -> dict:
 
 
 def trajectory_dataset(traj, spec, *, chain: SensorChain = SensorChain(), seed: int = 0,
-                       provenance: dict | None = None) -> RigDataset:
-    """A :class:`RigDataset` from a simulated run ``traj`` (its sample rate must be >= the chain's)."""
+                       provenance: dict | None = None, directions: dict | None = None) -> RigDataset:
+    """A :class:`RigDataset` from a simulated run ``traj`` (its sample rate must be >= the chain's);
+    ``directions`` {channel: (3,)} sensing axes of a measurement to mimic (default the rig axes)."""
     acc = np.column_stack([traj.column(c) for c in traj.channels[:27]])
     condition = OperatingCondition(traj.pressure, traj.rig.speed)
     prov = {"source": f"model.rig.sim.simulate.simulate_rig, law {traj.law}, solver {traj.solver}, "
@@ -47,7 +52,7 @@ def trajectory_dataset(traj, spec, *, chain: SensorChain = SensorChain(), seed: 
             "rig": str(spec.path), "bushings": str(spec.bushing_set)}
     prov.update(provenance or {})
     return apply_sensor_chain(traj.t, acc, traj.column("F"), traj.column("x"), traj.column("p"), condition=condition,
-                              chain=chain, seed=seed, channels=default_channels(sensor_positions(spec)),
+                              chain=chain, seed=seed, channels=default_channels(sensor_positions(spec), directions),
                               provenance=prov)
 
 

@@ -15,9 +15,10 @@ the pad and wire loads) with the nonlinear wire (clipped tension) and the nonlin
 
 Output channels follow Table 3.1: a1x..a9z (sensor rows times the reduced acceleration), the rod
 force F = wire tension (the load cell sits on the cylinder rod, in series with the wire), the rod
-position x = drive speed * t (the prescribed contraction) and the pressure p = chamber force /
-(pi r_p^2) with r_p = 30 mm (sec. 4.3.2). The rig file's 2200 N gives 7.78 bar, the 7.8e5 Pa that eq.
-(4.10) uses.
+position x = drive speed * t (the prescribed contraction) and the pressure p the pipe transducer reads
+(:meth:`model.rig.spec.types.Chamber.reading`: the rig file's ``pressure``, 8 bar for the thesis rig at
+its 2200 N, scaled with ``chamber.force``; without one, force / (pi r_p^2), r_p from the file or 30 mm,
+sec. 4.3.2). A pressure-calibration effect changes the force, not the reading.
 """
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ from model.rig.sim.reduce import ReducedRig, combine_pads, reduce_rig
 from model.rig.sim.result import RigTrajectory, SolverOutput
 from model.rig.sim.smooth import SmoothEquations, casadi_ode
 
-PISTON_RADIUS = 0.030   # m, thesis sec. 4.3.2 (r_p = 30 mm)
+PISTON_RADIUS = 0.030   # m, thesis sec. 4.3.2 (r_p = 30 mm): the p channel of a rig file without pressure or piston
 SOLVERS = ("cvodes", "LSODA", "Radau", "BDF")
 SWITCH_SOLVERS = ("exact", "integrator")
 
@@ -154,7 +155,8 @@ def trajectory(model, rig: ReducedRig, law, grid: np.ndarray, sample_rate: float
     ur = qd @ rig.r.T
     stick = np.sqrt(u ** 2 + ur ** 2) < stick_tolerance if out.stick is None else out.stick
     acc = out.qdd @ rig.sensors.T
-    pressure = float(model.spec.chamber.force / (np.pi * PISTON_RADIUS ** 2))
+    reading = model.spec.chamber.reading()
+    pressure = float(model.spec.chamber.force / (np.pi * PISTON_RADIUS ** 2) if reading is None else reading)
     names = tuple(c.replace(".", "") for c in model.sensor_channels) + ("p", "F", "x")
     signals = np.column_stack([acc, np.full(grid.size, pressure), out.wire_tension, rig.speed * grid])
     return RigTrajectory(t=grid, q=q, qd=qd, channels=names, signals=signals, wire_tension=out.wire_tension,

@@ -168,11 +168,18 @@ class _Builder:
         joints = {n: self.joint(n, t) for n, t in d["joint"].items()}
         bushings = {n: self.bushing(n, t) for n, t in d["bushing"].items()}
         sets = {s: {b: self.bushing_values(s, b, t) for b, t in tab.items()} for s, tab in d["bushing_set"].items()}
+        # a bushing's own k/kr/c/cr are its values in every set that does not list it (a bushing added
+        # to a rig copy needs no edit of every set)
+        defaults = {b: self.bushing_values(None, b, t) for b, t in d["bushing"].items()
+                    if isinstance(t, dict) and any(k in t for k in ("k", "kr", "c", "cr"))}
         for s, vals in sets.items():
+            for b in set(defaults) - set(vals):
+                vals[b] = defaults[b]
             missing = sorted(set(bushings) - set(vals))
             if missing:
                 raise InputError(f"bushing_set '{s}'", "must give values for every bushing", missing,
-                                 f"add {missing[0]} = {{ k = ..., kr = ..., c = ..., cr = ... }}", self.src.line(f"bushing_set.{s}"))
+                                 f"add {missing[0]} = {{ k = ..., kr = ..., c = ..., cr = ... }}, or give the bushing "
+                                 f"its own k, kr, c, cr in [bushing.{missing[0]}]", self.src.line(f"bushing_set.{s}"))
         if bushing_set not in sets:
             raise InputError("bushings", f"must be one of {sorted(sets)}", bushing_set, "choose a set defined in [bushing_set]")
         springs = {n: self.spring(n, t) for n, t in d.get("spring", {}).items()}
@@ -292,18 +299,20 @@ class _Builder:
         return S.Bushing(n, str(t.get("name", n)), a, b, self._at(t, h, a, b), tuple(R.ravel()), self.src.line(h))
 
     def bushing_values(self, s, b, t):
-        h = f"bushing_set.{s}.{b}"
-        if b not in self.doc["bushing"]:
+        """Values of bushing ``b`` in set ``s`` from table ``t`` (``s`` None: the bushing's own defaults)."""
+        h = f"bushing_set.{s}.{b}" if s is not None else f"bushing.{b}"
+        label = f"bushing '{b}' ({s})" if s is not None else f"bushing '{b}' (its own values)"
+        if s is not None and b not in self.doc["bushing"]:
             raise InputError(f"bushing_set '{s}'", "names a bushing that does not exist", b,
                              f"use one of {sorted(self.doc['bushing'])}", self.src.line(h))
         units = {"k": "N/m", "kr": "N*m/rad", "c": "N*s/m", "cr": "N*m*s/rad"}
         vals = {}
         for key, unit in units.items():
             raw = self._get(t, key, h)
-            v = vector(raw, unit, f"bushing '{b}' ({s}).{key}", self.src.line(h, key))
+            v = vector(raw, unit, f"{label}.{key}", self.src.line(h, key))
             for axis, x in zip(("x", "y", "z") if len(key) == 1 else ("rx", "ry", "rz"), v):
                 if x < 0:
-                    raise InputError(f"bushing '{b}' ({s})", f"{key}.{axis} must be >= 0 {unit}", raw,
+                    raise InputError(label, f"{key}.{axis} must be >= 0 {unit}", raw,
                                      "stiffness and damping cannot be negative", self.src.line(h, key))
             vals[key] = v
         return S.BushingValues(vals["k"] + vals["kr"], vals["c"] + vals["cr"], self.src.line(h))
@@ -329,13 +338,15 @@ class _Builder:
         h = "chamber"
         a, b = self.endpoint(self._get(t, "a", h), h, "a"), self.endpoint(self._get(t, "b", h), h, "b")
         force = self.q(t, "force", "N", h, positive=True)
-        if "pressure" in t and "piston_radius" in t:
-            fp = self.q(t, "pressure", "Pa", h) * np.pi * self.q(t, "piston_radius", "m", h) ** 2
+        pressure = self.q(t, "pressure", "Pa", h, required=False, positive=True)
+        radius = self.q(t, "piston_radius", "m", h, required=False, positive=True)
+        if pressure is not None and radius is not None:
+            fp = pressure * np.pi * radius ** 2
             if abs(fp - force) > 0.05 * fp:
                 raise InputError("chamber.force", f"must agree within 5 % with pressure*pi*r^2 = {fp:.0f} N", t["force"],
                                  "fix force, pressure or piston_radius", self.src.line(h, "force"))
         return S.Chamber(str(t.get("name", "chamber")), a, b, unit_direction(self._get(t, "direction", h), "chamber.direction",
-                         self.src.line(h, "direction")), force, self.src.line(h))
+                         self.src.line(h, "direction")), force, self.src.line(h), pressure, radius)
 
     def drive(self, t, joints):
         h = "drive"

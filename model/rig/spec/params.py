@@ -9,7 +9,9 @@ or strings with a unit, e.g. ``"900 N/mm"``):
   ``material.<name>.E`` (Pa), ``.density`` (kg/m^3), ``.nu`` (-)
 - ``bushing.<B>.k.<x|y|z|rx|ry|rz>`` (N/m, N*m/rad), ``bushing.<B>.c.<...>`` (N*s/m, N*m*s/rad): the active set
 - ``spring.<S>.k`` / ``.c``; ``wire.<length|preload|stiffness_coefficient|damping_coefficient>``
-- ``chamber.force``; ``contact_law.<k|exponent|c_max|penetration_depth|tangential_stiffness|tangential_damping>``;
+- ``chamber.force`` (N; a known transducer pressure scales with it), ``chamber.pressure`` (Pa, the transducer's
+  reading; nan if the file has none);
+  ``contact_law.<k|exponent|c_max|penetration_depth|tangential_stiffness|tangential_damping>``;
   ``friction.<mu_s|mu_d|v_s|v_d|slip_speed>``; ``drive.speed``
 """
 from __future__ import annotations
@@ -139,7 +141,12 @@ GRAMMAR: tuple[PathRule, ...] = (
     _scalar("wire", "preload", "N", ">= 0"),
     _scalar("wire", "stiffness_coefficient", "N", "> 0"),
     _scalar("wire", "damping_coefficient", "N*s/m^0.5", ">= 0"),
-    _scalar("chamber", "force", "N", "> 0"),
+    PathRule(("chamber", "force"), "N", "> 0", lambda s, p: s.chamber, lambda e, p: float(e.force),
+             lambda s, p, e, v: _R(s, chamber=_R(e, force=v, pressure=None if e.pressure is None
+                                                 else e.pressure * v / e.force))),
+    PathRule(("chamber", "pressure"), "Pa", "> 0", lambda s, p: s.chamber,
+             lambda e, p: float("nan") if e.pressure is None else float(e.pressure),
+             lambda s, p, e, v: _R(s, chamber=_R(e, pressure=v))),
     _scalar("contact_law", "k", lambda s, p: f"N/m^{s.contact_law.exponent:g}", "> 0"),
     _scalar("contact_law", "exponent", "", "> 0"),
     _scalar("contact_law", "c_max", "N*s/m", ">= 0"),

@@ -30,7 +30,7 @@ FILE_KEYS = {
     "flex": {"material", "mass", "modes", "stiffness_damping", "stiffness_scale", "nodes", "members"},
     "member": {"from", "to", "section", "d", "t", "b", "h", "up", "elements"},
     "joint": {"type", "a", "b", "at", "axis"},
-    "bushing": {"name", "a", "b", "at", "z_axis", "x_axis"},
+    "bushing": {"name", "a", "b", "at", "z_axis", "x_axis", "k", "kr", "c", "cr"},
     "bushing_set": {"k", "kr", "c", "cr"},
     "spring": {"a", "b", "a_at", "b_at", "k", "c"},
     "wire": {"name", "a", "a_at", "b", "length", "stiffness_coefficient", "damping_coefficient", "preload"},
@@ -164,13 +164,48 @@ class Wire:
 
 @dataclass(frozen=True)
 class Chamber:
-    """Brake pressure force: ``force`` N on ``a`` along ``direction``, reaction on ``b``."""
+    """Brake pressure force: ``force`` N on ``a`` along ``direction``, reaction on ``b``.
+
+    ``pressure`` (Pa) and ``piston_radius`` (m), when the file gives them: the brake pressure the
+    pipe transducer reads at ``force`` and the piston it acts on. They turn an operating pressure
+    into a chamber force (:meth:`force_at`) and a force into the pressure channel (:meth:`reading`).
+    """
     name: str
     a: str
     b: str
     direction: Vec3
     force: float
     source: str = ""
+    pressure: float | None = None
+    piston_radius: float | None = None
+
+    @property
+    def area(self) -> float | None:
+        """m^2 the pressure acts on: pi r_p^2 from ``piston_radius``, else force / pressure, else None."""
+        if self.piston_radius is not None:
+            return math.pi * self.piston_radius ** 2
+        if self.pressure is not None:
+            return self.force / self.pressure
+        return None
+
+    def force_at(self, pressure: float) -> float:
+        """N: the chamber force at brake ``pressure`` Pa (``pressure * area``); InputError without an area."""
+        from core.errors import InputError
+
+        if self.area is None:
+            raise InputError(f"chamber '{self.name}'", "needs piston_radius (or pressure) to turn a brake pressure "
+                             "into a force", None, 'add piston_radius = "30 mm" to [chamber]', self.source)
+        return float(pressure * self.area)
+
+    def reading(self) -> float | None:
+        """Pa: what the pipe transducer reads: ``pressure`` when known, else force / (pi r_p^2), else None.
+
+        Setting ``chamber.force`` scales a known ``pressure`` with it (:mod:`model.rig.spec.params`);
+        an effect that changes the force on the piston but not the pipe pressure (a calibration error)
+        leaves the reading alone."""
+        if self.pressure is not None:
+            return float(self.pressure)
+        return None if self.piston_radius is None else float(self.force / (math.pi * self.piston_radius ** 2))
 
 
 @dataclass(frozen=True)
