@@ -19,6 +19,7 @@ COMMAND_MODULES = (
     "calib.commands.rig",
     "calib.commands.study",
     "calib.commands.simulate",
+    "calib.commands.diagnose",
 )
 
 

@@ -1,0 +1,41 @@
+"""``calib diagnose DATASET...``: where the sim-to-real gap lies, which unmodelled effect causes it, how far it shrinks."""
+from __future__ import annotations
+
+from calib.cli import emit
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("diagnose", help="sim-to-real gap diagnosis of rig datasets against a rig model",
+                              description=__doc__.splitlines()[0])
+    p.add_argument("datasets", nargs="+", metavar="DATASET", help="dataset directories, one operating condition each")
+    p.add_argument("--rig", default="thesis", help="rig TOML path or packaged rig name (default thesis)")
+    p.add_argument("--bushings", help="bushing set of the rig (default: nominal)")
+    p.add_argument("--parameters", metavar="FILE|STUDY", help="parameter-set TOML or stored study (excludes --bushings)")
+    p.add_argument("--friction", default="switch", choices=("adams", "switch"),
+                   help="friction law of the model's runs (default switch: the exact closed-form path)")
+    p.add_argument("--holdout", nargs="+", default=[], metavar="DATASET", help="held-out datasets (not fitted)")
+    p.add_argument("--candidates", nargs="+", metavar="NAME", help="candidate effects (default: all of the rig's)")
+    p.add_argument("--workers", type=int, help="simulation processes (default 2 on >= 2 cores)")
+    p.add_argument("--replicates", type=int, default=3, help="runs per condition for the model's spread (>= 2)")
+    p.add_argument("--report", metavar="DIR", help="write the HTML report with its PNG figures to DIR")
+    p.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from calib.gap.diagnose import DiagnosisSettings, diagnose
+    from calib.gap.text import summary_text
+    from core.errors import InputError
+
+    if args.replicates < 2:
+        raise InputError("--replicates", "must be >= 2 (the model's spread needs two runs)", args.replicates,
+                         "use 3")
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", "must be >= 1", args.workers, "use 1 or 2")
+    result = diagnose(args.datasets, rig=args.rig, bushings=args.bushings, parameters=args.parameters,
+                      friction=args.friction, holdout=args.holdout, candidates=args.candidates, workers=args.workers,
+                      progress=not args.no_progress, settings=DiagnosisSettings(replicates=args.replicates),
+                      report=args.report)
+    emit(args, result.to_dict(), summary_text(result))
+    return 0

@@ -1,0 +1,260 @@
+"""Measured against simulated features: matching, uncertainty, and one residual row per feature x
+condition x sensor.
+
+Matching. Cycle features and band levels share their key (``name@sensor``). A measured resonance
+``#i`` is matched to a local maximum of the simulated FRF's modal indicator within a factor
+:data:`MATCH_RATIO` in frequency (:func:`signals.frf.peaks_between`), the one with the best
+``MAC - 2 |ln(f_sim / f_meas)|`` (shape first; 10 % apart costs 0.19 of MAC) and MAC >= :data:`MIN_MAC`,
+each simulated peak used once (measured resonances in order of prominence). The pair gives
+``resonance_frequency``, ``resonance_damping`` and ``ods_mac`` (the MAC of the two FRF shapes at the
+24 ODS channels; the measured value is 1).
+
+Uncertainty of a residual ``measured - simulated`` (:func:`noise_sigma` and :func:`floor`)::
+
+    sigma^2 = max(sigma_meas^2, sigma_ens^2) + sigma_ens^2 / n_sim + floor^2
+
+``sigma_meas`` is the dataset's own (cycle bootstrap, FRF jackknife); ``sigma_ens`` the model's
+run-to-run spread at that condition (replicates, :mod:`calib.gap.jobs`), pooled per feature name
+over sensors, resonances and conditions (:func:`pooled_spread`); the measurement is one run of a
+system assumed to vary as much (so at least ``sigma_ens``); ``n_sim`` runs are averaged on the
+simulated side; ``floor`` a model-form floor (:data:`FLOORS`), the same error of the model at every
+condition: a key's floors are fully correlated across conditions (:mod:`calib.gap.fit`), so five
+conditions that repeat one mismatch count as one witness, not five.
+
+Two floors, two questions. *Is there a gap, and which candidate explains it best?* is asked against
+the detection floor, :data:`DETECTION_FRACTION` of the model-form floor: what two runs of the same
+model at settings that should not matter still differ by (the modal cut-off 400 -> 800 Hz moves the
+stick modes by up to 0.02 %, measured in ``tests/calib/gap/test_compare.py``), so a gap the data
+resolve is not hidden. *Does the winner explain it?* is asked against the full model-form floor: a
+candidate is a simpler representation of the physics than the truth (a point mass for a bearing
+with its ring inertia and seat), and what it leaves below engineering precision is explained.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from calib.data.features import CYCLE_FEATURES, DatasetFeatures, FeatureSettings
+from model.rig.modes import mac
+from signals.frf import peaks_between
+
+MATCH_RATIO = 1.3
+MIN_MAC = 0.5
+MISSING_Z = 5.0    # |z| of a feature one side has and the other lacks (beyond any Bonferroni threshold used)
+DETECTION_FRACTION = 0.1
+# Model-form floors (kind, value, why): a model is held to this much even where the data are exact
+FLOORS = {
+    "stick_slip_frequency": ("rel", 0.005, "0.5 %: frequency correlation of a model, half the 1 % FE-test practice calls excellent"),
+    "resonance_frequency": ("rel", 0.005, "0.5 %: as stick_slip_frequency"),
+    "stick_slip_ratio": ("rel", 0.02, "2 %: the slip's fall time is read from a ringing force at 12.5 kHz"),
+    "peak_rod_force": ("rel", 0.005, "0.5 %: load-cell accuracy class"),
+    "trough_rod_force": ("rel", 0.005, "0.5 %: load-cell accuracy class"),
+    "band_level": ("abs", 0.5, "0.5 dB: accelerometer mounting and transverse sensitivity (+-5 %)"),
+    "resonance_damping": ("rel", 0.2, "20 %: half-power damping of lightly damped modes"),
+    "ods_mac": ("abs", 0.02, "0.02: MAC of 24-channel shapes between two estimates of one mode"),
+    "stick_mode_frequency": ("rel", 0.005, "0.5 %: as stick_slip_frequency"),
+    "stick_mode_damping": ("rel", 0.2, "20 %: as resonance_damping"),
+    "stick_mode_mac": ("abs", 0.02, "0.02: as ods_mac"),
+}
+RELATIVE_NAMES = ("stick_slip_frequency", "stick_slip_ratio", "peak_rod_force", "trough_rod_force",
+                  "resonance_frequency", "resonance_damping", "stick_mode_frequency", "stick_mode_damping")
+SHAPE_ROWS = {"resonance_frequency": ("resonance_damping", "ods_mac"),
+              "stick_mode_frequency": ("stick_mode_damping", "stick_mode_mac")}
+
+
+def family(name: str) -> str:
+    """Feature family of a feature name (band levels of every band are one family)."""
+    return "band_level" if name.startswith("band_level") else name
+
+
+def condition_label(condition) -> str:
+    return f"{condition.brake_pressure / 1e5:g} bar, {condition.ramp_speed * 1e3:g} mm/s"
+
+
+@dataclass(frozen=True)
+class Measured:
+    """The measured side of one feature: name, sensor, value, sigma, unit."""
+
+    name: str
+    sensor: str
+    value: float
+    sigma: float
+    unit: str
+
+
+def measured_values(features: DatasetFeatures) -> dict[str, Measured]:
+    """{key: Measured} of a dataset, ``ods_mac@FRF#i`` / ``stick_mode_mac@ERA#i`` (value 1) added per mode."""
+    out = {f.key: Measured(f.name, f.sensor, f.value, f.sigma, f.unit) for f in features.features}
+    for i in range(len(features.resonances)):
+        out[f"ods_mac@FRF#{i}"] = Measured("ods_mac", "FRF", 1.0, 0.0, "dimensionless")
+    for i in range(len(features.stick_modes)):
+        out[f"stick_mode_mac@ERA#{i}"] = Measured("stick_mode_mac", "ERA", 1.0, 0.0, "dimensionless")
+    return out
+
+
+def _assign(measured: list, candidates: list) -> dict:
+    """{i: (candidate, mac)}: each measured (frequency, shape, prominence) to the candidate
+    (frequency, shape, payload) with the best MAC - 2 |ln(f ratio)| (module docstring), each once."""
+    order = sorted(range(len(measured)), key=lambda i: -measured[i][2])
+    used, out = set(), {}
+    for i in order:
+        f0, shape0, _ = measured[i]
+        best = None
+        for j, (f, shape, payload) in enumerate(candidates):
+            if j in used or not f0 / MATCH_RATIO <= f <= f0 * MATCH_RATIO:
+                continue
+            m = mac(shape0, shape)
+            score = m - 2.0 * abs(math.log(f / f0))
+            if m >= MIN_MAC and (best is None or score > best[0]):
+                best = (score, j, payload, m)
+        if best is not None:
+            used.add(best[1])
+            out[i] = (best[2], best[3])
+    return out
+
+
+def match_resonances(measured: DatasetFeatures, simulated: DatasetFeatures, settings: FeatureSettings) -> dict:
+    """{i: (Resonance, mac)} of the simulated FRF peak matched to measured resonance ``i``."""
+    lo, hi = settings.frf_band
+    cands = []
+    for r in measured.resonances:
+        for p in peaks_between(simulated.frf, r.frequency_hz / MATCH_RATIO, r.frequency_hz * MATCH_RATIO, lo, hi):
+            if all(abs(p.frequency_hz - c[0]) > 1e-9 for c in cands):
+                cands.append((p.frequency_hz, p.shape, p))
+    return _assign([(r.frequency_hz, r.shape, r.prominence_db) for r in measured.resonances], cands)
+
+
+def match_stick_modes(measured: DatasetFeatures, simulated: DatasetFeatures) -> dict:
+    """{i: (ModeCluster, mac)} of the simulated stick mode matched to measured stick mode ``i`` (the
+    measured modes in order of the fraction of windows that show them)."""
+    return _assign([(m.frequency_hz, m.shape, m.fraction) for m in measured.stick_modes],
+                   [(m.frequency_hz, m.shape, m) for m in simulated.stick_modes])
+
+
+def simulated_values(measured: DatasetFeatures, simulated: DatasetFeatures, settings: FeatureSettings) -> dict:
+    """{key: value} of a simulated dataset on the measured dataset's keys (those it has)."""
+    out = {f.key: f.value for f in simulated.features if "@FRF#" not in f.key and "@ERA#" not in f.key}
+    for i, (p, m) in match_resonances(measured, simulated, settings).items():
+        out[f"resonance_frequency@FRF#{i}"] = p.frequency_hz
+        out[f"resonance_damping@FRF#{i}"] = p.damping_ratio
+        out[f"ods_mac@FRF#{i}"] = m
+    for i, (c, m) in match_stick_modes(measured, simulated).items():
+        out[f"stick_mode_frequency@ERA#{i}"] = c.frequency_hz
+        out[f"stick_mode_damping@ERA#{i}"] = c.damping_ratio
+        out[f"stick_mode_mac@ERA#{i}"] = m
+    return out
+
+
+@dataclass(frozen=True)
+class Ensemble:
+    """Simulated values of one variant at one condition over ``n`` runs: mean, sd (ddof 1, nan for one
+    run) and the number of runs that had each key; ``failures`` the reasons of runs that failed;
+    ``spectrum`` the caliper spectrum of the first run (for the report)."""
+
+    mean: dict
+    sd: dict
+    count: dict
+    n: int
+    failures: tuple = ()
+    spectrum: dict | None = None
+
+
+def ensemble(values: list[dict], failures=(), spectrum: dict | None = None) -> Ensemble:
+    keys = sorted({k for v in values for k in v})
+    mean, sd, count = {}, {}, {}
+    for k in keys:
+        x = np.array([v[k] for v in values if k in v and np.isfinite(v[k])], float)
+        count[k] = int(x.size)
+        if x.size:
+            mean[k] = float(x.mean())
+            sd[k] = float(x.std(ddof=1)) if x.size > 1 else float("nan")
+    return Ensemble(mean, sd, count, len(values), tuple(failures), spectrum)
+
+
+def pooled_spread(measured: dict, ensembles: dict) -> dict:
+    """{(condition, key): sigma_ens} from the replicate ensembles {condition: Ensemble}, pooled per
+    feature family over conditions and keys: relative (sd / |mean|) for frequencies, forces, ratio
+    and damping; absolute (dB, MAC) otherwise. A family without replicates gives nan."""
+    pooled = {}
+    for cond, ens in ensembles.items():
+        for k, sd in ens.sd.items():
+            if not np.isfinite(sd) or k not in measured[cond]:
+                continue
+            m = measured[cond][k]
+            fam = family(m.name)
+            rel = m.name in RELATIVE_NAMES
+            v = sd / abs(ens.mean[k]) if rel and ens.mean[k] != 0 else sd
+            pooled.setdefault(fam, []).append((v ** 2, ens.count[k] - 1))
+    spread = {fam: math.sqrt(sum(v * d for v, d in vals) / max(sum(d for _, d in vals), 1)) for fam, vals in pooled.items()}
+    out = {}
+    for cond, ms in measured.items():
+        ens = ensembles.get(cond)
+        for k, m in ms.items():
+            s = spread.get(family(m.name), float("nan"))
+            if m.name in RELATIVE_NAMES and np.isfinite(s):
+                ref = ens.mean.get(k, m.value) if ens is not None else m.value
+                s = s * abs(ref)
+            out[(cond, k)] = s
+    return out
+
+
+def floor(name: str, value: float) -> float:
+    kind, v, _ = FLOORS[family(name)]
+    return v * abs(value) if kind == "rel" else v
+
+
+def noise_sigma(m: Measured, sigma_ens: float, n_sim: int) -> float:
+    """The noise part of the uncertainty of ``m.value - simulated`` (module docstring, without the floor)."""
+    s_ens = sigma_ens if np.isfinite(sigma_ens) else 0.0
+    return float(math.sqrt(max(m.sigma ** 2, s_ens ** 2) + s_ens ** 2 / max(n_sim, 1)))
+
+
+@dataclass(frozen=True)
+class Row:
+    """One residual: feature, condition (label), sensor, key, unit, measured, simulated (None:
+    missing on that side), uncertainty (one sigma of the difference), z = (measured - simulated) /
+    uncertainty (+-MISSING_Z when a side is missing), holdout (a held-out condition); noise and floor:
+    the two parts of the uncertainty (the floor is common to every condition of the key)."""
+
+    feature: str
+    condition: str
+    sensor: str
+    key: str
+    unit: str
+    measured: float | None
+    simulated: float | None
+    uncertainty: float
+    z: float
+    holdout: bool = False
+    noise: float = 0.0
+    floor: float = 0.0
+
+
+def rows_for(condition: str, measured: dict, simulated: Ensemble, sigma_ens: dict, holdout: bool,
+             floor_fraction: float = DETECTION_FRACTION) -> list[Row]:
+    """Rows of one condition: every measured key, plus simulated cycle features the measurement lacks.
+    A measured mode without a simulated partner counts once, by its frequency (MISSING_Z). The floor is
+    ``floor_fraction`` of the model-form floor (module docstring)."""
+    out = []
+    for k, m in measured.items():
+        parent = next((p for p, kids in SHAPE_ROWS.items() if m.name in kids), None)
+        if parent is not None and k.replace(m.name, parent) not in simulated.mean:
+            continue
+        fl = floor_fraction * floor(m.name, m.value)
+        if k in simulated.mean:
+            s = simulated.mean[k]
+            noise = noise_sigma(m, sigma_ens.get((condition, k), float("nan")), simulated.count.get(k, 1))
+            u = math.hypot(noise, fl)
+            out.append(Row(m.name, condition, m.sensor, k, m.unit, m.value, s, u, (m.value - s) / u, holdout, noise, fl))
+        else:
+            out.append(Row(m.name, condition, m.sensor, k, m.unit, m.value, None, fl or 1.0, MISSING_Z, holdout,
+                           0.0, fl or 1.0))
+    for k, s in simulated.mean.items():
+        if k not in measured and k.endswith("@F"):
+            name = k.split("@")[0]
+            fl = floor_fraction * floor(name, s) or 1.0
+            out.append(Row(name, condition, "F", k, CYCLE_FEATURES.get(name, ""), None, s, fl, -MISSING_Z, holdout,
+                           0.0, fl))
+    return out

@@ -1,0 +1,174 @@
+"""Simulated datasets of model variants at measured conditions, run in worker processes.
+
+One :class:`SimJob` is one driven run of the rig (``rig`` file, bushing set, friction law) with
+parameter ``overrides`` and ``effects``, at one operating condition (brake pressure -> chamber
+force of the rig's own chamber, speed -> drive speed: :func:`calib.data.rig_sim.operating_overrides`),
+for the measured record's duration and sample rate, through the same virtual sensor chain and the
+same feature extraction (:func:`calib.data.features.extract_features`) as the measurement.
+
+``replicate`` r != 0 starts the run from a static state with the wire preload changed by
+``r * PERTURBATION`` (relative): a perturbation far below anything measurable that moves the
+irregular stick-slip of the thesis rig onto another cycle sequence. The spread of a few replicates
+is the model's own cycle-to-cycle (regime) variability, the ``sigma_sim`` of the diagnosis.
+
+:class:`Runner` maps jobs over ``workers`` processes (spawned once, reused) with a tqdm bar on
+stderr; a job that fails (integrator, no stick-slip, an effect that does not fit the rig) returns
+its reason instead of features.
+"""
+from __future__ import annotations
+
+import functools
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from calib.data.features import DatasetFeatures, FeatureSettings
+from core.errors import CalibError
+
+PERTURBATION = 1e-4      # relative change of the wire preload per replicate step (0.1 N of 1000 N)
+
+
+@dataclass(frozen=True)
+class SimJob:
+    """One simulated dataset (module docstring). overrides : ((path, SI value), ...) applied before
+    the operating condition; effects : effect instances; pressure Pa, speed m/s, duration s,
+    sample_rate Hz; seed : sensor-noise seed; directions : the measured channels' sensing axes (the
+    simulated sensors point the same way)."""
+
+    rig: str
+    bushings: str
+    friction: str
+    overrides: tuple
+    effects: tuple
+    pressure: float
+    speed: float
+    duration: float
+    sample_rate: float
+    replicate: int = 0
+    seed: int = 1
+    settings: FeatureSettings = field(default_factory=FeatureSettings)
+    cutoff_hz: float = 400.0
+    directions: tuple = ()     # ((channel, (3,)), ...) the measurement's sensing axes
+
+
+@dataclass(frozen=True, eq=False)
+class SimResult:
+    """features (None on failure); failure : the reason; wall_s : the job's wall time."""
+
+    job: SimJob
+    features: DatasetFeatures | None
+    failure: str | None
+    wall_s: float
+
+
+@functools.lru_cache(maxsize=8)
+def _spec(rig: str, bushings: str):
+    from model.rig.spec.load import load_rig
+
+    return load_rig(rig, bushings)
+
+
+def run_job(job: SimJob) -> SimResult:
+    """Simulate, pass through the sensor chain, extract features (module docstring)."""
+    from calib.data.features import extract_features
+    from calib.data.rig_sim import operating_overrides, trajectory_dataset
+    from calib.data.sensors import SensorChain
+    from threadpoolctl import threadpool_limits
+
+    from model.rig.compile import compile_rig
+    from model.rig.friction import rig_friction_law
+    from model.rig.sim.simulate import simulate_rig
+
+    start = time.perf_counter()
+    try:
+        spec = _spec(job.rig, job.bushings)
+        overrides = dict(job.overrides)
+        overrides.update(operating_overrides(spec, job.pressure, job.speed))
+        if job.replicate:
+            overrides["wire.preload"] = overrides.get("wire.preload", spec.wire.preload) * (1 + PERTURBATION * job.replicate)
+        with threadpool_limits(1, user_api="blas"):
+            model = compile_rig(spec, overrides, effects=job.effects)
+            law = rig_friction_law(model.spec, job.friction, model.effects)
+            traj = simulate_rig(model, job.duration, law, sample_rate=job.sample_rate, cutoff_hz=job.cutoff_hz)
+            chain = SensorChain(sample_rate=job.sample_rate)
+            ds = trajectory_dataset(traj, model.spec, chain=chain, seed=job.seed, directions=dict(job.directions) or None)
+            features = extract_features(ds, job.settings)
+        return SimResult(job, features, None, time.perf_counter() - start)
+    except CalibError as exc:
+        return SimResult(job, None, str(exc), time.perf_counter() - start)
+    except (ArithmeticError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
+        return SimResult(job, None, f"{type(exc).__name__}: {exc}", time.perf_counter() - start)
+
+
+def default_workers() -> int:
+    """Processes to use: 2 on a machine with 2 or more cores (the benchmark measured that 2 pay), else 1."""
+    return 2 if (os.cpu_count() or 1) >= 2 else 1
+
+
+class Runner:
+    """Runs jobs in ``workers`` processes (1: in this process) with a progress bar on stderr.
+
+    ``cache`` (a dict, e.g. shared by the diagnoses of a benchmark) keeps every result by its job:
+    a run is deterministic in its job (the sensor noise has its seed), so the same job is never
+    simulated twice. ``n_jobs`` counts the jobs asked for, ``n_simulated`` those actually run."""
+
+    def __init__(self, workers: int | None = None, progress: bool = True, cache: dict | None = None):
+        self.workers = default_workers() if workers is None else max(int(workers), 1)
+        self.progress = progress
+        self._pool = None
+        self.cache = cache
+        self.n_jobs = 0
+        self.n_simulated = 0
+        self.wall_s = 0.0
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self):
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+    def _executor(self):
+        if self._pool is None:
+            import multiprocessing as mp
+
+            env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+            os.environ.update({k: os.environ.get(k, v) for k, v in env.items()})
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("spawn"))
+        return self._pool
+
+    def run(self, jobs: list[SimJob], desc: str) -> list[SimResult]:
+        """Results of ``jobs`` in order."""
+        from tqdm import tqdm
+
+        jobs = list(jobs)
+        if not jobs:
+            return []
+        start = time.perf_counter()
+        cache = self.cache if self.cache is not None else {}
+        todo = list(dict.fromkeys(j for j in jobs if j not in cache))
+        bar = tqdm(total=len(todo), desc=desc, disable=not self.progress or not todo, file=sys.stderr, leave=True,
+                   dynamic_ncols=True)
+        try:
+            if self.workers == 1 or len(todo) == 1:
+                for j in todo:
+                    cache[j] = run_job(j)
+                    bar.update(1)
+            else:
+                for j, r in zip(todo, self._executor().map(run_job, todo)):
+                    cache[j] = r
+                    bar.update(1)
+        finally:
+            bar.close()
+        self.n_jobs += len(jobs)
+        self.n_simulated += len(todo)
+        self.wall_s += time.perf_counter() - start
+        return [cache[j] for j in jobs]
