@@ -135,6 +135,13 @@ def read_study_file(path, n_trials: int | None = None, storage: str | None = Non
         raise InputError("targets.use", "must be a list of target names", use, 'write use = ["a", "b"]',
                          where("targets", "use"))
     bound = bind_targets(target_set, model.features, use, where("targets", "use"))
+    if hasattr(model, "for_targets"):   # models that evaluate targets measured at an operating condition
+        with at_source(where("targets")):
+            model = model.for_targets(bound)
+    elif any("|" in k for k in bound.features):
+        raise InputError("targets", f"measured at an operating condition need a model that simulates conditions, not "
+                         f"'{md['name']}'", [k for k in bound.features if "|" in k][:3],
+                         'use [model] name = "rig" with options = { dataset_features = true }', where("targets"))
 
     space = _parameters(data["parameters"], data.get("ties", {}), model, where)
     if hasattr(model, "at_nominal"):   # models with a reference state (tracked mode shapes) start where the study does

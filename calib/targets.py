@@ -18,6 +18,17 @@ File format (``targets/*.toml``)::
 
 Values stay quantity strings until a model says which unit its feature has
 (:func:`bind_targets`), so a unit that does not fit the feature is reported with the target's line.
+
+A target measured on a rig dataset carries where it was measured (``calib data targets`` writes
+them, :mod:`calib.data.dataset_targets`)::
+
+    condition = { brake_pressure = "8 bar", ramp_speed = "4 mm/s" }   # the operating condition
+    sensor = "ERA"                      # F (rod force), a1..a9, ERA (stick modes), FRF (resonances)
+    near = "31.47 Hz"                   # a mode's frequency: the simulated mode nearest to it is compared
+
+Such a target binds to the key :func:`target_key` (``feature@sensor|p Pa|v m/s|~f Hz``); a model
+evaluates it per condition (the rig model with ``options = { dataset_features = true }``, through
+:func:`calib.data.rig_sim.operating_overrides`).
 """
 from __future__ import annotations
 
@@ -31,7 +42,8 @@ from core.units import to_si
 
 _TOP = {"target_set", "targets"}
 _SET = {"name", "description", "source", "provenance"}
-_TARGET = {"name", "feature", "value", "uncertainty", "weight", "group", "source", "justification"}
+_TARGET = {"name", "feature", "value", "uncertainty", "weight", "group", "source", "justification", "condition",
+           "sensor", "near"}
 
 
 @dataclass(frozen=True)
@@ -47,6 +59,37 @@ class Target:
     source: str
     justification: str
     location: str
+    condition: tuple | None = None     # (brake pressure Pa, ramp speed m/s)
+    sensor: str = ""
+    near: float | None = None          # Hz, a mode's frequency
+
+    @property
+    def key(self) -> str:
+        """The feature key the target binds to (:func:`target_key`)."""
+        return target_key(self.feature, self.sensor, self.condition, self.near)
+
+
+def target_key(feature: str, sensor: str = "", condition: tuple | None = None, near: float | None = None) -> str:
+    """``feature`` alone, or ``feature@sensor|<p> Pa|<v> m/s|~<f> Hz`` for a target measured somewhere."""
+    if not sensor and condition is None and near is None:
+        return feature
+    parts = [f"{feature}@{sensor}"]
+    parts += ["" if condition is None else f"{condition[0]!r} Pa|{condition[1]!r} m/s"]
+    parts += ["" if near is None else f"~{near!r} Hz"]
+    return "|".join(parts)
+
+
+def parse_target_key(key: str) -> tuple:
+    """(feature, sensor, condition (p Pa, v m/s) | None, near Hz | None) of a :func:`target_key`."""
+    if "|" not in key:
+        return key, "", None, None
+    head, *rest = key.split("|")
+    feature, _, sensor = head.partition("@")
+    cond = None
+    if len(rest) >= 2 and rest[0]:
+        cond = (float(rest[0].split()[0]), float(rest[1].split()[0]))
+    near = float(rest[-1][1:].split()[0]) if rest and rest[-1].startswith("~") else None
+    return feature, sensor, cond, near
 
 
 @dataclass(frozen=True)
@@ -66,8 +109,9 @@ class TargetSet:
 class BoundTargets:
     """Targets converted to the model's feature units (SI).
 
-    names, features, groups : (n_targets,); values, sigmas : (n_targets,) in each feature's unit;
-    weights : (n_targets,) -.
+    names, features, groups : (n_targets,) (``features`` are the keys the model's ``evaluate`` returns:
+    the feature name, or :func:`target_key` for a target measured at a condition); values, sigmas :
+    (n_targets,) in each feature's unit; weights : (n_targets,) -.
     """
 
     names: tuple[str, ...]
@@ -126,9 +170,26 @@ def load_targets(path) -> TargetSet:
         if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not (weight >= 0 and math.isfinite(weight)):
             raise InputError(label, "weight must be a finite number >= 0", weight,
                              "use 1.0 (fitted) or 0 (reported only)", smap.where("targets", i, "weight"))
+        condition, near = None, None
+        if "condition" in row:
+            cond = row["condition"]
+            cwhere = smap.where("targets", i, "condition")
+            if not isinstance(cond, dict) or set(cond) != {"brake_pressure", "ramp_speed"}:
+                raise InputError(label, "condition must be a table with brake_pressure and ramp_speed", cond,
+                                 'write condition = { brake_pressure = "8 bar", ramp_speed = "4 mm/s" }', cwhere)
+            condition = (to_si(cond["brake_pressure"], "Pa", element=f"{label} condition.brake_pressure", source=cwhere),
+                         to_si(cond["ramp_speed"], "m/s", element=f"{label} condition.ramp_speed", source=cwhere))
+            if not all(math.isfinite(v) and v > 0 for v in condition):
+                raise InputError(label, "condition values must be > 0", cond, "give the measured condition", cwhere)
+        if "near" in row:
+            near = to_si(row["near"], "Hz", element=f"{label} near", source=smap.where("targets", i, "near"))
+        sensor = row.get("sensor", "")
+        if not isinstance(sensor, str):
+            raise InputError(label, "sensor must be a string", sensor, 'write sensor = "a3"',
+                             smap.where("targets", i, "sensor"))
         targets.append(Target(name, row["feature"], str(row["value"]), str(row["uncertainty"]), float(weight),
                               str(row.get("group", "all")), str(row.get("source", "")),
-                              str(row.get("justification", "")), where))
+                              str(row.get("justification", "")), where, condition, sensor, near))
     return TargetSet(str(head.get("name", Path(path).stem)), str(head.get("description", "")), str(path),
                      tuple(targets), dict(head.get("provenance", {})))
 
@@ -155,6 +216,6 @@ def bind_targets(target_set: TargetSet, features: dict[str, str], use=None, sour
         values.append(to_si(t.value, unit, element=f"target '{t.name}' value", source=t.location))
         sigmas.append(to_si(t.uncertainty, unit, element=f"target '{t.name}' uncertainty", source=t.location))
         units.append(unit)
-    return BoundTargets(tuple(t.name for t in chosen), tuple(t.feature for t in chosen), tuple(units),
+    return BoundTargets(tuple(t.name for t in chosen), tuple(t.key for t in chosen), tuple(units),
                         tuple(values), tuple(sigmas), tuple(t.weight for t in chosen),
                         tuple(t.group for t in chosen))

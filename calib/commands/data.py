@@ -1,4 +1,4 @@
-"""``calib data show|spectrum|generate``, ``calib ods``, ``calib wire-id``: rig measurements.
+"""``calib data show|spectrum|generate|targets``, ``calib ods``, ``calib wire-id``: rig measurements.
 
 Values given on the command line carry their unit (``--pressure "8 bar"``, ``--speed 4mm/s``);
 a bare number means the SI unit named in the option's help. Every command takes ``--json``.
@@ -59,6 +59,12 @@ def register(subparsers) -> None:
     gen.add_argument("--out", required=True, help="output dataset directory")
     gen.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
     gen.set_defaults(func=run_generate)
+
+    tg = sub.add_parser("targets", help="a target set from measured datasets (features with condition and sensor)")
+    tg.add_argument("datasets", nargs="+", metavar="DATASET", help="dataset directories, one operating condition each")
+    tg.add_argument("--out", required=True, help="target file to write (.toml)")
+    tg.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
+    tg.set_defaults(func=run_targets)
 
     ods = subparsers.add_parser("ods", help="operating deflection shape at a frequency (Appendix C, Fig. 4.6)")
     _common(ods)
@@ -128,6 +134,14 @@ def run_spectrum(args) -> int:
                     + ", ".join(f"{p.frequency_hz:.2f} Hz" for p in res.frf.peaks))
     text += [f"plot: {p}" for p in res.plots]
     emit(args, res.to_dict(), "\n".join(text))
+    return 0
+
+
+def run_targets(args) -> int:
+    from calib.data.dataset_targets import write_dataset_targets
+
+    made = write_dataset_targets(args.datasets, args.out)
+    emit(args, made.to_dict(), f"wrote {made.out}: {len(made.targets)} targets from {len(made.datasets)} dataset(s)")
     return 0
 
 

@@ -23,6 +23,9 @@ Features (all of the stick state, pads locked to the disc, as ADAMS's Table 6.1)
   :class:`~core.errors.EvaluationFailure` with the reason: a calibration never silently follows
   another mode.
 - ``static_friction_coefficient`` -: the peak of the friction law, ``law.peak()`` (eq. 5.2: mu_s).
+- with ``options = { dataset_features = true }``: the features of a rig dataset (:mod:`calib.data.features`)
+  for targets measured at an operating condition, one simulated dataset per condition
+  (:mod:`calib.models.rig_dataset`, ``duration`` default 6 s);
 - with ``options = { time_domain = true }`` (and ``friction = "adams"|"switch"``, the driven run's
   law, see :func:`calib.models.rig_time.time_law`): ``stick_slip_frequency`` Hz, ``stick_slip_ratio`` -
   (stick duration / slip duration), ``stick_fraction`` -, ``peak_rod_force`` N from the driven
@@ -60,7 +63,7 @@ TIME_DOMAIN_FEATURES = {"stick_slip_frequency": "Hz", "stick_slip_ratio": "dimen
                         "stick_fraction": "dimensionless", "peak_rod_force": "N"}
 # option -> SI unit (None: not a quantity)
 OPTIONS = {"rig": None, "time_domain": bool, "mac_threshold": None, "truncate_hz": "Hz", "duration": "s",
-           "transient": "s", "friction": TIME_LAWS}
+           "transient": "s", "friction": TIME_LAWS, "dataset_features": bool}
 DEFAULT_MAC_THRESHOLD = 0.7
 
 
@@ -125,6 +128,8 @@ class RigCalibrationModel:
     transient: float = 1.0
     friction: str = "adams"
     name: str = "rig"
+    dataset_features: bool = False
+    requests: tuple = ()
 
     @classmethod
     def from_parameter_set(cls, parameter_set: str, options: dict) -> "RigCalibrationModel":
@@ -145,6 +150,11 @@ class RigCalibrationModel:
             if isinstance(t, bool) or not isinstance(t, (int, float)) or not 0 < t < 1:
                 raise InputError("model.options.mac_threshold", "must be a number in (0, 1)", t, "use e.g. 0.7")
             kw["mac_threshold"] = float(t)
+        if kw.get("dataset_features") and "truncate_hz" in kw:
+            raise InputError("model.options.truncate_hz", "cannot be combined with dataset_features (each condition is "
+                             "simulated on the untruncated model)", options["truncate_hz"], "remove truncate_hz")
+        if kw.get("dataset_features"):
+            kw.setdefault("duration", 6.0)   # the generator's and the diagnosis' record length
         if kw.get("time_domain") and "truncate_hz" in kw:
             raise InputError("model.options.truncate_hz", "cannot be combined with time_domain (the simulation "
                              "reduces the untruncated model itself)", options["truncate_hz"], "remove truncate_hz")
@@ -199,7 +209,18 @@ class RigCalibrationModel:
 
     @property
     def features(self) -> dict[str, str]:
-        return {**MODAL_FEATURES, **(TIME_DOMAIN_FEATURES if self.time_domain else {})}
+        from calib.models.rig_dataset import dataset_feature_units
+
+        return {**MODAL_FEATURES, **(TIME_DOMAIN_FEATURES if self.time_domain else {}),
+                **(dataset_feature_units() if self.dataset_features else {})}
+
+    def for_targets(self, targets) -> "RigCalibrationModel":
+        """The model that also computes the targets measured at a condition (dataset features)."""
+        requests = tuple(k for k in targets.features if "|" in k)
+        if requests and not self.dataset_features:
+            raise InputError("targets", "measured at an operating condition need the rig model's dataset features",
+                             requests[:3], "add dataset_features = true to [model] options")
+        return dataclasses.replace(self, requests=requests)
 
     def compiled(self, values: dict):
         """The compiled :class:`~model.rig.compile.RigModel` at ``values`` ({path: SI}).
@@ -253,6 +274,14 @@ class RigCalibrationModel:
                "mode_a_damping_ratio": found["A"].mode.damping_ratio,
                "mode_b_damping_ratio": found["B"].mode.damping_ratio}
         out["static_friction_coefficient"] = float(time_law(compiled, self.friction).peak()[1])
+        if self.requests:
+            from calib.models.rig_dataset import dataset_feature_values
+
+            rig_values, effect_values = E.split_values({k: float(v) for k, v in values.items()})
+            with threadpool_limits(1):
+                out.update(dataset_feature_values(with_values(self.spec, rig_values),
+                                                  E.with_effect_values(self.effects, effect_values), self.requests,
+                                                  self.friction, self.duration))
         if self.time_domain:
             from calib.models.rig_time import time_domain_features
 
