@@ -114,7 +114,8 @@ def _empty(reason, lowpass_hz, drops=None) -> SawtoothCycles:
 
 
 def sawtooth_cycles(t, force, *, lowpass_hz: float = DEFAULT_LOWPASS_HZ, transient: float = 1.0,
-                    min_drop_fraction: float = 0.3, min_cycles: int = 3) -> SawtoothCycles:
+                    min_drop_fraction: float = 0.3, min_cycles: int = 3,
+                    min_rise_to_fall: float = 1.5) -> SawtoothCycles:
     """Cycles of a ringing sawtooth force (see the module docstring).
 
     Parameters
@@ -126,6 +127,8 @@ def sawtooth_cycles(t, force, *, lowpass_hz: float = DEFAULT_LOWPASS_HZ, transie
     min_drop_fraction : a drop must fall by this fraction of the filtered force's 2..98 %
         range (over the analysed part) from its running maximum
     min_cycles : fewer counted cycles give no numbers
+    min_rise_to_fall : a sawtooth rises (sticks) at least this much longer than it falls; a sine or
+        a ring (ratio ~1) is not stick-slip
     """
     t, f = check_series(t, force, "force")
     dt = float(np.median(np.diff(t)))
@@ -177,5 +180,9 @@ def sawtooth_cycles(t, force, *, lowpass_hz: float = DEFAULT_LOWPASS_HZ, transie
                       f"(need {min_cycles}; drops are falls of the {lowpass_hz:g} Hz low-passed force by "
                       f"{min_drop_fraction:g} of its range)", lowpass_hz, drops)
     period = np.diff(drops)
+    ratio = (period.sum() - falls[:-1].sum()) / max(falls[:-1].sum(), 1e-300)
+    if ratio < min_rise_to_fall:
+        return _empty(f"no stick-slip: the force oscillates but is not a sawtooth (rise/fall time ratio {ratio:.3g} "
+                      f"< {min_rise_to_fall:g})", lowpass_hz, drops)
     return SawtoothCycles(True, f"{n} sawtooth cycles after t = {drops[0]:.4g} s", drops[:-1], period, falls[:-1],
                           peaks[1:], troughs[:-1], drops, float(lowpass_hz), t_troughs[:-1], t_peaks[1:])

@@ -86,9 +86,12 @@ def shrunk_correlation(covariance: np.ndarray, n_samples: int) -> np.ndarray:
 
 def laplace_log_evidence(chi2_base: float, chi2_cand: float, posterior_sd: np.ndarray, ranges: np.ndarray) -> float:
     """2 ln B of a candidate against the baseline (module docstring); ``posterior_sd`` and ``ranges``
-    (p,) in internal coordinates. A posterior wider than the range counts as the range (no reward)."""
-    sd = np.minimum(np.asarray(posterior_sd, float), np.asarray(ranges, float) / math.sqrt(2 * math.pi))
-    occam = 2.0 * float(np.sum(np.log(math.sqrt(2 * math.pi) * sd / np.asarray(ranges, float))))
+    (p,) in internal coordinates. A posterior wider than the range counts as the range (no reward); a
+    zero width (a direction the data fix completely, or a degenerate fit) counts as 1e-12 of it."""
+    ranges = np.asarray(ranges, float)
+    sd = np.clip(np.nan_to_num(np.asarray(posterior_sd, float), nan=np.inf), 1e-12 * ranges,
+                 ranges / math.sqrt(2 * math.pi))
+    occam = 2.0 * float(np.sum(np.log(math.sqrt(2 * math.pi) * sd / ranges)))
     return float(chi2_base - chi2_cand + occam)
 
 
