@@ -41,7 +41,7 @@ from calib.data.channels import ACCELEROMETERS, AXES, ODS_SENSORS
 from calib.data.dataset import OperatingCondition, RigDataset
 from core.errors import InputError
 from signals.bootstrap import block_bootstrap
-from signals.frf import FRF, Resonance, h1_frf, resonance_uncertainties, resonances
+from signals.frf import FRF, Resonance, h1_frf, peaks_between, resonance_uncertainties, resonances
 from signals.sawtooth import DEFAULT_LOWPASS_HZ, SawtoothCycles, sawtooth_cycles
 
 CYCLE_FEATURES = {"stick_slip_frequency": "Hz", "stick_slip_ratio": "dimensionless", "peak_rod_force": "N",
@@ -101,7 +101,10 @@ class DatasetFeatures:
     frequency and damping per resonance); covariance (k, k) of the first ``n_bootstrap`` features
     (bootstrap); resonances : the :class:`~signals.frf.Resonance` records (shape over
     :data:`FRF_CHANNELS`); stick_modes : the :class:`~signals.era.ModeCluster` records (same channels);
-    cycles : the sawtooth cycles; frf : the FRF; notes : what could not be extracted and why;
+    cycles : the sawtooth cycles; frf : the FRF (None when dropped to keep a simulated run small);
+    frf_peaks : every local maximum of its modal indicator in the band standing 3 dB out (for
+    matching a known resonance, :func:`signals.frf.peaks_between`); notes : what could not be
+    extracted and why;
     spectrum : {"frequency_hz", "a1z"} Hann amplitude spectrum of the caliper z after the transient."""
 
     condition: OperatingCondition
@@ -112,7 +115,8 @@ class DatasetFeatures:
     resonances: tuple[Resonance, ...]
     cycles: SawtoothCycles
     stick_modes: tuple
-    frf: FRF
+    frf: FRF | None
+    frf_peaks: tuple = ()
     notes: tuple[str, ...] = ()
     spectrum: dict = field(default_factory=dict)
 
@@ -222,8 +226,9 @@ def extract_features(dataset: RigDataset, settings: FeatureSettings = FeatureSet
         features.append(Feature("resonance_damping", "FRF", r.damping_ratio, sz, "dimensionless",
                                 f"resonance_damping@FRF#{i}"))
     spec = _caliper_spectrum(dataset, i0)
+    peaks = tuple(peaks_between(frf, lo, hi, lo, hi))
     return DatasetFeatures(dataset.condition, float(dataset.duration), tuple(features), boot.covariance,
-                           n_boot_features, found, cycles, tuple(modes), frf, tuple(notes), spec)
+                           n_boot_features, found, cycles, tuple(modes), frf, peaks, tuple(notes), spec)
 
 
 def _nanmean(x: np.ndarray) -> np.ndarray:

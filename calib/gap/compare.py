@@ -3,7 +3,7 @@ condition x sensor.
 
 Matching. Cycle features and band levels share their key (``name@sensor``). A measured resonance
 ``#i`` is matched to a local maximum of the simulated FRF's modal indicator within a factor
-:data:`MATCH_RATIO` in frequency (:func:`signals.frf.peaks_between`), the one with the best
+:data:`MATCH_RATIO` in frequency (``frf_peaks``, :func:`signals.frf.peaks_between`), the one with the best
 ``MAC - 2 |ln(f_sim / f_meas)|`` (shape first; 10 % apart costs 0.19 of MAC) and MAC >= :data:`MIN_MAC`,
 each simulated peak used once (measured resonances in order of prominence). The pair gives
 ``resonance_frequency``, ``resonance_damping`` and ``ods_mac`` (the MAC of the two FRF shapes at the
@@ -22,10 +22,10 @@ condition: a key's floors are fully correlated across conditions (:mod:`calib.ga
 conditions that repeat one mismatch count as one witness, not five.
 
 Two floors, two questions. *Is there a gap, and which candidate explains it best?* is asked against
-the detection floor, :data:`DETECTION_FRACTION` of the model-form floor: what two runs of the same
-model at settings that should not matter still differ by (the modal cut-off 400 -> 800 Hz moves the
-stick modes by up to 0.02 %, measured in ``tests/calib/gap/test_compare.py``), so a gap the data
-resolve is not hidden. *Does the winner explain it?* is asked against the full model-form floor: a
+the detection floor, :data:`DETECTION_FRACTION` of the model-form floor (0.05 % on a frequency):
+about what two runs of the same model at numerical settings that should not matter differ by (the
+modal cut-off 400 -> 800 Hz moves the lightly damped stick modes by < 0.015 % and the 3 %-damped
+66 Hz one by 0.17 %, ``tests/calib/gap/test_compare.py``), so a gap the data resolve is not hidden. *Does the winner explain it?* is asked against the full model-form floor: a
 candidate is a simpler representation of the physics than the truth (a point mass for a bearing
 with its ring inertia and seat), and what it leaves below engineering precision is explained.
 """
@@ -38,7 +38,6 @@ import numpy as np
 
 from calib.data.features import CYCLE_FEATURES, DatasetFeatures, FeatureSettings
 from model.rig.modes import mac
-from signals.frf import peaks_between
 
 MATCH_RATIO = 1.3
 MIN_MAC = 0.5
@@ -117,12 +116,7 @@ def _assign(measured: list, candidates: list) -> dict:
 
 def match_resonances(measured: DatasetFeatures, simulated: DatasetFeatures, settings: FeatureSettings) -> dict:
     """{i: (Resonance, mac)} of the simulated FRF peak matched to measured resonance ``i``."""
-    lo, hi = settings.frf_band
-    cands = []
-    for r in measured.resonances:
-        for p in peaks_between(simulated.frf, r.frequency_hz / MATCH_RATIO, r.frequency_hz * MATCH_RATIO, lo, hi):
-            if all(abs(p.frequency_hz - c[0]) > 1e-9 for c in cands):
-                cands.append((p.frequency_hz, p.shape, p))
+    cands = [(p.frequency_hz, p.shape, p) for p in simulated.frf_peaks]
     return _assign([(r.frequency_hz, r.shape, r.prominence_db) for r in measured.resonances], cands)
 
 

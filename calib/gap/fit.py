@@ -32,7 +32,7 @@ from scipy import optimize
 from calib.gap.compare import MISSING_Z, SHAPE_ROWS
 from calib.gap.stats import shrunk_correlation
 
-RIDGE = 0.3   # curvature ridge, relative to the spread of the linear fit's residual scale (dimensionless)
+RIDGE = 1e-3  # curvature ridge, a fraction of the curvature column's weighted energy: a tie-breaker for three noisy points, < 0.5 % on exact data (test_fit); the trust region does the rest
 
 
 @dataclass(frozen=True, eq=False)

@@ -17,6 +17,7 @@ its reason instead of features.
 """
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
 import sys
@@ -97,7 +98,8 @@ def run_job(job: SimJob) -> SimResult:
             chain = SensorChain(sample_rate=job.sample_rate)
             ds = trajectory_dataset(traj, model.spec, chain=chain, seed=job.seed, directions=dict(job.directions) or None)
             features = extract_features(ds, job.settings)
-        return SimResult(job, features, None, time.perf_counter() - start)
+        # a simulated run is matched by its peaks, never re-estimated: drop the FRF (~2 MB) it carries
+        return SimResult(job, dataclasses.replace(features, frf=None), None, time.perf_counter() - start)
     except CalibError as exc:
         return SimResult(job, None, str(exc), time.perf_counter() - start)
     except (ArithmeticError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:

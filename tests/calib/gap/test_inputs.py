@@ -1,0 +1,67 @@
+"""Bad input to calib diagnose: one line naming element, rule, value and fix; exit code 2; nothing written."""
+from __future__ import annotations
+
+import pytest
+
+from calib.data.synthetic import write_synthetic_dataset
+
+
+@pytest.fixture(scope="module")
+def other_rig(tmp_path_factory):
+    """A dataset of another rig: the synthetic layout (sensors inside Appendix C's plot box)."""
+    d = tmp_path_factory.mktemp("other") / "ds"
+    write_synthetic_dataset(d, duration=1.0)
+    return str(d)
+
+
+def test_dataset_of_another_rig(cli, other_rig, tmp_path):
+    code, out, err = cli("diagnose", other_rig, "--report", str(tmp_path / "r"))
+    assert code == 2 and out == ""
+    assert err.startswith(f"calib: error: dataset {other_rig}: must be a measurement of rig 'thesis' (")
+    assert "diagnose it against the rig it was measured on (--rig)" in err
+    assert err.count("\n") == 1 and not (tmp_path / "r").exists()
+
+
+def test_a_held_out_condition_must_not_be_a_training_one(cli, rig_datasets):
+    code, _, err = cli("diagnose", rig_datasets["p6"], "--holdout", rig_datasets["p6"])
+    assert code == 2
+    assert "must be given once" in err or "a held-out condition must not be a training one" in err
+
+
+def test_repeated_condition(cli, rig_datasets, tmp_path):
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(rig_datasets["p6"], copy)
+    code, _, err = cli("diagnose", rig_datasets["p6"], str(copy))
+    assert code == 2
+    assert f"calib: error: dataset {copy}: every dataset must be its own operating condition, got '6 bar, 4 mm/s " in err
+
+
+def test_unknown_candidate(cli, rig_datasets):
+    code, _, err = cli("diagnose", rig_datasets["p6"], "--candidates", "mass@moon")
+    assert code == 2
+    assert err.startswith("calib: error: --candidates: must name candidates of rig 'thesis', got ['mass@moon']; "
+                          "choose from [")
+
+
+def test_contradictory_baseline_options(cli, rig_datasets):
+    code, _, err = cli("diagnose", rig_datasets["p6"], "--bushings", "nominal", "--parameters",
+                       "studies/parameter_sets/thesis_table_6_2.toml")
+    assert code == 2
+    assert err.startswith("calib: error: --bushings/--parameters: exclude each other (a parameter set brings its own "
+                          "bushings), got '--bushings nominal --parameters studies/parameter_sets/thesis_table_6_2.toml'; "
+                          "give one of them")
+
+
+def test_missing_dataset_and_bad_replicates(cli, rig_datasets, tmp_path):
+    code, _, err = cli("diagnose", str(tmp_path / "nothing"))
+    assert code == 2 and "dataset" in err and err.count("\n") == 1
+    code, _, err = cli("diagnose", rig_datasets["p6"], "--replicates", "1")
+    assert code == 2
+    assert err == "calib: error: --replicates: must be >= 2 (the model's spread needs two runs), got 1; use 3\n"
+
+
+def test_unknown_bushing_set(cli, rig_datasets):
+    code, _, err = cli("diagnose", rig_datasets["p6"], "--bushings", "soft")
+    assert code == 2 and "bushings: must be one of ['nominal', 'thesis-calibrated'], got 'soft'" in err
