@@ -45,15 +45,20 @@ MISSING_Z = 5.0    # |z| of a feature one side has and the other lacks (beyond a
 DETECTION_FRACTION = 0.1
 # Model-form floors (kind, value, why): a model is held to this much even where the data are exact
 FLOORS = {
-    "stick_slip_frequency": ("rel", 0.005, "0.5 %: frequency correlation of a model, half the 1 % FE-test practice calls excellent"),
-    "resonance_frequency": ("rel", 0.005, "0.5 %: as stick_slip_frequency"),
-    "stick_slip_ratio": ("rel", 0.02, "2 %: the slip's fall time is read from a ringing force at 12.5 kHz"),
-    "peak_rod_force": ("rel", 0.005, "0.5 %: load-cell accuracy class"),
-    "trough_rod_force": ("rel", 0.005, "0.5 %: load-cell accuracy class"),
-    "band_level": ("abs", 0.5, "0.5 dB: accelerometer mounting and transverse sensitivity (+-5 %)"),
+    "stick_slip_frequency": ("rel", 0.035, "3.5 %: the thesis calls its model's 3.61 Hz against the rig's 3.49 Hz "
+                             "(3.4 %) accurate (sec. 6.1), the project's target file makes that one sigma"),
+    "stick_slip_ratio": ("rel", 0.1, "10 %: what counts as slip differs between readings of one run (rod force 6:1, "
+                         "pads 25:1, docs/rig_simulation.md); the rod force's fall is read through a 15 Hz filter"),
+    "peak_rod_force": ("rel", 0.02, "2 %: eq. 4.10's mu_s from the peak force is quoted to two digits (0.34 printed, "
+                       "0.328 recomputed)"),
+    "trough_rod_force": ("rel", 0.02, "2 %: as peak_rod_force"),
+    "band_level": ("abs", 1.0, "1 dB: accelerometer calibration and mounting (+-5 %) and a stick-slip regime's "
+                   "cycle-to-cycle level, between two realisations of one rig"),
+    "resonance_frequency": ("rel", 0.005, "0.5 %: frequency correlation of a model, half the 1 % FE-test practice "
+                            "calls excellent"),
     "resonance_damping": ("rel", 0.2, "20 %: half-power damping of lightly damped modes"),
     "ods_mac": ("abs", 0.02, "0.02: MAC of 24-channel shapes between two estimates of one mode"),
-    "stick_mode_frequency": ("rel", 0.005, "0.5 %: as stick_slip_frequency"),
+    "stick_mode_frequency": ("rel", 0.005, "0.5 %: as resonance_frequency"),
     "stick_mode_damping": ("rel", 0.2, "20 %: as resonance_damping"),
     "stick_mode_mac": ("abs", 0.02, "0.02: as ods_mac"),
 }
@@ -122,9 +127,10 @@ def match_resonances(measured: DatasetFeatures, simulated: DatasetFeatures, sett
 
 def match_stick_modes(measured: DatasetFeatures, simulated: DatasetFeatures) -> dict:
     """{i: (ModeCluster, mac)} of the simulated stick mode matched to measured stick mode ``i`` (the
-    measured modes in order of the fraction of windows that show them)."""
+    measured modes in order of the fraction of windows that show them; the simulated partners are
+    its modes in at least a quarter of the windows, the measured ones in half)."""
     return _assign([(m.frequency_hz, m.shape, m.fraction) for m in measured.stick_modes],
-                   [(m.frequency_hz, m.shape, m) for m in simulated.stick_modes])
+                   [(m.frequency_hz, m.shape, m) for m in (simulated.mode_partners or simulated.stick_modes)])
 
 
 def simulated_values(measured: DatasetFeatures, simulated: DatasetFeatures, settings: FeatureSettings) -> dict:
@@ -227,10 +233,11 @@ class Row:
 
 
 def rows_for(condition: str, measured: dict, simulated: Ensemble, sigma_ens: dict, holdout: bool,
-             floor_fraction: float = DETECTION_FRACTION) -> list[Row]:
+             floor_fraction: float = DETECTION_FRACTION, n_sim: int | None = None) -> list[Row]:
     """Rows of one condition: every measured key, plus simulated cycle features the measurement lacks.
     A measured mode without a simulated partner counts once, by its frequency (MISSING_Z). The floor is
-    ``floor_fraction`` of the model-form floor (module docstring)."""
+    ``floor_fraction`` of the model-form floor (module docstring); ``n_sim`` overrides the number of
+    simulated runs the noise assumes (1 for a fit through single runs)."""
     out = []
     for k, m in measured.items():
         parent = next((p for p, kids in SHAPE_ROWS.items() if m.name in kids), None)
@@ -239,7 +246,8 @@ def rows_for(condition: str, measured: dict, simulated: Ensemble, sigma_ens: dic
         fl = floor_fraction * floor(m.name, m.value)
         if k in simulated.mean:
             s = simulated.mean[k]
-            noise = noise_sigma(m, sigma_ens.get((condition, k), float("nan")), simulated.count.get(k, 1))
+            noise = noise_sigma(m, sigma_ens.get((condition, k), float("nan")),
+                                simulated.count.get(k, 1) if n_sim is None else n_sim)
             u = math.hypot(noise, fl)
             out.append(Row(m.name, condition, m.sensor, k, m.unit, m.value, s, u, (m.value - s) / u, holdout, noise, fl))
         else:

@@ -279,10 +279,10 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
         rows_ho = [r for m in hold for r in rows_for(m.label, mvals[m.label], base_ens[m.label], sigma_ens, True)]
         lay_tr = build_layout(rows_tr, {m.label: mfeat[m.label] for m in train})
         lay_ho = build_layout(rows_ho, {m.label: mfeat[m.label] for m in hold}) if hold else None
-        # the same rows against the full model-form floor: is what a candidate leaves explained?
-        rows_tr_c = [r for m in train for r in rows_for(m.label, mvals[m.label], base_ens[m.label], sigma_ens, False,
-                                                         floor_fraction=1.0)]
-        lay_tr_c = build_layout(rows_tr_c, {m.label: mfeat[m.label] for m in train})
+        # the rows a fit through single runs is held to (the simulated side one run, not R)
+        rows_fit = [r for m in train for r in rows_for(m.label, mvals[m.label], base_ens[m.label], sigma_ens, False,
+                                                        n_sim=1)]
+        lay_fit = build_layout(rows_fit, {m.label: mfeat[m.label] for m in train})
         z0 = np.array([r.z for r in rows_tr])
         zw0 = lay_tr.whiten(z0)
         gap_tr = ST.gap_test(z0, zw0)
@@ -343,15 +343,20 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
                 v = base_vals_tr + (v - screen_ref)
             emulators[c.name].add(s, v)
         ranked = {}
-        chi2_base = float(zw0 @ zw0)
-        if cal_J is not None:
-            chi2_base = fit_candidate(lay_tr, Emulator(1, [np.zeros(1)], [base_vals_tr], [1.0]), [(0.0, 0.0)],
-                                      [(0.0, 0.0)], cal_jacobian=cal_J, cal_sigma=cal_sigma, n_grid=1).chi2
+
+        def base_chi2(layout):
+            zb = layout.whiten(layout.z({e: v for e, v in zip(lay_tr.entries, base_vals_tr) if np.isfinite(v)}))
+            if cal_J is None:
+                return float(zb @ zb)
+            return fit_candidate(layout, Emulator(1, [np.zeros(1)], [base_vals_tr], [1.0]), [(0.0, 0.0)],
+                                 [(0.0, 0.0)], cal_jacobian=cal_J, cal_sigma=cal_sigma, n_grid=1).chi2
+
+        chi2_base, chi2_base_fit = base_chi2(lay_tr), base_chi2(lay_fit)
         for c in cands:
             bounds = c.s_bounds()
             trust = [(0.0, 4.5) if c.one_sided(k) else (-2.0, 2.0) for k in range(c.n_directions)]
-            f = fit_candidate(lay_tr, emulators[c.name], bounds, trust, cal_jacobian=cal_J, cal_sigma=cal_sigma)
-            ranked[c.name] = _rank(c, "screening", f, chi2_base, lay_tr.n, len(emulators[c.name].s) - 1)
+            f = fit_candidate(lay_fit, emulators[c.name], bounds, trust, cal_jacobian=cal_J, cal_sigma=cal_sigma)
+            ranked[c.name] = _rank(c, "screening", f, chi2_base_fit, lay_fit.n, len(emulators[c.name].s) - 1)
 
         # 4. refit the best candidate of the best categories, confirm, hold out
         refitted = []
@@ -383,9 +388,9 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
                     c = r.candidate
                     S = np.array(emulators[c.name].s)
                     trust = [(S[:, k].min() - 0.5, S[:, k].max() + 0.5) for k in range(c.n_directions)]
-                    f = fit_candidate(lay_tr, emulators[c.name], c.s_bounds(), trust, cal_jacobian=cal_J,
+                    f = fit_candidate(lay_fit, emulators[c.name], c.s_bounds(), trust, cal_jacobian=cal_J,
                                       cal_sigma=cal_sigma)
-                    new.append(_rank(c, "refit", f, chi2_base, lay_tr.n, len(emulators[c.name].s) - 1))
+                    new.append(_rank(c, "refit", f, chi2_base_fit, lay_fit.n, len(emulators[c.name].s) - 1))
                 chosen = new
             # confirm at the optimum with replicate runs, at the training and held-out conditions
             pairs, owners = [], []
@@ -400,8 +405,8 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
             per = len(everything) * R
             for i, r in enumerate(owners):
                 ens = _ensembles(res[i * per:(i + 1) * per], everything, mfeat, fs)
-                _confirm(r, ens, train, hold, mvals, sigma_ens, lay_tr, lay_tr_c, lay_ho, rows_tr, rows_ho, chi2_base,
-                         crit, gap_ho)
+                _confirm(r, ens, train, hold, mvals, {m.label: mfeat[m.label] for m in train}, sigma_ens, lay_tr,
+                         lay_ho, rows_tr, rows_ho, chi2_base, crit, gap_ho)
                 refitted.append(r)
         # 5. verdict
         refitted.sort(key=lambda r: -r.evidence)
@@ -473,7 +478,7 @@ def _rank(c: Candidate, stage: str, f, chi2_base: float, n_rows: int, n_runs: in
                   n_runs=n_runs)
 
 
-def _confirm(r: Ranked, ens: dict, train, hold, mvals, sigma_ens, lay_tr, lay_tr_c, lay_ho, rows_tr, rows_ho,
+def _confirm(r: Ranked, ens: dict, train, hold, mvals, mfeat, sigma_ens, lay_tr, lay_ho, rows_tr, rows_ho,
              chi2_base, crit, gap_ho):
     """Fill the confirmed numbers of ``r`` from its replicate ensembles ``ens`` {label: Ensemble}:
     residuals, shrink and evidence against the detection floor, the consistency test against the
@@ -484,8 +489,16 @@ def _confirm(r: Ranked, ens: dict, train, hold, mvals, sigma_ens, lay_tr, lay_tr
     z = lay_tr.z(vals)
     zw = lay_tr.whiten(z)
     chi2 = float(zw @ zw)
-    zc = lay_tr_c.z(vals)
-    r.gap_after = ST.gap_test(zc, lay_tr_c.whiten(zc))
+    # consistency: the candidate's own rows against the full floor, with the larger of the baseline's
+    # and the candidate's run-to-run spread (a candidate may make the stick-slip more irregular)
+    own = pooled_spread(mvals, {m.label: ens[m.label] for m in train})
+    spread = {k: float(np.nanmax([sigma_ens.get(k, np.nan), own.get(k, np.nan)]))
+              if np.isfinite([sigma_ens.get(k, np.nan), own.get(k, np.nan)]).any() else float("nan")
+              for k in set(sigma_ens) | set(own)}
+    rows_c = [x for m in train for x in rows_for(m.label, mvals[m.label], ens[m.label], spread, False, floor_fraction=1.0)]
+    lay_c = build_layout(rows_c, mfeat)
+    zc = np.array([x.z for x in rows_c])
+    r.gap_after = ST.gap_test(zc, lay_c.whiten(zc))
     r.consistent = not r.gap_after.significant
     z0 = np.array([x.z for x in rows_tr])
     r.shrink_train = _shrink(z0, z, crit)

@@ -13,8 +13,10 @@ its direction coordinates (:mod:`calib.gap.candidates`; s = 0 is the baseline, t
 replicate runs). The runs of an irregular stick-slip rig are noisy in their parameters (a 1e-4
 change of the preload moves f_ss by up to 20 %), so a candidate is not fitted through single runs:
 each feature is regressed on a quadratic in ``s`` over all the candidate's runs (a response
-surface; cross term with two directions once there are enough points; ridge on the curvature so
-three points do not make a wild parabola), weighted by the runs each point averages.
+surface, weighted by the runs each point averages), linear along a direction that has only three
+distinct values (the screening: a parabola through three noisy runs would fit their noise), the
+cross term only once both directions have more. The fit's uncertainties are those of a single run
+on the simulated side (the points are single runs), not of the baseline's replicate mean.
 
 Fit (:func:`fit_candidate`): ``min_s sum zw(s)^2 (+ |y / sigma_y|^2)`` within the direction bounds
 and a trust region around the runs, from a grid of starts (scipy L-BFGS-B); ``y`` are the
@@ -167,8 +169,13 @@ class Emulator:
         scale = np.maximum(np.sum(w[:, None] * X ** 2, axis=0), 1e-12)
         ridge = np.zeros(n_terms)
         ridge[1 + self.p:] = RIDGE * scale[1 + self.p:]
-        if S.shape[0] < n_terms:   # too few points for the curvature: more ridge
-            ridge[1 + self.p:] = 1e3 * scale[1 + self.p:]
+        # a direction with three distinct values or fewer (the baseline and two screening runs) is
+        # fitted linear: a parabola through three noisy runs would be the noise's
+        for k in range(self.p):
+            if np.unique(np.round(S[:, k], 9)).size <= 3:
+                ridge[1 + self.p + k] = 1e6 * scale[1 + self.p + k]
+                if self.p == 2:
+                    ridge[-1] = 1e6 * scale[-1]
         coef = np.zeros((n_terms, V.shape[1]))
         for j in range(V.shape[1]):
             ok = np.isfinite(V[:, j])

@@ -99,3 +99,27 @@ def test_json_has_no_nan_even_without_stick_slip(tmp_path, capsys):
     doc = json.loads(text)
     assert doc["stick_slip"]["has_stick_slip"] is False and doc["stick_slip"]["frequency_hz"] is None
     assert "NaN" not in text and "Infinity" not in text
+
+
+def test_generate_rig_with_an_effect_at_the_rig_files_pressure(tmp_path, capsys):
+    out = tmp_path / "gen"
+    code, text, _ = _run(capsys, "data", "generate", "thesis", "--friction", "switch", "--duration", "1 s",
+                         "--speed", "4mm/s", "--effect", "kind=added_mass, name=m, body=disc, mass=0.5 kg",
+                         "--out", str(out), "--json")
+    doc = json.loads(text)
+    assert code == 0 and doc["brake_pressure_pa"] == pytest.approx(8e5)       # the rig file's chamber pressure
+    from calib.data.dataset import load_dataset
+
+    ds = load_dataset(out / "dataset")
+    # the p channel reads the set pressure (plus the chain's 100 Pa noise)
+    assert ds.column("p").mean() == pytest.approx(8e5, abs=20)
+    summary = json.loads((out / "summary.json").read_text())
+    assert [e["effect"] for e in summary["effects"]] == ["m"]                 # apart from the dataset directory
+    assert "effect" not in (out / "dataset" / "dataset.toml").read_text()
+
+
+def test_generate_refuses_setting_the_operating_condition_twice(capsys):
+    code, _, err = _run(capsys, "data", "generate", "thesis", "--set", "drive.speed=0.002", "--out", "X")
+    assert code == 2
+    assert err == ("calib: error: --set: must not set the operating condition (it comes from --pressure and --speed), "
+                   "got ['drive.speed']; drop the --set and give --pressure / --speed\n")

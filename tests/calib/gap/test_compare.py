@@ -16,12 +16,12 @@ def test_uncertainty_combines_measurement_model_spread_and_floor():
     ens = ensemble([{"stick_slip_frequency@F": 3.4}, {"stick_slip_frequency@F": 3.6}])
     sig = {("c", "stick_slip_frequency@F"): 0.1}
     (r,) = rows_for("c", m, ens, sig, False, floor_fraction=1.0)
-    # max(0.02, 0.1)^2 + 0.1^2 / 2 runs + (0.5 % of 3.5)^2
-    expected = math.sqrt(0.1 ** 2 + 0.1 ** 2 / 2 + (0.005 * 3.5) ** 2)
+    # max(0.02, 0.1)^2 + 0.1^2 / 2 runs + (3.5 % of 3.5)^2
+    expected = math.sqrt(0.1 ** 2 + 0.1 ** 2 / 2 + (0.035 * 3.5) ** 2)
     assert r.uncertainty == pytest.approx(expected, rel=1e-12)
     assert r.z == pytest.approx((3.5 - 3.5) / expected, abs=1e-12)
     (d,) = rows_for("c", m, ens, sig, False)
-    assert d.floor == pytest.approx(DETECTION_FRACTION * 0.005 * 3.5)
+    assert d.floor == pytest.approx(DETECTION_FRACTION * 0.035 * 3.5)
 
 
 def test_a_mode_the_model_lacks_counts_once_and_a_missing_cycle_feature_is_flagged():

@@ -127,3 +127,38 @@ def test_pad_stick_stiffness_rules(tmp_path):
     assert not r.compliant_stick and r.tangential_damping == 0.0
     with pytest.raises(InputError, match="needs a finite contact_law.tangential_stiffness"):
         with_values(with_values(spec, {"contact_law.tangential_stiffness": "rigid"}), {"contact_law.tangential_damping": 100.0})
+
+
+def test_chamber_force_from_pressure_uses_the_files_piston_and_reads_its_pressure(spec_nominal, tmp_path):
+    ch = spec_nominal.chamber
+    # thesis sec. 4.3.2 / 5.2.2: r_p = 30 mm, so 8 bar acts with pi (0.03 m)^2 8e5 Pa = 2261.9 N
+    assert ch.force_at(8e5) == pytest.approx(np.pi * 0.03 ** 2 * 8e5, rel=1e-12)
+    assert ch.reading() == pytest.approx(8e5)          # the file's 2200 N is its 8 bar (rounded, sec. 5.2.2)
+    # a rig copy with a 29 mm piston (force and pressure consistent within the loader's 5 %)
+    p, _ = _write(tmp_path, 'piston_radius = "30 mm"', 'piston_radius = "29 mm"')
+    assert load_rig(p).chamber.force_at(8e5) == pytest.approx(np.pi * 0.029 ** 2 * 8e5, rel=1e-12)
+
+
+def test_setting_the_force_scales_the_reading_and_a_calibration_effect_does_not(spec_nominal):
+    from model.rig.effects import PressureCalibration
+    from model.rig.spec.params import with_values
+
+    s = with_values(spec_nominal, {"chamber.force": 4400.0})
+    assert s.chamber.reading() == pytest.approx(16e5)   # twice the force: twice the 8 bar
+    t = PressureCalibration("cal", 1.1).transform_spec(spec_nominal)
+    assert t.chamber.force == pytest.approx(2420.0) and t.chamber.reading() == pytest.approx(8e5)
+
+
+def test_a_bushing_with_its_own_values_fills_every_set(tmp_path):
+    extra = ('[bushing.B6]\na = "lca.b5"\nb = "ground"\nz_axis = "(1, 0, 0)"\nx_axis = "(0, 0, 1)"\n'
+             'k = "(100, 100, 100) N/mm"\nkr = "(1, 1, 1) N*m/rad"\nc = "(0, 0, 0) N*s/mm"\ncr = "(0, 0, 0) N*m*s/rad"\n\n'
+             '[bushing_set.nominal]')
+    p, _ = _write(tmp_path, "[bushing_set.nominal]", extra)
+    for set_name in ("nominal", "thesis-calibrated"):
+        v = load_rig(p, set_name).bushing_values("B6")
+        assert v.k[:3] == pytest.approx((1e5, 1e5, 1e5))
+    q, lines = _write(tmp_path, "[bushing_set.nominal]", extra.replace('k = "(100, 100, 100) N/mm"\nkr = "(1, 1, 1) N*m/rad"\n'
+                                                                        'c = "(0, 0, 0) N*s/mm"\ncr = "(0, 0, 0) N*m*s/rad"\n', ""))
+    with pytest.raises(InputError, match=r"bushing_set 'nominal' .*: must give values for every bushing, got \['B6'\]; "
+                                         r"add B6 = .* or give the bushing its own k, kr, c, cr in \[bushing.B6\]"):
+        load_rig(q)
