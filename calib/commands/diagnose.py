@@ -7,7 +7,10 @@ from calib.cli import emit
 def register(subparsers) -> None:
     p = subparsers.add_parser("diagnose", help="sim-to-real gap diagnosis of rig datasets against a rig model",
                               description=__doc__.splitlines()[0])
-    p.add_argument("datasets", nargs="+", metavar="DATASET", help="dataset directories, one operating condition each")
+    p.add_argument("datasets", nargs="*", metavar="DATASET", help="dataset directories, one operating condition each")
+    p.add_argument("--targets", metavar="FILE", help="published numbers instead of datasets (a target file without "
+                   "conditions, e.g. targets/rig_4mms_8bar.toml): the diagnosis of calib.gap.three_numbers")
+    p.add_argument("--use", nargs="+", metavar="NAME", help="with --targets: the targets to use (default all)")
     p.add_argument("--rig", default="thesis", help="rig TOML path or packaged rig name (default thesis)")
     p.add_argument("--bushings", help="bushing set of the rig (default: nominal)")
     p.add_argument("--parameters", metavar="FILE|STUDY", help="parameter-set TOML or stored study (excludes --bushings)")
@@ -28,6 +31,22 @@ def run(args) -> int:
     from calib.gap.text import summary_text
     from core.errors import InputError
 
+    if args.targets is not None:
+        if args.datasets or args.holdout or args.report:
+            raise InputError("--targets", "excludes DATASET, --holdout and --report (published numbers, no data)",
+                             args.datasets or args.holdout or args.report, "give either datasets or --targets")
+        from calib.gap.three_numbers import diagnose_targets, targets_text
+
+        res = diagnose_targets(args.targets, rig=args.rig, bushings=args.bushings, parameters=args.parameters,
+                               friction=args.friction, candidates=args.candidates, use=args.use,
+                               replicates=args.replicates, progress=not args.no_progress)
+        emit(args, res.to_dict(), targets_text(res))
+        return 0
+    if not args.datasets:
+        raise InputError("calib diagnose", "needs DATASET... (one per operating condition) or --targets FILE", None,
+                         "give the measured datasets")
+    if args.use:
+        raise InputError("--use", "selects targets of --targets", args.use, "drop --use or give --targets FILE")
     if args.replicates < 2:
         raise InputError("--replicates", "must be >= 2 (the model's spread needs two runs)", args.replicates,
                          "use 3")

@@ -105,7 +105,9 @@ class DatasetFeatures:
     frf_peaks : every local maximum of its modal indicator in the band standing 3 dB out (for
     matching a known resonance, :func:`signals.frf.peaks_between`); notes : what could not be
     extracted and why;
-    spectrum : {"frequency_hz", "a1z"} Hann amplitude spectrum of the caliper z after the transient."""
+    spectrum : {"frequency_hz", "a1z"} Hann amplitude spectrum of the caliper z after the transient;
+    mode_partners : the stick-mode clusters in at least a quarter of the windows (what a matching
+    against another dataset's stick modes may use)."""
 
     condition: OperatingCondition
     duration_s: float
@@ -119,6 +121,7 @@ class DatasetFeatures:
     frf_peaks: tuple = ()
     notes: tuple[str, ...] = ()
     spectrum: dict = field(default_factory=dict)
+    mode_partners: tuple = ()
 
     def by_key(self) -> dict[str, Feature]:
         return {f.key: f for f in self.features}
@@ -181,7 +184,10 @@ def extract_features(dataset: RigDataset, settings: FeatureSettings = FeatureSet
     counts = np.diff(edges).astype(float)
     has = cycles.has_cycles
     n_blocks = energy.shape[0]
-    modes = _stick_modes(dataset, cycles, settings) if has else []
+    clusters = _stick_modes(dataset, cycles, settings) if has else []
+    # features from the modes in at least half the stick windows; the partners a matching may use
+    # from a quarter (a mode near the threshold in one run must not go "missing" in another)
+    modes = [m for m in clusters if m.fraction >= 0.5]
     mode_f = np.array([m.frequencies for m in modes]).T if modes else np.zeros((n_blocks, 0))
     mode_z = np.array([m.dampings for m in modes]).T if modes else np.zeros((n_blocks, 0))
 
@@ -228,7 +234,8 @@ def extract_features(dataset: RigDataset, settings: FeatureSettings = FeatureSet
     spec = _caliper_spectrum(dataset, i0)
     peaks = tuple(peaks_between(frf, lo, hi, lo, hi))
     return DatasetFeatures(dataset.condition, float(dataset.duration), tuple(features), boot.covariance,
-                           n_boot_features, found, cycles, tuple(modes), frf, peaks, tuple(notes), spec)
+                           n_boot_features, found, cycles, tuple(modes), frf, peaks, tuple(notes), spec,
+                           tuple(clusters))
 
 
 def _nanmean(x: np.ndarray) -> np.ndarray:
@@ -261,7 +268,7 @@ def _stick_modes(dataset: RigDataset, cycles: SawtoothCycles, settings: FeatureS
             windows.append((np.zeros(0, complex), np.zeros((acc.shape[1], 0), complex)))
             continue
         windows.append(free_decay_poles(acc[i0:i1], 1.0 / fsd, settings.era_order, settings.era_rows))
-    return cluster_modes(windows, f_min=lo, f_max=hi)
+    return cluster_modes(windows, f_min=lo, f_max=hi, min_fraction=0.25)
 
 
 def _caliper_spectrum(dataset: RigDataset, i0: int, channel: str = "a1z") -> dict:

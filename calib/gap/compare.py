@@ -18,8 +18,8 @@ run-to-run spread at that condition (replicates, :mod:`calib.gap.jobs`), pooled 
 over sensors, resonances and conditions (:func:`pooled_spread`); the measurement is one run of a
 system assumed to vary as much (so at least ``sigma_ens``); ``n_sim`` runs are averaged on the
 simulated side; ``floor`` a model-form floor (:data:`FLOORS`), the same error of the model at every
-condition: a key's floors are fully correlated across conditions (:mod:`calib.gap.fit`), so five
-conditions that repeat one mismatch count as one witness, not five.
+condition: a key's floors are correlated across conditions (:mod:`calib.gap.fit`), so five conditions
+that repeat one mismatch do not count as five independent witnesses.
 
 Two floors, two questions. *Is there a gap, and which candidate explains it best?* is asked against
 the detection floor, :data:`DETECTION_FRACTION` of the model-form floor (0.05 % on a frequency):
@@ -64,6 +64,12 @@ FLOORS = {
 }
 RELATIVE_NAMES = ("stick_slip_frequency", "stick_slip_ratio", "peak_rod_force", "trough_rod_force",
                   "resonance_frequency", "resonance_damping", "stick_mode_frequency", "stick_mode_damping")
+# Reported, not decisive: the F -> acceleration FRF of a stick-slip run is the ratio of two responses
+# to the friction forces (F is the wire's tension, not an input), its 130-200 Hz peaks are a forest in
+# which a match can land on a neighbour: on a null rig a resonance row reached |z| = 4.75 (heavy
+# tails). The stick modes (ERA) carry the modal information decisively; these rows are shown in the
+# gap map and the "where" table with their significance but do not enter the gap test, fits or evidence.
+SUPPORTING = ("resonance_frequency", "resonance_damping", "ods_mac")
 SHAPE_ROWS = {"resonance_frequency": ("resonance_damping", "ods_mac"),
               "stick_mode_frequency": ("stick_mode_damping", "stick_mode_mac")}
 
@@ -151,7 +157,7 @@ def simulated_values(measured: DatasetFeatures, simulated: DatasetFeatures, sett
 class Ensemble:
     """Simulated values of one variant at one condition over ``n`` runs: mean, sd (ddof 1, nan for one
     run) and the number of runs that had each key; ``failures`` the reasons of runs that failed;
-    ``spectrum`` the caliper spectrum of the first run (for the report)."""
+    ``spectrum`` the caliper spectrum of the first run (for the report); ``values`` the runs' own."""
 
     mean: dict
     sd: dict
@@ -159,6 +165,7 @@ class Ensemble:
     n: int
     failures: tuple = ()
     spectrum: dict | None = None
+    values: tuple = ()
 
 
 def ensemble(values: list[dict], failures=(), spectrum: dict | None = None) -> Ensemble:
@@ -170,7 +177,7 @@ def ensemble(values: list[dict], failures=(), spectrum: dict | None = None) -> E
         if x.size:
             mean[k] = float(x.mean())
             sd[k] = float(x.std(ddof=1)) if x.size > 1 else float("nan")
-    return Ensemble(mean, sd, count, len(values), tuple(failures), spectrum)
+    return Ensemble(mean, sd, count, len(values), tuple(failures), spectrum, tuple(values))
 
 
 def pooled_spread(measured: dict, ensembles: dict) -> dict:
@@ -200,6 +207,28 @@ def pooled_spread(measured: dict, ensembles: dict) -> dict:
     return out
 
 
+def spread_correlation(ensembles: dict, keys) -> tuple[tuple, np.ndarray]:
+    """The model's run-to-run correlation between ``keys`` (cycle features, band levels: keys that
+    mean the same at every condition), pooled over the conditions' replicate runs: each run's
+    deviation from its condition's mean, scaled by that condition's sd; shrunk toward the identity
+    (:func:`calib.gap.stats.shrunk_correlation`, the pooled degrees of freedom as samples).
+    Returns (keys kept, (k, k) correlation)."""
+    from calib.gap.stats import shrunk_correlation
+
+    keys = [k for k in keys if all(k in e.mean and e.count.get(k, 0) == e.n and e.n >= 2
+                                   and np.isfinite(e.sd.get(k, np.nan)) and e.sd[k] > 0 for e in ensembles.values())]
+    if len(keys) < 2 or not ensembles:
+        return tuple(keys), np.eye(len(keys))
+    dev, dof = [], 0
+    for e in ensembles.values():
+        for v in e.values:
+            dev.append([(v[k] - e.mean[k]) / e.sd[k] for k in keys])
+        dof += e.n - 1
+    d = np.array(dev)
+    cov = d.T @ d / max(dof, 1)
+    return tuple(keys), shrunk_correlation(cov, dof)
+
+
 def floor(name: str, value: float) -> float:
     kind, v, _ = FLOORS[family(name)]
     return v * abs(value) if kind == "rel" else v
@@ -216,7 +245,8 @@ class Row:
     """One residual: feature, condition (label), sensor, key, unit, measured, simulated (None:
     missing on that side), uncertainty (one sigma of the difference), z = (measured - simulated) /
     uncertainty (+-MISSING_Z when a side is missing), holdout (a held-out condition); noise and floor:
-    the two parts of the uncertainty (the floor is common to every condition of the key)."""
+    the two parts of the uncertainty (the floor is common to every condition of the key);
+    measured_sigma : the measurement's own part of the noise (the rest is the model's run-to-run spread)."""
 
     feature: str
     condition: str
@@ -230,6 +260,12 @@ class Row:
     holdout: bool = False
     noise: float = 0.0
     floor: float = 0.0
+    measured_sigma: float = 0.0
+
+
+def decisive(rows) -> list:
+    """The rows that decide (every family but :data:`SUPPORTING`)."""
+    return [r for r in rows if r.feature not in SUPPORTING]
 
 
 def rows_for(condition: str, measured: dict, simulated: Ensemble, sigma_ens: dict, holdout: bool,
@@ -249,7 +285,8 @@ def rows_for(condition: str, measured: dict, simulated: Ensemble, sigma_ens: dic
             noise = noise_sigma(m, sigma_ens.get((condition, k), float("nan")),
                                 simulated.count.get(k, 1) if n_sim is None else n_sim)
             u = math.hypot(noise, fl)
-            out.append(Row(m.name, condition, m.sensor, k, m.unit, m.value, s, u, (m.value - s) / u, holdout, noise, fl))
+            out.append(Row(m.name, condition, m.sensor, k, m.unit, m.value, s, u, (m.value - s) / u, holdout, noise, fl,
+                           min(m.sigma, noise)))
         else:
             out.append(Row(m.name, condition, m.sensor, k, m.unit, m.value, None, fl or 1.0, MISSING_Z, holdout,
                            0.0, fl or 1.0))

@@ -37,8 +37,8 @@ import numpy as np
 from calib.data.features import FeatureSettings, extract_features
 from calib.gap import stats as ST
 from calib.gap.candidates import Candidate, select_candidates
-from calib.gap.compare import (FLOORS, Ensemble, condition_label, ensemble, measured_values, pooled_spread, rows_for,
-                               simulated_values)
+from calib.gap.compare import (FLOORS, SUPPORTING, Ensemble, condition_label, decisive, ensemble, measured_values,
+                               pooled_spread, rows_for, simulated_values, spread_correlation)
 from calib.gap.fit import Emulator, build_layout, fit_candidate
 from calib.gap.inputs import CALIBRATED_PRIOR, check_conditions, load_baseline, load_measurements
 from calib.gap.jobs import Runner, SimJob
@@ -133,7 +133,8 @@ class Diagnosis:
     def _rows(self, rows, crit) -> list:
         return [{"feature": r.feature, "condition": r.condition, "sensor": r.sensor, "key": r.key, "unit": r.unit,
                  "measured": r.measured, "simulated": r.simulated, "uncertainty": r.uncertainty, "z": r.z,
-                 "significant": bool(abs(r.z) > crit), "holdout": r.holdout} for r in rows]
+                 "significant": bool(abs(r.z) > crit), "holdout": r.holdout, "decisive": r.feature not in SUPPORTING}
+                for r in rows]
 
     def to_dict(self) -> dict:
         best = self.winner or (self.ranking[0] if self.ranking and self.ranking[0].stage == "refit" else None)
@@ -275,14 +276,16 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
 
             raise EvaluationFailure(f"the baseline could not be simulated at {failed}: {base_ens[failed[0]].failures[:1]}")
         sigma_ens = pooled_spread(mvals, base_ens)
-        rows_tr = [r for m in train for r in rows_for(m.label, mvals[m.label], base_ens[m.label], sigma_ens, False)]
-        rows_ho = [r for m in hold for r in rows_for(m.label, mvals[m.label], base_ens[m.label], sigma_ens, True)]
-        lay_tr = build_layout(rows_tr, {m.label: mfeat[m.label] for m in train})
-        lay_ho = build_layout(rows_ho, {m.label: mfeat[m.label] for m in hold}) if hold else None
+        spread = spread_correlation(base_ens, [k for k in mvals[train[0].label] if "#" not in k])
+        rows_tr_all = [r for m in train for r in rows_for(m.label, mvals[m.label], base_ens[m.label], sigma_ens, False)]
+        rows_ho_all = [r for m in hold for r in rows_for(m.label, mvals[m.label], base_ens[m.label], sigma_ens, True)]
+        rows_tr, rows_ho = decisive(rows_tr_all), decisive(rows_ho_all)
+        lay_tr = build_layout(rows_tr, {m.label: mfeat[m.label] for m in train}, spread)
+        lay_ho = build_layout(rows_ho, {m.label: mfeat[m.label] for m in hold}, spread) if hold else None
         # the rows a fit through single runs is held to (the simulated side one run, not R)
-        rows_fit = [r for m in train for r in rows_for(m.label, mvals[m.label], base_ens[m.label], sigma_ens, False,
-                                                        n_sim=1)]
-        lay_fit = build_layout(rows_fit, {m.label: mfeat[m.label] for m in train})
+        rows_fit = decisive([r for m in train for r in rows_for(m.label, mvals[m.label], base_ens[m.label], sigma_ens,
+                                                                 False, n_sim=1)])
+        lay_fit = build_layout(rows_fit, {m.label: mfeat[m.label] for m in train}, spread)
         z0 = np.array([r.z for r in rows_tr])
         zw0 = lay_tr.whiten(z0)
         gap_tr = ST.gap_test(z0, zw0)
@@ -405,8 +408,8 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
             per = len(everything) * R
             for i, r in enumerate(owners):
                 ens = _ensembles(res[i * per:(i + 1) * per], everything, mfeat, fs)
-                _confirm(r, ens, train, hold, mvals, {m.label: mfeat[m.label] for m in train}, sigma_ens, lay_tr,
-                         lay_ho, rows_tr, rows_ho, chi2_base, crit, gap_ho)
+                _confirm(r, ens, train, hold, mvals, {m.label: mfeat[m.label] for m in train}, sigma_ens, spread,
+                         lay_tr, lay_ho, rows_tr, rows_ho, chi2_base, crit, gap_ho)
                 refitted.append(r)
         # 5. verdict
         refitted.sort(key=lambda r: -r.evidence)
@@ -423,7 +426,7 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
                   and not best.holdout_worse)
             verdict = "effect" if ok else "unexplained"
             winner = best if ok else None
-            after = best.rows_train if best is not None and best.rows_train else rows_tr
+            after = decisive(best.rows_train) if best is not None and best.rows_train else rows_tr
             residual = _describe_residual(after if ok else rows_tr, crit)
             if not ok:
                 why = []
@@ -437,7 +440,7 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
                         why.append(f"after its fit {best.gap_after.n_significant} rows stay beyond the model-form "
                                    f"floor (|z| > {best.gap_after.z_crit:.2f}; chi2 p = {best.gap_after.p_value:.2g})")
                         residual = ("after the best candidate (" + best.candidate.name + "): "
-                                    + _describe_residual(best.rows_train, crit) + "; before: "
+                                    + _describe_residual(decisive(best.rows_train), crit) + "; before: "
                                     + _describe_residual(rows_tr, crit))
                     if best.holdout_worse:
                         why.append("it makes the held-out conditions worse")
@@ -452,7 +455,7 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
     timing = {"wall_s": time.perf_counter() - t0, "simulations": runner.n_jobs - jobs0,
               "simulated": runner.n_simulated - simulated0, "simulation_wall_s": runner.wall_s - wall0,
               "workers": runner.workers}
-    result = Diagnosis(verdict, winner, ranking, rows_tr, rows_ho, gap_tr, gap_ho, baseline.describe(),
+    result = Diagnosis(verdict, winner, ranking, rows_tr_all, rows_ho_all, gap_tr, gap_ho, baseline.describe(),
                         [{"condition": m.label, "dataset": m.path, "holdout": m.holdout,
                          "brake_pressure_pa": m.dataset.condition.brake_pressure,
                          "ramp_speed_m_per_s": m.dataset.condition.ramp_speed, "duration_s": m.dataset.duration}
@@ -478,7 +481,7 @@ def _rank(c: Candidate, stage: str, f, chi2_base: float, n_rows: int, n_runs: in
                   n_runs=n_runs)
 
 
-def _confirm(r: Ranked, ens: dict, train, hold, mvals, mfeat, sigma_ens, lay_tr, lay_ho, rows_tr, rows_ho,
+def _confirm(r: Ranked, ens: dict, train, hold, mvals, mfeat, sigma_ens, spread, lay_tr, lay_ho, rows_tr, rows_ho,
              chi2_base, crit, gap_ho):
     """Fill the confirmed numbers of ``r`` from its replicate ensembles ``ens`` {label: Ensemble}:
     residuals, shrink and evidence against the detection floor, the consistency test against the
@@ -492,11 +495,12 @@ def _confirm(r: Ranked, ens: dict, train, hold, mvals, mfeat, sigma_ens, lay_tr,
     # consistency: the candidate's own rows against the full floor, with the larger of the baseline's
     # and the candidate's run-to-run spread (a candidate may make the stick-slip more irregular)
     own = pooled_spread(mvals, {m.label: ens[m.label] for m in train})
-    spread = {k: float(np.nanmax([sigma_ens.get(k, np.nan), own.get(k, np.nan)]))
-              if np.isfinite([sigma_ens.get(k, np.nan), own.get(k, np.nan)]).any() else float("nan")
-              for k in set(sigma_ens) | set(own)}
-    rows_c = [x for m in train for x in rows_for(m.label, mvals[m.label], ens[m.label], spread, False, floor_fraction=1.0)]
-    lay_c = build_layout(rows_c, mfeat)
+    sig = {k: float(np.nanmax([sigma_ens.get(k, np.nan), own.get(k, np.nan)]))
+           if np.isfinite([sigma_ens.get(k, np.nan), own.get(k, np.nan)]).any() else float("nan")
+           for k in set(sigma_ens) | set(own)}
+    rows_c = decisive([x for m in train for x in rows_for(m.label, mvals[m.label], ens[m.label], sig, False,
+                                                          floor_fraction=1.0)])
+    lay_c = build_layout(rows_c, mfeat, spread)
     zc = np.array([x.z for x in rows_c])
     r.gap_after = ST.gap_test(zc, lay_c.whiten(zc))
     r.consistent = not r.gap_after.significant

@@ -3,9 +3,11 @@
 Layout (:class:`Layout`). The residuals of a diagnosis are one vector in a fixed order: every
 measured (condition, key) of the baseline's rows, with the baseline's uncertainties held fixed
 while candidates are compared (so chi-squares are comparable). Their covariance (:func:`covariance`)
-has the noise parts, correlated within a condition as the measurement's bootstrap over cycles says
-(cycle features, stick modes and band levels), and the model-form floors, fully correlated across
-the conditions of one key; residuals are whitened with its Cholesky factor (marginal z = r / sigma,
+has the noise parts -- the measurement's, correlated within a condition as its bootstrap over cycles
+says, and the model's run-to-run spread, correlated as its replicate runs say (the two differ: the
+whitened chi-square of a null rig was 719 on 256 rows with the bootstrap's correlation applied to
+all the noise, 150 for the sum of the squared z) -- and the model-form floors, correlated (:data:`FLOOR_CORRELATION`)
+across the conditions of one key; residuals are whitened with its Cholesky factor (marginal z = r / sigma,
 whitened = L^-1 z with L L^T the correlation matrix).
 
 Emulator (:class:`Emulator`). Every simulated run of a candidate is one point ``(s, values)`` in
@@ -34,6 +36,11 @@ from scipy import optimize
 from calib.gap.compare import MISSING_Z, SHAPE_ROWS
 from calib.gap.stats import shrunk_correlation
 
+# correlation of a key's model-form floor between conditions: half of the model's error is the same at
+# every condition. Fully correlated floors (1.0) on rows whose noise is 1e-3 of the floor (stick-mode
+# MACs) turned differences of 0.01 sigma between conditions into whitened residuals of 16 (a null rig's
+# chi-square 606 on 256 rows, sum of z^2 132).
+FLOOR_CORRELATION = 0.5
 RIDGE = 1e-3  # curvature ridge, a fraction of the curvature column's weighted energy: a tie-breaker for three noisy points, < 0.5 % on exact data (test_fit); the trust region does the rest
 
 
@@ -73,13 +80,18 @@ class Layout:
         return self.W @ np.asarray(A, float)
 
 
-def covariance(rows, measured_features: dict) -> np.ndarray:
-    """(n, n) covariance of the rows' residuals: the noise parts, correlated within a condition as the
-    measurement's bootstrap says (shrunk, :func:`calib.gap.stats.shrunk_correlation`), plus the floors,
-    fully correlated across the conditions of one key; a row missing on one side stands alone."""
+def covariance(rows, measured_features: dict, spread=None) -> np.ndarray:
+    """(n, n) covariance of the rows' residuals: the measurement's part of the noise correlated within
+    a condition as its bootstrap says (shrunk, :func:`calib.gap.stats.shrunk_correlation`), the model's
+    run-to-run part as the replicate runs say (``spread`` = (keys, correlation) of
+    :func:`calib.gap.compare.spread_correlation`, the same at every condition; independent without
+    it), plus the floors, correlated :data:`FLOOR_CORRELATION` across the conditions of one key; a row
+    missing on one side stands alone."""
     n = len(rows)
     noise = np.array([r.noise for r in rows], float)
-    R = np.eye(n)
+    a = np.array([min(r.measured_sigma, r.noise) for r in rows], float)
+    b = np.sqrt(np.clip(noise ** 2 - a ** 2, 0.0, None))
+    Ra, Rb = np.eye(n), np.eye(n)
     for cond, fe in measured_features.items():
         boot_keys = [f.key for f in fe.features[:fe.n_bootstrap]]
         pos = {k: i for i, k in enumerate(boot_keys)}
@@ -89,15 +101,23 @@ def covariance(rows, measured_features: dict) -> np.ndarray:
             continue
         sub = np.array([pos[rows[i].key] for i in idx])
         n_cycles = fe.cycles.n_cycles or int(round(fe.duration_s / 0.25))
-        R[np.ix_(idx, idx)] = shrunk_correlation(fe.covariance[np.ix_(sub, sub)], n_cycles)
-    S = noise[:, None] * R * noise[None, :]
+        Ra[np.ix_(idx, idx)] = shrunk_correlation(fe.covariance[np.ix_(sub, sub)], n_cycles)
+    if spread is not None and len(spread[0]) >= 2:
+        pos = {k: i for i, k in enumerate(spread[0])}
+        for cond in {r.condition for r in rows}:
+            idx = [i for i, r in enumerate(rows) if r.condition == cond and r.key in pos and r.measured is not None
+                   and r.simulated is not None]
+            if len(idx) >= 2:
+                sub = np.array([pos[rows[i].key] for i in idx])
+                Rb[np.ix_(idx, idx)] = spread[1][np.ix_(sub, sub)]
+    S = a[:, None] * Ra * a[None, :] + b[:, None] * Rb * b[None, :]
     complete = [i for i, r in enumerate(rows) if r.measured is not None and r.simulated is not None]
     by_key = {}
     for i in complete:
         by_key.setdefault(_floor_group(rows, i), []).append(i)
     for idx in by_key.values():
         f = np.array([rows[i].floor for i in idx])
-        S[np.ix_(idx, idx)] += np.outer(f, f)
+        S[np.ix_(idx, idx)] += FLOOR_CORRELATION * np.outer(f, f) + (1 - FLOOR_CORRELATION) * np.diag(f ** 2)
     for i, r in enumerate(rows):
         if r.measured is None or r.simulated is None:
             S[i, :] = 0.0
@@ -118,15 +138,16 @@ def _floor_group(rows, i):
     return (r.feature, r.sensor, None if f is None else int(round(np.log(f) / np.log(1.03))))
 
 
-def build_layout(rows, measured_features: dict) -> Layout:
+def build_layout(rows, measured_features: dict, spread=None) -> Layout:
     """The layout of the baseline ``rows`` (training or holdout); ``measured_features`` {condition:
-    DatasetFeatures} gives the bootstrap correlation per condition."""
+    DatasetFeatures} gives the bootstrap correlation per condition, ``spread`` the model's
+    run-to-run correlation (:func:`covariance`)."""
     entries = tuple((r.condition, r.key) for r in rows)
     measured = np.array([np.nan if r.measured is None else r.measured for r in rows], float)
     sigma = np.array([r.uncertainty for r in rows], float)
     if not rows:
         return Layout(entries, measured, sigma, np.zeros((0, 0)), ())
-    S = covariance(rows, measured_features)
+    S = covariance(rows, measured_features, spread)
     d = np.sqrt(np.diag(S))
     C = S / np.outer(d, d)
     L = np.linalg.cholesky(C + 1e-10 * np.eye(len(rows)))

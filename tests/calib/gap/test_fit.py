@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from calib.gap.compare import Row
-from calib.gap.fit import Emulator, build_layout, fit_candidate
+from calib.gap.fit import FLOOR_CORRELATION, Emulator, build_layout, fit_candidate
 
 
 def _row(cond, key, measured, simulated, noise, floor):
@@ -14,14 +14,14 @@ def _row(cond, key, measured, simulated, noise, floor):
                noise, floor)
 
 
-def test_a_floor_common_to_two_conditions_counts_once():
+def test_a_floor_shared_by_two_conditions_counts_less_than_twice():
     rows = [_row("c1", "stick_slip_frequency@F", 3.1, 3.0, 1e-6, 0.1),
             _row("c2", "stick_slip_frequency@F", 3.1, 3.0, 1e-6, 0.1)]
     lay = build_layout(rows, {})
     z = np.array([r.z for r in rows])
     zw = lay.whiten(z)
-    # two rows, each z = 1, fully correlated through the floor: chi2 1 (one witness), not 2
-    assert float(zw @ zw) == pytest.approx(1.0, rel=1e-3)
+    # two rows, each z = 1, correlated 0.5 through the floor: chi2 2 / (1 + 0.5) = 4/3 witnesses, not 2
+    assert float(zw @ zw) == pytest.approx(2.0 / (1.0 + FLOOR_CORRELATION), rel=1e-3)
     rows_indep = [_row("c1", "a@F", 3.1, 3.0, 0.1, 0.0), _row("c2", "a@F", 3.1, 3.0, 0.1, 0.0)]
     zw = build_layout(rows_indep, {}).whiten(np.array([1.0, 1.0]))
     assert float(zw @ zw) == pytest.approx(2.0, rel=1e-6)   # noise alone: independent

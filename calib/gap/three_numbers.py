@@ -1,0 +1,291 @@
+"""The gap diagnosis when all there is are a few published numbers (the thesis: 3.49 Hz, 25 Hz, 41 Hz).
+
+``calib diagnose --targets FILE`` (:func:`diagnose_targets`): the targets (a target file without
+conditions: ``stick_slip_frequency``, ``mode_a_frequency``, ``mode_b_frequency``, ...) against the
+rig model's own features (:class:`calib.models.rig.RigCalibrationModel`: stick modes A and B
+tracked by MAC, the stick-slip frequency of the disc against the caliper from a driven run).
+
+- **where**: each target's gap with its uncertainty: the target's own, the model's run-to-run
+  spread of a time-domain feature (``replicates`` runs, preload perturbed as in :mod:`calib.gap.jobs`)
+  and the model-form floor of :data:`calib.gap.compare.FLOORS`;
+- **which**: every candidate fitted along its first direction (:mod:`calib.gap.candidates`) to the
+  mode targets on a grid of ``s`` (the stick modes are deterministic and cheap), refined by a
+  bounded scalar search; the time-domain targets checked at the optimum with replicate runs;
+  ranked by ``2 ln B`` (Laplace, :func:`calib.gap.stats.laplace_log_evidence`);
+- **what would separate them**: the fitted candidates that meet the numbers, simulated where the
+  numbers say nothing: other brake pressures and speeds (f_ss, modes) and the shapes of modes A
+  and B at the eight ODS accelerometers (MAC between the candidates' shapes, what an ODS shows).
+
+With three numbers and one parameter per candidate the fit leaves two degrees of freedom: a
+candidate "meets the numbers" when every target's |z| < 2; several usually do, and that is the finding.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import optimize
+
+from calib.gap import stats as ST
+from calib.gap.candidates import select_candidates
+from calib.gap.compare import floor
+from calib.gap.inputs import load_baseline
+from core.errors import EvaluationFailure, InputError
+
+MODE_FEATURES = ("mode_a_frequency", "mode_b_frequency")
+TIME_FEATURES = ("stick_slip_frequency", "stick_slip_ratio", "peak_rod_force")
+MODEL_FLOOR_NAMES = {"mode_a_frequency": "stick_mode_frequency", "mode_b_frequency": "stick_mode_frequency",
+                     "stick_slip_frequency": "stick_slip_frequency", "stick_slip_ratio": "stick_slip_ratio",
+                     "peak_rod_force": "peak_rod_force"}
+MEET_Z = 2.0
+PROBES = ((6e5, 4e-3), (10e5, 4e-3), (8e5, 2e-3), (8e5, 8e-3))
+
+
+@dataclass
+class TargetFit:
+    """One candidate fitted to the targets: s, parameters, features, z per target, chi2, 2 ln B."""
+
+    name: str
+    category: str
+    location: str
+    s: float
+    sd_s: float
+    parameters: dict
+    features: dict
+    z: dict
+    chi2: float
+    evidence: float
+    meets: bool
+    note: str = ""
+
+    def to_dict(self) -> dict:
+        return {"effect": self.name, "category": self.category, "location": self.location, "s": self.s,
+                "parameters": self.parameters, "features": self.features, "z": self.z, "chi2": self.chi2,
+                "evidence": self.evidence, "meets_every_target": self.meets, "note": self.note}
+
+
+@dataclass
+class TargetDiagnosis:
+    """What :func:`diagnose_targets` found (module docstring); :meth:`to_dict` is the JSON document."""
+
+    verdict: str
+    targets: list
+    baseline: dict
+    ranking: list
+    separating: list = field(default_factory=list)
+    shapes: dict = field(default_factory=dict)
+    notes: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return {"verdict": self.verdict, "targets": self.targets, "baseline": self.baseline,
+                "ranking": [r.to_dict() for r in self.ranking], "separating_measurements": self.separating,
+                "mode_shape_mac": self.shapes, "notes": self.notes}
+
+
+def _model(spec, friction, effects=()):
+    from calib.models.rig import RigCalibrationModel
+
+    return RigCalibrationModel.from_spec(spec, effects=effects, time_domain=True, friction=friction, duration=4.0,
+                                         transient=1.0)
+
+
+def _modes(base_model, spec, effect):
+    """{mode_a_frequency, mode_b_frequency} of ``spec`` with ``effect`` tracked by MAC against the baseline's shapes,
+    and the tracked shapes."""
+    from model.rig.compile import compile_rig
+    from model.rig.modes import modes, track
+
+    m = compile_rig(spec, effects=() if effect is None else (effect,))
+    r = modes(m, "stick")
+    out, shapes = {}, {}
+    for label, key in (("A", "mode_a_frequency"), ("B", "mode_b_frequency")):
+        t = track(r, base_model.reference_shapes[label], base_model.mac_threshold)
+        out[key], shapes[label] = t.mode.frequency_hz, t.mode.shape
+    return out, shapes
+
+
+def _time(spec, friction, effect, replicates, pressure=None, speed=None):
+    """Mean and spread of the time-domain features over ``replicates`` runs (preload perturbed)."""
+    from calib.data.rig_sim import operating_overrides
+    from calib.gap.jobs import PERTURBATION
+    from calib.models.rig_time import time_domain_features
+    from model.rig.compile import compile_rig
+
+    vals = []
+    for r in range(replicates):
+        ov = {"wire.preload": spec.wire.preload * (1 + PERTURBATION * r)}
+        if pressure is not None:
+            ov.update(operating_overrides(spec, pressure, speed))
+        try:
+            m = compile_rig(spec, ov, effects=() if effect is None else (effect,))
+            vals.append(time_domain_features(m, 4.0, 1.0, friction))
+        except EvaluationFailure:
+            continue
+    if not vals:
+        return {}, {}
+    keys = vals[0].keys()
+    mean = {k: float(np.mean([v[k] for v in vals])) for k in keys}
+    sd = {k: float(np.std([v[k] for v in vals], ddof=1)) if len(vals) > 1 else float("nan") for k in keys}
+    return mean, sd
+
+
+def diagnose_targets(target_file, *, rig: str = "thesis", bushings: str | None = None, parameters: str | None = None,
+                     friction: str = "switch", candidates=None, use=None, replicates: int = 3,
+                     progress: bool = True) -> TargetDiagnosis:
+    """The gap between published target numbers and the baseline model (module docstring)."""
+    from tqdm import tqdm
+
+    from calib.targets import bind_targets, load_targets
+
+    baseline = load_baseline(rig, bushings, parameters, friction)
+    ts = load_targets(target_file)
+    base_model = _model(baseline.spec, friction)
+    bound = bind_targets(ts, base_model.features, use)
+    if any("|" in k for k in bound.features):
+        raise InputError("--targets", "must hold targets without a condition (those measured on datasets are "
+                         "diagnosed from the datasets)", [k for k in bound.features if "|" in k][:3],
+                         "give the datasets instead, or a file of published numbers")
+    unknown = [f for f in bound.features if f not in MODE_FEATURES + TIME_FEATURES]
+    if unknown:
+        raise InputError("--targets", f"features must be among {MODE_FEATURES + TIME_FEATURES}", unknown,
+                         "use a target file of mode and stick-slip numbers (e.g. targets/rig_4mms_8bar.toml)")
+    targets = {f: (y, s) for f, y, s in zip(bound.features, bound.values, bound.sigmas)}
+    cands = select_candidates(baseline.spec, candidates)
+    modes0, shapes0 = _modes(base_model, baseline.spec, None)
+    time0, spread0 = _time(baseline.spec, friction, None, replicates)
+
+    def sigma(f, value):
+        s_ens = spread0.get(f, 0.0) if f in TIME_FEATURES else 0.0
+        return math.sqrt(targets[f][1] ** 2 + np.nan_to_num(s_ens) ** 2 + floor(MODEL_FLOOR_NAMES[f], value) ** 2)
+
+    def zs(feats):
+        return {f: (targets[f][0] - feats[f]) / sigma(f, feats[f]) for f in targets if f in feats}
+
+    base_feats = {**modes0, **time0}
+    z0 = zs(base_feats)
+    chi2_0 = float(sum(v * v for v in z0.values()))
+    rows = [{"feature": f, "target": targets[f][0], "model": base_feats.get(f), "uncertainty": sigma(f, base_feats[f]),
+             "z": z0.get(f), "significant": abs(z0.get(f, 0)) > ST.z_critical(len(targets))}
+            for f in targets if f in base_feats]
+    mode_targets = [f for f in targets if f in MODE_FEATURES]
+    fits = []
+    bar = tqdm(cands, desc="fitting candidates to the numbers", disable=not progress)
+    for c in bar:
+        axis0 = c.directions[0][0]
+        lo, hi = c.s_bounds()[0]
+        lo, hi = max(lo, -12.0), min(hi, 200.0)
+
+        def mode_chi2(s):
+            try:
+                f, _ = _modes(base_model, baseline.spec, c.at(np.r_[s, np.zeros(c.n_directions - 1)]))
+            except EvaluationFailure:
+                return 1e6
+            return sum(((targets[k][0] - f[k]) / sigma(k, f[k])) ** 2 for k in mode_targets)
+
+        grid = np.geomspace(0.05, hi, 16) if c.one_sided(0) else np.linspace(lo, hi, 17)
+        vals = [mode_chi2(s) for s in grid]
+        i = int(np.argmin(vals))
+        a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+        res = optimize.minimize_scalar(mode_chi2, bounds=(a, b), method="bounded", options={"xatol": 1e-3})
+        s = float(res.x) if res.fun <= vals[i] else float(grid[i])
+        h = 1e-3 * max(abs(s), 1.0)
+        curv = (mode_chi2(s + h) - 2 * mode_chi2(s) + mode_chi2(s - h)) / h ** 2 if s - h > lo else float("nan")
+        sd_s = math.sqrt(2.0 / curv) if np.isfinite(curv) and curv > 0 else float("inf")
+        eff = c.at(np.r_[s, np.zeros(c.n_directions - 1)])
+        try:
+            f_modes, _ = _modes(base_model, baseline.spec, eff)
+        except EvaluationFailure as exc:
+            fits.append(TargetFit(c.name, c.category, c.location, s, sd_s, c.parameters_at(np.r_[s, np.zeros(
+                c.n_directions - 1)]), {}, {}, float("inf"), -float("inf"), False, exc.reason))
+            continue
+        f_time, _ = _time(baseline.spec, friction, eff, replicates)
+        feats = {**f_modes, **f_time}
+        z = zs(feats)
+        chi2 = float(sum(v * v for v in z.values()))
+        sd_x = abs(axis0.dx_ds(s)) * sd_s
+        ev = ST.laplace_log_evidence(chi2_0, chi2, np.array([sd_x]), np.array([axis0.internal_range()]))
+        fits.append(TargetFit(c.name, c.category, c.location, s, sd_s,
+                              c.parameters_at(np.r_[s, np.zeros(c.n_directions - 1)]), feats, z, chi2, ev,
+                              bool(z and all(abs(v) < MEET_Z for v in z.values()))))
+    fits.sort(key=lambda r: -r.evidence)
+    meeting = [r for r in fits if r.meets]
+    notes = []
+    gap = any(r["significant"] for r in rows)
+    if not gap:
+        verdict = "no_significant_gap"
+    elif len(meeting) == 1:
+        verdict = "effect"
+    elif meeting:
+        verdict = "ambiguous"
+        notes.append(f"{len(meeting)} candidates meet every target (|z| < {MEET_Z:g}): "
+                     + ", ".join(f"{r.name} ({r.category})" for r in meeting))
+    else:
+        verdict = "unexplained"
+    shapes, separating = {}, []
+    if len(meeting) >= 2:
+        shapes, separating = _separate(base_model, baseline, friction, meeting[:4], cands, replicates, progress)
+    return TargetDiagnosis(verdict, rows, baseline.describe(), fits, separating, shapes, notes)
+
+
+def _separate(base_model, baseline, friction, fits, cands, replicates, progress):
+    """MAC of modes A/B between the meeting candidates, and their features at other conditions."""
+    from model.rig.modes import mac
+    from tqdm import tqdm
+
+    by_name = {c.name: c for c in cands}
+    effects = {r.name: by_name[r.name].at(np.r_[r.s, np.zeros(by_name[r.name].n_directions - 1)]) for r in fits}
+    shapes = {n: _modes(base_model, baseline.spec, e)[1] for n, e in effects.items()}
+    sensors = [i for i, ch in enumerate(f"{s}.{a}" for s in baseline.spec.sensors for a in "xyz")
+               if ch.split(".")[0] in ("a1", "a2", "a3", "a4", "a5", "a6", "a7", "a8")]
+    mac_table = {}
+    names = list(effects)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            mac_table[f"{a} vs {b}"] = {k: mac(shapes[a][k][sensors], shapes[b][k][sensors]) for k in ("A", "B")}
+    out = []
+    probe_vals = {}
+    for n in tqdm(names, desc="the fitted candidates at other conditions", disable=not progress):
+        for p, v in PROBES:
+            mean, sd = _time(baseline.spec, friction, effects[n], max(replicates - 1, 2), p, v)
+            probe_vals[(n, p, v)] = (mean, sd)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            for p, v in PROBES:
+                ma, sa = probe_vals[(a, p, v)]
+                mb, sb = probe_vals[(b, p, v)]
+                for k in ma:
+                    if k not in mb:
+                        continue
+                    s = math.sqrt(np.nan_to_num(sa.get(k, 0)) ** 2 + np.nan_to_num(sb.get(k, 0)) ** 2
+                                  + floor(MODEL_FLOOR_NAMES.get(k, k), ma[k]) ** 2) or 1.0
+                    out.append({"candidates": [a, b], "condition": f"{p / 1e5:g} bar, {v * 1e3:g} mm/s", "feature": k,
+                                a: ma[k], b: mb[k], "difference_sigma": abs(ma[k] - mb[k]) / s})
+    out.sort(key=lambda d: -d["difference_sigma"])
+    return mac_table, out[:12]
+
+
+def targets_text(d: TargetDiagnosis) -> str:
+    """Plain-text summary of a targets-only diagnosis."""
+    lines = [f"verdict: {d.verdict}",
+             f"baseline: {d.baseline['rig']} ({d.baseline['parameters']}, friction {d.baseline['friction']})",
+             "where:"]
+    for r in d.targets:
+        lines.append(f"  {r['feature']:22s} target {r['target']:.4g}  model {r['model']:.4g}  +- {r['uncertainty']:.3g}"
+                     f"  z {r['z']:+.1f}" + ("  (significant)" if r["significant"] else ""))
+    lines.append("which (2 ln B; * meets every target within 2 sigma):")
+    for r in d.ranking[:12]:
+        feats = ", ".join(f"{k.split('_')[0] if k.startswith('stick') else k.split('_')[1]} {v:.4g}"
+                          for k, v in r.features.items() if k in r.z)
+        params = ", ".join(f"{k.rsplit('.', 1)[-1]} {v:.4g}" for k, v in r.parameters.items())
+        lines.append(f"  {'*' if r.meets else ' '} {r.evidence:8.1f}  {r.name:22s} {params:40s} {feats}")
+    if d.shapes:
+        lines.append("mode-shape MAC between the candidates that meet the numbers (A, B; ODS accelerometers a1..a8):")
+        lines += [f"  {k}: A {v['A']:.3f}, B {v['B']:.3f}" for k, v in d.shapes.items()]
+    if d.separating:
+        lines.append("where they differ most (other conditions):")
+        lines += [f"  {s['candidates'][0]} vs {s['candidates'][1]} at {s['condition']}: {s['feature']} "
+                  f"{s[s['candidates'][0]]:.4g} vs {s[s['candidates'][1]]:.4g} ({s['difference_sigma']:.1f} sigma)"
+                  for s in d.separating[:6]]
+    lines += [f"note: {n}" for n in d.notes]
+    return "\n".join(lines)
