@@ -6,11 +6,12 @@ in-library effects at two strengths, each a *twin* (``model.rig.effects.twins``:
 (a ring with inertia on a bearing seat, not a point mass), ``rig_frame`` (one frame body on clamps
 under every ground attachment, not a spring under one console), ``pad_layer`` (a friction-layer
 body per pad, not the stick spring), ``stribeck_friction`` (eq. 5.2's rise with a Stribeck drop and
-a viscous rise, ADAMS law only), and two written here: ``carrier_arms`` (the knuckle's caliper
-carrier arms thinner, not a stiffness scale of the whole knuckle: answer structural_stiffness) and
+a viscous rise, ADAMS law only), and two written here: ``knuckle_upright`` (the knuckle's upright
+arms thinner, not a stiffness scale of the whole knuckle: answer structural_stiffness) and
 ``seal_friction`` (the piston seal takes a fixed force off the clamp, not a calibration factor:
 answer pressure_calibration); and effects outside the library (``bushing_loss_factor``,
-``guide_pin_compliance``, ``drive_compliance``), which should come out ``unexplained``.
+``guide_pin_compliance``, ``drive_compliance`` and ``carrier_arms``: the caliper carrier arms
+thinner, in series with the pads' shear), which should come out ``unexplained``.
 
 Conditions: training 6, 8, 10 bar at 4 mm/s and 8 bar at 8 mm/s; held out 12 bar at 6 mm/s; 6 s
 each at 12.5 kHz, through the virtual sensor chain. Every "measured" run starts from a static state
@@ -18,7 +19,7 @@ with its wire preload perturbed by 3e-4 (relative, a seeded draw): a measurement
 of an irregular stick-slip, not the diagnosis' own replicate.
 
 Data go to ``OUT/data/<case>/<condition>``, the answers to ``OUT/labels.json`` (apart), results to
-``OUT/results.json``. Printed: per case the verdict, the winner and its held-out shrink; then top-1
+``OUT/results.json`` and every diagnosis's JSON document to ``OUT/diagnoses/<case>.json``. Printed: per case the verdict, the winner and its held-out shrink; then top-1
 category accuracy on the in-library cases, null accuracy, the rate of out-of-library cases called
 ``unexplained`` (and how many got a confident wrong category), the held-out shrink of the right
 winners, and the wall times (the diagnoses share one run cache: the baseline and screening runs of a
@@ -60,14 +61,15 @@ SUITE_CANDIDATES = ("mass@knuckle.hub", "mass@disc", "mass@caliper", "mount@JOIN
 @dataclass(frozen=True)
 class CarrierArms(Twin):
     """The knuckle's caliper carrier arms (members hub -> pin_top, hub -> pin_bot) with their section
-    scaled by ``section_scale`` in both dimensions (bending stiffness ~ scale^4): a local stiffness
-    loss, which a scale of the whole knuckle can only approximate."""
+    scaled by ``section_scale`` in both dimensions (bending stiffness ~ scale^4). Outside the library:
+    no candidate softens part of a body; the arms sit in series with the pads' shear in the caliper
+    loop, so pad compliance mimics them in part (a confident pad_compliance would be a wrong answer)."""
     name: str
     section_scale: float
 
     kind = "carrier_arms"
-    category = "structural_stiffness"
-    answer = "structural_stiffness"
+    category = "joint_compliance"
+    answer = "outside"
     story = "thesis sec. 5.1.2: the flexible bodies come from CAD the thesis did not make; the carrier is part of the knuckle"
     parameter_fields = ("section_scale",)
     units = {"section_scale": ""}
@@ -79,13 +81,42 @@ class CarrierArms(Twin):
         return "knuckle"
 
     def transform_spec(self, spec):
-        body = spec.flex["knuckle"]
-        members = tuple(dataclasses.replace(m, dims=tuple((k, v * self.section_scale) for k, v in m.dims))
-                        if m.a == "hub" and m.b in ("pin_top", "pin_bot") else m for m in body.members)
-        from types import MappingProxyType
+        return _scaled_members(spec, "knuckle", (("hub", "pin_top"), ("hub", "pin_bot")), self.section_scale)
 
-        return dataclasses.replace(spec, flex=MappingProxyType({**spec.flex,
-                                                                "knuckle": dataclasses.replace(body, members=members)}))
+
+@dataclass(frozen=True)
+class KnuckleUpright(Twin):
+    """The knuckle's upright (members hub -> s_top -> top and hub -> s_bot, the arms to the ball
+    joints) with their section scaled by ``section_scale`` (bending ~ scale^4): part of a flexible
+    body softer, which a scale of the whole knuckle approximates."""
+    name: str
+    section_scale: float
+
+    kind = "knuckle_upright"
+    category = "structural_stiffness"
+    answer = "structural_stiffness"
+    story = "thesis sec. 5.1.2: the flexible bodies come from CAD the thesis did not make"
+    parameter_fields = ("section_scale",)
+    units = {"section_scale": ""}
+    bounds = {"section_scale": (0.3, 2.0)}
+    reaches: ClassVar[tuple] = ("stick_modes", "slip_modes", "pad_split", "break_away", "adams_run", "switch_run")
+    MEMBERS: ClassVar[tuple] = (("hub", "s_top"), ("s_top", "top"), ("hub", "s_bot"))
+
+    @property
+    def location(self) -> str:
+        return "knuckle"
+
+    def transform_spec(self, spec):
+        return _scaled_members(spec, "knuckle", self.MEMBERS, self.section_scale)
+
+
+def _scaled_members(spec, body_name, members, scale):
+    from types import MappingProxyType
+
+    body = spec.flex[body_name]
+    new = tuple(dataclasses.replace(m, dims=tuple((k, v * scale) for k, v in m.dims)) if (m.a, m.b) in members else m
+                for m in body.members)
+    return dataclasses.replace(spec, flex=MappingProxyType({**spec.flex, body_name: dataclasses.replace(body, members=new)}))
 
 
 @dataclass(frozen=True)
@@ -130,11 +161,11 @@ def cases() -> tuple[Case, ...]:
            Case("null_calibrated_b", cal, "switch", None, "none")]
     strong = {"bearing": BearingBody("hub_bearing", "knuckle.hub", 3.0, 0.04, 2e8),
               "frame": RigFrame("rig_frame", 80.0, 1e7, 2000.0), "layer": PadLayer("pad_layer", 4e6, 250.0, 0.02),
-              "arms": CarrierArms("carrier_arms", 0.7), "seal": SealFriction("seal", 300.0)}
+              "upright": KnuckleUpright("upright", 0.75), "seal": SealFriction("seal", 300.0)}
     mild = {"bearing": BearingBody("hub_bearing", "knuckle.hub", 1.2, 0.04, 2e8),
             "frame": RigFrame("rig_frame", 40.0, 5e7, 2000.0), "layer": PadLayer("pad_layer", 1.14e7, 250.0, 0.02),
-            "arms": CarrierArms("carrier_arms", 0.85), "seal": SealFriction("seal", 120.0)}
-    for key in ("bearing", "frame", "layer", "arms", "seal"):
+            "upright": KnuckleUpright("upright", 0.88), "seal": SealFriction("seal", 120.0)}
+    for key in ("bearing", "frame", "layer", "upright", "seal"):
         for label, twin in (("mild", mild[key]), ("strong", strong[key])):
             out.append(Case(f"{key}_{label}", cal, "switch", twin, twin.answer))
     for label, twin in (("mild", StribeckFriction("stribeck", 2e-3, 0.05)),
@@ -146,7 +177,9 @@ def cases() -> tuple[Case, ...]:
                                  "guide_pins", 5e6, 500.0), DriveCompliance("drive_compliance", 7e5)))):
         out += [Case(f"loss_factor_{label}", cal, "switch", a, "outside"),
                 Case(f"guide_pins_{label}", cal, "switch", b, "outside"),
-                Case(f"drive_{label}", cal, "switch", c, "outside")]
+                Case(f"drive_{label}", cal, "switch", c, "outside"),
+                Case(f"arms_{label}", cal, "switch", CarrierArms("carrier_arms", 0.85 if label == "mild" else 0.7),
+                     "outside")]
     return tuple(out)
 
 
@@ -222,6 +255,10 @@ def main(argv=None) -> int:
                          candidates=None if args.all_candidates else list(SUITE_CANDIDATES), runner=runner,
                          progress=False)
             doc = d.to_dict()
+            (out / "diagnoses").mkdir(exist_ok=True)
+            from calib.jsonout import to_json_ready
+
+            (out / "diagnoses" / f"{case.name}.json").write_text(json.dumps(to_json_ready(doc), indent=1))
             w = doc["winner"]
             results[case.name] = {"answer": case.answer, "verdict": doc["verdict"],
                                   "winner": None if w is None else w["effect"],

@@ -146,10 +146,14 @@ class Candidate:
 
     def screening_steps(self, k: int) -> tuple[float, ...]:
         """The direction coordinates screened along direction ``k``: 1 and 3 from the null one-sided,
-        -1 and 1 two-sided (one run at 2 for :data:`SLOW_KINDS`)."""
+        -1 and 1 two-sided, -0.5 and 0.5 for a factor (x/÷ 1.22: a whole knuckle 1.5x softer moves its
+        modes past their neighbours, and the matched modes of the screening runs swap), one run at 2
+        for :data:`SLOW_KINDS`."""
         if self.effect.kind in SLOW_KINDS:
             return (2.0,) if self.one_sided(k) else (1.0,)
-        return (1.0, 3.0) if self.one_sided(k) else (-1.0, 1.0)
+        if self.one_sided(k):
+            return (1.0, 3.0)
+        return (-0.5, 0.5) if self.directions[k][0].rule == "factor" else (-1.0, 1.0)
 
     def s_bounds(self) -> list[tuple[float, float]]:
         out = []

@@ -19,8 +19,9 @@ simulated at the same conditions through the same sensor chain and feature extra
    wrong there, noise removed: :func:`_shrink`), and the fitted parameters with 95 % intervals.
 
 Verdict: ``no_significant_gap`` when the gap test passes on the training conditions; ``effect`` when
-the best refitted candidate earns its keep (``2 ln B >= EVIDENCE_STRONG``), leaves no significant
-gap after its fit, and does not make the held-out conditions significantly worse; else
+the best refitted candidate earns its keep (``2 ln B >= EVIDENCE_STRONG``), closes at least
+``MIN_SHRINK`` of the gap, leaves nothing beyond the model-form floor after its fit, and does not
+make the held-out conditions significantly worse; else
 ``unexplained``, with what the residual looks like. Two candidates within ``EVIDENCE_MARGIN`` are
 reported as not separable by these data, with the measurement that would separate them
 (:func:`separating_measurements`). With the ADAMS law (~10x slower) the screening runs on the
@@ -44,6 +45,10 @@ from calib.gap.inputs import CALIBRATED_PRIOR, check_conditions, load_baseline, 
 from calib.gap.jobs import Runner, SimJob
 
 VERDICTS = ("effect", "no_significant_gap", "unexplained")
+# An explanation closes at least half the gap's distance (three quarters of its excess chi-square): a
+# gap the data resolve but that sits below the model-form floor leaves every small change "consistent"
+# (a wire 15 % softer, outside the library, was "explained" by 0.36 kg at the caliper closing 32 %).
+MIN_SHRINK = 0.5
 
 
 @dataclass(frozen=True)
@@ -372,16 +377,11 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
                 pairs, owners = [], []
                 for r in chosen:
                     c = r.candidate
-                    for k in range(c.n_directions):
-                        d = max(0.5, 0.5 * abs(r.s[k]))
-                        lo, hi = c.s_bounds()[k]
-                        for st in (r.s[k] - d, r.s[k] + d):
-                            s = r.s.copy()
-                            s[k] = min(max(st, lo), hi)
-                            owners.append((c, s))
-                            for m in train:
-                                pairs.append((_job(baseline, m, effects=(c.at(s),) if c.at(s) else (), settings=settings,
-                                                   seed=settings.seed), m))
+                    for s in _refit_points(c, r.s):
+                        owners.append((c, s))
+                        for m in train:
+                            pairs.append((_job(baseline, m, effects=(c.at(s),) if c.at(s) else (), settings=settings,
+                                               seed=settings.seed), m))
                 res = run(pairs, f"refit round {rnd + 1} ({len(chosen)} candidates)")
                 for i, (c, s) in enumerate(owners):
                     ens = _ensembles(res[i * len(train):(i + 1) * len(train)], train, mfeat, fs)
@@ -395,6 +395,14 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
                                       cal_sigma=cal_sigma)
                     new.append(_rank(c, "refit", f, chi2_base_fit, lay_fit.n, len(emulators[c.name].s) - 1))
                 chosen = new
+            # the optimum is the best point actually run (the surface only says where to look: a mode that
+            # changes partner between runs bends it), unless the surface's own optimum was run and is better
+            for r in chosen:
+                em = emulators[r.candidate.name]
+                chi2_runs = [_run_chi2(lay_fit, v) for v in em.values[1:]]
+                if chi2_runs:
+                    j = int(np.argmin(chi2_runs))
+                    r.s = np.array(em.s[1 + j], float)
             # confirm at the optimum with replicate runs, at the training and held-out conditions
             pairs, owners = [], []
             for r in chosen:
@@ -423,7 +431,7 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
         else:
             best = refitted[0] if refitted else None
             ok = (best is not None and best.evidence >= ST.EVIDENCE_STRONG and best.consistent
-                  and not best.holdout_worse)
+                  and (best.shrink_train or 0.0) >= MIN_SHRINK and not best.holdout_worse)
             verdict = "effect" if ok else "unexplained"
             winner = best if ok else None
             after = decisive(best.rows_train) if best is not None and best.rows_train else rows_tr
@@ -442,6 +450,8 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
                         residual = ("after the best candidate (" + best.candidate.name + "): "
                                     + _describe_residual(decisive(best.rows_train), crit) + "; before: "
                                     + _describe_residual(rows_tr, crit))
+                    if (best.shrink_train or 0.0) < MIN_SHRINK:
+                        why.append(f"it closes {best.shrink_train or 0.0:.0%} of the gap (less than {MIN_SHRINK:.0%})")
                     if best.holdout_worse:
                         why.append("it makes the held-out conditions worse")
                 notes.append("unexplained: " + "; ".join(why))
@@ -467,6 +477,29 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
 
         result.files.update(write_report(result, report))
     return result
+
+
+def _refit_points(c: Candidate, s: np.ndarray) -> list:
+    """Runs of a refit round around ``s``: ``s`` itself, then per direction a step either side
+    (x/÷ 1.4 from the null one-sided, +-max(0.25, |s|/2) two-sided), inside the bounds."""
+    out = [np.array(s, float)]
+    for k, (lo, hi) in enumerate(c.s_bounds()):
+        if c.one_sided(k):
+            steps = (max(s[k], 0.25) / 1.4, max(s[k], 0.25) * 1.4)
+        else:
+            d = max(0.25, 0.5 * abs(s[k]))
+            steps = (s[k] - d, s[k] + d)
+        for st in steps:
+            p = np.array(s, float)
+            p[k] = min(max(st, lo), hi)
+            out.append(p)
+    return out
+
+
+def _run_chi2(layout, values: np.ndarray) -> float:
+    """Whitened chi-square of one run's values (n,) on ``layout``'s entries."""
+    zw = layout.whiten(layout.z({e: v for e, v in zip(layout.entries, values) if np.isfinite(v)}))
+    return float(zw @ zw)
 
 
 def _rank(c: Candidate, stage: str, f, chi2_base: float, n_rows: int, n_runs: int) -> Ranked:
