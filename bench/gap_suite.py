@@ -174,7 +174,7 @@ def cases() -> tuple[Case, ...]:
     for label, (a, b, c) in (("mild", (BushingLossFactor("rubber_bushings", 0.15, 40.0), GuidePinCompliance(
             "guide_pins", 2e7, 2000.0), DriveCompliance("drive_compliance", 2e6))),
                              ("strong", (BushingLossFactor("rubber_bushings", 0.4, 40.0), GuidePinCompliance(
-                                 "guide_pins", 5e6, 500.0), DriveCompliance("drive_compliance", 7e5)))):
+                                 "guide_pins", 1e7, 1000.0), DriveCompliance("drive_compliance", 7e5)))):
         out += [Case(f"loss_factor_{label}", cal, "switch", a, "outside"),
                 Case(f"guide_pins_{label}", cal, "switch", b, "outside"),
                 Case(f"drive_{label}", cal, "switch", c, "outside"),
@@ -190,6 +190,16 @@ def _cond_name(p, v) -> str:
 def _generate(args):
     """One 'measured' dataset of a case at one condition (worker process)."""
     case, p, v, seed, path = args
+    from core.errors import CalibError
+
+    try:
+        _simulate_case(case, p, v, seed, path)
+    except CalibError as exc:
+        return f"{case.name} at {p / 1e5:g} bar, {v * 1e3:g} mm/s: {exc}"
+    return None
+
+
+def _simulate_case(case, p, v, seed, path):
     from calib.data.dataset import save_dataset
     from calib.data.rig_sim import operating_overrides, trajectory_dataset
     from model.rig.compile import compile_rig
@@ -203,7 +213,6 @@ def _generate(args):
     model = compile_rig(spec, ov, effects=() if case.twin is None else (case.twin,))
     traj = simulate_rig(model, DURATION, rig_friction_law(model.spec, case.friction, model.effects))
     save_dataset(trajectory_dataset(traj, model.spec, seed=seed, provenance={"friction": case.friction}), path)
-    return path
 
 
 def generate(chosen, out: Path, workers: int) -> dict:
@@ -217,11 +226,17 @@ def generate(chosen, out: Path, workers: int) -> dict:
             if not (path / "dataset.toml").exists():
                 jobs.append((case, p, v, 1000 * i + j + 7, path))
         paths[case.name] = (tr, ho)
+    failed = {}
     if jobs:
         t0 = time.perf_counter()
         with ProcessPoolExecutor(workers) as ex:
-            list(ex.map(_generate, jobs))
+            for job, err in zip(jobs, ex.map(_generate, jobs)):
+                if err:
+                    failed[job[0].name] = err
         print(f"generated {len(jobs)} datasets in {time.perf_counter() - t0:.0f} s", flush=True)
+    for name, err in failed.items():
+        print(f"{name}: skipped, its data could not be generated ({err})", flush=True)
+        paths.pop(name, None)
     labels = {c.name: {"answer": c.answer, "twin": None if c.twin is None else c.twin.describe(),
                        "bushings": c.bushings, "friction": c.friction} for c in chosen}
     (out / "labels.json").write_text(json.dumps(labels, indent=2, default=str))
@@ -249,6 +264,8 @@ def main(argv=None) -> int:
     cache: dict = {}
     with Runner(args.workers, progress=False, cache=cache) as runner:
         for case in chosen:
+            if case.name not in paths:
+                continue
             tr, ho = paths[case.name]
             t1 = time.perf_counter()
             d = diagnose(tr, rig="thesis", bushings=case.bushings, friction=case.friction, holdout=ho,

@@ -19,6 +19,10 @@ class InputError(CalibError):
         where = f" ({source})" if source else ""
         super().__init__(f"{element}{where}: {rule}, got {value!r}; {fix}")
 
+    def __reduce__(self):
+        # picklable across processes (a worker's error reaches the parent as itself, not as a broken pool)
+        return (type(self), (self.element, self.rule, self.value, self.fix, self.source))
+
 
 class UnitError(InputError):
     """A quantity whose unit is missing, unknown or of the wrong dimension."""
