@@ -8,7 +8,7 @@ Where the derivative comes from. The orbit is differentiated exactly (implicit f
 the shooting equations, forward sensitivities through the closed forms) given the derivatives of
 the reduced system's fields (K, C, f0, N0, k_n, c_n, e0, anchors, k_t, c_t, drive speed, mu_s, mu_d).
 Those come from central differences of the compile step on a FIXED reduction basis (the nominal
-point's ``P``, :func:`reduce_on_basis`):
+point's ``P``, :func:`model.rig.sim.reduce.reduce_on_basis`):
 
 * fixed basis, because the basis itself (eigenvectors, modes kept below the cut-off) is not a smooth
   function of the parameters (a mode crossing the cut-off switches it), while the projection of the
@@ -31,38 +31,9 @@ from model.rig.orbit.limit_cycle import LimitCycle, find_limit_cycle
 from model.rig.orbit.poincare import Point, _axpy, zero_direction
 from model.rig.sim.exact import contact_system, friction_of
 from model.solve.switch_exact import Friction
-from model.rig.sim.reduce import ReducedRig, combine_pads, reduce_rig, _caliper_angle_row, _stick_springs
+from model.rig.sim.reduce import ReducedRig, combine_pads, reduce_on_basis, reduce_rig
 
 SUPPORTED = ("bushing.", "friction.mu_s", "friction.mu_d", "contact_law.tangential_stiffness", "drive.speed")
-
-
-def reduce_on_basis(model, P: np.ndarray, cutoff_hz: float | None = None) -> ReducedRig:
-    """:func:`model.rig.sim.reduce.reduce_rig`'s fields on a given basis P (n_free, m) (same expressions,
-    so ``reduce_on_basis(model, reduce_rig(model).P)`` reproduces ``reduce_rig(model)``'s matrices; K is
-    then not diagonal at other parameter values)."""
-    fr = model.free
-    d = model.drive
-    W = np.vstack([c.w for c in model.contacts])
-    R = np.vstack([c.r for c in model.contacts])
-    G = np.vstack([c.g for c in model.contacts])
-    Kl = fr.K - d.k * np.outer(d.g, d.g)
-    Cl = fr.C - d.c * np.outer(d.g, d.g)
-    N0 = np.array([c.normal_force for c in model.contacts])
-    kn = np.array([c.k_n for c in model.contacts])
-    cn = np.array([c.c_n for c in model.contacts])
-    zs = model.static.z
-    f_ch = model.static.f - model.static.wire_tension * d.g
-    K_struct = Kl - (G.T * kn) @ G
-    f0 = f_ch - K_struct @ zs - G.T @ N0
-    Kb = P.T @ fr.K @ P
-    w2 = np.linalg.eigvalsh(0.5 * (Kb + Kb.T))
-    return ReducedRig(P=P, M=P.T @ fr.M @ P, C=P.T @ Cl @ P, K=P.T @ Kl @ P, f0=P.T @ f0,
-                      w=W @ P, r=R @ P, g=G @ P, normal_force=N0, k_n=kn, c_n=cn,
-                      wire_g=d.g @ P, wire_k=float(d.k), wire_c=float(d.c), speed=float(d.speed),
-                      elongation0=float(d.s0 - d.g @ zs), sensors=fr.sensors @ P,
-                      disc_spin=model.disc_spin @ P, caliper_angle=_caliper_angle_row(model) @ P,
-                      frequencies_hz=np.sqrt(np.abs(w2)) / (2 * np.pi), cutoff_hz=cutoff_hz,
-                      contact_names=tuple(c.name for c in model.contacts), **_stick_springs(model, W, zs))
 
 
 def disc_spin_direction(rig: ReducedRig) -> np.ndarray:

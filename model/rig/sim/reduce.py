@@ -139,7 +139,24 @@ def reduce_rig(model, cutoff_hz: float | None = 400.0, static_correction: bool =
     basis = basis @ (U[:, ok] / np.sqrt(lam[ok]))
     Kb = basis.T @ fr.K @ basis
     w2, V = np.linalg.eigh(0.5 * (Kb + Kb.T))
-    P = basis @ V
+    return reduce_on_basis(model, basis @ V, cutoff_hz, np.sqrt(np.abs(w2)) / (2 * np.pi))
+
+
+def reduce_on_basis(model, P: np.ndarray, cutoff_hz: float | None = None,
+                    frequencies_hz: np.ndarray | None = None) -> ReducedRig:
+    """The :class:`ReducedRig` of a compiled model on a given basis ``P`` (n_free, m): the fields
+    :func:`reduce_rig` computes after choosing its basis (so ``reduce_on_basis(model, reduce_rig(model).P)``
+    reproduces ``reduce_rig(model)``'s matrices; on a basis fixed at other parameter values K is then
+    not diagonal, as the limit-cycle derivatives need). ``frequencies_hz`` (m,) Hz: the undamped
+    frequencies of the reduced free state, computed from ``P^T K P`` when not given."""
+    fr = model.free
+    d = model.drive
+    W = np.vstack([c.w for c in model.contacts])
+    R = np.vstack([c.r for c in model.contacts])
+    G = np.vstack([c.g for c in model.contacts])
+    if frequencies_hz is None:
+        Kb = P.T @ fr.K @ P
+        frequencies_hz = np.sqrt(np.abs(np.linalg.eigvalsh(0.5 * (Kb + Kb.T)))) / (2 * np.pi)
     Kl = fr.K - d.k * np.outer(d.g, d.g)
     Cl = fr.C - d.c * np.outer(d.g, d.g)
     N0 = np.array([c.normal_force for c in model.contacts])
@@ -154,7 +171,7 @@ def reduce_rig(model, cutoff_hz: float | None = 400.0, static_correction: bool =
                       wire_g=d.g @ P, wire_k=float(d.k), wire_c=float(d.c), speed=float(d.speed),
                       elongation0=float(d.s0 - d.g @ zs), sensors=fr.sensors @ P,
                       disc_spin=model.disc_spin @ P, caliper_angle=_caliper_angle_row(model) @ P,
-                      frequencies_hz=np.sqrt(np.abs(w2)) / (2 * np.pi), cutoff_hz=cutoff_hz,
+                      frequencies_hz=frequencies_hz, cutoff_hz=cutoff_hz,
                       contact_names=tuple(c.name for c in model.contacts), **_stick_springs(model, W, zs))
 
 

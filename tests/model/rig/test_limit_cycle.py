@@ -19,7 +19,8 @@ from model.friction import SwitchLaw
 from model.reference import sdof_system
 from model.rig.compile import compile_rig
 from model.rig.orbit.limit_cycle import Point, find_limit_cycle, free_indices, return_map, zero_direction
-from model.rig.orbit.sensitivity import reduce_on_basis, stick_slip_orbit
+from model.rig.orbit.sensitivity import stick_slip_orbit
+from model.rig.sim.reduce import reduce_on_basis
 from model.rig.spec.params import get_parameter, with_values
 from model.rig.sim.reduce import reduce_rig
 from model.solve.switch_exact import Friction, from_reference
