@@ -13,16 +13,16 @@ import math
 from dataclasses import dataclass
 
 from calib.objective import Problem
-from core.tomlsource import check_keys, read_toml
 from core.errors import EvaluationFailure, InputError
-from core.units import to_si
 
 
 @dataclass(frozen=True)
 class Comparison:
     """``parameters``: one row per model path {path, unit, nominal, calibrated, ratio, change_percent,
-    free, <label>: value, <label>_ratio, <label>_change_percent (against nominal)}; ``targets``: one row per target {name, feature, unit, target, uncertainty,
-    value_<set>, residual_<set>} for sets nominal, calibrated and every further label."""
+    free, tied, placeholder (why, or None), <label>: value, <label>_ratio, <label>_change_percent (against
+    nominal)}, free and tied paths first; ``targets``: one row per target {name, feature, unit, target,
+    uncertainty, weight, value_<set>, residual_<set>, met_<set>} for sets nominal, calibrated and every
+    further label (met: |residual| <= 1 sigma; None when the set failed)."""
 
     labels: tuple
     parameters: list
@@ -32,20 +32,25 @@ class Comparison:
         return {"sets": list(self.labels), "parameters": self.parameters, "targets": self.targets}
 
 
+def model_unit(model):
+    """``unit_of(path)`` for :func:`calib.parameter_sets.read_parameter_set`: the SI unit of a path of
+    ``model``; a path it does not have is an :class:`InputError` listing the paths."""
+    catalog = model.parameters
+
+    def unit_of(path: str) -> str:
+        if path not in catalog.paths:
+            raise InputError(f"parameter '{path}'", f"must be a path of model '{model.name}'", path,
+                             f"use one of {list(catalog.paths)}")
+        return catalog[path].unit
+    return unit_of
+
+
 def load_parameter_set(path, model) -> tuple[str, dict]:
     """Read a parameter-set TOML into ``(name, {path: SI value})``, units checked per line."""
-    data, smap = read_toml(path)
-    check_keys(data, {"parameter_set", "parameters"}, {"parameters"}, f"parameter set '{path}'", smap.where())
-    head = data.get("parameter_set", {})
-    table = data["parameters"]
-    catalog = model.parameters
-    out = {}
-    for key, value in table.items():
-        if key not in catalog.paths:
-            raise InputError(f"parameter '{key}'", f"must be a path of model '{model.name}'", key,
-                             f"use one of {list(catalog.paths)}", smap.where("parameters", key))
-        out[key] = to_si(value, catalog[key].unit, element=f"parameter '{key}'", source=smap.where("parameters", key))
-    return str(head.get("name", path)), out
+    from calib.parameter_sets import read_parameter_set
+
+    pset = read_parameter_set(path, model_unit(model))
+    return pset.name, pset.values
 
 
 def compare(problem: Problem, calibrated: dict, others: dict | None = None) -> Comparison:
@@ -57,11 +62,15 @@ def compare(problem: Problem, calibrated: dict, others: dict | None = None) -> C
     sets = {"nominal": problem.space.nominal(), "calibrated": dict(calibrated)}
     sets.update(others)
     rows = []
-    free = set(problem.space.all_paths)
-    for p in catalog.parameters:
+    free = set(problem.space.paths)
+    tied = set(problem.space.ties)
+    placeholders = getattr(problem.model, "placeholders", dict)()
+    order = sorted(catalog.parameters, key=lambda p: 0 if p.path in free else 1 if p.path in tied else 2)
+    for p in order:
         nom = nominal[p.path]
         cal = calibrated.get(p.path, nom)
-        row = {"path": p.path, "unit": p.unit, "free": p.path in free, "nominal": nom, "calibrated": cal,
+        row = {"path": p.path, "unit": p.unit, "free": p.path in free, "tied": p.path in tied,
+               "placeholder": placeholders.get(p.path), "nominal": nom, "calibrated": cal,
                "ratio": cal / nom if nom else math.nan, "change_percent": 100 * (cal - nom) / nom if nom else math.nan}
         for label, values in others.items():
             v = values.get(p.path, nom)
@@ -81,6 +90,7 @@ def compare(problem: Problem, calibrated: dict, others: dict | None = None) -> C
             value = features.get(row["feature"])
             row[f"value_{label}"] = value
             row[f"residual_{label}"] = None if value is None else (value - row["target"]) / row["uncertainty"]
+            row[f"met_{label}"] = None if value is None else abs(row[f"residual_{label}"]) <= 1.0
             if failure:
                 row[f"failure_{label}"] = failure
     return Comparison(tuple(sets), rows, target_rows)

@@ -16,6 +16,8 @@ class RigModeTable:
     f_max_hz: float
     result: object
     plot: str | None = None
+    applied: tuple = ()
+    parameter_set: str | None = None
 
     def rows(self) -> list[dict]:
         """One JSON-ready row per mode (SI; ``pivot_m`` None where undefined)."""
@@ -28,26 +30,32 @@ class RigModeTable:
         """The ``calib modes --json`` document; ``plot`` only when a plot was written."""
         r = self.result
         doc = {"rig": self.rig, "bushings": self.bushings, "state": r.state, "overrides": self.overrides,
+               "parameter_set": self.parameter_set, "applied": list(self.applied),
                "n_overdamped_filtered": r.n_overdamped, "n_rigid_filtered": r.n_rigid, "modes": self.rows()}
         if self.plot is not None:
             doc["plot"] = self.plot
         return doc
 
 
-def rig_mode_table(rig, bushings: str, overrides: dict, state: str = "stick", f_max_hz: float = 200.0,
-                   plot=None) -> RigModeTable:
-    """Load and compile ``rig`` (path or packaged name) with ``overrides`` ({path: SI value or quantity
-    string}), compute its modes in ``state`` (stick, slip, free) up to ``f_max_hz`` Hz and, if ``plot``
-    names a PNG file, draw the mode A/B shapes (side view) there."""
+def rig_mode_table(rig, bushings: str | None, overrides: dict, state: str = "stick", f_max_hz: float = 200.0,
+                   plot=None, *, parameters: str | None = None, si: bool = False,
+                   storage: str | None = None) -> RigModeTable:
+    """Load and compile ``rig`` (path or packaged name) with the parameter set ``parameters`` (file or
+    stored study, :func:`calib.rig_inputs.rig_inputs`) and ``overrides`` ({path: SI value or quantity
+    string}; bare numbers of dimensional paths only with ``si``), compute its modes in ``state``
+    (stick, slip, free) up to ``f_max_hz`` Hz and, if ``plot`` names a PNG file, draw the mode A/B
+    shapes (side view) there. ``bushings`` None: the parameter set's, else nominal."""
+    from calib.rig_inputs import rig_inputs
     from model.rig.compile import compile_rig
     from model.rig.modes import modes
-    from model.rig.spec.load import load_rig
 
-    spec = load_rig(rig, bushings)
-    model = compile_rig(spec, overrides)
+    inputs = rig_inputs(rig, bushings, parameters, overrides, si=si, storage=storage)
+    spec = inputs.spec
+    model = compile_rig(spec, inputs.values)
     result = modes(model, state, f_max_hz=f_max_hz)
     written = None
     if plot:
         from model.rig.plots.modes import plot_mode_shapes
         written = str(plot_mode_shapes(model, result, plot))
-    return RigModeTable(spec.path, spec.name, spec.bushing_set, overrides, f_max_hz, result, written)
+    return RigModeTable(spec.path, spec.name, spec.bushing_set, inputs.values, f_max_hz, result, written,
+                        inputs.applied, inputs.parameter_set)

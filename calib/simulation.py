@@ -59,11 +59,14 @@ class RigSimulation:
     caliper_z_spectrum: dict
     files: dict
     dataset_stick_slip_frequency_rod_force_hz: float | None = None
+    applied: tuple = ()
+    parameter_set: str | None = None
 
     def to_dict(self) -> dict:
         """The summary document (``summary.json``, ``calib simulate --json``), SI values; the
         dataset's stick-slip key is present only when a dataset was written."""
-        doc = {"rig": self.rig, "bushings": self.bushings, "overrides": self.overrides, "friction": self.friction,
+        doc = {"rig": self.rig, "bushings": self.bushings, "overrides": self.overrides,
+               "parameter_set": self.parameter_set, "applied": list(self.applied), "friction": self.friction,
                "law": self.law, "pads": self.pads, "duration_s": self.duration_s, "cutoff_hz": self.cutoff_hz,
                "reduced_coordinates": self.reduced_coordinates, "solver": self.solver,
                "wall_time_s": self.wall_time_s, "pressure_pa": self.pressure_pa,
@@ -81,14 +84,17 @@ class RigSimulation:
         return doc
 
 
-def run_rig_simulation(rig, bushings: str, duration: float, friction: str, overrides: dict, cutoff_hz: float,
-                       out=None, *, seed: int = 0, plots: bool = True, pads: str = "separate") -> RigSimulation:
+def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str, overrides: dict, cutoff_hz: float,
+                       out=None, *, seed: int = 0, plots: bool = True, pads: str = "separate",
+                       parameters: str | None = None, si: bool = False, storage: str | None = None,
+                       operating: dict | None = None) -> RigSimulation:
     """Simulate ``rig`` driven for ``duration`` s and analyse the run; write files into ``out`` if given.
 
     Parameters
     ----------
     rig : rig TOML path or packaged rig name (``thesis``)
-    bushings : bushing set (``nominal``, ``thesis-calibrated``)
+    bushings : bushing set (``nominal``, ``thesis-calibrated``); None: the parameter set's, else
+        ``thesis-calibrated``
     duration : s
     friction : a key of :data:`model.rig.friction.FRICTION_KINDS` (``adams``, ``regularized``, ``switch``)
     overrides : {parameter path: SI value or quantity string}
@@ -96,16 +102,22 @@ def run_rig_simulation(rig, bushings: str, duration: float, friction: str, overr
     out : output directory for ``dataset/``, the PNG plots (if ``plots``) and ``summary.json``
     seed : sensor noise seed of the dataset
     pads : ``separate`` or ``combined`` (one equivalent contact)
+    parameters, si, storage : a parameter-set file or stored study applied before ``overrides``, and
+        how bare ``--set`` numbers are read (:func:`calib.rig_inputs.rig_inputs`)
+    operating : {path: SI} of the operating condition (chamber force, drive speed), applied last
     """
     from model.rig.compile import compile_rig
     from model.rig.compile.statics import breakaway_wire_force
     from model.rig.friction import rig_friction_law
     from model.rig.sim.analysis import caliper_spectrum, stick_slip
     from model.rig.sim.simulate import simulate_rig
-    from model.rig.spec.load import load_rig
+    from calib.rig_inputs import rig_inputs
 
-    spec = load_rig(rig, bushings)
-    model = compile_rig(spec, overrides)
+    inputs = rig_inputs(rig, bushings, parameters, overrides, si=si, storage=storage,
+                        default_bushings="thesis-calibrated")
+    spec = inputs.spec
+    values = {**inputs.values, **(operating or {})}
+    model = compile_rig(spec, values)
     law = rig_friction_law(model.spec, friction, model.effects)
     traj = simulate_rig(model, duration, law, cutoff_hz=cutoff_hz, pads=pads)
     ss = stick_slip(traj)
@@ -123,7 +135,7 @@ def run_rig_simulation(rig, bushings: str, duration: float, friction: str, overr
             files.update(_write_plots(traj, ss, spectrum, d))
         files["summary"] = str(d / "summary.json")
     result = RigSimulation(
-        rig=str(spec.path), bushings=spec.bushing_set, overrides=overrides, friction=friction, law=repr(law),
+        rig=str(spec.path), bushings=spec.bushing_set, overrides=values, friction=friction, law=repr(law),
         pads=pads, duration_s=duration, cutoff_hz=cutoff_hz, reduced_coordinates=traj.rig.m, solver=traj.solver,
         wall_time_s=traj.wall_time_s, pressure_pa=traj.pressure, drive_speed_m_per_s=traj.rig.speed,
         stick_slip=ss.summary(), stick_slip_frequency_hz=f, stick_slip_ratio=ss.disc.stick_slip_ratio,
@@ -135,21 +147,24 @@ def run_rig_simulation(rig, bushings: str, duration: float, friction: str, overr
         caliper_z_spectrum={"channel": spectrum.channel, "resolution_hz": spectrum.resolution_hz,
                             "window_s": spectrum.window,
                             "peaks": [{"frequency_hz": a, "amplitude_m_per_s2": b} for a, b in spectrum.peaks]},
-        files=files, dataset_stick_slip_frequency_rod_force_hz=dataset_frequency)
+        files=files, dataset_stick_slip_frequency_rod_force_hz=dataset_frequency, applied=inputs.applied,
+        parameter_set=inputs.parameter_set)
     if out:
         Path(files["summary"]).write_text(json.dumps(to_json_ready(result.to_dict()), indent=2))
     return result
 
 
-def simulate_rig_dataset(rig, condition, *, bushings: str, duration: float, friction: str, overrides: dict,
-                         cutoff_hz: float, out, seed: int = 0) -> RigSimulation:
+def simulate_rig_dataset(rig, condition, *, bushings: str | None, duration: float, friction: str, overrides: dict,
+                         cutoff_hz: float, out, seed: int = 0, parameters: str | None = None, si: bool = False,
+                         storage: str | None = None) -> RigSimulation:
     """:func:`run_rig_simulation` at ``condition`` (a :class:`~calib.data.dataset.OperatingCondition`:
-    brake pressure -> chamber force, speed -> drive speed, over ``overrides``), writing the dataset and
-    ``summary.json`` into ``out``, no plots."""
+    brake pressure -> chamber force, speed -> drive speed, over ``parameters`` and ``overrides``),
+    writing the dataset and ``summary.json`` into ``out``, no plots."""
     from calib.data.rig_sim import operating_overrides
 
-    overrides = {**overrides, **operating_overrides(condition.brake_pressure, condition.ramp_speed)}
-    return run_rig_simulation(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=seed, plots=False)
+    return run_rig_simulation(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=seed, plots=False,
+                              parameters=parameters, si=si, storage=storage,
+                              operating=operating_overrides(condition.brake_pressure, condition.ramp_speed))
 
 
 def _write_dataset(traj, spec, directory: Path, seed: int, friction: str) -> float | None:

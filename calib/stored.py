@@ -66,16 +66,20 @@ def stored_optimum(name: str, url: str | None = None) -> StoredOptimum:
     return StoredOptimum(study, spec, spec.problem.space.expand({p: best.params[p] for p in spec.problem.space.paths}))
 
 
-def compare_stored(name: str, url: str | None = None, against: str = "nominal"):
+def compare_stored(name: str, url: str | None = None, against: str = "nominal", parameters=()):
     """:func:`calib.compare.compare` of the optimum of study ``name`` with nominal and, unless
-    ``against`` is ``"nominal"``, the parameter-set file ``against``."""
-    from calib.compare import compare, load_parameter_set
+    ``against`` is ``"nominal"``, the parameter set ``against``, and each of ``parameters`` (a
+    parameter-set file or the name of another stored study, its best trial)."""
+    from calib.compare import compare, model_unit
+    from calib.parameter_sets import resolve_parameter_set
 
     opt = stored_optimum(name, url)
     others = {}
-    if against != "nominal":
-        label, values = load_parameter_set(against, opt.spec.problem.model)
-        others[label] = values
+    refs = ([] if against == "nominal" else [against]) + list(parameters or ())
+    for ref in refs:
+        pset = resolve_parameter_set(ref, model_unit(opt.spec.problem.model), url)
+        label = pset.name if pset.name not in ("nominal", "calibrated", *others) else f"{pset.name}_{len(others) + 1}"
+        others[label] = pset.values
     return compare(opt.spec.problem, opt.values, others)
 
 

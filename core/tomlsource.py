@@ -27,8 +27,12 @@ _SCALAR = re.compile(r"[^\s,\]}#]+")
 _TRIPLE = ('"""', "'''")
 
 
+_KEY_PART = re.compile(r'\s*("(?:[^"\\]|\\.)*"|[^.]+)\s*(?:\.|$)')
+
+
 def _split_key(key: str) -> tuple[str, ...]:
-    return tuple(part.strip().strip('"') for part in key.split("."))
+    """``a."b.c".d`` -> ``("a", "b.c", "d")``: a quoted part keeps its dots."""
+    return tuple(m.group(1).strip().strip('"') for m in _KEY_PART.finditer(key) if m.group(1).strip())
 
 
 class _Values:

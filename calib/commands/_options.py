@@ -1,5 +1,5 @@
-"""Values given on the command line, shared by the commands: quantities with units and
-``--set PATH=VALUE`` rig parameter overrides."""
+"""Values given on the command line, shared by the commands: quantities with units,
+``--parameters FILE|STUDY`` and ``--set PATH=VALUE`` rig parameter overrides."""
 from __future__ import annotations
 
 from core.errors import InputError
@@ -27,3 +27,31 @@ def rig_overrides(items: list[str]) -> dict[str, float | str]:
         except ValueError:
             out[path.strip()] = value
     return out
+
+
+def add_rig_value_options(p, default_bushings: str) -> None:
+    """``--bushings``, ``--parameters``, ``--set``, ``--si`` and ``--storage`` of the commands that run a rig."""
+    p.add_argument("--bushings", default=None,
+                   help=f"bushing set of the rig file: nominal | thesis-calibrated (default: the parameter set's, "
+                        f"else {default_bushings})")
+    p.add_argument("--parameters", metavar="FILE|STUDY",
+                   help="parameter set to apply: a file written by 'calib study export', or a stored study's name "
+                        "(its best trial)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
+                   help='parameter override with its unit, repeatable, applied after --parameters '
+                        '(e.g. --set bushing.B4.k.y="600 N/mm")')
+    p.add_argument("--si", action="store_true", help="a bare --set number of a quantity is SI (N/m, N*s/m, ...)")
+    p.add_argument("--storage", help="SQLAlchemy URL of the study named by --parameters "
+                                     "(default $CALIB_STORAGE or sqlite:///out/studies.db)")
+
+
+def echo_applied(applied) -> list[str]:
+    """Text lines echoing every value a rig run applied (rows of :class:`calib.rig_inputs.RigInputs`),
+    grouped by where they came from."""
+    lines, origin = [], None
+    for r in applied:
+        if r["origin"] != origin:
+            origin = r["origin"]
+            lines.append(f"applied {origin}:")
+        lines.append(f"  {r['path']} = {r['value']} (rig file {r['was']})")
+    return lines

@@ -6,7 +6,7 @@ a bare number means the SI unit named in the option's help. Every command takes 
 from __future__ import annotations
 
 from calib.cli import emit
-from calib.commands._options import quantity, rig_overrides
+from calib.commands._options import add_rig_value_options, echo_applied, quantity, rig_overrides
 from core.errors import InputError
 
 
@@ -44,10 +44,8 @@ def register(subparsers) -> None:
     gen.add_argument("--speed", default="4 mm/s", help="ramp speed (m/s), default 4 mm/s")
     gen.add_argument("--stick-slip", default="3.49 Hz", help="stick-slip frequency (Hz), synthetic only")
     gen.add_argument("--duration", default="6 s", help="record length (s)")
-    gen.add_argument("--bushings", default="thesis-calibrated", help="rig bushing set (RIG only)")
     gen.add_argument("--friction", default="adams", choices=("adams", "regularized", "switch"), help="friction law (RIG only)")
-    gen.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
-                     help="rig parameter override, repeatable (RIG only)")
+    add_rig_value_options(gen, "thesis-calibrated")
     gen.add_argument("--cutoff", default="400 Hz", help="modal truncation (Hz), RIG only")
     gen.add_argument("--seed", type=int, default=0, help="noise and jitter seed")
     gen.add_argument("--out", required=True, help="output dataset directory")
@@ -197,14 +195,17 @@ def _generate_rig(args, condition) -> int:
     duration = quantity(args.duration, "s", "--duration")
     sim = simulate_rig_dataset(args.rig, condition, bushings=args.bushings, duration=duration, friction=args.friction,
                                overrides=rig_overrides(args.overrides), cutoff_hz=quantity(args.cutoff, "Hz", "--cutoff"),
-                               out=args.out, seed=args.seed)
+                               out=args.out, seed=args.seed, parameters=args.parameters, si=args.si,
+                               storage=args.storage)
     out = {"dataset": sim.files["dataset"], "summary": sim.files["summary"],
+           "parameter_set": sim.parameter_set, "applied": list(sim.applied),
            "brake_pressure_pa": condition.brake_pressure, "ramp_speed_m_per_s": condition.ramp_speed,
            "stick_slip_frequency_hz": sim.stick_slip_frequency_hz,
            "simulation_rod_force_stick_slip_frequency_hz": sim.stick_slip_frequency_rod_force_hz,
            "dataset_rod_force_stick_slip_frequency_hz": sim.dataset_stick_slip_frequency_rod_force_hz}
     f = out["stick_slip_frequency_hz"]
-    emit(args, out, f"wrote {out['dataset']} (simulated {duration:g} s at {condition.brake_pressure / 1e5:g} bar, "
-                    f"{condition.ramp_speed * 1e3:g} mm/s; stick-slip "
-                    + (f"{f:.4g} Hz" if f is not None else "none") + f"); summary {out['summary']}")
+    wrote = (f"wrote {out['dataset']} (simulated {duration:g} s at {condition.brake_pressure / 1e5:g} bar, "
+             f"{condition.ramp_speed * 1e3:g} mm/s; stick-slip " + (f"{f:.4g} Hz" if f is not None else "none")
+             + f"); summary {out['summary']}")
+    emit(args, out, "\n".join(echo_applied(sim.applied) + [wrote]))
     return 0

@@ -1,27 +1,32 @@
 """``calib simulate RIG``: driven stick-slip simulation of a rig; writes dataset, summary and plots.
 
-RIG is a rig TOML path or a packaged rig name (``thesis``). ``--friction``: ``adams`` (eq. 5.2, the
-rig file's law), ``regularized`` (Appendix B's exponential law with the rig file's mu_s, mu_d and
-velocities, see :func:`model.rig.friction.rig_friction_law`) or ``switch`` (Coulomb, event-driven; the pads stick exactly, or
-through the rig file's pad stick springs ``contact_law.tangential_stiffness`` as an elasto-plastic stick).
+RIG is a rig TOML path or a packaged rig name (thesis). --friction: adams (eq. 5.2, the rig file's
+law), regularized (Appendix B's exponential law with the rig file's mu_s, mu_d and velocities) or
+switch (Coulomb, event-driven; the pads stick exactly, or through the rig file's pad stick springs
+contact_law.tangential_stiffness as an elasto-plastic stick). --parameters applies a parameter set
+(a file from 'calib study export' or a stored study's name); --set overrides single values, with
+their units. Every applied value is echoed.
 """
 from __future__ import annotations
 
 import argparse
 
-from calib.commands._options import quantity, rig_overrides
+from calib.commands._options import add_rig_value_options, echo_applied, quantity, rig_overrides
 from model.rig.friction import FRICTION_KINDS as FRICTION
+
+EXAMPLES = """examples:
+  calib simulate thesis --duration "3 s" --out out/sim
+  calib simulate thesis --parameters calibrated.toml --friction switch --out out/sim_calibrated
+"""
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("simulate", help="driven stick-slip simulation: dataset, summary, plots",
-                              description=__doc__.splitlines()[0])
+                              description=__doc__, epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("rig", help="rig TOML path or packaged rig name ('thesis')")
-    p.add_argument("--bushings", default="thesis-calibrated", help="bushing set: nominal | thesis-calibrated")
+    add_rig_value_options(p, "thesis-calibrated")
     p.add_argument("--duration", default="3 s", help="simulated time (s), default 3 s")
     p.add_argument("--friction", default="adams", choices=FRICTION, help="friction law (default adams, eq. 5.2)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
-                   help="parameter override, repeatable (e.g. friction.mu_d=0.28)")
     p.add_argument("--cutoff", default="400 Hz", help="modal truncation of the free state (Hz), default 400 Hz")
     p.add_argument("--pads", default="separate", choices=("separate", "combined"),
                    help="pad contacts: separate (default) or one equivalent contact (equal sharing, eq. 4.10)")
@@ -38,10 +43,13 @@ def run_simulate(args: argparse.Namespace) -> int:
     duration = quantity(args.duration, "s", "--duration")
     cutoff = quantity(args.cutoff, "Hz", "--cutoff")
     sim = run_rig_simulation(args.rig, args.bushings, duration, args.friction, rig_overrides(args.overrides), cutoff,
-                             args.out, seed=args.seed, pads=args.pads)
+                             args.out, seed=args.seed, pads=args.pads, parameters=args.parameters, si=args.si,
+                             storage=args.storage)
     ss, sf = sim.stick_slip["disc_vs_caliper"], sim.stick_slip["rod_force"]
-    lines = [f"{sim.rig} ({sim.bushings} bushings, {args.friction}, {args.pads} pads): {duration:g} s in "
-             f"{sim.wall_time_s:.3g} s ({sim.reduced_coordinates} coordinates, {sim.solver})"]
+    lines = echo_applied(sim.applied)
+    lines.append(f"{sim.rig} ({sim.bushings} bushings" + (f", parameter set {sim.parameter_set}" if sim.parameter_set else "")
+                 + f", {args.friction}, {args.pads} pads): {duration:g} s in "
+                 f"{sim.wall_time_s:.3g} s ({sim.reduced_coordinates} coordinates, {sim.solver})")
     if ss["has_stick_slip"]:
         lines.append(f"stick-slip (disc vs caliper): {ss['frequency_hz']:.4g} Hz (thesis ADAMS 3.61 Hz: "
                      f"{100 * sim.deviation_from_adams:+.1f} %, rig 3.49 Hz: {100 * sim.deviation_from_rig:+.1f} %), "

@@ -47,13 +47,22 @@ def register(subparsers) -> None:
     _common(st)
     st.set_defaults(func=_status)
 
+    ex = ssub.add_parser("export", help="write the best trial of a study as a parameter-set file (with units)")
+    ex.add_argument("name")
+    ex.add_argument("--out", required=True, help="parameter-set TOML file to write")
+    _common(ex)
+    ex.set_defaults(func=_export)
+
     ls = ssub.add_parser("list", help="stored studies")
     _common(ls)
     ls.set_defaults(func=_list)
 
-    cmp_ = subparsers.add_parser("compare", help="calibrated vs nominal (and a parameter-set file)")
+    cmp_ = subparsers.add_parser("compare", help="calibrated vs nominal (and parameter sets)")
     cmp_.add_argument("name")
-    cmp_.add_argument("--against", default="nominal", help="'nominal' or a parameter-set TOML file")
+    cmp_.add_argument("--parameters", action="append", default=[], metavar="FILE|STUDY",
+                      help="a further column: a parameter-set file or another stored study (its best trial); repeatable")
+    cmp_.add_argument("--against", default="nominal", help="same as --parameters (kept for old scripts)")
+    cmp_.add_argument("--all", action="store_true", help="also list the fixed parameters no set changes")
     _common(cmp_)
     cmp_.set_defaults(func=_compare)
 
@@ -126,6 +135,19 @@ def _resume(args) -> int:
     return 130 if result.status == "interrupted" else 0
 
 
+def _export(args) -> int:
+    from calib.parameter_sets import export_study
+
+    _quiet_optuna()
+    exported = export_study(args.name, args.storage, args.out)
+    lines = [f"wrote {exported.path}: {len(exported.rows)} parameters of study '{args.name}' "
+             f"(best trial {exported.parameter_set.info['best_trial']})"]
+    lines += [f"  {r['path']} = {r['value']}" + ("" if r["free"] else " (tied)") for r in exported.rows]
+    lines.append(f"use it with: calib modes thesis --parameters {exported.path}")
+    emit(args, exported, "\n".join(lines))
+    return 0
+
+
 def _status(args) -> int:
     from calib.stored import study_status
 
@@ -150,26 +172,60 @@ def _list(args) -> int:
 
 
 def _compare(args) -> int:
+    from calib.display import display_units
     from calib.stored import compare_stored
 
     _quiet_optuna()
-    c = compare_stored(args.name, args.storage, args.against)
-    labels = [lab for lab in c.labels if lab not in ("nominal", "calibrated")]
-    width = max([14] + [len(r["path"]) for r in c.parameters])
-    lines = [f"{'parameter':{width}s} {'unit (SI)':14s} {'nominal':>12s} {'calibrated':>12s} {'ratio':>8s} {'change %':>9s}"
-             + "".join(f" {lab:>16s} {'ratio':>8s} {'change %':>9s}" for lab in labels)]
-    for r in c.parameters:
-        lines.append(f"{r['path']:{width}s} {r['unit']:14s} {r['nominal']:12.5g} {r['calibrated']:12.5g} {r['ratio']:8.4f} "
-                     f"{r['change_percent']:9.2f}" + "".join(f" {r[lab]:16.5g} {r[f'{lab}_ratio']:8.4f} "
-                                                            f"{r[f'{lab}_change_percent']:9.2f}" for lab in labels))
-    lines.append("")
-    lines.append(f"{'target':28s} {'target':>12s} {'sigma':>10s}" + "".join(f" {lab:>16s}" for lab in c.labels))
-    for r in c.targets:
-        vals = "".join(f" {'failed' if r[f'value_{lab}'] is None else format(r[f'value_{lab}'], '16.5g'):>16s}"
-                       for lab in c.labels)
-        lines.append(f"{r['name']:28s} {r['target']:12.5g} {r['uncertainty']:10.3g}{vals}")
-    emit(args, {"study": args.name, **c.to_dict()}, "\n".join(lines))
+    c = compare_stored(args.name, args.storage, args.against, args.parameters)
+    emit(args, {"study": args.name, **c.to_dict()}, compare_text(c, display_units(), show_all=args.all))
     return 0
+
+
+def _met(row, label) -> str:
+    met = row.get(f"met_{label}")
+    if met is None:
+        return "failed"
+    return f"{'yes' if met else 'NO'} ({row[f'residual_{label}']:+.2f} sd)"
+
+
+def compare_text(c, display, show_all: bool = False) -> str:
+    """The ``calib compare`` table: free and tied parameters, then the fixed ones that some set changes
+    (all with ``show_all``), in display units; targets with units and met? per set."""
+    others = [lab for lab in c.labels if lab not in ("nominal", "calibrated")]
+    moved = [r for r in c.parameters if r["free"] or r["tied"] or show_all
+             or any(r[lab] != r["nominal"] for lab in others)]
+    width = max([14] + [len(r["path"]) for r in moved])
+    wide = {lab: max(12, len(lab) + len("/nominal")) for lab in others}
+    head = (f"{'parameter':{width}s} {'kind':5s} {'unit':10s} {'nominal':>11s} {'calibrated':>11s} {'calib/nominal':>13s}"
+            + "".join(f" {lab:>{wide[lab]}s} {lab + '/nominal':>{wide[lab]}s}" for lab in others))
+    lines = [head]
+    for r in moved:
+        unit = display.unit(r["unit"]) or "-"
+        kind = "free" if r["free"] else "tied" if r["tied"] else "fixed"
+        ratio = "placeholder" if r["placeholder"] else f"{r['ratio']:.4f}"
+        line = (f"{r['path']:{width}s} {kind:5s} {unit:10s} {display.value(r['nominal'], r['unit']):11.5g} "
+                f"{display.value(r['calibrated'], r['unit']):11.5g} {ratio:>13s}")
+        for lab in others:
+            other = "placeholder" if r["placeholder"] else f"{r[f'{lab}_ratio']:.4f}"
+            line += f" {display.value(r[lab], r['unit']):{wide[lab]}.5g} {other:>{wide[lab]}s}"
+        lines.append(line)
+    hidden = len(c.parameters) - len(moved)
+    if hidden:
+        lines.append(f"({hidden} fixed parameters at their nominal value in every set not shown; --all lists them)")
+    marked = sorted({r["placeholder"] for r in moved if r["placeholder"]})
+    lines += [f"placeholder: {m.removeprefix('placeholder: ')}" for m in marked]
+    lines.append("")
+    col = {lab: max(10, len(lab)) for lab in c.labels}
+    lines.append(f"{'target':24s} {'unit':6s} {'target':>10s} {'sd':>8s}"
+                 + "".join(f" {lab:>{col[lab]}s} {'met?':>15s}" for lab in c.labels))
+    for r in c.targets:
+        unit = display.unit(r["unit"]) or "-"
+        vals = "".join(f" {'failed' if r[f'value_{lab}'] is None else format(display.value(r[f'value_{lab}'], r['unit']), '.5g'):>{col[lab]}s}"
+                       f" {_met(r, lab):>15s}" for lab in c.labels)
+        weight = "" if r["weight"] > 0 else " (weight 0: reported, not fitted)"
+        lines.append(f"{r['name']:24s} {unit:6s} {display.value(r['target'], r['unit']):10.5g} "
+                     f"{display.value(r['uncertainty'], r['unit']):8.3g}{vals}{weight}")
+    return "\n".join(lines)
 
 
 def _sensitivity(args) -> int:

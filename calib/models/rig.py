@@ -281,6 +281,12 @@ class RigCalibrationModel:
                  "thesis sec. 6.3: a stiffness change in Bushing_3's z direction moves mode B (ADAMS mode 19) "
                  "but neither mode A (mode 17) nor the stick-slip cycles"),)
 
+    def placeholders(self) -> dict:
+        """{path: why} of values that stand in for data the thesis does not give: every bushing's
+        rotational damping (Tables 5.4 and 6.2 print 0.001, each in its own unit, 57x apart)."""
+        why = "placeholder: Tables 5.4 and 6.2 print 0.001 (in N*mm*s/rad and N*mm*s/deg), no data"
+        return {f"bushing.{b}.c.{ax}": why for b in self.spec.bushings for ax in ("rx", "ry", "rz")}
+
     def mode_shapes(self, values: dict) -> dict:
         """Stick-state modes A and B at the corner/arm sensors: ``{"stick": (freqs (2,) Hz, shapes
         (n_channels, 2) real part after phase alignment, channel names)}`` (plotted in reports)."""
