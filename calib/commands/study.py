@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import argparse
 import math
+
+import numpy as np
 import warnings
 
 from calib.cli import emit
@@ -73,6 +75,8 @@ def register(subparsers) -> None:
     sen.add_argument("--seed", type=int, default=0)
     sen.add_argument("--at", default="nominal", help="local method: 'nominal' or the name of a stored study "
                                                     "(its best trial)")
+    sen.add_argument("--parameters", metavar="FILE|STUDY",
+                     help="local method: evaluate at this parameter set (a file from 'calib study export' or a study)")
     _common(sen)
     sen.set_defaults(func=_sensitivity)
 
@@ -229,38 +233,67 @@ def compare_text(c, display, show_all: bool = False) -> str:
 
 
 def _sensitivity(args) -> int:
+    from calib.display import display_units
+    from calib.progress import stderr_progress
     from calib.sensitivity.study import study_sensitivity
     from calib.study_spec import read_study_file
 
     _check_positive(args.samples, "--samples")
     spec = read_study_file(args.study_file)
-    if args.method == "local" and args.at != "nominal":
+    if args.method == "local" and (args.at != "nominal" or args.parameters):
         _quiet_optuna()
-    sens = study_sensitivity(spec, args.method, samples=args.samples, seed=args.seed, at=args.at, storage=args.storage)
-    res = sens.result
-    w = max([14] + [len(p) + 1 for p in res.paths])
-    if args.method == "local":
-        lines = [f"local sensitivity of {spec.name} at {sens.at}: rank {res.rank}/{len(res.paths)}, "
-                 f"condition number {res.condition_number:.4g}",
-                 "singular values: " + ", ".join(f"{s:.4g}" for s in res.singular_values),
-                 "not determined by the targets: " + (", ".join(res.undetermined) or "none")]
-        lines += [f"  null direction: {d}" for d in res.null_directions]
-        lines.append("normalized sensitivity p/f df/dp:")
-        lines.append(" " * 28 + "".join(f"{p:>{w}s}" for p in res.paths))
-        for name, row in zip(res.targets, res.sensitivity):
-            lines.append(f"{name:28s}" + "".join(f"{v:{w}.4f}" if math.isfinite(v) else f"{'nan':>{w}s}" for v in row))
-        lines += [f"collinearity {'+'.join(k)}: {g:.4g}" for k, g in res.collinearity[:5]]
-        lines += [c["statement"] for c in sens.claims]
-    elif args.method == "morris":
-        lines = [f"Morris mu* ({res.n_evaluations} evaluations, {res.n_failed} failed):",
-                 " " * 28 + "".join(f"{p:>{w}s}" for p in res.paths)]
-        lines += [f"{n:28s}" + "".join(f"{v:{w}.4g}" for v in row) for n, row in zip(res.targets, res.mu_star)]
-    else:
-        lines = [f"Sobol total indices ST ({res.n_evaluations} evaluations, {res.n_failed} failed):",
-                 " " * 28 + "".join(f"{p:>{w}s}" for p in res.paths)]
-        lines += [f"{n:28s}" + "".join(f"{v:{w}.3f}" for v in row) for n, row in zip(res.targets, res.ST)]
-    emit(args, sens.to_dict(), "\n".join(lines))
+    progress = stderr_progress()
+    sens = study_sensitivity(spec, args.method, samples=args.samples, seed=args.seed, at=args.at, storage=args.storage,
+                             parameters=args.parameters, progress=progress)
+    progress.close()
+    emit(args, sens.to_dict(), sensitivity_text(spec, sens, display_units()))
     return 0
+
+
+def sensitivity_text(spec, sens, display) -> str:
+    """Readable ``calib sensitivity`` output: parameters ranked by influence, values rounded, one column
+    per target, null directions in words, failed samples with their reasons."""
+    res = sens.result
+    targets = list(res.targets)
+    width = max([14] + [len(p) for p in res.paths])
+    cols = "".join(f" {t[:18]:>18s}" for t in targets)
+    if sens.method == "local":
+        lines = [f"Local sensitivity of {spec.name} at {sens.at}: the targets determine {res.rank} of "
+                 f"{len(res.paths)} free parameters (condition number {res.condition_number:.3g}).", "",
+                 "Parameters by influence on the fitted targets (change in uncertainties per e-fold), and the "
+                 "normalized sensitivity p/f df/dp of each target:",
+                 f"{'parameter':{width}s} {'influence':>10s}{cols}"]
+        index = {p: j for j, p in enumerate(res.paths)}
+        for path, influence in res.ranking():
+            j = index[path]
+            row = "".join(f" {v:18.3f}" if math.isfinite(v) else f" {'-':>18s}" for v in res.sensitivity[:, j])
+            lines.append(f"{path:{width}s} {influence:10.3g}{row}")
+        lines.append("")
+        lines.append("Not determined by the targets: " + (", ".join(res.undetermined) or "none") + ".")
+        n_fit = sum(1 for w in spec.problem.targets.weights if w > 0)
+        if res.rank < len(res.paths):
+            lines.append(f"{n_fit} fitted targets cannot determine {len(res.paths)} parameters "
+                         f"({len(res.paths) - res.rank} directions change no target): add targets or fix parameters.")
+        lines += res.null_statements()
+        if res.collinearity:
+            worst = ", ".join(f"{'+'.join(k)} ({g:.3g})" for k, g in res.collinearity[:3])
+            lines.append(f"Most collinear parameter groups (above 20: practically not identifiable): {worst}.")
+        lines += [c["statement"] for c in sens.claims]
+        return "\n".join(lines)
+    name = "Morris mu* (mean |elementary effect| per e-fold, feature units)" if sens.method == "morris" else \
+        "Sobol total indices ST (share of the variance)"
+    matrix = res.mu_star if sens.method == "morris" else res.ST
+    lines = [f"{name} over the study's bounds, {res.n_evaluations} evaluations, {res.n_failed} failed:",
+             f"{'parameter':{width}s}{cols}"]
+    order = np.argsort(-np.nanmax(np.abs(matrix / np.maximum(np.nanmax(np.abs(matrix), axis=1, keepdims=True), 1e-300)),
+                                  axis=0))
+    for j in order:
+        lines.append(f"{res.paths[j]:{width}s}" + "".join(f" {v:18.4g}" for v in matrix[:, j]))
+    for f in res.failures:
+        lines.append(f"failed {f['count']}x: {f['reason']} (first at sample {f['first_row']})")
+    if res.missing:
+        lines.append(f"missing evaluations: {res.missing}.")
+    return "\n".join(lines)
 
 
 def _report(args) -> int:

@@ -58,26 +58,52 @@ class LocalResult:
                 "ci95_low_si": self.ci_low.tolist(), "ci95_high_si": self.ci_high.tolist()}
 
 
-def _features(problem: Problem, x) -> np.ndarray:
+    def ranking(self) -> list[tuple[str, float]]:
+        """Free parameters by influence on the fitted targets, strongest first: (path, |J column|), the
+        change of the normalized residuals (in uncertainties) per internal unit (per e-fold on a log scale)."""
+        influence = np.linalg.norm(self.weighted_jacobian, axis=0)
+        return sorted(zip(self.paths, influence.tolist()), key=lambda kv: -kv[1])
+
+    def null_statements(self, digits: int = 2) -> list[str]:
+        """Each null direction in words: which parameters can move together without changing a target."""
+        out = []
+        for d in self.null_directions:
+            big = sorted(d.items(), key=lambda kv: -abs(kv[1]))
+            big = [(p, v) for p, v in big if abs(v) >= 0.1] or big[:1]
+            if len(big) == 1:
+                out.append(f"{big[0][0]} does not change any fitted target: the targets cannot determine it.")
+                continue
+            moves = ", ".join(f"{p} {'up' if v > 0 else 'down'} by {abs(v):.{digits}f}" for p, v in big)
+            out.append(f"Moving {moves} (internal units, ln p on log scales) together changes no fitted target: "
+                       "the targets cannot tell these apart.")
+        return out
+
+
+def _features(problem: Problem, x, progress=None) -> np.ndarray:
     ev = evaluate_point(problem, x)
+    if progress is not None:
+        progress.step()
     if not ev.ok:
         raise EvaluationFailure(f"sensitivity at {problem.space.with_values(x)}: {ev.failure}")
     return np.array([ev.features[f] for f in problem.targets.features])
 
 
 def analyze(problem: Problem, x=None, step: float = 1e-5, rank_tol: float = 1e-6, at: str = "nominal",
-            null_loading: float = 0.3) -> LocalResult:
-    """Local analysis at internal ``x`` (n_free,) (default: nominal)."""
+            null_loading: float = 0.3, progress=None) -> LocalResult:
+    """Local analysis at internal ``x`` (n_free,) (default: nominal); ``progress``: a
+    :class:`calib.progress.Progress` told of each of the ``2 n + 1`` evaluations."""
     space = problem.space
     x = space.as_vector(space.nominal()) if x is None else np.asarray(x, dtype=float)
-    f0 = _features(problem, x)
     n = len(x)
+    if progress is not None:
+        progress.stage(f"local sensitivity at {at}", 2 * n + 1)
+    f0 = _features(problem, x, progress)
     D = np.zeros((len(f0), n))  # df/du
     for j in range(n):
         h = step * max(1.0, abs(x[j]))
         e = np.zeros(n)
         e[j] = h
-        D[:, j] = (_features(problem, x + e) - _features(problem, x - e)) / (2 * h)
+        D[:, j] = (_features(problem, x + e, progress) - _features(problem, x - e, progress)) / (2 * h)
     values = space.with_values(x)
     S = np.zeros_like(D)
     for j, p in enumerate(space.parameters):

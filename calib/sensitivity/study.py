@@ -34,7 +34,8 @@ class StudySensitivity:
 
 
 def study_sensitivity(spec, method: str = "local", *, samples: int | None = None, seed: int = 0,
-                      at: str = "nominal", storage: str | None = None) -> StudySensitivity:
+                      at: str = "nominal", storage: str | None = None, parameters: str | None = None,
+                      progress=None) -> StudySensitivity:
     """Sensitivity of ``spec.problem`` (a :class:`~calib.study_spec.StudySpec`) by ``method``.
 
     Parameters
@@ -45,10 +46,15 @@ def study_sensitivity(spec, method: str = "local", *, samples: int | None = None
     at : local method: ``"nominal"`` or the name of a stored study (its best trial), which must free
         the same parameters
     storage : URL of the storage holding ``at``
+    parameters : local method: a parameter-set file or stored study to evaluate at instead (free paths
+        it lacks stay nominal; it may not change a fixed parameter)
+    progress : a :class:`calib.progress.Progress` told of every evaluation
     """
     if method == "local":
         x, where = None, "nominal"
-        if at != "nominal":
+        if parameters is not None:
+            x, where = _point(spec, parameters, storage), f"parameter set {parameters}"
+        elif at != "nominal":
             from calib.stored import stored_optimum
 
             opt = stored_optimum(at, storage)
@@ -56,8 +62,36 @@ def study_sensitivity(spec, method: str = "local", *, samples: int | None = None
                 raise InputError(f"--at {at}", "the stored study must free the same parameters",
                                  list(opt.spec.problem.space.paths), "use the study's own file")
             x, where = spec.problem.space.as_vector(opt.values), f"best trial of {at}"
-        res = local.analyze(spec.problem, x, at=where)
+        res = local.analyze(spec.problem, x, at=where, progress=progress)
         return StudySensitivity(spec.path, method, res, where, check_claims(spec.problem, res.values))
+    if parameters is not None:
+        raise InputError("--parameters", "applies to the local method (Morris and Sobol sample the whole box)",
+                         parameters, "drop --parameters or use --method local")
     if method == "morris":
-        return StudySensitivity(spec.path, method, morris.analyze(spec.problem, samples or 20, seed=seed))
-    return StudySensitivity(spec.path, method, sobol.analyze(spec.problem, samples or 256, seed=seed))
+        return StudySensitivity(spec.path, method, morris.analyze(spec.problem, samples or 20, seed=seed,
+                                                                  progress=progress))
+    return StudySensitivity(spec.path, method, sobol.analyze(spec.problem, samples or 256, seed=seed,
+                                                             progress=progress))
+
+
+def _point(spec, ref: str, storage):
+    """Internal vector of the study's free parameters at the parameter set ``ref``."""
+    from calib.compare import model_unit
+    from calib.parameter_sets import resolve_parameter_set
+
+    problem = spec.problem
+    space = problem.space
+    pset = resolve_parameter_set(ref, model_unit(problem.model), storage)
+    nominal = {**problem.model.parameters.nominal(), **space.nominal()}
+    values = {p: pset.values.get(p, nominal[p]) for p in space.paths}
+    expanded = space.expand(values)
+    changed = [p for p, v in pset.values.items() if p not in space.paths
+               and abs(v - expanded.get(p, nominal[p])) > 1e-9 * max(abs(v), 1e-300)]
+    if changed:
+        raise InputError(f"--parameters {ref}", "may change only the study's free parameters (and their ties)", changed,
+                         "free them in the study file, or compare the sets with 'calib compare'")
+    for p in space.parameters:
+        if not p.lower <= values[p.path] <= p.upper:
+            raise InputError(f"--parameters {ref}", f"{p.path} must lie within the study's bounds "
+                             f"[{p.lower:g}, {p.upper:g}] {p.unit}", values[p.path], "widen the bounds in the study file")
+    return space.as_vector(values)

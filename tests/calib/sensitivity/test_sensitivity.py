@@ -66,3 +66,55 @@ def test_morris_mu_star_is_zero_for_absent_parameters():
     M = dict(zip(res.targets, res.mu_star))
     assert M["slip_drivetrain_frequency"][1] == 0.0 and M["slip_drivetrain_frequency"][2] == 0.0  # no k3, m3 in it
     assert M["slip_drivetrain_frequency"][0] > 0
+
+
+class _FailsAboveK3:
+    """The 3-DOF model that fails (EvaluationFailure) for k3 above a threshold: a known failure region."""
+
+    def __init__(self, model, k3_max):
+        self.model, self.k3_max = model, k3_max
+
+    def __getattr__(self, name):
+        return getattr(self.model, name)
+
+    def evaluate(self, values):
+        from core.errors import EvaluationFailure
+
+        if values.get("k3", 0.0) > self.k3_max:
+            raise EvaluationFailure(f"k3 above {self.k3_max:g} N/m (planted failure)")
+        return self.model.evaluate(values)
+
+
+def _failing_problem():
+    import dataclasses
+
+    pb = problem(("k1", "k3", "m3"), MODES, spread=2.0)
+    k3 = pb.space["k3"]
+    # the upper ~30 % of ln k3's range fails
+    limit = math.exp(math.log(k3.lower) + 0.7 * (math.log(k3.upper) - math.log(k3.lower)))
+    return dataclasses.replace(pb, model=_FailsAboveK3(pb.model, limit))
+
+
+def test_morris_leaves_out_failed_trajectories_and_names_the_reason():
+    res = morris.analyze(_failing_problem(), n_trajectories=12, seed=3)
+    assert res.n_failed > 0
+    assert res.n_trajectories == 12 and 2 <= res.n_trajectories_used < 12
+    assert "left out, not imputed" in res.missing
+    assert res.failures[0]["reason"].endswith("(planted failure)") and res.failures[0]["count"] == res.n_failed
+    # slip_brake_frequency = sqrt(k3/m3)/2pi does not see k1: its elementary effect stays exactly 0
+    mu = dict(zip(res.targets, res.mu_star))
+    assert mu["slip_brake_frequency"][0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_sobol_says_what_it_imputed():
+    res = sobol.analyze(_failing_problem(), n_base=16, seed=1)
+    assert res.n_failed > 0 and "imputed with the median" in res.missing
+    assert "planted failure" in res.failures[0]["reason"]
+
+
+def test_null_direction_in_words():
+    res = local.analyze(problem(("k1", "k3", "m1", "m2", "m3"), MODES, spread=2.0))
+    (text,) = res.null_statements()
+    # the null vector is (1,1,1,1,1)/sqrt(5) = 0.45 each (see the test above)
+    assert text.startswith("Moving ") and text.count("by 0.45") == 5 and "cannot tell these apart" in text
+    assert [p for p, _ in res.ranking()][:1] and len(res.ranking()) == 5
