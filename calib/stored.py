@@ -6,6 +6,7 @@ comparison with nominal (and a parameter-set file) and its report.
 """
 from __future__ import annotations
 
+import datetime
 from dataclasses import dataclass
 
 import optuna
@@ -34,21 +35,66 @@ class StoredOptimum:
     values: dict
 
 
+# a RUNNING trial older than this is taken for one a crash left behind (resume retries it)
+STALE_RUNNING_S = 600.0
+
+
 def list_studies(url: str | None = None) -> StoredStudies:
-    """Every study in the storage: {study, n_trials, method, spec_path}."""
+    """Every study in the storage: :func:`study_row` (state, dates, trials, best cost, met/unmet) plus
+    ``n_trials`` and ``spec_path``."""
     url = storage_url(url)
     storage = open_storage(url, create=False)
-    rows = [{"study": s.study_name, "n_trials": s.n_trials, "method": s.user_attrs.get("method"),
-             "spec_path": s.user_attrs.get("spec_path")} for s in optuna.get_all_study_summaries(storage, False)]
+    rows = [study_row(open_stored_study(storage, s.study_name, url))
+            for s in optuna.get_all_study_summaries(storage, False)]
     return StoredStudies(url, rows)
 
 
 def study_status(url: str | None = None, name: str | None = None) -> StoredStudies:
-    """Progress (:func:`calib.storage.summary`) of study ``name``, or of every stored study."""
+    """:func:`study_row` of study ``name``, or of every stored study."""
     url = storage_url(url)
     storage = open_storage(url, create=False)
     names = [name] if name else [s.study_name for s in optuna.get_all_study_summaries(storage, False)]
-    return StoredStudies(url, [summary(open_stored_study(storage, n, url)) for n in names])
+    return StoredStudies(url, [study_row(open_stored_study(storage, n, url)) for n in names])
+
+
+def study_row(study: optuna.Study, now: datetime.datetime | None = None) -> dict:
+    """:func:`calib.storage.summary` of ``study`` and: ``state`` (running, interrupted, complete,
+    stopped, empty), ``state_reason``, ``started``/``last_activity`` (ISO dates of the first trial's start
+    and the last trial's end), ``n_trials``, and per fitted target of the best trial ``met`` / ``unmet``
+    (|residual| <= 1 uncertainty) with ``residuals_sigma``."""
+    from optuna.trial import TrialState
+
+    now = now or datetime.datetime.now()
+    row = summary(study)
+    trials = study.get_trials(deepcopy=False)
+    starts = [t.datetime_start for t in trials if t.datetime_start]
+    ends = [t.datetime_complete or t.datetime_start for t in trials if t.datetime_complete or t.datetime_start]
+    running = [t for t in trials if t.state == TrialState.RUNNING]
+    fresh = [t for t in running if t.datetime_start and (now - t.datetime_start).total_seconds() < STALE_RUNNING_S]
+    last = study.user_attrs.get("last_result", {})
+    budget = row["budget_n_trials"] or 0
+    if fresh:
+        state, why = "running", f"{len(fresh)} trial(s) being evaluated"
+    elif running or last.get("status") == "interrupted":
+        state, why = "interrupted", "stopped before its budget; 'calib study resume' continues it"
+    elif not trials:
+        state, why = "empty", "no trial yet"
+    elif row["n_evaluations"] >= budget:
+        state, why = "complete", f"budget of {budget} evaluations used"
+    elif last:
+        state, why = "complete", f"optimizer finished: {last.get('status')} ({last.get('message', '')})"
+    else:
+        state, why = "stopped", "no run finished; 'calib study resume' continues it"
+    best = best_trial(study)
+    names = study.user_attrs.get("target_names", [])
+    residuals = (best.user_attrs.get("evaluation", {}).get("residuals", []) if best else [])
+    sigma = dict(zip(names, residuals))
+    row.update({"state": state, "state_reason": why, "n_trials": len(trials),
+                "started": min(starts).isoformat(timespec="seconds") if starts else None,
+                "last_activity": max(ends).isoformat(timespec="seconds") if ends else None,
+                "residuals_sigma": sigma, "met": [n for n, r in sigma.items() if abs(r) <= 1.0],
+                "unmet": [n for n, r in sigma.items() if abs(r) > 1.0]})
+    return row
 
 
 def stored_optimum(name: str, url: str | None = None) -> StoredOptimum:

@@ -152,16 +152,26 @@ def _export(args) -> int:
     return 0
 
 
+def _study_line(d: dict) -> str:
+    best = "-" if d["best_cost"] is None else format(d["best_cost"], ".4g")
+    met = (f"met {len(d['met'])}/{len(d['met']) + len(d['unmet'])}"
+           + (f" (unmet: {', '.join(d['unmet'])})" if d["unmet"] else "")) if d["met"] or d["unmet"] else "met -"
+    return (f"{d['study']}: {d['state']}, {d['n_evaluations']}/{d['budget_n_trials']} evaluations "
+            f"({d['n_failed_evaluations']} failed), best cost {best}, {met}; method {d['method']}; "
+            f"started {d['started'] or '-'}, last activity {d['last_activity'] or '-'}")
+
+
 def _status(args) -> int:
     from calib.stored import study_status
 
     _quiet_optuna()
     status = study_status(args.storage, args.name)
-    text = "\n".join(f"{d['study']}: {d['n_evaluations']}/{d['budget_n_trials']} evaluations "
-                     f"({d['n_failed_evaluations']} failed, {d['n_interrupted']} interrupted, {d['n_running']} running), "
-                     f"best cost {d['best_cost'] if d['best_cost'] is None else format(d['best_cost'], '.6g')}, "
-                     f"method {d['method']}" for d in status.studies) or "no studies"
-    emit(args, status, text)
+    lines = []
+    for d in status.studies:
+        lines.append(_study_line(d))
+        lines.append(f"  {d['state_reason']}")
+        lines += [f"  {n}: {r:+.2f} sd ({'met' if abs(r) <= 1 else 'NOT met'})" for n, r in d["residuals_sigma"].items()]
+    emit(args, status, "\n".join(lines) or "no studies")
     return 0
 
 
@@ -170,8 +180,7 @@ def _list(args) -> int:
 
     _quiet_optuna()
     listed = list_studies(args.storage)
-    emit(args, listed,
-         "\n".join(f"{r['study']}  ({r['n_trials']} trials, {r['method']})" for r in listed.studies) or "no studies")
+    emit(args, listed, "\n".join(_study_line(r) for r in listed.studies) or "no studies")
     return 0
 
 

@@ -161,6 +161,7 @@ def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.
     pareto = chosen.pareto
     if workers > 1 and not method.startswith("optuna-"):
         warnings.warn(f"method {method} evaluates sequentially; workers={workers} ignored", stacklevel=2)
+    _name_metrics(study, problem, pareto)
     recorder = Recorder(problem, study, method, budget, pareto, progress)
     status, message = "budget_exhausted", ""
     try:
@@ -176,6 +177,20 @@ def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.
     finally:
         recorder.close()
     return _result(problem, method, status, message, recorder, pareto)
+
+
+def metric_names(problem: Problem, pareto: bool) -> list[str]:
+    """What each objective value of a trial is, for optuna-dashboard and other Optuna tools."""
+    if pareto:
+        return [f"chi_square_{g}" for g in problem.targets.group_names]
+    return ["chi_square_cost"]
+
+
+def _name_metrics(study: optuna.Study, problem: Problem, pareto: bool) -> None:
+    if study.metric_names is None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            study.set_metric_names(metric_names(problem, pareto))
 
 
 def _result(problem, method, status, message, recorder, pareto) -> CalibrationResult:

@@ -112,3 +112,35 @@ def test_failed_evaluations_leave_no_traceback_on_stderr(tmp_path, cli):
     doc = json.loads(out)
     assert code == 0 and "Traceback" not in err
     assert doc["n_failed_total"] > 0 and doc["study"]["n_evaluations"] == 15
+
+
+def test_status_says_state_dates_and_met(stored, cli):
+    import optuna
+
+    url, _, _ = stored
+    code, out, _ = cli("study", "status", "cli_study", "--storage", url, "--json")
+    row = json.loads(out)["studies"][0]
+    # least squares converges on the recovery study before its budget of 60 (synthetic truth inside the
+    # bounds): complete, every target met
+    assert row["state"] == "complete" and row["state_reason"].startswith("optimizer finished: converged")
+    assert row["started"] <= row["last_activity"] and row["unmet"] == [] and set(row["met"]) == set(MODES)
+    code, text, _ = cli("study", "list", "--storage", url)
+    assert text.startswith(f"cli_study: complete, {row['n_evaluations']}/60 evaluations (0 failed)") and "met 4/4" in text
+    # the objective is named for optuna-dashboard
+    assert optuna.load_study(study_name="cli_study", storage=url).metric_names == ["chi_square_cost"]
+
+
+def test_state_of_a_study_a_crash_left_running(tmp_path):
+    import datetime
+
+    import optuna
+
+    from calib.stored import STALE_RUNNING_S, study_row
+
+    study = optuna.create_study(storage=f"sqlite:///{tmp_path / 'r.db'}", study_name="crashed")
+    study.set_user_attr("n_trials", 10)
+    study.ask()                                   # a trial left RUNNING
+    now = datetime.datetime.now()
+    assert study_row(study, now)["state"] == "running"
+    later = now + datetime.timedelta(seconds=STALE_RUNNING_S + 1)
+    assert study_row(study, later)["state"] == "interrupted"
