@@ -5,9 +5,35 @@ a bare number means the SI unit named in the option's help. Every command takes 
 """
 from __future__ import annotations
 
+import argparse
+
 from calib.cli import emit
 from calib.commands._options import add_rig_value_options, echo_applied, quantity, rig_overrides
 from core.errors import InputError
+
+
+IMPORT_HELP = """Read lab files into a rig dataset (dataset.toml + signals.parquet).
+
+Columns named as Table 3.1 (a1x..a9z, p, F, x) or t/time are taken as they are, with the unit in
+brackets or parentheses ("a1x [g0]", "Time (s)"); any other header needs --map. Accelerometers may
+have 1, 2 or 3 axes. A headerless all-numbers file is Appendix C's Acceleration.txt and needs
+--coordinates.
+
+examples:
+  calib data import run1.csv --map "Rod force (N)=F" --map "Pressure (bar)=p" --out data/run1
+  calib data import Acceleration.txt --coordinates "Coordinates for ODS.xls" --out data/thesis
+  calib data import accel.xlsx force.csv --coordinates sensors.csv --pressure "8 bar" --out data/run2
+"""
+
+FRF_HELP = """Resonances of a measured run from the rod-force -> acceleration FRF (H1), each classified by its
+operating deflection shape (translational: mode A, rotational: mode B, thesis Table 4.1), with the
+coherence at each. The spectrum of a stick-slip run is a comb of stick-slip harmonics; the FRF
+divides the comb out, so its peaks are resonances, not harmonics.
+
+examples:
+  calib data frf data/run1 --plot out/frf
+  calib data frf data/run1 --targets targets/run1.toml --name run1
+"""
 
 
 def _common(p, dataset=True):
@@ -52,6 +78,31 @@ def register(subparsers) -> None:
     gen.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
     gen.set_defaults(func=run_generate)
 
+    imp = sub.add_parser("import", help="lab files (CSV/TSV, .xlsx, .xls, Appendix C matrix) -> a dataset",
+                         description=IMPORT_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    imp.add_argument("files", nargs="+", metavar="FILE", help="lab files (several are joined column-wise)")
+    imp.add_argument("--map", action="append", default=[], metavar="HEADER=CHANNEL",
+                     help='column mapping, repeatable: "Rod force (N)=F", "Acc 1 X=a1x [g0]", "Temp (C)=-" (drop)')
+    imp.add_argument("--coordinates", metavar="FILE",
+                     help="sensor positions: the Appendix C sheet (CSV/.xlsx/.xls) or 'sensor, x [mm], y [mm], z [mm]'")
+    imp.add_argument("--pressure", default="8 bar", help="brake pressure of the run (default 8 bar)")
+    imp.add_argument("--speed", default="4 mm/s", help="ramp speed of the run (default 4 mm/s)")
+    imp.add_argument("--sample-rate", help="sample rate when the files have no time column (e.g. '12.5 kHz')")
+    imp.add_argument("--out", required=True, help="dataset directory to write")
+    imp.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
+    imp.set_defaults(func=run_import)
+
+    frf = sub.add_parser("frf", help="resonances from the rod-force FRF, each with its ODS; a target set",
+                         description=FRF_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    _common(frf)
+    frf.add_argument("--t-start", help="window start (s)")
+    frf.add_argument("--t-end", help="window end (s)")
+    frf.add_argument("--segment", default="2.6 s", help="Welch segment (resolution 1/segment), default 2.6 s")
+    frf.add_argument("--f-max", default="200 Hz", help="upper end of the resonance search (Hz)")
+    frf.add_argument("--targets", metavar="FILE", help="write a target set (modes A/B, stick-slip, mu_s) to FILE")
+    frf.add_argument("--name", default="measured", help="name of the target set written (default measured)")
+    frf.set_defaults(func=run_frf)
+
     ods = subparsers.add_parser("ods", help="operating deflection shape at a frequency (Appendix C, Fig. 4.6)")
     _common(ods)
     ods.add_argument("--freq", required=True, help="frequency (Hz), e.g. 25")
@@ -85,6 +136,49 @@ def _window(args):
     t0 = None if args.t_start is None else quantity(args.t_start, "s", "--t-start")
     t1 = None if args.t_end is None else quantity(args.t_end, "s", "--t-end")
     return t0, t1
+
+
+def run_import(args) -> int:
+    from calib.data.dataset import OperatingCondition, save_dataset
+    from calib.data.lab_import import import_lab_files
+
+    condition = OperatingCondition(quantity(args.pressure, "Pa", "--pressure"), quantity(args.speed, "m/s", "--speed"))
+    rate = None if args.sample_rate is None else quantity(args.sample_rate, "Hz", "--sample-rate")
+    made = import_lab_files(args.files, condition=condition, mapping=args.map, coordinates=args.coordinates,
+                            sample_rate=rate)
+    sidecar = save_dataset(made.dataset, args.out)
+    ds = made.dataset
+    lines = [f"  {c.header!r} -> {c.channel or 'dropped'}" + (f" [{c.unit}]" if c.unit and c.channel else "")
+             for c in made.columns]
+    lines.append(f"wrote {sidecar}: {len(ds.channels)} channels, {ds.n_samples} samples at {ds.sample_rate:g} Hz "
+                 f"({ds.duration:.4g} s); positions {ds.provenance['positions'] if 'positions' in ds.provenance else '-'}")
+    lines.append(f"next: calib data show {args.out} --partial ; calib data frf {args.out} --partial")
+    emit(args, {"dataset": str(args.out), **made.to_dict()}, "\n".join(lines))
+    return 0
+
+
+def run_frf(args) -> int:
+    from calib.data.measured_targets import frf_report
+
+    ds = _load(args)
+    t0, t1 = _window(args)
+    rep = frf_report(ds, segment_s=quantity(args.segment, "s", "--segment"), f_max=quantity(args.f_max, "Hz", "--f-max"),
+                     t_start=t0, t_end=t1, plot_dir=args.plot, targets_out=args.targets, name=args.name,
+                     source=f"calib data frf {args.dataset}")
+    lines = [f"FRF F -> {len(rep.frf.channels)} acceleration channels, resolution {rep.frf.resolution_hz:.3g} Hz:",
+             f"{'f [Hz]':>9s} {'coherence':>9s}  ODS"]
+    for r in rep.resonances:
+        kind = r.ods_kind or f"no ODS ({r.ods_note})"
+        pick = " <- mode A" if r is rep.mode_a else " <- mode B" if r is rep.mode_b else ""
+        lines.append(f"{r.frequency_hz:9.2f} {r.coherence:9.2f}  {kind}"
+                     + (f", rotation ratio {r.rotation_ratio:.2f}" if r.rotation_ratio is not None else "") + pick)
+    lines += [f"note: {n}" for n in rep.notes]
+    if rep.target_file:
+        lines.append(f"wrote {rep.target_file}: " + ", ".join(f"{t['name']} {t['value']} +- {t['uncertainty']}"
+                                                             for t in rep.targets))
+    lines += [f"plot: {p}" for p in rep.plots]
+    emit(args, rep.to_dict(), "\n".join(lines))
+    return 0
 
 
 def run_show(args) -> int:

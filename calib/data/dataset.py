@@ -230,6 +230,9 @@ def _channel(name: str, table, src: SourceMap) -> tuple[ChannelInfo, float]:
 def _read_sidecar(path: Path):
     if path.is_dir():
         path = path / SIDECAR
+    if path.is_file() and path.suffix.lower() in (".csv", ".tsv", ".txt", ".dat", ".xlsx", ".xls"):
+        raise InputError("dataset", "must be a dataset directory (dataset.toml + signals.parquet); this is a lab file",
+                         str(path), f"import it first: calib data import {path} --out DIR (see calib data import --help)")
     if not path.is_file():
         raise InputError("dataset", "sidecar file not found", str(path),
                          f"a dataset is a directory with {SIDECAR} and {SIGNALS}; "

@@ -49,7 +49,13 @@ def frf_resonances(dataset, *, excitation: str = "F", sensors: tuple[str, ...] =
     if nper > n:
         raise InputError("segment_s", "must be shorter than the analysed record", segment_s,
                          f"use at most {n / fs:.3g} s or a longer record")
-    names = tuple(f"{s}{a}" for s in sensors for a in AXES)
+    names = tuple(f"{s}{a}" for s in sensors for a in AXES if f"{s}{a}" in dataset.channel_names)
+    if excitation not in dataset.channel_names:
+        raise InputError("FRF", f"needs the excitation channel '{excitation}' (the rod force of Table 3.1)",
+                         ", ".join(dataset.channel_names), "import the rod force as channel F")
+    if not names:
+        raise InputError("FRF", "needs accelerometer channels of a1..a8", ", ".join(dataset.channel_names),
+                         "import the acceleration channels")
     x = dataset.column(excitation)[window]
     y = np.column_stack([dataset.column(c) for c in names])[window]
     f, pxx = signal.welch(x, fs, nperseg=nper)

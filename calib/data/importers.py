@@ -7,8 +7,8 @@
   and one row per channel; as Appendix C indexes it (1-based): column 5 is the channel's direction
   code (+-1, +-2, +-3: the rig axis x, y, z it measures, with sign), columns 6-8 the sensor position
   in mm on the first row of each sensor (``val(2 + 3*(i-1), 6:8) * 1e-3``). Empty cells are 0
-  (``val(isnan(val)) = 0``). A CSV export of that sheet is read directly; ``.xlsx`` when openpyxl
-  is installed (it is not a dependency); old ``.xls`` must be saved as CSV.
+  (``val(isnan(val)) = 0``). A CSV export of that sheet, the ``.xls`` workbook itself (xlrd) and
+  ``.xlsx`` (openpyxl) are read.
 * :func:`import_csv` -- a CSV with a header naming the channels (``a1x``, ..., ``p``, ``F``,
   ``x``) with the unit in brackets (``a1x [g0]``, ``p [bar]``), and optionally a time column
   ``t [s]``.
@@ -67,19 +67,11 @@ def read_matrix(path: str | Path) -> np.ndarray:
 
 
 def _sheet_rows(path: Path) -> list[list[str]]:
-    """Rows of the coordinates sheet as strings: CSV, or .xlsx through openpyxl when installed."""
-    suffix = path.suffix.lower()
-    if suffix == ".xls":
-        raise InputError("coordinates", "old .xls workbooks cannot be read", path.name,
-                         "save the sheet as CSV (same columns) and pass that file")
-    if suffix == ".xlsx":
-        try:
-            import openpyxl
-        except ImportError:
-            raise InputError("coordinates", "a .xlsx sheet needs openpyxl, which is not installed", path.name,
-                             "pip install openpyxl, or save the sheet as CSV (same columns)") from None
-        sheet = openpyxl.load_workbook(path, read_only=True, data_only=True).worksheets[0]
-        return [["" if v is None else str(v) for v in row] for row in sheet.iter_rows(values_only=True)]
+    """Rows of the coordinates sheet as strings: CSV, .xls (xlrd) or .xlsx (openpyxl)."""
+    if path.suffix.lower() in (".xls", ".xlsx"):
+        from calib.data.lab_import import _rows_of
+
+        return _rows_of(path)
     with path.open(newline="") as fh:
         return list(csv.reader(fh))
 

@@ -64,6 +64,7 @@ class ODSResult:
     displacement: np.ndarray
     complexity: float
     motion: PlanarMotion
+    observed: np.ndarray | None = None
 
     def summary(self) -> dict:
         m = self.motion
@@ -76,6 +77,8 @@ class ODSResult:
             "rotation_rad": m.rotation, "translation_m": m.translation.tolist(),
             "pivot_m": None if m.pivot is None else m.pivot.tolist(),
             "rotation_ratio": m.rotation_ratio, "rigid_fraction": m.rigid_fraction,
+            "observed_axes": None if self.observed is None else [
+                "".join(a for a, seen in zip(AXES, row) if seen) for row in self.observed],
         }
 
 
@@ -96,12 +99,14 @@ def realise(shape) -> tuple[np.ndarray, float]:
 
 
 def fit_planar_motion(positions, displacement, plane: tuple[str, str] | None = None,
-                      rotation_threshold: float = 0.5) -> PlanarMotion:
-    """Rigid planar motion of real displacements (n, 3) m at positions (n, 3) m."""
+                      rotation_threshold: float = 0.5, observed=None) -> PlanarMotion:
+    """Rigid planar motion of real displacements (n, 3) m at positions (n, 3) m; ``observed`` (n, 3)
+    bool marks the components the sensors measure (default all): the fit uses only those."""
     r = np.asarray(positions, dtype=float)
     u = np.asarray(displacement, dtype=float)
+    seen = np.ones(u.shape, dtype=bool) if observed is None else np.asarray(observed, dtype=bool)
     if plane is None:
-        energy = np.sum(u ** 2, axis=0)
+        energy = np.sum(np.where(seen, u, 0.0) ** 2, axis=0)
         plane = tuple(AXES[i] for i in sorted(np.argsort(energy)[::-1][:2]))
     ia, ib = AXES.index(plane[0]), AXES.index(plane[1])
     c = r.mean(axis=0)
@@ -112,6 +117,11 @@ def fit_planar_motion(positions, displacement, plane: tuple[str, str] | None = N
     design[:n, 0], design[:n, 2] = 1.0, -rb
     design[n:, 1], design[n:, 2] = 1.0, ra
     rhs = np.concatenate((u[:, ia], u[:, ib]))
+    rows = np.concatenate((seen[:, ia], seen[:, ib]))
+    if rows.sum() < 3:
+        raise InputError("ODS", f"needs at least 3 measured components in the {plane[0]}{plane[1]} plane for a "
+                         "rigid planar fit", int(rows.sum()), "add sensors or axes in that plane, or choose --plane")
+    design, rhs = design[rows], rhs[rows]
     sol, *_ = np.linalg.lstsq(design, rhs, rcond=None)
     t_a, t_b, theta = sol
     energy = float(rhs @ rhs)
@@ -138,7 +148,9 @@ def operating_deflection_shape(dataset, frequency: float, *, t_start: float | No
     Parameters
     ----------
     t_start, t_end : s, analysis window (Appendix C: 4 to 5.8 s); default the whole record
-    sensors : accelerometers to use (default a1..a8 as Appendix C; a9 is on the rotating disc)
+    sensors : accelerometers to use (default those of a1..a8 the dataset has, as Appendix C; a9 is on
+        the rotating disc); a sensor may have 1, 2 or 3 channels: its rig vector is solved from the
+        channels present and the planar fit uses only the components they measure
     band : band-pass (Hz) applied before the transform (causal 8th order, as Appendix C), or None
     snap_to_peak_hz : if > 0, use the bin with the largest summed power within +- this many Hz
     plane : rig axes of the rigid planar fit, e.g. ("x", "z"); default the two with most motion
@@ -149,7 +161,12 @@ def operating_deflection_shape(dataset, frequency: float, *, t_start: float | No
     if frequency >= fs / 2:
         raise InputError("frequency", f"must be below Nyquist ({fs / 2:g} Hz)", frequency, "choose a lower frequency")
     window = time_window(dataset, t_start, t_end)
-    names = [f"{s}{a}" for s in sensors for a in AXES]
+    present = set(dataset.channel_names)
+    sensors = tuple(s for s in sensors if any(f"{s}{a}" in present for a in AXES))
+    if not sensors:
+        raise InputError("ODS", "needs accelerometer channels of a1..a8", ", ".join(dataset.channel_names),
+                         "import the acceleration channels (a1x..a8z)")
+    names = [f"{s}{a}" for s in sensors for a in AXES if f"{s}{a}" in present]
     cols = np.column_stack([dataset.column(nm) for nm in names])[window]
     if band is not None:
         cols = bandpass(cols, fs, low_hz=band[0], high_hz=min(band[1], 0.45 * fs))
@@ -165,21 +182,27 @@ def operating_deflection_shape(dataset, frequency: float, *, t_start: float | No
                          f"choose at least {spec.resolution_hz:g} Hz or a longer window")
     acc = np.zeros((len(sensors), 3), dtype=complex)
     pos = np.zeros((len(sensors), 3))
+    observed = np.zeros((len(sensors), 3), dtype=bool)
+    column = {nm: j for j, nm in enumerate(names)}
     for i, s in enumerate(sensors):
-        infos = [dataset.info(f"{s}{a}") for a in AXES]
+        mine = [f"{s}{a}" for a in AXES if f"{s}{a}" in present]
+        infos = [dataset.info(nm) for nm in mine]
         directions = np.array([c.direction for c in infos])
-        if abs(np.linalg.det(directions)) < 1e-6:
-            raise InputError(f"sensor '{s}'", "channel directions must span 3-D", directions.tolist(),
-                             "fix the directions of its three channels")
-        acc[i] = np.linalg.solve(directions, spec.amplitude[k, 3 * i:3 * i + 3])
+        if np.linalg.matrix_rank(directions, tol=1e-6) < len(mine):
+            raise InputError(f"sensor '{s}'", "channel directions must be independent", directions.tolist(),
+                             "fix the directions of its channels")
+        y = spec.amplitude[k, [column[nm] for nm in mine]]
+        acc[i] = np.linalg.lstsq(directions, y, rcond=None)[0]   # exact for 3 channels; min-norm for 1-2
+        observed[i] = np.abs(directions).max(axis=0) > 0.5 if len(mine) < 3 else True
         pos[i] = infos[0].position
     omega = 2 * np.pi * f_used
     disp = acc / (1j * omega) ** 2
     real, complexity = realise(disp)
-    motion = fit_planar_motion(pos, real, plane=plane, rotation_threshold=rotation_threshold)
+    motion = fit_planar_motion(pos, real, plane=plane, rotation_threshold=rotation_threshold, observed=observed)
     return ODSResult(requested_frequency_hz=float(frequency), frequency_hz=f_used,
                      resolution_hz=spec.resolution_hz, sensors=tuple(sensors), positions=pos,
-                     acceleration=acc, displacement=disp, complexity=complexity, motion=motion)
+                     acceleration=acc, displacement=disp, complexity=complexity, motion=motion,
+                     observed=observed)
 
 
 def animation_frames(result: ODSResult, n_frames: int = 24, scale: float | None = None) -> np.ndarray:

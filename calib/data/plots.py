@@ -131,3 +131,30 @@ def animate_ods(result, frames: np.ndarray, path: str | Path, fps: int = 12) -> 
     anim.save(str(path), writer=PillowWriter(fps=fps))
     plt.close(fig)
     return Path(path)
+
+
+def plot_frf(frf, resonances, path: str | Path, f_max: float = 200.0) -> Path:
+    """The FRF modal indicator (sum of |H|^2 over the accelerometer channels) with the resonances
+    marked by their ODS kind, and the mean coherence below it."""
+    plt, fig = _figure(figsize=(9, 5.5))
+    ax, axc = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2)
+    f = frf.frequency_hz
+    keep = (f > 0) & (f <= f_max)
+    ax.semilogy(f[keep], np.sqrt(frf.indicator[keep]), lw=0.9, color="k")
+    for r in resonances:
+        color = {"translational": "tab:blue", "rotational": "tab:orange"}.get(r.ods_kind, "tab:gray")
+        ax.axvline(r.frequency_hz, color=color, lw=0.8, ls="--")
+        ax.annotate(f"{r.frequency_hz:.1f} Hz\n{r.ods_kind or 'no ODS'}", (r.frequency_hz, r.indicator),
+                    textcoords="offset points", xytext=(4, 4), fontsize=8, color=color)
+    ax.set_ylabel("sqrt(sum |H|^2) [(m/s^2)/N]")
+    ax.set_title(f"Rod force -> acceleration FRF (H1, resolution {frf.resolution_hz:.2g} Hz)", fontsize=10)
+    ax.grid(alpha=0.3)
+    axc.plot(f[keep], np.mean(frf.coherence[keep], axis=1), lw=0.9)
+    axc.set_ylim(0, 1.05)
+    axc.set_xlabel("frequency [Hz]")
+    axc.set_ylabel("mean coherence [-]")
+    axc.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
