@@ -53,8 +53,8 @@ def test_coordinates_sheet_errors(tmp_path):
     _, coords = _appendix_c_files(tmp_path, codes)
     with pytest.raises(InputError, match=r"coords.csv:4\): direction code must be \+-1, \+-2 or \+-3"):
         read_coordinates(coords)
-    (tmp_path / "c.xls").write_bytes(b"x")
-    with pytest.raises(InputError, match=r"coordinates: old .xls workbooks cannot be read, got 'c.xls'; save the sheet as CSV"):
+    (tmp_path / "c.xls").write_bytes(b"x")     # .xls is read now (xlrd); a broken one says so
+    with pytest.raises(InputError, match=r"file 'c.xls': must be a readable .xls workbook"):
         read_coordinates(tmp_path / "c.xls")
 
 
