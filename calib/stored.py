@@ -129,10 +129,16 @@ def compare_stored(name: str, url: str | None = None, against: str = "nominal", 
     return compare(opt.spec.problem, opt.values, others)
 
 
-def write_stored_report(name: str, url: str | None, out_dir):
+def write_stored_report(name: str, url: str | None, out_dir, *, progress=None, measured: str | None = None,
+                        partial: bool = True):
     """:func:`calib.report.write_report` of study ``name`` into ``out_dir``; returns its
-    :class:`~calib.report.ReportFiles`."""
+    :class:`~calib.report.ReportFiles`. ``measured``: a dataset directory whose spectra are overlaid."""
     from calib.report import write_report
 
     opt = stored_optimum(name, url)
-    return write_report(opt.study, opt.spec, out_dir)
+    dataset = None
+    if measured is not None:
+        from calib.data.dataset import load_dataset
+
+        dataset = load_dataset(measured, require_all_channels=not partial)
+    return write_report(opt.study, opt.spec, out_dir, progress=progress, measured=dataset)

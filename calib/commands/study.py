@@ -83,6 +83,7 @@ def register(subparsers) -> None:
     rep = subparsers.add_parser("report", help="HTML + Markdown report of a stored study")
     rep.add_argument("name")
     rep.add_argument("--out", default="out/reports")
+    rep.add_argument("--measured", metavar="DATASET", help="a measured dataset whose spectra are drawn with the model's")
     _common(rep)
     rep.set_defaults(func=_report)
 
@@ -309,7 +310,10 @@ def _report(args) -> int:
     from calib.stored import write_stored_report
 
     _quiet_optuna()
-    files = write_stored_report(args.name, args.storage, args.out)
+    from calib.progress import stderr_progress
+
+    progress = stderr_progress()
+    files = write_stored_report(args.name, args.storage, args.out, progress=progress, measured=args.measured)
     emit(args, {"study": args.name, "html": files.html, "markdown": files.markdown, "data_json": files.data,
                 "figures": list(files.figures)}, f"wrote {files.html}, {files.markdown} and {files.data}")
     return 0

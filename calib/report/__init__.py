@@ -28,12 +28,15 @@ class ReportFiles:
     data: str = ""
 
 
-def write_report(study, spec, out_dir) -> ReportFiles:
+def write_report(study, spec, out_dir, *, progress=None, measured=None) -> ReportFiles:
     """Write ``<out_dir>/<study>.html``, ``.md``, ``.json`` and ``<study>_<figure>.png`` for a stored
-    study and its spec."""
+    study and its spec; ``progress`` and ``measured`` (a dataset whose spectra are overlaid) go to
+    :func:`calib.report.data.report_data`."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    data = report_data(study, spec)
+    data = report_data(study, spec, progress=progress, measured=measured)
+    if progress is not None:
+        progress.stage("figures and pages")
     figures = report_figures(data)
     files = {}
     for name, png in figures.items():
@@ -46,4 +49,6 @@ def write_report(study, spec, out_dir) -> ReportFiles:
     page.write_text(render_html(data, figures), encoding="utf-8")
     js = out / f"{data.study}.json"
     js.write_text(json.dumps(to_json_ready(data.to_dict()), indent=1), encoding="utf-8")
+    if progress is not None:
+        progress.close()
     return ReportFiles(str(page), str(md), tuple(files.values()), str(js))

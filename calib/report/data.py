@@ -49,6 +49,14 @@ class ReportData:
     {label: {state: (frequencies (n,) Hz, shapes (n_dof, n) -, dof names)}} or None; spectra :
     {label: {channel: (frequency (n,) Hz, amplitude (n,) m/s^2)}} or None; spectra_note : why the
     spectra are missing, if the model has them but they failed.
+
+    card : one row per target, what the report leads with {name, feature, unit (SI), target, sigma,
+    weight, nominal, calibrated, residual, met (None: the set failed or weight 0), limit (words: what
+    stops an unmet target)}; next_steps : what to try next, in words; intervals : {free path: (low,
+    high, note)} SI, the note explaining an unbounded or bound-limited interval in words;
+    at_bounds : {free path: "lower" | "upper"} at the optimum; measured_spectra : {channel:
+    (frequency Hz, amplitude m/s^2)} of a measured dataset to overlay, or None; target_lines :
+    {label: Hz} of the mode targets, marked on the spectra; bounds : {free path: (lower, upper)} SI.
     """
 
     study: str
@@ -70,22 +78,40 @@ class ReportData:
     spectra: dict | None
     spectra_note: str | None
     pareto: ParetoPoints | None
+    card: tuple = ()
+    next_steps: tuple = ()
+    intervals: dict | None = None
+    at_bounds: dict | None = None
+    measured_spectra: dict | None = None
+    target_lines: dict | None = None
+    bounds: dict | None = None
 
     def to_dict(self) -> dict:
         """The report's JSON document (``<study>.json``)."""
-        return {"study": self.study, "verdict": self.verdict, "unmet_targets": [u.to_dict() for u in self.unmet],
+        return {"study": self.study, "verdict": self.verdict, "summary": list(self.card),
+                "next_steps": list(self.next_steps), "unmet_targets": [u.to_dict() for u in self.unmet],
+                "intervals_si": {p: {"low": lo, "high": hi, "note": note}
+                                 for p, (lo, hi, note) in (self.intervals or {}).items()},
+                "at_bounds": self.at_bounds or {},
                 "claims": list(self.claims), "sensitivity": [r.to_dict() for r in self.sensitivity],
                 "comparison": self.comparison.to_dict()}
 
 
-def report_data(study, spec) -> ReportData:
+def report_data(study, spec, *, progress=None, measured=None) -> ReportData:
     """Compute the report of a stored ``study`` and its :class:`~calib.study_spec.StudySpec`.
+
+    ``progress``: a :class:`calib.progress.Progress` told of each stage (the sensitivities, mode shapes
+    and driven-run spectra take most of the time); ``measured``: a
+    :class:`~calib.data.dataset.RigDataset` whose spectra are overlaid on the model's.
 
     Raises
     ------
     CalibError
         the study has no completed trial, or the sensitivity fails at nominal and at the optimum.
     """
+    from calib.progress import quiet
+
+    progress = quiet(progress)
     problem = spec.problem
     best = best_trial(study)
     if best is None:
@@ -96,7 +122,7 @@ def report_data(study, spec) -> ReportData:
     sens, failures = [], {}
     for at, values in points:
         try:
-            sens.append(local.analyze(problem, problem.space.as_vector(values), at=at))
+            sens.append(local.analyze(problem, problem.space.as_vector(values), at=at, progress=progress))
         except EvaluationFailure as exc:   # e.g. an optimum on the edge where a tracked mode is lost
             sens.append(None)
             failures[at] = exc.reason
@@ -105,8 +131,13 @@ def report_data(study, spec) -> ReportData:
         raise CalibError(f"sensitivity failed at nominal and at the optimum: {failures}")
     optimum = sens[-1]
     sets = {"nominal": {}, "calibrated": calibrated}
+    if hasattr(problem.model, "mode_shapes"):
+        progress.stage("mode shapes, nominal and calibrated")
     shapes = model_mode_shapes(problem.model, sets)
+    if hasattr(problem.model, "spectra"):
+        progress.stage("spectra of a driven run, nominal and calibrated (the longest step)")
     spectra, spectra_note = model_spectra(problem.model, sets)
+    progress.stage("why targets are (not) met, claims")
     if optimum is not None:
         unmet = tuple(unmet_targets(problem, optimum))
         unmet_names = tuple(u.name for u in unmet)
@@ -119,10 +150,137 @@ def report_data(study, spec) -> ReportData:
                (" (see 'Why targets are not met')." if unmet else "."))
     checked = [check_claims(problem, values) for _, values in points]
     claims = tuple({"at": at, **claim} for pair in zip(*checked) for (at, _), claim in zip(points, pair))
-    return ReportData(study.study_name, spec.description, spec.model_name, summary(study),
+    at_bounds = _at_bounds(problem, calibrated)
+    intervals = _intervals(problem, optimum, at_bounds)
+    card = _card(comparison, unmet)
+    progress_info = summary(study)
+    steps = _next_steps(study.study_name, problem, optimum, unmet, at_bounds, progress_info, card)
+    lines = {r["name"]: r["target"] for r in comparison.targets if r["unit"] == "Hz" and "mode" in r["feature"]}
+    measured_spectra = None
+    if measured is not None and spectra:
+        measured_spectra = _measured_spectra(measured, next(iter(spectra.values())))
+    progress.close()
+    return ReportData(study.study_name, spec.description, spec.model_name, progress_info,
                       study.user_attrs.get("last_result", {}), calibrated, comparison, computed, failures, optimum,
                       unmet, unmet_names, verdict, claims, _convergence(study), shapes, spectra, spectra_note,
-                      _pareto(study))
+                      _pareto(study), card, steps, intervals, at_bounds, measured_spectra, lines,
+                      {p.path: (p.lower, p.upper) for p in problem.space.parameters})
+
+
+NOT_DETERMINED = "not determined"
+NOT_DETERMINED_TEXT = ("Not determined: the fitted targets do not change when the parameter moves (alone or together "
+                       "with others, along a null direction of the weighted Jacobian), so the linearized 95 % interval is "
+                       "unbounded and no interval is given. Fix such a parameter or add a target that moves it.")
+
+
+def _at_bounds(problem, values, tol: float = 1e-3) -> dict:
+    """{free path: "lower" | "upper"} of the parameters within ``tol`` of the range (internal units) of a bound."""
+    out = {}
+    for p in problem.space.parameters:
+        u, lo, hi = p.to_internal(values[p.path]), p.to_internal(p.lower), p.to_internal(p.upper)
+        if u <= lo + tol * (hi - lo):
+            out[p.path] = "lower"
+        elif u >= hi - tol * (hi - lo):
+            out[p.path] = "upper"
+    return out
+
+
+def _intervals(problem, optimum, at_bounds) -> dict:
+    """{free path: (low, high, note)}: the linearized 95 % interval at the optimum and, in words, why it
+    is unbounded or reaches past the bounds."""
+    import math
+
+    if optimum is None:
+        return {}
+    out = {}
+    for p, lo, hi in zip(optimum.paths, optimum.ci_low, optimum.ci_high):
+        par = problem.space[p]
+        if p in optimum.undetermined or not (math.isfinite(lo) and math.isfinite(hi)):
+            note = NOT_DETERMINED
+        elif lo < par.lower or hi > par.upper:
+            note = "wider than the bounds: the targets constrain it less than the bounds do"
+        else:
+            note = ""
+        if p in at_bounds:
+            note = (note + "; " if note else "") + f"at its {at_bounds[p]} bound"
+        out[p] = (float(lo), float(hi), note)
+    return out
+
+
+def _card(comparison, unmet) -> tuple:
+    """The summary card: one row per target with met? and, for an unmet one, what limits it."""
+    why = {u.name: u for u in unmet}
+    rows = []
+    for r in comparison.targets:
+        res = r.get("residual_calibrated")
+        met = None if res is None or r["weight"] == 0 else abs(res) <= 1.0
+        limit = ""
+        if r["weight"] == 0:
+            limit = "reported, not fitted (weight 0)"
+        elif res is None:
+            limit = f"the model failed at the optimum: {r.get('failure_calibrated', '')}"
+        elif not met and r["name"] in why:
+            u = why[r["name"]]
+            blocked = ", ".join(f"{b['path']} ({b['bound']})" for b in u.blocked[:4]) or "none"
+            if u.corner_value is not None and abs((u.corner_value - u.target) / r["uncertainty"]) > 1:
+                reach = (u.corner_value - u.target) / r["uncertainty"]
+                unit = "" if r["unit"] in ("", "-", "dimensionless") else f" {r['unit']}"
+                limit = (f"the bounds cannot meet it: {u.corner_value:.5g}{unit} at the bounds that help ({reach:+.2f} sd); "
+                         f"at a bound: {blocked}")
+            elif u.corner_value is not None:
+                limit = "the bounds reach it; the other targets and the prior hold it back"
+            else:
+                limit = f"the model fails where the helping bounds meet: {u.corner_reason}"
+        elif not met:
+            limit = "missed at the optimum (no sensitivity there to say why)"
+        rows.append({"name": r["name"], "feature": r["feature"], "unit": r["unit"], "target": r["target"],
+                     "sigma": r["uncertainty"], "weight": r["weight"], "nominal": r.get("value_nominal"),
+                     "calibrated": r.get("value_calibrated"), "residual": res, "met": met, "limit": limit})
+    return tuple(rows)
+
+
+def _next_steps(name, problem, optimum, unmet, at_bounds, info, card) -> tuple:
+    """What to try next, in words, most useful first."""
+    steps = []
+    n_fit = sum(1 for w in problem.targets.weights if w > 0)
+    n_free = len(problem.space)
+    if optimum is not None and optimum.rank < n_free:
+        steps.append(f"{n_fit} fitted targets cannot determine {n_free} free parameters (the targets fix {optimum.rank} "
+                     f"combinations): add targets (a measured mode, the stick-slip frequency) or fix the parameters "
+                     f"that are not determined ({len(optimum.undetermined)} listed below).")
+    for u in unmet:
+        blocked = [b["path"] for b in u.blocked[:3]]
+        if blocked:
+            steps.append(f"{u.name}: the parameters that would help sit at a bound ({', '.join(blocked)}); widen "
+                         "those bounds if the hardware allows it, or look for what the model lacks "
+                         "(an unmodelled effect) rather than forcing the bushings further.")
+    if at_bounds and not unmet:
+        steps.append(f"{len(at_bounds)} parameters ended at a bound ({', '.join(list(at_bounds)[:4])}"
+                     f"{', ...' if len(at_bounds) > 4 else ''}): check those bounds before trusting the values.")
+    if info.get("n_failed_evaluations"):
+        steps.append(f"{info['n_failed_evaluations']} evaluations failed; their reasons are stored with the trials "
+                     "(calib study status shows the count).")
+    if all(r["met"] is not False for r in card):
+        steps.append("Every fitted target is met: check the undetermined parameters before reading meaning into them.")
+    steps.append(f"Use the calibrated set: calib study export {name} --out {name}.toml, then "
+                 f"calib modes thesis --parameters {name}.toml / calib simulate thesis --parameters {name}.toml.")
+    return tuple(steps)
+
+
+def _measured_spectra(dataset, model_spectra: dict) -> dict | None:
+    """Amplitude spectra of ``dataset``'s channels that the model's spectra show (same band-pass and
+    amplitude scaling as the model side: Hann, 20-4000 Hz)."""
+    from signals.spectra import amplitude_spectrum, bandpass
+
+    out = {}
+    for channel in model_spectra:
+        if channel not in dataset.channel_names:
+            continue
+        x = bandpass(dataset.column(channel), dataset.sample_rate, low_hz=20.0,
+                     high_hz=min(4000.0, 0.45 * dataset.sample_rate))
+        sp = amplitude_spectrum(x, dataset.sample_rate)
+        out[channel] = (np.asarray(sp.frequency_hz), np.abs(np.ravel(sp.amplitude)))
+    return out or None
 
 
 def model_mode_shapes(model, sets: dict) -> dict | None:

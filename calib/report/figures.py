@@ -20,13 +20,13 @@ from calib.report.data import Convergence, ParetoPoints, ReportData  # noqa: E40
 
 def report_figures(data: ReportData) -> dict[str, bytes]:
     """{figure name: PNG} in the order the report shows them; figures without data are left out."""
-    figures = {"convergence": convergence_figure(data.convergence, data.study),
-               "residuals": residuals_figure(data.comparison),
+    figures = {"residuals": residuals_figure(data.comparison),
+               "convergence": convergence_figure(data.convergence, data.study),
                "sensitivity": sensitivity_figure(data.sensitivity)}
     if data.mode_shapes:
         figures["mode_shapes"] = mode_shapes_figure(data.mode_shapes)
     if data.spectra:
-        figures["spectra"] = spectra_figure(data.spectra)
+        figures["spectra"] = spectra_figure(data.spectra, data.target_lines or {}, data.measured_spectra)
     if data.pareto is not None:
         figures["pareto_front"] = pareto_figure(data.pareto)
     return figures
@@ -57,40 +57,60 @@ def convergence_figure(convergence: Convergence, study: str) -> bytes:
 
 
 def residuals_figure(comparison) -> bytes:
-    """Normalized residuals (model - target) / uncertainty at nominal and calibrated, per target."""
+    """Normalized residuals (model - target) / uncertainty at nominal and calibrated, per target, on a
+    linear axis with each value written at its bar and the +-1 band (met) shaded."""
     rows = comparison.targets
     names = [r["name"] for r in rows]
     y = np.arange(len(names))
-    fig, ax = plt.subplots(figsize=(7, 0.4 * len(names) + 1.2))
-    for k, label in enumerate(("nominal", "calibrated")):
+    fig, ax = plt.subplots(figsize=(7.5, 0.7 * len(names) + 1.4))
+    ax.axvspan(-1, 1, color="tab:green", alpha=0.12, label="met (within one uncertainty)")
+    vals_all = []
+    for k, (label, color) in enumerate((("nominal", "tab:gray"), ("calibrated", "tab:blue"))):
         vals = [r.get(f"residual_{label}") for r in rows]
-        vals = [np.nan if v is None else v for v in vals]
-        ax.barh(y + (k - 0.5) * 0.38, vals, height=0.38, label=label)
-    ax.axvline(-1, color="k", lw=0.5, ls="--")
-    ax.axvline(1, color="k", lw=0.5, ls="--")
-    ax.set_yticks(y, names, fontsize=8)
-    ax.set_xscale("symlog", linthresh=1)
-    ax.set_xlabel("(model - target) / uncertainty")
-    ax.legend(fontsize=8)
+        yk = y + (0.2 if k == 0 else -0.2)
+        ax.barh(yk, [np.nan if v is None else v for v in vals], height=0.36, color=color, label=label)
+        for yi, v in zip(yk, vals):
+            text = "failed" if v is None else f"{v:+.2f}"
+            ax.plot([0 if v is None else v], [yi], "|", color="k", ms=8)     # a zero bar stays visible
+            ax.annotate(text, (0 if v is None else v, yi), xytext=(4 if (v or 0) >= 0 else -4, 0),
+                        textcoords="offset points", ha="left" if (v or 0) >= 0 else "right", va="center", fontsize=8)
+            if v is not None:
+                vals_all.append(v)
+    span = max([1.5] + [abs(v) for v in vals_all])
+    ax.set_xlim(-1.25 * span, 1.25 * span)
+    ax.axvline(0, color="k", lw=0.6)
+    ax.set_yticks(y, names, fontsize=9)
+    ax.invert_yaxis()
+    ax.set_xlabel("(model - target) / uncertainty  [standard deviations]")
+    ax.set_title("Targets: how far the model is from each, nominal and calibrated", fontsize=10)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=3, frameon=False)
+    ax.grid(axis="x", alpha=0.3)
     return _png(fig)
 
 
 def sensitivity_figure(results) -> bytes:
-    """One heatmap of the normalized sensitivity p/f df/dp per local result."""
-    fig, axes = plt.subplots(1, len(results), figsize=(7 * len(results), 0.45 * len(results[0].targets) + 2.5),
-                             layout="constrained")
-    axes = np.atleast_1d(axes)
-    for ax, res in zip(axes, results):
-        S = np.nan_to_num(res.sensitivity)
-        lim = max(1e-12, float(np.max(np.abs(S))))
+    """One heatmap per local result: parameters (rows, most influential first) by targets (columns),
+    the normalized sensitivity p/f df/dp. The colour scale is set by the second-largest |value| so one
+    dominant cell (mu_s on static friction, exactly 1) does not wash out the others; cells are written
+    where they are not 0.00."""
+    fig, axes = plt.subplots(1, len(results), figsize=(4.2 * len(results) + 2.5, 0.32 * len(results[0].paths) + 2.2),
+                             layout="constrained", squeeze=False)
+    for ax, res in zip(axes[0], results):
+        order = [res.paths.index(p) for p, _ in res.ranking()]
+        S = np.nan_to_num(res.sensitivity)[:, order].T          # (n_p, n_t)
+        mags = np.sort(np.abs(S).ravel())
+        lim = max(1e-12, float(mags[-2] if mags.size > 1 else mags[-1]))
         im = ax.imshow(S, cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="auto")
-        ax.set_xticks(range(len(res.paths)), res.paths, rotation=60, ha="right", fontsize=8)
-        ax.set_yticks(range(len(res.targets)), res.targets, fontsize=8)
+        ax.set_yticks(range(len(order)), [res.paths[j] for j in order], fontsize=8)
+        ax.set_xticks(range(len(res.targets)), res.targets, rotation=20, ha="right", fontsize=8)
         for i in range(S.shape[0]):
             for j in range(S.shape[1]):
-                ax.text(j, i, f"{S[i, j]:.2f}", ha="center", va="center", fontsize=6)
-        ax.set_title(f"p/f df/dp at {res.at}")
-        fig.colorbar(im, ax=ax, shrink=0.8)
+                if abs(S[i, j]) >= 0.005:
+                    ax.text(j, i, f"{S[i, j]:.2f}", ha="center", va="center", fontsize=7.5,
+                            color="w" if abs(S[i, j]) > 0.6 * lim else "k")
+        ax.set_title(f"at {res.at}", fontsize=10)
+        fig.colorbar(im, ax=ax, shrink=0.8, extend="both", label="% change of target per % change of parameter")
+    fig.suptitle("Which parameter moves which target (normalized sensitivity, most influential first)", fontsize=10)
     return _png(fig)
 
 
@@ -108,10 +128,11 @@ def pareto_figure(pareto: ParetoPoints) -> bytes:
 
 
 def mode_shapes_figure(shapes: dict) -> bytes:
-    """Mode shapes per state (rows) and mode (columns), one bar group per parameter set."""
+    """Mode shapes per state (rows) and mode (columns), one bar group per parameter set, sensor
+    channels on the x axis (rotated so they do not overlap)."""
     states = list(next(iter(shapes.values())))
     n_cols = max(len(shapes[next(iter(shapes))][s][0]) for s in states)
-    fig, axes = plt.subplots(len(states), n_cols, figsize=(3.2 * n_cols, 2.6 * len(states)), squeeze=False,
+    fig, axes = plt.subplots(len(states), n_cols, figsize=(6.5 * n_cols, 3.4 * len(states)), squeeze=False,
                              layout="constrained")
     for r, state in enumerate(states):
         for c in range(n_cols):
@@ -125,25 +146,40 @@ def mode_shapes_figure(shapes: dict) -> bytes:
                 f, phi, dofs = sh[state]
                 ax.bar(np.arange(len(dofs)) + (k - (len(shapes) - 1) / 2) * width, phi[:, c], width,
                        label=f"{label}: {f[c]:.2f} Hz")
-            ax.set_xticks(range(len(dofs)), dofs, fontsize=8)
+            ax.set_xticks(range(len(dofs)), dofs, fontsize=7, rotation=90)
             ax.axhline(0, color="k", lw=0.5)
-            ax.set_title(f"{state} mode {c + 1}", fontsize=9)
+            ax.set_ylabel("shape (normalized) [-]", fontsize=8)
+            ax.set_xlabel("sensor channel", fontsize=8)
+            ax.set_title(f"{state}: mode {c + 1} of {len(freqs0)}", fontsize=9)
             ax.legend(fontsize=7)
+            ax.grid(axis="y", alpha=0.3)
     return _png(fig)
 
 
-def spectra_figure(spectra: dict) -> bytes:
-    """Spectra of a driven run per channel (rows), one line per parameter set, up to 200 Hz."""
+def spectra_figure(spectra: dict, target_lines: dict | None = None, measured: dict | None = None) -> bytes:
+    """Spectra of a driven run per channel (rows), one line per parameter set, the measured spectrum
+    when given, and the mode targets marked, up to 200 Hz."""
     channels = list(next(iter(spectra.values())))
-    fig, axes = plt.subplots(len(channels), 1, figsize=(8, 3 * len(channels)), squeeze=False, layout="constrained")
+    fig, axes = plt.subplots(len(channels), 1, figsize=(8.5, 3.4 * len(channels)), squeeze=False, layout="constrained")
     for ax, channel in zip(axes[:, 0], channels):
+        if measured and channel in measured:
+            f, amp = measured[channel]
+            keep = (f > 0) & (f <= 200.0)
+            ax.semilogy(f[keep], np.maximum(amp[keep], 1e-12), lw=0.9, color="k", alpha=0.6, label="measured")
         for label, sp in spectra.items():
             f, amp = sp[channel]
-            keep = f <= 200.0
-            ax.semilogy(f[keep], np.maximum(amp[keep], 1e-12), lw=0.9, label=label)
-        ax.set_xlabel("frequency (Hz)")
-        ax.set_ylabel(f"{channel} amplitude (m/s^2)")
-        ax.set_title(f"{channel} spectrum of a driven run (cf. thesis Fig. 6.5)", fontsize=9)
-        ax.legend(fontsize=8)
+            keep = (f > 0) & (f <= 200.0)
+            ax.semilogy(f[keep], np.maximum(amp[keep], 1e-12), lw=0.9, label=f"model, {label}")
+        for k, (name, hz) in enumerate((target_lines or {}).items()):
+            ax.axvline(hz, color="tab:red", lw=0.8, ls="--")
+            ax.annotate(f"{name} {hz:.4g} Hz", (hz, 0.98 - 0.07 * k), xycoords=("data", "axes fraction"),
+                        xytext=(3, 0), textcoords="offset points", va="top", fontsize=7.5, color="tab:red",
+                        bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8})
+        ax.set_xlim(0, 200)
+        ax.set_xlabel("frequency [Hz]")
+        ax.set_ylabel(f"{channel} amplitude [m/s^2]")
+        ax.set_title(f"{channel}: spectrum of a driven stick-slip run (cf. thesis Fig. 6.5); peaks sit on "
+                     "stick-slip harmonics", fontsize=9)
+        ax.legend(fontsize=8, loc="lower right")
         ax.grid(alpha=0.3)
     return _png(fig)

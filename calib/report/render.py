@@ -1,99 +1,115 @@
 """Markdown and HTML renderings of a :class:`~calib.report.data.ReportData`: formatting only.
 
-Both show the same sections: overview (model, method, evaluations, status, regularization,
-verdict, best cost), parameters (nominal, calibrated, ratio, change, 95 % linearized interval),
-targets, identifiability (rank, condition number, undetermined parameters, most collinear subsets),
-why targets are not met, claims checked, figures.
+Both come from Jinja2 templates (``calib/report/templates/``) filled with one view
+(:func:`report_view`: every number already a string in the display units of :mod:`calib.display`).
+The report leads with the answer: a summary card (each target measured vs simulated, met?, what
+limits the unmet ones, what to try next), then the free parameters (fixed ones collapsed), the
+figures, identifiability, why targets are not met, the claims checked and the run's details.
 """
 from __future__ import annotations
 
 import base64
-import html
 import math
 from pathlib import Path
 
-from calib.report.data import ReportData
+import jinja2
 
-PARAMETER_HEADER = ("parameter", "unit (SI)", "free", "nominal", "calibrated", "ratio", "change %", "95 % interval")
-TARGET_HEADER = ("target", "feature", "unit", "target value", "uncertainty", "weight", "nominal", "calibrated",
-                 "residual (sigma)")
-_STYLE = ("body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse;font-size:12px}"
-          "td,th{border:1px solid #ccc;padding:2px 6px}img{max-width:100%}")
+from calib.display import DisplayUnits, display_units
+from calib.report.data import NOT_DETERMINED, NOT_DETERMINED_TEXT, ReportData
 
+_ENV = jinja2.Environment(loader=jinja2.PackageLoader("calib.report", "templates"),
+                          autoescape=jinja2.select_autoescape(["html.j2"]), trim_blocks=False,
+                          keep_trailing_newline=True, undefined=jinja2.StrictUndefined)
 
-def render_markdown(data: ReportData, figure_files: dict[str, str]) -> str:
-    """The Markdown report; ``figure_files`` {figure name: PNG path} are linked by file name."""
-    lines = [f"# Calibration report: {data.study}", "", data.description, ""]
-    for sentence in _overview(data):
-        lines += [sentence, ""]
-    lines += ["## Parameters", "", _table_md(PARAMETER_HEADER, _parameter_rows(data)), "",
-              "## Targets", "", _table_md(TARGET_HEADER, _target_rows(data)), "", "## Identifiability", ""]
-    lines += [f"- {s}" for s in _identifiability(data)]
-    why = [u.statement for u in data.unmet]
-    if why:
-        lines += ["", "## Why targets are not met", ""] + [f"- {s}" for s in why]
-    if data.claims:
-        lines += ["", "## Claims checked", ""] + [f"- at {c['at']}: {c['statement']}" for c in data.claims]
-    lines += ["", "## Figures", ""] + [f"![{n}]({Path(p).name})" for n, p in figure_files.items()]
-    return "\n".join(lines) + "\n"
+FIGURE_TEXT = {
+    "residuals": ("Targets", "Distance of the model from each target in standard deviations of the target, before "
+                  "and after the calibration; inside the green band the target is met."),
+    "convergence": ("Convergence", "Chi-square cost of every evaluation and the best so far; red lines mark failed "
+                    "or interrupted evaluations."),
+    "sensitivity": ("Sensitivity", "How many percent each target moves for one percent of each parameter, at nominal "
+                    "and at the optimum; parameters sorted by influence, blank cells are below 0.005."),
+    "mode_shapes": ("Mode shapes", "Modes A and B at the sensor channels, nominal and calibrated (the labels carry "
+                    "the frequencies)."),
+    "spectra": ("Spectra", "Spectrum of a driven stick-slip run of the model, nominal and calibrated, with the mode "
+                "targets marked (and the measured spectrum when the report was given one)."),
+    "pareto_front": ("Pareto front", "Every evaluation and the front in the plane of the first two group costs."),
+}
 
 
-def render_html(data: ReportData, figures: dict[str, bytes]) -> str:
-    """The self-contained HTML report; ``figures`` {figure name: PNG} are embedded as base64."""
-    why = [u.statement for u in data.unmet]
-    imgs = "".join(f"<h3>{html.escape(n)}</h3><img alt='{n}' src='data:image/png;base64,"
-                   f"{base64.b64encode(d).decode()}'/>" for n, d in figures.items())
-    body = (f"<h1>Calibration report: {html.escape(data.study)}</h1><p>{html.escape(data.description)}</p>"
-            + "".join(f"<p>{html.escape(s)}</p>" for s in _overview(data))
-            + "<h2>Parameters</h2>" + _table_html(PARAMETER_HEADER, _parameter_rows(data))
-            + "<h2>Targets</h2>" + _table_html(TARGET_HEADER, _target_rows(data))
-            + "<h2>Identifiability</h2><ul>" + "".join(f"<li>{html.escape(s)}</li>" for s in _identifiability(data))
-            + "</ul>"
-            + ("<h2>Why targets are not met</h2><ul>" + "".join(f"<li>{html.escape(s)}</li>" for s in why) + "</ul>"
-               if why else "")
-            + ("<h2>Claims checked</h2><ul>" + "".join(f"<li>at {html.escape(c['at'])}: {html.escape(c['statement'])}</li>"
-                                                     for c in data.claims) + "</ul>" if data.claims else "")
-            + "<h2>Figures</h2>" + imgs)
-    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(data.study)}</title>"
-            f"<style>{_STYLE}</style></head><body>{body}</body></html>")
+def _g(v, digits: int = 5) -> str:
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{digits}g}"
 
 
-def _g(v) -> str:
-    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.5g}"
+def _shown(display: DisplayUnits, v, unit, digits: int = 5) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    if isinstance(v, float) and math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    return _g(display.value(v, unit), digits)
 
 
-def _overview(data: ReportData) -> list[str]:
+def report_view(data: ReportData, display: DisplayUnits | None = None) -> dict:
+    """Everything the templates show, as strings (display units)."""
+    display = display or display_units()
     info, last = data.progress, data.last_result
-    return [f"Model `{data.model_name}`, method `{info['method']}`, {info['n_evaluations']} evaluations "
-            f"(budget {info['budget_n_trials']}), {info['n_failed_evaluations']} failed, "
-            f"{info['n_interrupted']} interrupted and retried. Status: {last.get('status', '?')} "
-            f"({last.get('message', '')}).",
-            f"Regularization: {last.get('regularization', '')}.", data.verdict,
-            f"Best chi-square cost: {_g(info['best_cost'])}."]
-
-
-def _parameter_rows(data: ReportData) -> list[tuple]:
-    opt = data.optimum
-    ci = {} if opt is None else {p: (lo, hi) for p, lo, hi in zip(opt.paths, opt.ci_low, opt.ci_high)}
-    return [(r["path"], r["unit"], "yes" if r["free"] else "no", _g(r["nominal"]), _g(r["calibrated"]), _g(r["ratio"]),
-             _g(r["change_percent"]), f"[{_g(ci[r['path']][0])}, {_g(ci[r['path']][1])}]" if r["path"] in ci else "-")
-            for r in data.comparison.parameters]
-
-
-def _target_rows(data: ReportData) -> list[tuple]:
-    return [(r["name"], r["feature"], r["unit"], _g(r["target"]), _g(r["uncertainty"]), _g(r["weight"]),
-             _g(r.get("value_nominal")), _g(r.get("value_calibrated")), _g(r.get("residual_calibrated")))
-            for r in data.comparison.targets]
+    card = []
+    for r in data.card:
+        met = {True: "yes", False: "NO", None: "-"}[r["met"]]
+        card.append({"name": r["name"], "unit": display.unit(r["unit"]) or "-",
+                     "target": _shown(display, r["target"], r["unit"]),
+                     "sigma": _shown(display, r["sigma"], r["unit"], 3),
+                     "nominal": _shown(display, r["nominal"], r["unit"]),
+                     "calibrated": _shown(display, r["calibrated"], r["unit"]),
+                     "residual": "-" if r["residual"] is None else f"{r['residual']:+.2f} sd",
+                     "met": met, "met_class": {"yes": "met", "NO": "unmet"}.get(met, "na"),
+                     "limit": r["limit"]})
+    intervals = data.intervals or {}
+    free, tied, fixed = [], [], []
+    for r in data.comparison.parameters:
+        unit = display.unit(r["unit"]) or "-"
+        change = "placeholder" if r["placeholder"] else (
+            "-" if math.isnan(r["change_percent"]) else f"{r['change_percent']:+.1f} %")
+        row = {"path": r["path"], "unit": unit, "nominal": _shown(display, r["nominal"], r["unit"]),
+               "calibrated": _shown(display, r["calibrated"], r["unit"]), "change": change,
+               "note": r["placeholder"] or ""}
+        if r["free"]:
+            lo, hi, note = intervals.get(r["path"], (None, None, ""))
+            undetermined = note.startswith(NOT_DETERMINED)
+            row["interval"] = ("not determined *" if undetermined else "-" if lo is None else
+                               f"{_shown(display, lo, r['unit'], 4)} .. {_shown(display, hi, r['unit'], 4)}")
+            row["note"] = note.removeprefix(NOT_DETERMINED).lstrip("; ")
+            lo_hi = (data.bounds or {}).get(r["path"])
+            row["bounds"] = "-" if lo_hi is None else \
+                f"{_shown(display, lo_hi[0], r['unit'], 6)} .. {_shown(display, lo_hi[1], r['unit'], 6)}"
+            free.append(row)
+        elif r["tied"]:
+            row["note"] = "tied to its leader (study file [ties])"
+            tied.append(row)
+        else:
+            fixed.append(row)
+    return {"study": data.study, "description": data.description,
+            "overview": (f"Model {data.model_name}, method {info['method']}, {info['n_evaluations']} of "
+                         f"{info['budget_n_trials']} evaluations ({info['n_failed_evaluations']} failed), best "
+                         f"chi-square cost {_g(info['best_cost'])}."),
+            "verdict": data.verdict, "all_met": not data.unmet_names, "card": card,
+            "next_steps": list(data.next_steps), "free": free, "tied": tied, "fixed": fixed,
+            "not_determined": NOT_DETERMINED_TEXT if any(r["interval"].startswith(NOT_DETERMINED) for r in free) else "",
+            "identifiability": _identifiability(data), "why": [u.statement for u in data.unmet],
+            "claims": list(data.claims),
+            "run": [f"Status: {last.get('status', '?')} ({last.get('message', '')}).",
+                    f"Regularization: {last.get('regularization', '')}.",
+                    f"{info['n_interrupted']} interrupted and retried evaluations."]}
 
 
 def _identifiability(data: ReportData) -> list[str]:
     opt, failures = data.optimum, data.sensitivity_failures
     if opt is not None:
-        out = [f"Rank of the weighted Jacobian at the optimum: {opt.rank} of {len(opt.paths)} parameters; "
-               f"condition number {opt.condition_number:.3g}.",
-               "Parameters the targets cannot determine: " + (", ".join(opt.undetermined) or "none") + ".",
-               "Most collinear subsets (gamma > 20 is practically unidentifiable): " +
-               "; ".join(f"{'+'.join(k)}: {g:.3g}" for k, g in opt.collinearity[:3]) + "."]
+        out = [f"The targets determine {opt.rank} of {len(opt.paths)} free parameters at the optimum (rank of the "
+               f"weighted Jacobian; condition number {opt.condition_number:.3g}).",
+               "Not determined by the targets: " + (", ".join(opt.undetermined) or "none") + "."]
+        out += opt.null_statements()
+        out.append("Most collinear parameter groups (above 20: practically not identifiable): " +
+                   "; ".join(f"{'+'.join(k)}: {g:.3g}" for k, g in opt.collinearity[:3]) + ".")
     else:
         out = [f"Sensitivity at the optimum could not be computed: {failures['optimum']}"]
     if "nominal" in failures:
@@ -103,13 +119,25 @@ def _identifiability(data: ReportData) -> list[str]:
     return out
 
 
-def _table_md(header, rows) -> str:
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    return "\n".join(out)
+def _figures(figures: dict, files: dict | None = None) -> list[dict]:
+    out = []
+    for name, png in figures.items():
+        title, caption = FIGURE_TEXT.get(name, (name, ""))
+        out.append({"name": name, "title": title, "caption": caption,
+                    "data": base64.b64encode(png).decode() if png is not None else "",
+                    "file": Path(files[name]).name if files and name in files else ""})
+    return out
 
 
-def _table_html(header, rows) -> str:
-    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in rows)
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+def render_markdown(data: ReportData, figure_files: dict[str, str], display: DisplayUnits | None = None) -> str:
+    """The Markdown report; ``figure_files`` {figure name: PNG path} are linked by file name."""
+    view = report_view(data, display)
+    view["figures"] = _figures({n: None for n in figure_files}, figure_files)
+    return _ENV.get_template("report.md.j2").render(v=view)
+
+
+def render_html(data: ReportData, figures: dict[str, bytes], display: DisplayUnits | None = None) -> str:
+    """The self-contained HTML report; ``figures`` {figure name: PNG} are embedded as base64."""
+    view = report_view(data, display)
+    view["figures"] = _figures(figures)
+    return _ENV.get_template("report.html.j2").render(v=view)
