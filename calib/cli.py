@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import re
 import sys
 
 from core.errors import CalibError
@@ -22,11 +23,70 @@ COMMAND_MODULES = (
 )
 
 
+# An example per command, shown by --help (a command module may set its own epilog instead).
+EXAMPLES = {
+    "reference": ['calib reference sdof --friction switch', 'calib reference 3dof --set k3="6000 N/mm" --plot out/ref'],
+    "stability": ['calib stability sdof --sweep k --from "5 N/mm" --to "40 N/mm"', "calib stability 3dof --plot out/stab"],
+    "data show": ["calib data show data/run1 --partial --plot out/run1"],
+    "data spectrum": ['calib data spectrum data/run1 --channel a1z --t-start 4 --t-end 5.8'],
+    "data generate": ["calib data generate --synthetic --out data/synthetic",
+                      "calib data generate thesis --parameters calibrated.toml --duration 3s --out data/sim"],
+    "ods": ["calib ods data/run1 --freq 25 --snap 1 --plot out/ods"],
+    "wire-id": ["calib wire-id", 'calib wire-id --length "0.6 m" --json'],
+    "study run": ["calib study run studies/rig_4mms_8bar.toml", "calib study run studies/three_dof_recovery.toml --n-trials 50"],
+    "study resume": ["calib study resume rig_4mms_8bar", "calib study resume rig_4mms_8bar --n-trials 400"],
+    "study status": ["calib study status", "calib study status rig_4mms_8bar --json"],
+    "study export": ["calib study export rig_4mms_8bar --out calibrated.toml"],
+    "study list": ["calib study list --storage sqlite:///out/studies.db"],
+    "compare": ["calib compare rig_4mms_8bar",
+                "calib compare rig_4mms_8bar --parameters studies/parameter_sets/thesis_table_6_2.toml"],
+    "sensitivity": ["calib sensitivity studies/rig_4mms_8bar.toml",
+                    "calib sensitivity studies/rig_4mms_8bar.toml --parameters calibrated.toml",
+                    "calib sensitivity studies/three_dof_recovery.toml --method morris --samples 20"],
+    "report": ["calib report rig_4mms_8bar --out out/reports",
+               "calib report rig_4mms_8bar --measured data/run1 --out out/reports"],
+}
+_ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")
+
+
+def _plain(text: str | None) -> str | None:
+    """Help text without reStructuredText markup (``literal``, :func:`name`)."""
+    if not text:
+        return text
+    return _ROLE.sub(lambda m: m.group(1).split(".")[-1] if m.group(1).startswith(("calib.", "model.", "core."))
+                     else m.group(1), text).replace("``", "")
+
+
+def _finish_help(parser: argparse.ArgumentParser, path: str = "") -> None:
+    """Plain-text descriptions and helps, an examples epilog on every command."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.description = _plain(parser.description)
+    if path in EXAMPLES and not parser.epilog:
+        parser.epilog = "examples:\n" + "\n".join(f"  {e}" for e in EXAMPLES[path])
+    for action in parser._actions:      # argparse has no public way to walk its parsers
+        action.help = _plain(action.help)
+        if isinstance(action, argparse._SubParsersAction):
+            for name, child in action.choices.items():
+                _finish_help(child, f"{path} {name}".strip())
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("creepgroan-calib")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="calib", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="calib", description=__doc__.splitlines()[0],
+                                     epilog="Run 'calib COMMAND --help' for a command's options and examples.")
+    parser.add_argument("--version", action="version", version=f"calib {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
+    _finish_help(parser)
     return parser
 
 
