@@ -39,7 +39,7 @@ class RigModeTable:
 
 def rig_mode_table(rig, bushings: str | None, overrides: dict, state: str = "stick", f_max_hz: float = 200.0,
                    plot=None, *, parameters: str | None = None, si: bool = False,
-                   storage: str | None = None) -> RigModeTable:
+                   storage: str | None = None, progress=None) -> RigModeTable:
     """Load and compile ``rig`` (path or packaged name) with the parameter set ``parameters`` (file or
     stored study, :func:`calib.rig_inputs.rig_inputs`) and ``overrides`` ({path: SI value or quantity
     string}; bare numbers of dimensional paths only with ``si``), compute its modes in ``state``
@@ -49,10 +49,15 @@ def rig_mode_table(rig, bushings: str | None, overrides: dict, state: str = "sti
     from model.rig.compile import compile_rig
     from model.rig.modes import modes
 
+    from calib.progress import quiet
+
+    progress = quiet(progress)
+    progress.stage(f"compiling the rig and its {state}-state modes")
     inputs = rig_inputs(rig, bushings, parameters, overrides, si=si, storage=storage)
     spec = inputs.spec
     model = compile_rig(spec, inputs.values)
     result = modes(model, state, f_max_hz=f_max_hz)
+    progress.close()
     written = None
     if plot:
         from model.rig.plots.modes import plot_mode_shapes

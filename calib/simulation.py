@@ -87,7 +87,7 @@ class RigSimulation:
 def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str, overrides: dict, cutoff_hz: float,
                        out=None, *, seed: int = 0, plots: bool = True, pads: str = "separate",
                        parameters: str | None = None, si: bool = False, storage: str | None = None,
-                       operating: dict | None = None) -> RigSimulation:
+                       operating: dict | None = None, progress=None) -> RigSimulation:
     """Simulate ``rig`` driven for ``duration`` s and analyse the run; write files into ``out`` if given.
 
     Parameters
@@ -105,21 +105,28 @@ def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str
     parameters, si, storage : a parameter-set file or stored study applied before ``overrides``, and
         how bare ``--set`` numbers are read (:func:`calib.rig_inputs.rig_inputs`)
     operating : {path: SI} of the operating condition (chamber force, drive speed), applied last
+    progress : a :class:`calib.progress.Progress` told of each stage
     """
     from model.rig.compile import compile_rig
     from model.rig.compile.statics import breakaway_wire_force
     from model.rig.friction import rig_friction_law
     from model.rig.sim.analysis import caliper_spectrum, stick_slip
     from model.rig.sim.simulate import simulate_rig
+    from calib.progress import quiet
     from calib.rig_inputs import rig_inputs
 
+    progress = quiet(progress)
+    progress.stage("loading and compiling the rig")
     inputs = rig_inputs(rig, bushings, parameters, overrides, si=si, storage=storage,
                         default_bushings="thesis-calibrated")
     spec = inputs.spec
     values = {**inputs.values, **(operating or {})}
     model = compile_rig(spec, values)
     law = rig_friction_law(model.spec, friction, model.effects)
+    progress.stage(f"simulating {duration:g} s of the driven rig ({friction} friction; a few s of wall time "
+                   "per simulated second)")
     traj = simulate_rig(model, duration, law, cutoff_hz=cutoff_hz, pads=pads)
+    progress.stage("stick-slip, spectrum" + (", dataset and plots" if out else ""))
     ss = stick_slip(traj)
     spectrum = caliper_spectrum(traj)
     brk = breakaway_wire_force(model)
@@ -151,19 +158,20 @@ def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str
         parameter_set=inputs.parameter_set)
     if out:
         Path(files["summary"]).write_text(json.dumps(to_json_ready(result.to_dict()), indent=2))
+    progress.close()
     return result
 
 
 def simulate_rig_dataset(rig, condition, *, bushings: str | None, duration: float, friction: str, overrides: dict,
                          cutoff_hz: float, out, seed: int = 0, parameters: str | None = None, si: bool = False,
-                         storage: str | None = None) -> RigSimulation:
+                         storage: str | None = None, progress=None) -> RigSimulation:
     """:func:`run_rig_simulation` at ``condition`` (a :class:`~calib.data.dataset.OperatingCondition`:
     brake pressure -> chamber force, speed -> drive speed, over ``parameters`` and ``overrides``),
     writing the dataset and ``summary.json`` into ``out``, no plots."""
     from calib.data.rig_sim import operating_overrides
 
     return run_rig_simulation(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=seed, plots=False,
-                              parameters=parameters, si=si, storage=storage,
+                              parameters=parameters, si=si, storage=storage, progress=progress,
                               operating=operating_overrides(condition.brake_pressure, condition.ramp_speed))
 
 

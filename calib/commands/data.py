@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 
 from calib.cli import emit
+from calib.progress import stderr_progress
 from calib.commands._options import add_rig_value_options, echo_applied, quantity, rig_overrides
 from core.errors import InputError
 
@@ -290,7 +291,7 @@ def _generate_rig(args, condition) -> int:
     sim = simulate_rig_dataset(args.rig, condition, bushings=args.bushings, duration=duration, friction=args.friction,
                                overrides=rig_overrides(args.overrides), cutoff_hz=quantity(args.cutoff, "Hz", "--cutoff"),
                                out=args.out, seed=args.seed, parameters=args.parameters, si=args.si,
-                               storage=args.storage)
+                               storage=args.storage, progress=stderr_progress())
     out = {"dataset": sim.files["dataset"], "summary": sim.files["summary"],
            "parameter_set": sim.parameter_set, "applied": list(sim.applied),
            "brake_pressure_pa": condition.brake_pressure, "ramp_speed_m_per_s": condition.ramp_speed,

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 
+from calib.progress import stderr_progress
 from calib.commands._options import add_rig_value_options, echo_applied, rig_overrides
 
 EXAMPLES = """examples:
@@ -35,7 +36,8 @@ def run_modes(args: argparse.Namespace) -> int:
     from calib.rig_modes import rig_mode_table
 
     table = rig_mode_table(args.rig, args.bushings, rig_overrides(args.overrides), args.state, args.max_frequency,
-                           plot=args.plot, parameters=args.parameters, si=args.si, storage=args.storage)
+                           plot=args.plot, parameters=args.parameters, si=args.si, storage=args.storage,
+                           progress=stderr_progress())
     rows, result = table.rows(), table.result
     lines = echo_applied(table.applied)
     lines += [f"{table.name} ({table.bushings} bushings"

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 
+from calib.progress import stderr_progress
 from calib.commands._options import add_rig_value_options, echo_applied, quantity, rig_overrides
 from model.rig.friction import FRICTION_KINDS as FRICTION
 
@@ -44,7 +45,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     cutoff = quantity(args.cutoff, "Hz", "--cutoff")
     sim = run_rig_simulation(args.rig, args.bushings, duration, args.friction, rig_overrides(args.overrides), cutoff,
                              args.out, seed=args.seed, pads=args.pads, parameters=args.parameters, si=args.si,
-                             storage=args.storage)
+                             storage=args.storage, progress=stderr_progress())
     ss, sf = sim.stick_slip["disc_vs_caliper"], sim.stick_slip["rod_force"]
     lines = echo_applied(sim.applied)
     lines.append(f"{sim.rig} ({sim.bushings} bushings" + (f", parameter set {sim.parameter_set}" if sim.parameter_set else "")
