@@ -149,8 +149,12 @@ def run_import(args) -> int:
                             sample_rate=rate)
     sidecar = save_dataset(made.dataset, args.out)
     ds = made.dataset
+    as_named = [c for c in made.columns if c.channel and c.header.split("[")[0].split("(")[0].strip() == c.channel]
     lines = [f"  {c.header!r} -> {c.channel or 'dropped'}" + (f" [{c.unit}]" if c.unit and c.channel else "")
-             for c in made.columns]
+             for c in made.columns if c not in as_named]
+    if as_named:
+        lines.insert(0, f"  {len(as_named)} columns named as Table 3.1 / t, taken as they are "
+                        f"({', '.join(sorted({c.unit or '-' for c in as_named}))})")
     lines.append(f"wrote {sidecar}: {len(ds.channels)} channels, {ds.n_samples} samples at {ds.sample_rate:g} Hz "
                  f"({ds.duration:.4g} s); positions {ds.provenance['positions'] if 'positions' in ds.provenance else '-'}")
     lines.append(f"next: calib data show {args.out} --partial ; calib data frf {args.out} --partial")

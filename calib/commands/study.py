@@ -105,15 +105,26 @@ def _result_doc(study, result) -> dict:
     return doc
 
 
-def _result_text(study, result) -> str:
+def _result_text(study, result, units: dict) -> str:
+    """The result of a run in words; ``units`` {path: SI unit} for the display units of the values."""
+    from calib.display import display_units
+
+    display = display_units()
     lines = [f"study {study.study_name}: {result.status} ({result.method}) - {result.message}",
              f"evaluations: {result.n_evaluations_run} this run, {result.n_evaluations_total} in total, "
              f"{result.n_failed_total} failed", f"best chi-square cost: {result.best_cost:.6g}",
              f"regularization: {result.regularization}",
              f"stored in {study._storage._backend.url if hasattr(study._storage, '_backend') else 'the storage'}"
              f" as study '{study.study_name}'"]
-    lines += [f"  {k} = {v:.6g}" for k, v in result.best_values.items()]
+    lines += [f"  {k} = {display.text(v, units.get(k, 'dimensionless'), 6)}" for k, v in result.best_values.items()]
+    lines.append(f"next: calib study export {study.study_name} --out {study.study_name}.toml ; "
+                 f"calib report {study.study_name}")
     return "\n".join(lines)
+
+
+def _units(problem) -> dict:
+    catalog = problem.model.parameters
+    return {p: catalog[p].unit for p in problem.space.all_paths}
 
 
 def _run(args) -> int:
@@ -125,7 +136,7 @@ def _run(args) -> int:
     spec = read_study_file(args.study_file, n_trials=args.n_trials, storage=args.storage)
     _quiet_optuna()
     study, result = run_study(spec, workers=args.workers, progress=not args.no_progress)
-    emit(args, _result_doc(study, result), _result_text(study, result))
+    emit(args, _result_doc(study, result), _result_text(study, result, _units(spec.problem)))
     return 130 if result.status == "interrupted" else 0
 
 
@@ -136,7 +147,12 @@ def _resume(args) -> int:
     _check_positive(args.workers, "--workers")
     _quiet_optuna()
     study, result = resume_study(args.name, args.storage, args.n_trials, args.workers, progress=not args.no_progress)
-    emit(args, _result_doc(study, result), _result_text(study, result))
+    units = {}
+    if not args.json:
+        from calib.study_spec import read_study_file
+
+        units = _units(read_study_file(study.user_attrs["spec_path"]).problem)
+    emit(args, _result_doc(study, result), _result_text(study, result, units))
     return 130 if result.status == "interrupted" else 0
 
 
