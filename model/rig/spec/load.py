@@ -174,7 +174,9 @@ class _Builder:
                 raise InputError(f"bushing_set '{s}'", "must give values for every bushing", missing,
                                  f"add {missing[0]} = {{ k = ..., kr = ..., c = ..., cr = ... }}", self.src.line(f"bushing_set.{s}"))
         if bushing_set not in sets:
-            raise InputError("bushings", f"must be one of {sorted(sets)}", bushing_set, "choose a set defined in [bushing_set]")
+            raise InputError("bushings", f"must be one of {sorted(sets)}", bushing_set,
+                             "choose a set defined in [bushing_set]; a calibrated set is applied with "
+                             "--parameters FILE|STUDY")
         springs = {n: self.spring(n, t) for n, t in d.get("spring", {}).items()}
         contacts = {n: self.contact(n, t) for n, t in d["contact"].items()}
         spec = S.RigSpec(
