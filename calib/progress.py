@@ -2,8 +2,9 @@
 
 A library function that runs long takes ``progress`` (a :class:`Progress` or None) and calls
 ``progress.stage(text, total)`` when it starts a stage of ``total`` steps and ``progress.step()``
-after each. :func:`stderr_progress` is the CLI's: a tqdm bar on a terminal, one line per stage and
-its time otherwise (logs, pipes, tests).
+after each. :func:`stderr_progress` is the CLI's: a tqdm bar on a terminal; otherwise (logs, pipes,
+tests) one line per stage when it ends, with its time, so that an input error raised before the
+first stage ends is still the only line on stderr.
 """
 from __future__ import annotations
 
@@ -46,9 +47,6 @@ class _Stderr(Progress):
 
             self.bar = tqdm(total=total, desc=f"{self.prefix}: {text}", file=self.stream, leave=False,
                             mininterval=0.5)
-        else:
-            size = f" ({total} steps)" if total else ""
-            print(f"{self.prefix}: {text}{size} ...", file=self.stream, flush=True)
 
     def step(self, n=1):
         if self.bar is not None:

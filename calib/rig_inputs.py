@@ -43,7 +43,8 @@ def rig_inputs(rig, bushings: str | None, parameters: str | None = None, overrid
     si : a bare number of a dimensional ``--set`` path is SI (else it is refused)
     storage : URL of the storage holding a study named by ``parameters``
     """
-    from calib.parameter_sets import is_file_reference, read_parameter_set, study_parameter_set
+    from calib.parameter_sets import is_file_reference, parameter_set_info, read_parameter_set
+    from calib.stored import study_parameter_set
     from model.rig.spec.load import load_rig
     from model.rig.spec.params import get_parameter
 
@@ -55,13 +56,7 @@ def rig_inputs(rig, bushings: str | None, parameters: str | None = None, overrid
                              pset.info.get("model"), "name a study of the rig model, or a .toml file")
     chosen = bushings or (pset.bushings if pset else None)
     if chosen is None and parameters is not None and pset is None:
-        import tomllib
-        from pathlib import Path
-
-        try:
-            chosen = tomllib.loads(Path(parameters).read_text(encoding="utf-8")).get("parameter_set", {}).get("bushings")
-        except (OSError, tomllib.TOMLDecodeError):
-            chosen = None   # read_parameter_set below reports the file's problem
+        chosen = parameter_set_info(parameters).get("bushings")
     spec = load_rig(rig, chosen or default_bushings)
     if parameters is not None and pset is None:
         pset = read_parameter_set(parameters, lambda path: get_parameter(spec, path)[1])

@@ -8,13 +8,16 @@ from __future__ import annotations
 
 import datetime
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
 
 import optuna
 
+from calib.parameter_sets import ParameterSet, is_file_reference, read_parameter_set
 from calib.runner import resume_spec
 from calib.storage import best_trial, open_storage, open_stored_study, summary
 from calib.study_spec import StudySpec, storage_url
-from core.errors import CalibError
+from core.errors import CalibError, InputError
 
 
 @dataclass(frozen=True)
@@ -117,7 +120,6 @@ def compare_stored(name: str, url: str | None = None, against: str = "nominal", 
     ``against`` is ``"nominal"``, the parameter set ``against``, and each of ``parameters`` (a
     parameter-set file or the name of another stored study, its best trial)."""
     from calib.compare import compare, model_unit
-    from calib.parameter_sets import resolve_parameter_set
 
     opt = stored_optimum(name, url)
     others = {}
@@ -142,3 +144,76 @@ def write_stored_report(name: str, url: str | None, out_dir, *, progress=None, m
 
         dataset = load_dataset(measured, require_all_channels=not partial)
     return write_report(opt.study, opt.spec, out_dir, progress=progress, measured=dataset)
+
+
+def study_parameter_set(name: str, url: str | None = None) -> ParameterSet:
+    """The best trial of stored study ``name`` as a parameter set (its free and tied paths), with the
+    model, rig file and bushing set of its study file as provenance."""
+    import tomllib
+
+    opt = stored_optimum(name, url)
+    model = tomllib.loads(opt.spec.text).get("model", {})
+    info = {"source": f"calib study export {name}", "study": name, "study_file": opt.spec.path,
+            "model": opt.spec.model_name}
+    if opt.spec.model_name == "rig":
+        info["rig"] = str(model.get("options", {}).get("rig", "thesis"))
+        info["bushings"] = str(model.get("parameter_set", "nominal"))
+    best = best_trial(opt.study)
+    info["best_trial"] = str(best.number)
+    info["best_cost"] = f"{sum(best.values):.6g}"
+    return ParameterSet(name, dict(opt.values), f"study '{name}'", info)
+
+
+def resolve_parameter_set(ref: str, unit_of: Callable[[str], str], url: str | None = None) -> ParameterSet:
+    """``ref``: a parameter-set file, or the name of a stored study (in ``url``)."""
+    if is_file_reference(ref):
+        return read_parameter_set(ref, unit_of)
+    pset = study_parameter_set(ref, url)
+    for path in pset.values:
+        unit_of(path)     # the study's paths must exist here too
+    return pset
+
+
+@dataclass(frozen=True)
+class ExportedSet:
+    """What ``calib study export`` wrote: the file ``path`` and the ``parameter_set``; ``rows``: one
+    JSON-ready row per parameter {path, unit_si, value_si, nominal_si, free, value}."""
+
+    path: str
+    parameter_set: ParameterSet
+    rows: list
+
+    def to_dict(self) -> dict:
+        return {"file": self.path, "name": self.parameter_set.name, "info": self.parameter_set.info,
+                "parameters": self.rows}
+
+
+def export_study(name: str, url: str | None, out) -> ExportedSet:
+    """Write the best trial of study ``name`` to the parameter-set file ``out`` (folders created)."""
+    import datetime
+
+    from calib.display import display_units
+    from calib.parameter_sets import parameter_set_text
+
+    pset = study_parameter_set(name, url)
+    opt = stored_optimum(name, url)
+    catalog = opt.spec.problem.model.parameters
+    space = opt.spec.problem.space
+    units = {p: catalog[p].unit for p in pset.values}
+    nominal = space.nominal()
+    free = set(space.paths)
+    info = {**pset.info, "exported": datetime.datetime.now().isoformat(timespec="seconds")}
+    pset = ParameterSet(pset.name, pset.values, pset.origin, info)
+    header = (f"Calibrated parameters of study '{name}' (best trial {info['best_trial']}, chi-square cost "
+              f"{info['best_cost']}).\nUse with --parameters FILE on calib modes, simulate, data generate, compare "
+              "and sensitivity.\nPaths not listed keep the values of the rig file's bushing set named below.")
+    out = Path(out)
+    if out.suffix.lower() != ".toml":
+        raise InputError("--out", "must be a .toml file", str(out), "write e.g. --out calibrated.toml")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    display = display_units()
+    out.write_text(parameter_set_text(pset, units, nominal=nominal, free=free, display=display, header=header),
+                   encoding="utf-8")
+    rows = [{"path": p, "unit_si": units[p], "value_si": v, "nominal_si": nominal.get(p), "free": p in free,
+             "value": display.text(v, units[p], 6)} for p, v in pset.values.items()]
+    return ExportedSet(str(out), pset, rows)

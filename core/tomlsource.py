@@ -159,6 +159,11 @@ class SourceMap:
         return self.path if number is None else f"{self.path}:{number}"
 
 
+def toml_string(text) -> str:
+    """``text`` as a TOML basic string (quotes and backslashes escaped), for files this program writes."""
+    return '"' + str(text).replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
 def read_toml(path) -> tuple[dict, SourceMap]:
     """Parse ``path``; a missing file or a syntax error is an :class:`InputError` naming the line."""
     p = Path(path)

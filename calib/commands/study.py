@@ -157,7 +157,7 @@ def _resume(args) -> int:
 
 
 def _export(args) -> int:
-    from calib.parameter_sets import export_study
+    from calib.stored import export_study
 
     _quiet_optuna()
     exported = export_study(args.name, args.storage, args.out)

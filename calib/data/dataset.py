@@ -22,7 +22,7 @@ import pint
 
 from calib.data.channels import CHANNEL_NAMES, DC_CHANNELS, SI_UNITS, sensor_of
 from core.errors import InputError, UnitError
-from core.tomlsource import SourceMap
+from core.tomlsource import SourceMap, toml_string
 from core.units import registry, to_si
 
 FORMAT = "creepgroan-rig-dataset"
@@ -104,23 +104,19 @@ class RigDataset:
 
 
 # ----------------------------------------------------------------------------- saving
-def _quote(s: str) -> str:
-    return '"' + str(s).replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
 def _sidecar_text(ds: RigDataset) -> str:
-    lines = [f"format = {_quote(FORMAT)}", f"format_version = {FORMAT_VERSION}",
-             f"signals = {_quote(SIGNALS)}", f'sample_rate = "{ds.sample_rate!r} Hz"',
+    lines = [f"format = {toml_string(FORMAT)}", f"format_version = {FORMAT_VERSION}",
+             f"signals = {toml_string(SIGNALS)}", f'sample_rate = "{ds.sample_rate!r} Hz"',
              f"n_samples = {ds.n_samples}", f'start_time = "{ds.start_time!r} s"', "",
              "[condition]", f'brake_pressure = "{ds.condition.brake_pressure!r} Pa"',
              f'ramp_speed = "{ds.condition.ramp_speed!r} m/s"', "", "[provenance]"]
-    lines += [f"{k} = {_quote(v)}" for k, v in ds.provenance.items()]
+    lines += [f"{k} = {toml_string(v)}" for k, v in ds.provenance.items()]
     for c in ds.channels:
         pos = ", ".join(f'"{float(v)!r} m"' for v in c.position)
         direction = ", ".join(repr(float(v)) for v in c.direction)
-        lines += ["", f"[channels.{c.name}]", f"quantity = {_quote(c.quantity)}",
-                  f"unit = {_quote(SI_UNITS[c.quantity])}", f"coupling = {_quote(c.coupling)}",
-                  f"sensor = {_quote(c.sensor)}", f"placement = {_quote(c.placement)}",
+        lines += ["", f"[channels.{c.name}]", f"quantity = {toml_string(c.quantity)}",
+                  f"unit = {toml_string(SI_UNITS[c.quantity])}", f"coupling = {toml_string(c.coupling)}",
+                  f"sensor = {toml_string(c.sensor)}", f"placement = {toml_string(c.placement)}",
                   f"position = [{pos}]", f"direction = [{direction}]"]
     return "\n".join(lines) + "\n"
 

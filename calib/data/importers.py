@@ -66,14 +66,36 @@ def read_matrix(path: str | Path) -> np.ndarray:
     return np.asarray(rows)
 
 
-def _sheet_rows(path: Path) -> list[list[str]]:
-    """Rows of the coordinates sheet as strings: CSV, .xls (xlrd) or .xlsx (openpyxl)."""
-    if path.suffix.lower() in (".xls", ".xlsx"):
-        from calib.data.lab_import import _rows_of
+def read_rows(path: Path) -> list[list[str]]:
+    """The cells of a file's first sheet (.xlsx with openpyxl, .xls with xlrd) or of its lines (CSV, TSV,
+    semicolon or whitespace separated, delimiter sniffed), as strings."""
+    suffix = path.suffix.lower()
+    if suffix == ".xlsx":
+        import openpyxl
 
-        return _rows_of(path)
-    with path.open(newline="") as fh:
-        return list(csv.reader(fh))
+        sheet = openpyxl.load_workbook(path, read_only=True, data_only=True).worksheets[0]
+        return [["" if v is None else str(v) for v in row] for row in sheet.iter_rows(values_only=True)]
+    if suffix == ".xls":
+        try:
+            import xlrd
+        except ImportError:
+            raise InputError(f"file '{path.name}'", "an .xls workbook needs xlrd, which is not installed", path.name,
+                             "pip install xlrd, or save the sheet as CSV") from None
+        try:
+            sheet = xlrd.open_workbook(str(path)).sheet_by_index(0)
+        except xlrd.XLRDError as exc:
+            raise InputError(f"file '{path.name}'", "must be a readable .xls workbook", str(exc),
+                             "save it again from the spreadsheet program (or as CSV)") from None
+        return [[("" if c.ctype == xlrd.XL_CELL_EMPTY else str(c.value)) for c in sheet.row(r)] for r in range(sheet.nrows)]
+    text = path.read_text(encoding="utf-8-sig", errors="replace")
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    if not lines:
+        raise InputError(f"file '{path.name}'", "must not be empty", str(path), "export the measurement again")
+    try:
+        dialect = csv.Sniffer().sniff(lines[0] + "\n" + (lines[1] if len(lines) > 1 else ""), delimiters=",;\t")
+        return list(csv.reader(lines, dialect))
+    except csv.Error:
+        return [ln.split() for ln in lines]      # whitespace separated
 
 
 def read_coordinates(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
@@ -81,7 +103,7 @@ def read_coordinates(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     path = Path(path)
     if not path.is_file():
         raise InputError("coordinates", "file not found", str(path), "give the CSV export of 'Coordinates for ODS.xls'")
-    table = _sheet_rows(path)
+    table = read_rows(path)
     body = table[1:]  # val(2:end, ...) -- the first row is the header
     codes, positions = [], []
     for k, row in enumerate(body):

@@ -20,7 +20,6 @@ frame). Without coordinates the illustrative layout is used and the provenance s
 """
 from __future__ import annotations
 
-import csv
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from calib.data.build import build_dataset, default_channels
+from calib.data.importers import _direction, import_appendix_c, read_coordinates, read_rows
 from calib.data.channels import ACCELERATION_CHANNELS, CHANNEL_NAMES, DC_CHANNELS, SI_UNITS, sensor_of
 from calib.data.dataset import DEFAULT_SAMPLE_RATE_HZ, OperatingCondition, RigDataset
 from core.errors import InputError
@@ -87,37 +87,6 @@ def parse_mapping(items) -> dict[str, tuple[str | None, str | None]]:
     return out
 
 
-def _rows_of(path: Path) -> list[list[str]]:
-    """The cells of a lab file's first sheet / its lines, as strings."""
-    suffix = path.suffix.lower()
-    if suffix == ".xlsx":
-        import openpyxl
-
-        sheet = openpyxl.load_workbook(path, read_only=True, data_only=True).worksheets[0]
-        return [["" if v is None else str(v) for v in row] for row in sheet.iter_rows(values_only=True)]
-    if suffix == ".xls":
-        try:
-            import xlrd
-        except ImportError:
-            raise InputError(f"file '{path.name}'", "an .xls workbook needs xlrd, which is not installed", path.name,
-                             "pip install xlrd, or save the sheet as CSV") from None
-        try:
-            sheet = xlrd.open_workbook(str(path)).sheet_by_index(0)
-        except xlrd.XLRDError as exc:
-            raise InputError(f"file '{path.name}'", "must be a readable .xls workbook", str(exc),
-                             "save it again from the spreadsheet program (or as CSV)") from None
-        return [[("" if c.ctype == xlrd.XL_CELL_EMPTY else str(c.value)) for c in sheet.row(r)] for r in range(sheet.nrows)]
-    text = path.read_text(encoding="utf-8-sig", errors="replace")
-    lines = [ln for ln in text.splitlines() if ln.strip()]
-    if not lines:
-        raise InputError(f"file '{path.name}'", "must not be empty", str(path), "export the measurement again")
-    try:
-        dialect = csv.Sniffer().sniff(lines[0] + "\n" + (lines[1] if len(lines) > 1 else ""), delimiters=",;\t")
-        return list(csv.reader(lines, dialect))
-    except csv.Error:
-        return [ln.split() for ln in lines]      # whitespace separated
-
-
 def _number(cell) -> float:
     """A cell as a float; a decimal comma (``1,25``, semicolon-separated exports) is accepted."""
     text = str(cell).strip()
@@ -136,7 +105,7 @@ def _is_number(cell: str) -> bool:
 
 
 def _read_table(path: Path, mapping: dict, used: set) -> tuple[list[ImportedColumn], dict]:
-    rows = _rows_of(path)
+    rows = read_rows(path)
     header = [c.strip() for c in rows[0]]
     if all(_is_number(c) for c in header if c):
         raise InputError(f"file '{path.name}'", "needs a header row naming its columns (a headerless matrix is read "
@@ -191,7 +160,7 @@ def _quantity(channel: str) -> str:
 
 def read_sensor_table(path: Path) -> dict:
     """``sensor, x [mm], y [mm], z [mm]`` -> {sensor: (3,) m}."""
-    rows = _rows_of(path)
+    rows = read_rows(path)
     header = [c.strip() for c in rows[0]]
     if len(header) < 4 or header[0].lower() != "sensor":
         raise InputError("coordinates", "a sensor table needs the header 'sensor, x [mm], y [mm], z [mm]'", header[:4],
@@ -220,9 +189,7 @@ def read_sensor_table(path: Path) -> dict:
 
 def _coordinates(path: Path, present: list[str]) -> tuple[dict, dict]:
     """(positions {sensor: m}, directions {channel: (3,)}) of the channels present."""
-    from calib.data.importers import _direction, read_coordinates
-
-    rows = _rows_of(path)
+    rows = read_rows(path)
     if rows and rows[0] and rows[0][0].strip().lower() == "sensor":
         return read_sensor_table(path), {}
     codes, positions = read_coordinates(path)
@@ -245,8 +212,6 @@ def import_lab_files(files, *, condition: OperatingCondition, mapping=None, coor
     coordinates : sensor positions (Appendix C sheet or sensor table), or None (illustrative layout)
     sample_rate : Hz; needed without a time column (default Appendix C's 12.5 kHz), checked with one
     """
-    from calib.data.importers import import_appendix_c
-
     paths = [Path(f) for f in files]
     for p in paths:
         if not p.is_file():

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from core.errors import CalibError, InputError
+from core.tomlsource import toml_string
 
 
 @dataclass(frozen=True)
@@ -142,10 +143,6 @@ def _targets(dataset, frf, mode_a, mode_b) -> tuple[list, list]:
     return out, notes
 
 
-def _q(s: str) -> str:
-    return '"' + str(s).replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
 def write_target_set(path, targets, *, name: str, source: str) -> Path:
     """Write ``targets`` (dicts of :func:`frf_report`) as a target file (:mod:`calib.targets` format)."""
     path = Path(path)
@@ -153,12 +150,12 @@ def write_target_set(path, targets, *, name: str, source: str) -> Path:
         raise InputError("--targets", "must be a .toml file", str(path), "write e.g. --targets measured_targets.toml")
     path.parent.mkdir(parents=True, exist_ok=True)
     lines = ["# Targets derived from a measurement by calib data frf (edit the uncertainties if you know better).",
-             "[target_set]", f"name = {_q(name)}", f"source = {_q(source)}", ""]
+             "[target_set]", f"name = {toml_string(name)}", f"source = {toml_string(source)}", ""]
     for t in targets:
-        lines += ["[[targets]]"] + [f"{k} = {_q(v) if isinstance(v, str) else v}" for k, v in t.items()
+        lines += ["[[targets]]"] + [f"{k} = {toml_string(v) if isinstance(v, str) else v}" for k, v in t.items()
                                     if k not in ("value", "uncertainty")]
         value, sigma = t["value"], t["uncertainty"]
-        lines += [f"value = {_q(value) if ' ' in value else value}", f"uncertainty = {_q(sigma) if ' ' in sigma else sigma}",
+        lines += [f"value = {toml_string(value) if ' ' in value else value}", f"uncertainty = {toml_string(sigma) if ' ' in sigma else sigma}",
                   "weight = 1.0", ""]
     path.write_text("\n".join(lines), encoding="utf-8")
     return path

@@ -77,7 +77,7 @@ def study_sensitivity(spec, method: str = "local", *, samples: int | None = None
 def _point(spec, ref: str, storage):
     """Internal vector of the study's free parameters at the parameter set ``ref``."""
     from calib.compare import model_unit
-    from calib.parameter_sets import resolve_parameter_set
+    from calib.stored import resolve_parameter_set
 
     problem = spec.problem
     space = problem.space

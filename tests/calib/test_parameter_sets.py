@@ -52,7 +52,7 @@ def rig_storage(tmp_path_factory):
 def test_export_round_trip_and_use(rig_storage, tmp_path, cli):
     from calib.compare import load_parameter_set
     from calib.models.rig import RigCalibrationModel
-    from calib.parameter_sets import study_parameter_set
+    from calib.stored import study_parameter_set
 
     out = tmp_path / "calibrated.toml"
     code, text, err = cli("study", "export", "rig_small", "--storage", rig_storage, "--out", str(out))
