@@ -141,11 +141,12 @@ def plot_frf(frf, resonances, path: str | Path, f_max: float = 200.0) -> Path:
     f = frf.frequency_hz
     keep = (f > 0) & (f <= f_max)
     ax.semilogy(f[keep], np.sqrt(frf.indicator[keep]), lw=0.9, color="k")
-    for r in resonances:
+    for k, r in enumerate(resonances):
         color = {"translational": "tab:blue", "rotational": "tab:orange"}.get(r.ods_kind, "tab:gray")
         ax.axvline(r.frequency_hz, color=color, lw=0.8, ls="--")
-        ax.annotate(f"{r.frequency_hz:.1f} Hz\n{r.ods_kind or 'no ODS'}", (r.frequency_hz, r.indicator),
-                    textcoords="offset points", xytext=(4, 4), fontsize=8, color=color)
+        ax.annotate(f"{r.frequency_hz:.1f} Hz, {r.ods_kind or 'no ODS'}", (r.frequency_hz, 0.06 + 0.09 * (k % 3)),
+                    xycoords=("data", "axes fraction"), textcoords="offset points", xytext=(4, 0), fontsize=8,
+                    color=color, bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8})
     ax.set_ylabel("sqrt(sum |H|^2) [(m/s^2)/N]")
     ax.set_title(f"Rod force -> acceleration FRF (H1, resolution {frf.resolution_hz:.2g} Hz)", fontsize=10)
     ax.grid(alpha=0.3)
