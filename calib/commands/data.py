@@ -212,7 +212,8 @@ def run_spectrum(args) -> int:
     t0, t1 = _window(args)
     res = channel_spectrum(ds, args.channel, t_start=t0, t_end=t1, f_max=quantity(args.f_max, "Hz", "--f-max"),
                            band_pass=not args.no_filter, plot_dir=args.plot)
-    text = [f"{args.channel}: resolution {res.spectrum.resolution_hz:.4g} Hz, peaks:"]
+    text = [f"{args.channel}: resolution {res.spectrum.resolution_hz:.4g} Hz, peaks (of a stick-slip run these sit on "
+            f"stick-slip harmonics, not on the modes: 'calib data frf {args.dataset}' gives the resonances):"]
     text += [f"  {p.frequency_hz:9.3f} Hz  {p.amplitude:.4g}" for p in res.peaks]
     if res.frf is not None:
         text.append(f"resonances from the F -> acceleration FRF (resolution {res.frf.resolution_hz:.3g} Hz): "
