@@ -6,14 +6,18 @@ comparison with nominal (and a parameter-set file) and its report.
 """
 from __future__ import annotations
 
+import datetime
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
 
 import optuna
 
+from calib.parameter_sets import ParameterSet, is_file_reference, read_parameter_set
 from calib.runner import resume_spec
 from calib.storage import best_trial, open_storage, open_stored_study, summary
 from calib.study_spec import StudySpec, storage_url
-from core.errors import CalibError
+from core.errors import CalibError, InputError
 
 
 @dataclass(frozen=True)
@@ -34,21 +38,66 @@ class StoredOptimum:
     values: dict
 
 
+# a RUNNING trial older than this is taken for one a crash left behind (resume retries it)
+STALE_RUNNING_S = 600.0
+
+
 def list_studies(url: str | None = None) -> StoredStudies:
-    """Every study in the storage: {study, n_trials, method, spec_path}."""
+    """Every study in the storage: :func:`study_row` (state, dates, trials, best cost, met/unmet) plus
+    ``n_trials`` and ``spec_path``."""
     url = storage_url(url)
     storage = open_storage(url, create=False)
-    rows = [{"study": s.study_name, "n_trials": s.n_trials, "method": s.user_attrs.get("method"),
-             "spec_path": s.user_attrs.get("spec_path")} for s in optuna.get_all_study_summaries(storage, False)]
+    rows = [study_row(open_stored_study(storage, s.study_name, url))
+            for s in optuna.get_all_study_summaries(storage, False)]
     return StoredStudies(url, rows)
 
 
 def study_status(url: str | None = None, name: str | None = None) -> StoredStudies:
-    """Progress (:func:`calib.storage.summary`) of study ``name``, or of every stored study."""
+    """:func:`study_row` of study ``name``, or of every stored study."""
     url = storage_url(url)
     storage = open_storage(url, create=False)
     names = [name] if name else [s.study_name for s in optuna.get_all_study_summaries(storage, False)]
-    return StoredStudies(url, [summary(open_stored_study(storage, n, url)) for n in names])
+    return StoredStudies(url, [study_row(open_stored_study(storage, n, url)) for n in names])
+
+
+def study_row(study: optuna.Study, now: datetime.datetime | None = None) -> dict:
+    """:func:`calib.storage.summary` of ``study`` and: ``state`` (running, interrupted, complete,
+    stopped, empty), ``state_reason``, ``started``/``last_activity`` (ISO dates of the first trial's start
+    and the last trial's end), ``n_trials``, and per fitted target of the best trial ``met`` / ``unmet``
+    (|residual| <= 1 uncertainty) with ``residuals_sigma``."""
+    from optuna.trial import TrialState
+
+    now = now or datetime.datetime.now()
+    row = summary(study)
+    trials = study.get_trials(deepcopy=False)
+    starts = [t.datetime_start for t in trials if t.datetime_start]
+    ends = [t.datetime_complete or t.datetime_start for t in trials if t.datetime_complete or t.datetime_start]
+    running = [t for t in trials if t.state == TrialState.RUNNING]
+    fresh = [t for t in running if t.datetime_start and (now - t.datetime_start).total_seconds() < STALE_RUNNING_S]
+    last = study.user_attrs.get("last_result", {})
+    budget = row["budget_n_trials"] or 0
+    if fresh:
+        state, why = "running", f"{len(fresh)} trial(s) being evaluated"
+    elif running or last.get("status") == "interrupted":
+        state, why = "interrupted", "stopped before its budget; 'calib study resume' continues it"
+    elif not trials:
+        state, why = "empty", "no trial yet"
+    elif row["n_evaluations"] >= budget:
+        state, why = "complete", f"budget of {budget} evaluations used"
+    elif last:
+        state, why = "complete", f"optimizer finished: {last.get('status')} ({last.get('message', '')})"
+    else:
+        state, why = "stopped", "no run finished; 'calib study resume' continues it"
+    best = best_trial(study)
+    names = study.user_attrs.get("target_names", [])
+    residuals = (best.user_attrs.get("evaluation", {}).get("residuals", []) if best else [])
+    sigma = dict(zip(names, residuals))
+    row.update({"state": state, "state_reason": why, "n_trials": len(trials),
+                "started": min(starts).isoformat(timespec="seconds") if starts else None,
+                "last_activity": max(ends).isoformat(timespec="seconds") if ends else None,
+                "residuals_sigma": sigma, "met": [n for n, r in sigma.items() if abs(r) <= 1.0],
+                "unmet": [n for n, r in sigma.items() if abs(r) > 1.0]})
+    return row
 
 
 def stored_optimum(name: str, url: str | None = None) -> StoredOptimum:
@@ -66,23 +115,105 @@ def stored_optimum(name: str, url: str | None = None) -> StoredOptimum:
     return StoredOptimum(study, spec, spec.problem.space.expand({p: best.params[p] for p in spec.problem.space.paths}))
 
 
-def compare_stored(name: str, url: str | None = None, against: str = "nominal"):
+def compare_stored(name: str, url: str | None = None, against: str = "nominal", parameters=()):
     """:func:`calib.compare.compare` of the optimum of study ``name`` with nominal and, unless
-    ``against`` is ``"nominal"``, the parameter-set file ``against``."""
-    from calib.compare import compare, load_parameter_set
+    ``against`` is ``"nominal"``, the parameter set ``against``, and each of ``parameters`` (a
+    parameter-set file or the name of another stored study, its best trial)."""
+    from calib.compare import compare, model_unit
 
     opt = stored_optimum(name, url)
     others = {}
-    if against != "nominal":
-        label, values = load_parameter_set(against, opt.spec.problem.model)
-        others[label] = values
+    refs = ([] if against == "nominal" else [against]) + list(parameters or ())
+    for ref in refs:
+        pset = resolve_parameter_set(ref, model_unit(opt.spec.problem.model), url)
+        label = pset.name if pset.name not in ("nominal", "calibrated", *others) else f"{pset.name}_{len(others) + 1}"
+        others[label] = pset.values
     return compare(opt.spec.problem, opt.values, others)
 
 
-def write_stored_report(name: str, url: str | None, out_dir):
+def write_stored_report(name: str, url: str | None, out_dir, *, progress=None, measured: str | None = None,
+                        partial: bool = True):
     """:func:`calib.report.write_report` of study ``name`` into ``out_dir``; returns its
-    :class:`~calib.report.ReportFiles`."""
+    :class:`~calib.report.ReportFiles`. ``measured``: a dataset directory whose spectra are overlaid."""
     from calib.report import write_report
 
     opt = stored_optimum(name, url)
-    return write_report(opt.study, opt.spec, out_dir)
+    dataset = None
+    if measured is not None:
+        from calib.data.dataset import load_dataset
+
+        dataset = load_dataset(measured, require_all_channels=not partial)
+    return write_report(opt.study, opt.spec, out_dir, progress=progress, measured=dataset)
+
+
+def study_parameter_set(name: str, url: str | None = None) -> ParameterSet:
+    """The best trial of stored study ``name`` as a parameter set (its free and tied paths), with the
+    model, rig file and bushing set of its study file as provenance."""
+    import tomllib
+
+    opt = stored_optimum(name, url)
+    model = tomllib.loads(opt.spec.text).get("model", {})
+    info = {"source": f"calib study export {name}", "study": name, "study_file": opt.spec.path,
+            "model": opt.spec.model_name}
+    if opt.spec.model_name == "rig":
+        info["rig"] = str(model.get("options", {}).get("rig", "thesis"))
+        info["bushings"] = str(model.get("parameter_set", "nominal"))
+    best = best_trial(opt.study)
+    info["best_trial"] = str(best.number)
+    info["best_cost"] = f"{sum(best.values):.6g}"
+    return ParameterSet(name, dict(opt.values), f"study '{name}'", info)
+
+
+def resolve_parameter_set(ref: str, unit_of: Callable[[str], str], url: str | None = None) -> ParameterSet:
+    """``ref``: a parameter-set file, or the name of a stored study (in ``url``)."""
+    if is_file_reference(ref):
+        return read_parameter_set(ref, unit_of)
+    pset = study_parameter_set(ref, url)
+    for path in pset.values:
+        unit_of(path)     # the study's paths must exist here too
+    return pset
+
+
+@dataclass(frozen=True)
+class ExportedSet:
+    """What ``calib study export`` wrote: the file ``path`` and the ``parameter_set``; ``rows``: one
+    JSON-ready row per parameter {path, unit_si, value_si, nominal_si, free, value}."""
+
+    path: str
+    parameter_set: ParameterSet
+    rows: list
+
+    def to_dict(self) -> dict:
+        return {"file": self.path, "name": self.parameter_set.name, "info": self.parameter_set.info,
+                "parameters": self.rows}
+
+
+def export_study(name: str, url: str | None, out) -> ExportedSet:
+    """Write the best trial of study ``name`` to the parameter-set file ``out`` (folders created)."""
+    import datetime
+
+    from calib.display import display_units
+    from calib.parameter_sets import parameter_set_text
+
+    pset = study_parameter_set(name, url)
+    opt = stored_optimum(name, url)
+    catalog = opt.spec.problem.model.parameters
+    space = opt.spec.problem.space
+    units = {p: catalog[p].unit for p in pset.values}
+    nominal = space.nominal()
+    free = set(space.paths)
+    info = {**pset.info, "exported": datetime.datetime.now().isoformat(timespec="seconds")}
+    pset = ParameterSet(pset.name, pset.values, pset.origin, info)
+    header = (f"Calibrated parameters of study '{name}' (best trial {info['best_trial']}, chi-square cost "
+              f"{info['best_cost']}).\nUse with --parameters FILE on calib modes, simulate, data generate, compare "
+              "and sensitivity.\nPaths not listed keep the values of the rig file's bushing set named below.")
+    out = Path(out)
+    if out.suffix.lower() != ".toml":
+        raise InputError("--out", "must be a .toml file", str(out), "write e.g. --out calibrated.toml")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    display = display_units()
+    out.write_text(parameter_set_text(pset, units, nominal=nominal, free=free, display=display, header=header),
+                   encoding="utf-8")
+    rows = [{"path": p, "unit_si": units[p], "value_si": v, "nominal_si": nominal.get(p), "free": p in free,
+             "value": display.text(v, units[p], 6)} for p, v in pset.values.items()]
+    return ExportedSet(str(out), pset, rows)

@@ -27,8 +27,12 @@ _SCALAR = re.compile(r"[^\s,\]}#]+")
 _TRIPLE = ('"""', "'''")
 
 
+_KEY_PART = re.compile(r'\s*("(?:[^"\\]|\\.)*"|[^.]+)\s*(?:\.|$)')
+
+
 def _split_key(key: str) -> tuple[str, ...]:
-    return tuple(part.strip().strip('"') for part in key.split("."))
+    """``a."b.c".d`` -> ``("a", "b.c", "d")``: a quoted part keeps its dots."""
+    return tuple(m.group(1).strip().strip('"') for m in _KEY_PART.finditer(key) if m.group(1).strip())
 
 
 class _Values:
@@ -153,6 +157,11 @@ class SourceMap:
         """``file:line`` of the deepest known prefix of ``keys`` (the file alone if there is no line)."""
         number = self.line(*keys)
         return self.path if number is None else f"{self.path}:{number}"
+
+
+def toml_string(text) -> str:
+    """``text`` as a TOML basic string (quotes and backslashes escaped), for files this program writes."""
+    return '"' + str(text).replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def read_toml(path) -> tuple[dict, SourceMap]:
