@@ -1,6 +1,6 @@
 """The README's walkthrough, run as written on a clean clone: lab CSV with DAQ headers -> import ->
 ODS and FRF -> target set -> calibration study -> export -> modes and simulate with the exported set
--> compare -> report (issue 13 acceptance). About 90 s on 2 cores."""
+-> compare -> report (issue 13 acceptance). About 90 s on 2 cores: marked slow, run by .ci/run."""
 from __future__ import annotations
 
 import json
@@ -35,6 +35,7 @@ def _clone(tmp: Path) -> Path:
     return dest
 
 
+@pytest.mark.slow   # ~90 s end to end; .ci/run runs it after the default suite
 def test_readme_walkthrough_end_to_end(tmp_path):
     clone = _clone(tmp_path)
     (clone / ".venv").symlink_to(Path(sys.prefix))      # the walkthrough calls .venv/bin/...
