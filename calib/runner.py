@@ -1,26 +1,34 @@
-"""Run and resume stored studies: a validated :class:`~calib.study_spec.StudySpec` plus an Optuna storage.
+"""Run, resume and join stored studies: a validated :class:`~calib.study_spec.StudySpec` plus an Optuna storage.
 
-Everything that can be wrong with the input is checked (by ``read_study_file``) before the storage is
-opened, so a bad file never creates or touches a database.
+Everything that can be wrong with the input is checked (by ``read_study_file`` and the worker count)
+before the storage is opened, so a bad file never creates or touches a database. Every driver is
+recorded in the study (:func:`calib.storage.record_driver`); a sequential method holds the study's
+driver lease (:mod:`calib.leases`) while it runs, so a second driver is refused with a clear message,
+while population methods take any number of drivers (:mod:`calib.optimize.optuna_methods`).
 """
 from __future__ import annotations
 
+import contextlib
 import json
+import tempfile
 from dataclasses import asdict
+from pathlib import Path, PurePosixPath
 
 import optuna
 
-from calib.optimize import CalibrationResult, calibrate, is_pareto
-from calib.storage import create_study, open_storage, open_stored_study
+from calib.leases import driver_lease
+from calib.optimize import CalibrationResult, calibrate, check_workers, is_pareto, is_sequential
+from calib.storage import create_study, open_storage, open_stored_study, record_driver
 from calib.study_spec import StudySpec, read_study_file, storage_url
 from core.errors import CalibError
 
 
 def run_study(spec: StudySpec, workers: int = 1, progress: bool = False) -> tuple[optuna.Study, CalibrationResult]:
     """Create the study in ``spec.storage`` and run it to its budget (or until Ctrl-C)."""
+    check_workers(spec.method, workers)
     storage = open_storage(spec.storage, create=True)
     study = create_study(storage, spec, spec.problem, is_pareto(spec.method))
-    return study, _calibrate(spec, study, workers, progress)
+    return study, _calibrate(spec, study, workers, progress, "run")
 
 
 def resume_spec(name: str, url: str | None = None, n_trials: int | None = None) -> tuple[optuna.Study, StudySpec]:
@@ -31,7 +39,7 @@ def resume_spec(name: str, url: str | None = None, n_trials: int | None = None) 
     path, text = study.user_attrs.get("spec_path"), study.user_attrs.get("spec_text")
     try:
         current = open(path, encoding="utf-8").read()
-    except OSError:
+    except (OSError, UnicodeDecodeError):
         raise CalibError(f"study '{name}': its study file {path} is gone; resume needs it (targets, model)") from None
     if current != text:
         raise CalibError(f"study '{name}': {path} changed since the study began; restore it or run it as a new "
@@ -40,7 +48,7 @@ def resume_spec(name: str, url: str | None = None, n_trials: int | None = None) 
     if tpath is not None:
         try:
             tcurrent = open(tpath, encoding="utf-8").read()
-        except OSError:
+        except (OSError, UnicodeDecodeError):
             tcurrent = None
         if tcurrent != ttext:
             raise CalibError(f"study '{name}': its target file {tpath} is gone or changed since the study began; "
@@ -54,14 +62,49 @@ def resume_study(name: str, url: str | None = None, n_trials: int | None = None,
                  progress: bool = False) -> tuple[optuna.Study, CalibrationResult]:
     """Continue ``name``: completed trials kept, interrupted ones retried, the budget total across runs."""
     study, spec = resume_spec(name, url, n_trials)
+    check_workers(spec.method, workers)
     if n_trials is not None:
         study.set_user_attr("n_trials", spec.n_trials)
-    return study, _calibrate(spec, study, workers, progress)
+    return study, _calibrate(spec, study, workers, progress, "resume")
 
 
-def _calibrate(spec: StudySpec, study, workers: int, progress: bool) -> CalibrationResult:
-    result = calibrate(spec.problem, spec.method, study=study, budget=spec.n_trials, seed=spec.seed,
-                       settings=spec.settings, workers=workers, progress=progress)
+def stored_spec(study: optuna.Study, url: str, folder: Path) -> StudySpec:
+    """The study's definition rebuilt from the texts stored with it (not from files on this machine,
+    which another machine may not have or may have changed): the study file and its target file are
+    written under ``folder`` at the same relative place to each other."""
+    import tomllib
+
+    text, ttext = study.user_attrs["spec_text"], study.user_attrs["targets_text"]
+    relative = PurePosixPath(tomllib.loads(text)["targets"]["file"])
+    depth = sum(1 for part in relative.parts if part == "..")
+    home = folder.joinpath(*[f"d{i}" for i in range(depth + 1)])
+    home.mkdir(parents=True)
+    spec_file = home / Path(study.user_attrs["spec_path"]).name
+    spec_file.write_text(text, encoding="utf-8")
+    target_file = (home / relative).resolve()
+    target_file.parent.mkdir(parents=True, exist_ok=True)
+    target_file.write_text(ttext, encoding="utf-8")
+    return read_study_file(spec_file, n_trials=study.user_attrs.get("n_trials"), storage=url, text=text)
+
+
+def join_study(name: str, url: str | None = None, workers: int = 1,
+               progress: bool = False) -> tuple[optuna.Study, CalibrationResult]:
+    """Join the stored study ``name`` as one more driver (``calib study worker``), from any machine
+    that reaches the storage: claims trials until the stored budget is used up."""
+    url = storage_url(url)
+    study = open_stored_study(open_storage(url, create=False), name, url)
+    check_workers(study.user_attrs.get("method", ""), workers)
+    with tempfile.TemporaryDirectory(prefix="calib-worker-") as tmp:
+        spec = stored_spec(study, url, Path(tmp))
+    return study, _calibrate(spec, study, workers, progress, "worker")
+
+
+def _calibrate(spec: StudySpec, study, workers: int, progress: bool, kind: str) -> CalibrationResult:
+    lease = driver_lease(study, spec.method) if is_sequential(spec.method) else contextlib.nullcontext()
+    with lease:
+        record_driver(study, kind, workers, spec.method)
+        result = calibrate(spec.problem, spec.method, study=study, budget=spec.n_trials, seed=spec.seed,
+                           settings=spec.settings, workers=workers, progress=progress)
     record = asdict(result)
     record["pareto_front"] = record["pareto_front"][:200]
     study.set_user_attr("last_result", json.loads(json.dumps(record, default=float)))

@@ -5,7 +5,11 @@ attributes hold the study file's path and text, the method, the budget and the p
 evaluation is one trial: parameters in SI (Optuna ``FloatDistribution`` over the bounds, ``log`` on a
 log scale), value = chi-square cost (or one value per target group in Pareto mode), user attributes
 ``features`` (SI), ``residuals`` and, for a failed evaluation, ``failure_reason`` (trial state FAIL).
-A trial left RUNNING by a crash is marked FAIL with ``interrupted = True`` on resume and retried.
+Trials are written by :mod:`calib.trial_store` (one transaction per step, the budget enforced by the
+storage, heartbeats): a trial whose owner died is marked FAIL with ``interrupted = True`` and retried
+once by whichever worker claims next. Every driver (run, resume, worker) records itself in a study
+system attribute ``calib:driver:<id>``, from which :func:`reproducibility` says whether the trials
+follow from the seed and the worker count alone.
 """
 from __future__ import annotations
 
@@ -16,25 +20,66 @@ import numpy as np
 import optuna
 import sqlalchemy
 from optuna.distributions import FloatDistribution
-from optuna.trial import TrialState, create_trial
+from optuna.trial import TrialState
 
 from calib.objective import Evaluation, Problem
 from core.errors import CalibError, InputError
 
 
+DIALECTS = ("sqlite", "postgresql")
+POSTGRES_DRIVER_FIX = "pip install -e '.[postgres]' (installs psycopg 3)"
+
+
+def storage_engine_url(url: str) -> str:
+    """``url`` with the PostgreSQL driver made explicit: ``postgresql://`` means psycopg 3 here (the
+    ``postgres`` extra), where SQLAlchemy 2 alone would look for psycopg2. Other dialects than
+    SQLite and PostgreSQL are refused: the coordination of workers (claims, leases) is written for those."""
+    from sqlalchemy.engine import make_url
+
+    parsed = make_url(url)
+    backend, driver = parsed.get_backend_name(), parsed.get_driver_name()
+    if backend not in DIALECTS:
+        raise InputError("storage", f"must be a SQLite or PostgreSQL URL (dialects {list(DIALECTS)})", url,
+                         'write "sqlite:///out/studies.db" or "postgresql://user@host/db"')
+    if backend != "postgresql":
+        return url
+    wanted = {"psycopg2": "psycopg2", "psycopg": "psycopg"}.get(driver, driver)
+    if "+" not in parsed.drivername:
+        wanted = "psycopg"
+    import importlib.util
+
+    if importlib.util.find_spec(wanted) is None:
+        raise InputError("storage", f"a PostgreSQL URL needs the database driver package '{wanted}'", url,
+                         POSTGRES_DRIVER_FIX if wanted == "psycopg" else f"pip install {wanted}")
+    return parsed.set(drivername=f"postgresql+{wanted}").render_as_string(hide_password=False)
+
+
+def _one_line(exc: BaseException) -> str:
+    """The first lines of a database error, joined: drivers print multi-line messages with hints."""
+    orig = getattr(exc, "orig", None) or exc
+    text = " ".join(line.strip() for line in str(orig).splitlines() if line.strip() and not line.startswith("("))
+    return text[:300] or type(exc).__name__
+
+
 def open_storage(url: str, create: bool = True):
-    """An Optuna RDB storage for ``url``; for a SQLite file, its folder is created only if ``create``."""
+    """An Optuna RDB storage for ``url``; for a SQLite file, its folder is created only if ``create``.
+
+    Every way this can fail for the user (no driver, a folder that cannot be made, a server that
+    refuses, an unknown database) is a :class:`~core.errors.CalibError` of one line."""
+    engine_url = storage_engine_url(url)
     if url.startswith("sqlite:///") and url != "sqlite:///:memory:":
         path = Path(url[len("sqlite:///"):])
         if not path.exists() and not create:
             raise CalibError(f"storage '{url}': no such database file; run a study first or pass --storage")
         if create:
-            path.parent.mkdir(parents=True, exist_ok=True)
+            from core.outputs import ensure_folder
+
+            ensure_folder(path.parent, f"storage '{url}'")
     try:
-        storage = optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 30}}
-                                             if url.startswith("sqlite") else {})
-    except Exception as exc:  # sqlalchemy raises many types for a bad server or driver
-        raise CalibError(f"storage '{url}': cannot open ({type(exc).__name__}: {exc})") from None
+        storage = optuna.storages.RDBStorage(engine_url, engine_kwargs={"connect_args": {"timeout": 30}}
+                                             if url.startswith("sqlite") else {"pool_pre_ping": True})
+    except Exception as exc:  # sqlalchemy raises many types for a bad server, database or file
+        raise CalibError(f"storage '{url}': cannot open: {_one_line(exc)}") from None
     if url.startswith("sqlite"):
         # WAL with synchronous=NORMAL: 4x fewer fsyncs per trial (measured 50 -> 12 ms per trial here) and
         # still durable when the process is killed (only a power cut can lose the last commits).
@@ -82,16 +127,16 @@ def clipped_params(evaluation: Evaluation, problem: Problem) -> dict[str, float]
     return out
 
 
-def add_evaluation(study: optuna.Study, evaluation: Evaluation, problem: Problem, pareto: bool, method: str) -> None:
-    """Record an evaluation made outside Optuna's ask/tell loop as a finished trial."""
-    attrs = evaluation_attrs(evaluation, method)
-    if evaluation.ok:
-        trial = create_trial(params=clipped_params(evaluation, problem), distributions=distributions(problem),
-                             values=trial_values(evaluation, problem, pareto), user_attrs=attrs)
-    else:
-        trial = create_trial(params=clipped_params(evaluation, problem), distributions=distributions(problem),
-                             state=TrialState.FAIL, user_attrs=attrs)
-    study.add_trial(trial)
+def add_evaluation(study: optuna.Study, evaluation: Evaluation, problem: Problem, pareto: bool, method: str,
+                   trials=None) -> None:
+    """Record an evaluation made outside Optuna's ask/tell loop as a finished trial (one transaction)."""
+    from calib.trial_store import trials_for
+
+    trials = trials or trials_for(study)
+    state = TrialState.COMPLETE if evaluation.ok else TrialState.FAIL
+    trials.add_finished(clipped_params(evaluation, problem), distributions(problem), state,
+                        trial_values(evaluation, problem, pareto) if evaluation.ok else None,
+                        evaluation_attrs(evaluation, method))
 
 
 def is_evaluation(trial) -> bool:
@@ -99,28 +144,62 @@ def is_evaluation(trial) -> bool:
     return trial.state == TrialState.COMPLETE or (trial.state == TrialState.FAIL and "failure_reason" in trial.user_attrs)
 
 
+def is_interrupted(trial) -> bool:
+    """A trial stopped by a crash or Ctrl-C (FAIL without a failure reason): retried once."""
+    return trial.state == TrialState.FAIL and "failure_reason" not in trial.user_attrs
+
+
+def counts_toward_budget(trial) -> bool:
+    """Evaluations, and trials a worker is running or will run (the budget reserves them)."""
+    return is_evaluation(trial) or trial.state in (TrialState.RUNNING, TrialState.WAITING)
+
+
 def count_evaluations(study: optuna.Study) -> int:
     return sum(1 for t in study.get_trials(deepcopy=False) if is_evaluation(t))
 
 
-def mark_interrupted(study: optuna.Study) -> list[dict]:
-    """Trials a crash left RUNNING become FAIL (flagged ``interrupted``); those and trials failed by
-    Ctrl-C (FAIL without a ``failure_reason``) are returned once, to retry them. Their numbers are kept
-    in the study attribute ``retried_trial_numbers`` (a finished trial's attributes cannot change)."""
-    retry = []
-    done = set(study.user_attrs.get("retried_trial_numbers", []))
-    storage = study._storage  # Optuna has no public API to fail a stale trial of another process
-    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.FAIL)):
-        if "failure_reason" in t.user_attrs or t.number in done:
-            continue
-        if t.state == TrialState.RUNNING:
-            storage.set_trial_user_attr(t._trial_id, "interrupted", True)
-            storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
-        done.add(t.number)
-        if t.params:
-            retry.append(dict(t.params))
-    study.set_user_attr("retried_trial_numbers", sorted(done))
-    return retry
+def record_driver(study: optuna.Study, kind: str, workers: int, method: str) -> str:
+    """Note a driver of ``study`` (``kind`` run | resume | worker, its worker count): its own system
+    attribute, so drivers starting together never overwrite each other's record."""
+    import datetime
+    import os
+    import socket
+    import uuid
+
+    key = f"calib:driver:{uuid.uuid4().hex[:12]}"
+    study._storage.set_study_system_attr(study._study_id, key, {
+        "kind": kind, "workers": int(workers), "method": method, "host": socket.gethostname(), "pid": os.getpid(),
+        "evaluations_at_start": count_evaluations(study),
+        "started_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="microseconds")})
+    return key
+
+
+def drivers(study: optuna.Study) -> list[dict]:
+    """Every driver recorded by :func:`record_driver`, oldest first."""
+    recs = [v for k, v in study._storage.get_study_system_attrs(study._study_id).items()
+            if k.startswith("calib:driver:")]
+    return sorted(recs, key=lambda r: r["started_utc"])
+
+
+SEQUENTIAL_REPLAY = ("least_squares", "casadi")   # deterministic from nominal; a resumed run replays the cache
+
+
+def reproducibility(study: optuna.Study) -> tuple[bool, str]:
+    """Whether the stored trials follow from the study file's seed and the worker count alone, and why."""
+    recs = drivers(study)
+    method = study.user_attrs.get("method")
+    if not recs:
+        return False, "no driver recorded (a study from before drivers were recorded)"
+    first = recs[0]
+    if len(recs) == 1:
+        return True, (f"one driver ({first['kind']}, --workers {first['workers']}): the same seed and worker count "
+                      "give the same trials")
+    if method in SEQUENTIAL_REPLAY:
+        return True, (f"{len(recs)} drivers, one at a time ({method} is sequential and replays its stored "
+                      "evaluations): the same seed gives the same trials")
+    kinds = "; ".join(f"{r['kind']} --workers {r['workers']} on {r['host']} at {r['evaluations_at_start']} evaluations"
+                      for r in recs)
+    return False, f"not reproducible: {len(recs)} drivers ({kinds}); the trials depend on when each started"
 
 
 def create_study(storage, spec, problem: Problem, pareto: bool) -> optuna.Study:
@@ -179,7 +258,8 @@ def trials_table(study: optuna.Study) -> list[dict]:
     for t in study.get_trials(deepcopy=False):
         rows.append({"number": t.number, "state": t.state.name, "values": t.values, "params": t.params,
                      "failure_reason": t.user_attrs.get("failure_reason"),
-                     "interrupted": t.number in set(study.user_attrs.get("retried_trial_numbers", [])),
+                     "interrupted": is_interrupted(t),
+                     "retry_of": t.system_attrs.get("failed_trial"),
                      "method": t.user_attrs.get("evaluation", {}).get("method")})
     return rows
 
@@ -194,14 +274,16 @@ def best_trial(study: optuna.Study):
 
 def summary(study: optuna.Study) -> dict:
     trials = study.get_trials(deepcopy=False)
+    reproducible, why = reproducibility(study)
     best = best_trial(study)
     return {"study": study.study_name, "method": study.user_attrs.get("method"),
             "budget_n_trials": study.user_attrs.get("n_trials"),
             "n_evaluations": sum(1 for t in trials if is_evaluation(t)),
             "n_complete": sum(1 for t in trials if t.state == TrialState.COMPLETE),
             "n_failed_evaluations": sum(1 for t in trials if t.state == TrialState.FAIL and "failure_reason" in t.user_attrs),
-            "n_interrupted": len(study.user_attrs.get("retried_trial_numbers", [])),
+            "n_interrupted": sum(1 for t in trials if is_interrupted(t)),
             "n_running": sum(1 for t in trials if t.state == TrialState.RUNNING),
             "best_cost": float(np.sum(best.values)) if best else None,
             "best_params_si": dict(best.params) if best else None,
-            "spec_path": study.user_attrs.get("spec_path")}
+            "spec_path": study.user_attrs.get("spec_path"),
+            "reproducible": reproducible, "reproducibility": why, "drivers": drivers(study)}

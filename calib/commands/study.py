@@ -29,7 +29,9 @@ def register(subparsers) -> None:
     run = ssub.add_parser("run", help="validate STUDY.toml and run it to its budget")
     run.add_argument("study_file")
     run.add_argument("--n-trials", type=int, help="budget (total evaluations), overrides the file")
-    run.add_argument("--workers", type=int, default=1, help="parallel Optuna workers (threads)")
+    run.add_argument("--workers", type=int, default=1,
+                     help="processes evaluating in parallel (population methods: optuna-*); the same seed and "
+                          "worker count give the same trials")
     run.add_argument("--no-progress", action="store_true")
     _common(run)
     run.set_defaults(func=_run)
@@ -37,10 +39,20 @@ def register(subparsers) -> None:
     res = ssub.add_parser("resume", help="continue a stored study to its (or a new total) budget")
     res.add_argument("name")
     res.add_argument("--n-trials", type=int, help="new total budget")
-    res.add_argument("--workers", type=int, default=1)
+    res.add_argument("--workers", type=int, default=1, help="processes evaluating in parallel (optuna-* methods)")
     res.add_argument("--no-progress", action="store_true")
     _common(res)
     res.set_defaults(func=_resume)
+
+    wk = ssub.add_parser("worker", help="join a running study from another shell or machine (population methods)",
+                         description="Claim and evaluate trials of the stored study NAME until its budget is used up. "
+                                     "Any number of workers on any machines can share one study on PostgreSQL; "
+                                     "a sequential method (least_squares, casadi, gp) takes one driver at a time.")
+    wk.add_argument("name")
+    wk.add_argument("--workers", type=int, default=1, help="processes evaluating in parallel on this machine")
+    wk.add_argument("--no-progress", action="store_true")
+    _common(wk)
+    wk.set_defaults(func=_worker)
 
     st = ssub.add_parser("status", help="progress and best value of one or every stored study")
     st.add_argument("name", nargs="?")
@@ -122,6 +134,16 @@ def _resume(args) -> int:
     _check_positive(args.workers, "--workers")
     _quiet_optuna()
     study, result = resume_study(args.name, args.storage, args.n_trials, args.workers, progress=not args.no_progress)
+    emit(args, _result_doc(study, result), _result_text(study, result))
+    return 130 if result.status == "interrupted" else 0
+
+
+def _worker(args) -> int:
+    from calib.runner import join_study
+
+    _check_positive(args.workers, "--workers")
+    _quiet_optuna()
+    study, result = join_study(args.name, args.storage, args.workers, progress=not args.no_progress)
     emit(args, _result_doc(study, result), _result_text(study, result))
     return 130 if result.status == "interrupted" else 0
 

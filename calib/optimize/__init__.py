@@ -16,7 +16,6 @@ toward nominal, and ``result.regularization`` says so.
 """
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -147,25 +146,44 @@ def check_settings(method: str, settings: dict, problem: Problem) -> None:
                              "set their weight to 0, use targets.use, or choose least_squares")
 
 
+def is_sequential(method: str) -> bool:
+    """True for a method that is one optimizer path (one driver per study); False for Optuna's
+    population samplers, which any number of workers can share."""
+    return not method.startswith("optuna-")
+
+
+def check_workers(method: str, workers: int) -> None:
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError("--workers", "must be an integer >= 1", workers, "give --workers 1 or more")
+    if workers > 1 and is_sequential(method):
+        from calib.leases import POPULATION_HINT
+
+        raise InputError("--workers", f"must be 1 for the sequential method {method}", workers,
+                         f"drop --workers, or {POPULATION_HINT}")
+
+
 def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.Study, budget: int, seed: int = 0,
               settings: dict | None = None, workers: int = 1, progress: bool = False) -> CalibrationResult:
     """Run ``method`` on ``problem`` until ``budget`` evaluations are stored in ``study`` in total.
 
-    Evaluations already in ``study`` (a resumed run) count toward ``budget`` and prefill the cache.
+    Evaluations already in ``study`` (a resumed run, or other workers) count toward ``budget`` and
+    prefill the cache. ``workers`` processes evaluate in parallel (population methods only). Drivers
+    of a stored study go through :mod:`calib.runner`, which holds the driver lease of a sequential method.
     """
     from calib.optimize._recorder import Recorder, StopRequested, stop_on_sigint
 
     settings = dict(settings or {})
     check_settings(method, settings, problem)
+    check_workers(method, workers)
     chosen = METHODS[method]
     pareto = chosen.pareto
-    if workers > 1 and not method.startswith("optuna-"):
-        warnings.warn(f"method {method} evaluates sequentially; workers={workers} ignored", stacklevel=2)
+    if study.user_attrs.get("n_trials") != budget:
+        study.set_user_attr("n_trials", budget)   # the storage enforces the budget for every worker
     recorder = Recorder(problem, study, method, budget, pareto, progress)
     status, message = "budget_exhausted", ""
     try:
         with stop_on_sigint(recorder):
-            if recorder.remaining > 0:
+            if recorder.remaining > 0 or not is_sequential(method):
                 status, message = chosen.runner(problem, recorder, settings, seed, workers)
             else:
                 message = "budget already used"
@@ -175,6 +193,7 @@ def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.
         status, message = "interrupted", "stopped by Ctrl-C; resume continues from the stored trials"
     finally:
         recorder.close()
+    recorder.refresh()
     return _result(problem, method, status, message, recorder, pareto)
 
 

@@ -50,7 +50,10 @@ class Recorder:
 
     def __init__(self, problem: Problem, study, method: str, budget: int, pareto: bool = False,
                  progress: bool = False):
+        from calib.trial_store import trials_for
+
         self.problem, self.study, self.method, self.budget, self.pareto = problem, study, method, budget, pareto
+        self.trials = trials_for(study)
         self.cache = {cache_key(e.x): e for e in stored_evaluations(study, problem)}
         self.n_before = count_evaluations(study)
         self.n_done = self.n_before
@@ -73,7 +76,7 @@ class Recorder:
         if self.n_done >= self.budget:
             raise BudgetExhausted()
         ev = evaluate_point(self.problem, x)
-        add_evaluation(self.study, ev, self.problem, self.pareto, self.method)
+        add_evaluation(self.study, ev, self.problem, self.pareto, self.method, self.trials)
         self.cache[key] = ev
         self.note(ev, cached=True)
         return ev
@@ -87,6 +90,11 @@ class Recorder:
             self.best = ev.cost
         self.bar.update(1)
         self.bar.set_postfix(best=f"{self.best:.4g}", refresh=False)
+
+    def refresh(self) -> None:
+        """Reload the evaluations from the storage (other workers' too), for the result."""
+        self.cache = {cache_key(e.x): e for e in stored_evaluations(self.study, self.problem)}
+        self.n_done = count_evaluations(self.study)
 
     def close(self) -> None:
         self.bar.close()

@@ -1,20 +1,33 @@
-"""Optuna samplers on the chi-square cost (NSGA-II: one objective per target group).
+"""Optuna samplers on the chi-square cost (NSGA-II: one objective per target group), in batches of
+``workers`` trials evaluated by as many processes.
+
+Each batch claims up to ``workers`` trials from the storage (:meth:`calib.trial_store.RdbTrials.claim`:
+only while the stored count is below the budget, so any number of drivers on any machines share one
+budget), lets the sampler propose each one's parameters (stored in one transaction before the
+evaluation), evaluates them in parallel and finishes them in the order they were claimed. The
+sampler therefore sees the same history at every batch whatever the timing: the same seed and the
+same worker count give the same trials, as long as no other driver joins (see
+:func:`calib.storage.reproducibility`). A trial whose owner died (no heartbeat for
+:data:`calib.trial_store.GRACE_PERIOD_S`) or that Ctrl-C stopped is failed and queued again once.
 
 Optuna stores trials, not sampler state, so a resumed run builds a fresh sampler that must not
 replay its start-up phase: ``n_startup_trials = max(0, n_startup - n_done)`` and the seed is
 ``seed + n_done`` (a fresh random stream, not the first one again). CMA-ES keeps its own state in
 the trials' system attributes and NSGA-II rebuilds its generations from the stored trials.
-A trial left RUNNING by a crash is marked FAIL and enqueued again (``calib.storage.mark_interrupted``).
 """
 from __future__ import annotations
 
-import math
+import contextlib
+import time
 
 import optuna
+from optuna.trial import TrialState
 
 from calib.objective import evaluate_point
-from calib.storage import evaluation_attrs, mark_interrupted, trial_values
-from core.errors import EvaluationFailure
+from calib.storage import distributions, evaluation_attrs, trial_values
+from calib.trial_store import Heartbeats
+
+POLL_S = 0.5   # while other workers' last trials run: how often to look again (and to retry dead ones)
 
 
 def make_sampler(kind: str, problem, settings: dict, seed: int, n_done: int):
@@ -37,29 +50,72 @@ def make_sampler(kind: str, problem, settings: dict, seed: int, n_done: int):
     raise KeyError(kind)
 
 
+class _HeldParams:
+    """Stands in for a trial's storage while the sampler suggests: parameter writes are collected
+    (then stored in one transaction), everything else goes to the real storage."""
+
+    def __init__(self, storage):
+        self._storage, self.params = storage, {}
+
+    def set_trial_param(self, trial_id, name, internal, distribution) -> None:
+        self.params[name] = distribution.to_external_repr(internal)
+
+    def __getattr__(self, name):
+        return getattr(self._storage, name)
+
+
+def _propose(study, trial_id: int, problem, trials, dists) -> optuna.Trial:
+    """The sampler's parameters for the claimed trial ``trial_id``, stored in one transaction."""
+    trial = optuna.Trial(study, trial_id)
+    held = _HeldParams(trial.storage)
+    trial.storage = held
+    for p in problem.space.parameters:
+        trial.suggest_float(p.path, p.lower, p.upper, log=p.scale == "log")
+    trial.storage = held._storage
+    trials.write_params(trial_id, held.params, dists)
+    return trial
+
+
 def run(kind, problem, recorder, settings, seed, workers):
+    from calib.optimize.pool import evaluation_pool
+
     study = recorder.study
-    for params in mark_interrupted(study):
-        study.enqueue_trial(params, skip_if_exists=False)
     study.sampler = make_sampler(kind, problem, settings, seed, recorder.n_done)
-    space = problem.space
-
-    def objective(trial):
-        free = {p.path: trial.suggest_float(p.path, p.lower, p.upper, log=p.scale == "log")
-                for p in space.parameters}
-        x = space.as_vector(space.expand(free))
-        ev = evaluate_point(problem, x)
-        for key, value in evaluation_attrs(ev, recorder.method).items():
-            trial.set_user_attr(key, value)
-        recorder.note(ev)
-        if not ev.ok:  # NaN makes Optuna store the trial as FAIL (the reason is in its user attributes)
-            return [math.nan] * len(study.directions) if recorder.pareto else math.nan
-        return trial_values(ev, problem, recorder.pareto)
-
-    def stop_if_asked(study, _trial):
-        if recorder.stop_requested:
-            study.stop()  # Optuna's clean stop: after the trial that just finished
-
-    study.optimize(objective, n_trials=recorder.remaining, n_jobs=max(1, workers), catch=(EvaluationFailure,),
-                   callbacks=[stop_if_asked], gc_after_trial=False, show_progress_bar=False)
+    trials, space, dists = recorder.trials, problem.space, distributions(problem)
+    running: list[optuna.Trial] = []
+    with evaluation_pool(problem, workers) as pool, Heartbeats(trials) as beats:
+        try:
+            while not recorder.stop_requested:
+                claimed = []
+                for _ in range(workers):
+                    trial_id = trials.claim()
+                    if trial_id is None:
+                        break
+                    beats.add(trial_id)
+                    claimed.append(trial_id)
+                if not claimed:
+                    if trials.unfinished() == 0:
+                        break
+                    time.sleep(POLL_S)   # others' trials still run: they finish, or die and come back to us
+                    continue
+                for trial_id in claimed:
+                    running.append(_propose(study, trial_id, problem, trials, dists))
+                points = [space.as_vector(space.expand(t.params)) for t in running]
+                for trial, ev in zip(running, pool.map(evaluate_point, points)):
+                    _finish(study, trials, trial, ev, problem, recorder)
+                    beats.discard(trial._trial_id)
+                running = []
+        finally:
+            for trial in running:   # Ctrl-C twice or an error: these are retried by the next claim
+                with contextlib.suppress(Exception):
+                    trials.finish(trial._trial_id, TrialState.FAIL, None, {})
     return "budget_exhausted", f"{kind} sampler ran to the budget"
+
+
+def _finish(study, trials, trial, ev, problem, recorder) -> None:
+    state = TrialState.COMPLETE if ev.ok else TrialState.FAIL
+    values = trial_values(ev, problem, recorder.pareto) if ev.ok else None
+    frozen = study._storage.get_trial(trial._trial_id)
+    study.sampler.after_trial(study, frozen, state, values)
+    if trials.finish(trial._trial_id, state, values, evaluation_attrs(ev, recorder.method)):
+        recorder.note(ev)

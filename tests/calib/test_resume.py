@@ -14,7 +14,8 @@ from optuna.trial import TrialState
 from calib.objective import Problem
 from calib.optimize import calibrate
 from calib.runner import resume_study, run_study
-from calib.storage import count_evaluations, mark_interrupted, open_storage
+from calib.storage import count_evaluations, distributions, open_storage
+from calib.trial_store import trials_for
 from calib.study_spec import read_study_file
 from tests.calib.conftest import cli_command, small_study
 
@@ -69,19 +70,33 @@ def test_sigkill_mid_run_then_resume_keeps_every_trial(tmp_path):
     assert result.status == "budget_exhausted"
 
 
-def test_running_trial_is_marked_failed_and_retried(tmp_path):
+def test_only_trials_whose_owner_died_are_retried(tmp_path):
+    import sqlalchemy as sa
+
     spec = read_study_file(small_study(tmp_path, name="stale", method="optuna-random", n_trials=12, use=MODES),
-                      storage=f"sqlite:///{tmp_path / 's.db'}")
+                           storage=f"sqlite:///{tmp_path / 's.db'}")
     study, _ = run_study(spec)
     assert count_evaluations(study) == 12
-    stale = study.ask({p.path: optuna.distributions.FloatDistribution(p.lower, p.upper, log=True)
-                       for p in spec.problem.space.parameters})  # a trial a crash would leave RUNNING
-    params = dict(stale.params)
-    retry = mark_interrupted(study)
-    assert retry == [params]
-    t = study.trials[stale.number]
-    assert t.state == TrialState.FAIL and t.user_attrs["interrupted"] is True
-    assert mark_interrupted(study) == []  # retried once, not on every resume
+    study.set_user_attr("n_trials", 14)   # room for two more trials
+    trials, dists = trials_for(study), distributions(spec.problem)
+    live = trials.claim()   # a live worker's trial: claimed with a fresh heartbeat
+    trials.write_params(live, {p: d.low for p, d in dists.items()}, dists)
+    dead = study.ask(dists)   # RUNNING without a heartbeat: its owner died inside a claim
+    retry = trials.claim()    # fails the dead trial, queues its parameters once and takes that retry
+    by_id = {t._trial_id: t for t in study.get_trials()}
+    assert by_id[live].state == TrialState.RUNNING   # the live worker's trial is left alone (the bug was here)
+    assert by_id[dead._trial_id].state == TrialState.FAIL and by_id[dead._trial_id].user_attrs["interrupted"] is True
+    assert by_id[retry].system_attrs["fixed_params"] == dead.params
+    assert by_id[retry].system_attrs["failed_trial"] == dead.number
+    assert trials.claim() is None   # 12 evaluations + 2 running = the budget: nothing more starts
+    # the live worker dies: its heartbeat ages past the grace period, and the next claim retries its trial
+    with trials.engine.begin() as conn:
+        conn.execute(sa.update(trials.H).where(trials.H.c.trial_id == live)
+                     .values(heartbeat=sa.func.datetime("now", "-1 hour")))
+    again = trials.claim()
+    by_id = {t._trial_id: t for t in study.get_trials()}
+    assert by_id[live].state == TrialState.FAIL and by_id[again].system_attrs["failed_trial"] == by_id[live].number
+    assert trials.claim() is None
 
 
 def test_least_squares_split_budget_equals_one_run(tmp_path):
@@ -120,7 +135,9 @@ def test_ctrl_c_stops_cleanly_and_resume_finishes(tmp_path):
     assert result.status == "interrupted" and count_evaluations(study) == 7
     result = calibrate(spec.problem, "optuna-tpe", study=study, budget=30, seed=1)
     assert count_evaluations(study) == 30 and result.status == "budget_exhausted"
-    assert study.user_attrs["retried_trial_numbers"] == [7]  # the trial Ctrl-C hit, retried once
+    hit = study.trials[7]   # the trial Ctrl-C hit: failed without a reason, retried once
+    assert hit.state == TrialState.FAIL and "failure_reason" not in hit.user_attrs
+    assert [t.system_attrs.get("failed_trial") for t in study.trials].count(7) == 1
 
 
 def test_resume_refuses_a_changed_study_file(tmp_path, cli):

@@ -1,0 +1,66 @@
+"""One driver per study for the sequential methods (least_squares, casadi, gp).
+
+A sequential method is one optimizer path: two processes driving it would evaluate the same points
+twice (each has its own cache) and interleave two searches. :func:`driver_lease` takes a lock that
+the operating system or the database releases when the holder dies, so no grace period is needed
+and a crash never leaves the study locked:
+
+- PostgreSQL: a session advisory lock ``pg_try_advisory_lock(NAMESPACE, study_id)`` on a connection
+  held for the run (the server drops it when the connection closes, including on SIGKILL);
+- SQLite: ``flock`` on ``<database file>.study-<study_id>.lock`` next to the database (the kernel
+  drops it when the process exits); an in-memory database needs none (one process).
+"""
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import os
+from pathlib import Path
+
+import sqlalchemy as sa
+
+from calib.trial_store import rdb_backend
+from core.errors import InputError
+
+NAMESPACE = 0x63616C   # "cal": the first key of the advisory lock, the study id is the second
+
+POPULATION_HINT = "use a population method (optuna-tpe, optuna-cmaes, optuna-nsga2, optuna-random) for many workers"
+
+
+def _refused(study_name: str, method: str) -> InputError:
+    return InputError(f"study '{study_name}'", f"method {method} is sequential: one driver at a time, and another "
+                      "process is driving this study now", "already driven",
+                      f"wait for it (calib study status {study_name}) or stop it; {POPULATION_HINT}")
+
+
+@contextlib.contextmanager
+def driver_lease(study, method: str):
+    """Hold the study's driver lock for the block; :class:`InputError` if another process holds it."""
+    backend = rdb_backend(study)
+    if backend is None or backend.engine.url.database in (None, "", ":memory:"):
+        yield
+        return
+    engine = backend.engine
+    if engine.dialect.name == "postgresql":
+        with engine.connect() as conn:
+            got = conn.execute(sa.text("SELECT pg_try_advisory_lock(:a, :b)"),
+                               {"a": NAMESPACE, "b": study._study_id}).scalar()
+            conn.commit()
+            if not got:
+                raise _refused(study.study_name, method)
+            try:
+                yield
+            finally:
+                conn.execute(sa.text("SELECT pg_advisory_unlock(:a, :b)"), {"a": NAMESPACE, "b": study._study_id})
+                conn.commit()
+        return
+    path = Path(f"{engine.url.database}.study-{study._study_id}.lock")
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise _refused(study.study_name, method) from None
+        yield
+    finally:
+        os.close(fd)   # closing the descriptor releases the lock
