@@ -27,10 +27,15 @@ NAMESPACE = 0x63616C   # "cal": the first key of the advisory lock, the study id
 POPULATION_HINT = "use a population method (optuna-tpe, optuna-cmaes, optuna-nsga2, optuna-random) for many workers"
 
 
-def _refused(study_name: str, method: str) -> InputError:
-    return InputError(f"study '{study_name}'", f"method {method} is sequential: one driver at a time, and another "
-                      "process is driving this study now", "already driven",
-                      f"wait for it (calib study status {study_name}) or stop it; {POPULATION_HINT}")
+def _refused(study, method: str) -> InputError:
+    from calib.storage import drivers
+
+    recs = drivers(study)
+    holder = (f"{recs[-1]['kind']} pid {recs[-1]['pid']} on {recs[-1]['host']} since {recs[-1]['started_utc']}"
+              if recs else "another process")
+    return InputError(f"study '{study.study_name}'", f"method {method} is sequential: one driver at a time, and "
+                      "another process is driving this study now", holder,
+                      f"wait for it (calib study status {study.study_name}) or stop it; {POPULATION_HINT}")
 
 
 @contextlib.contextmanager
@@ -47,7 +52,7 @@ def driver_lease(study, method: str):
                                {"a": NAMESPACE, "b": study._study_id}).scalar()
             conn.commit()
             if not got:
-                raise _refused(study.study_name, method)
+                raise _refused(study, method)
             try:
                 yield
             finally:
@@ -60,7 +65,7 @@ def driver_lease(study, method: str):
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            raise _refused(study.study_name, method) from None
+            raise _refused(study, method) from None
         yield
     finally:
         os.close(fd)   # closing the descriptor releases the lock

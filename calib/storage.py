@@ -79,7 +79,8 @@ def open_storage(url: str, create: bool = True):
         storage = optuna.storages.RDBStorage(engine_url, engine_kwargs={"connect_args": {"timeout": 30}}
                                              if url.startswith("sqlite") else {"pool_pre_ping": True})
     except Exception as exc:  # sqlalchemy raises many types for a bad server, database or file
-        raise CalibError(f"storage '{url}': cannot open: {_one_line(exc)}") from None
+        raise CalibError(f"storage '{url}': cannot open ({_one_line(exc)}); check that the server runs and the "
+                         "database exists (PostgreSQL: createdb NAME), or pass another --storage") from None
     if url.startswith("sqlite"):
         # WAL with synchronous=NORMAL: 4x fewer fsyncs per trial (measured 50 -> 12 ms per trial here) and
         # still durable when the process is killed (only a power cut can lose the last commits).

@@ -7,7 +7,7 @@ same rows into Optuna's schema (its SQLAlchemy tables, so the columns are those 
 Optuna) in one transaction per step:
 
 - :meth:`RdbTrials.claim`: under the study-row lock (PostgreSQL ``SELECT ... FOR UPDATE``, SQLite
-  ``BEGIN IMMEDIATE``) fail trials whose heartbeat is older than :data:`GRACE_PERIOD_S` (flagged
+  ``BEGIN IMMEDIATE``) fail trials whose heartbeat is older than :func:`grace_period_s` (flagged
   ``interrupted``) and queue each failed trial that had parameters and no reason once again
   (``WAITING``, system attributes ``fixed_params`` and ``failed_trial`` as Optuna's
   ``RetryFailedTrialCallback``), then pop a waiting trial or start a new one, only if the stored
@@ -41,6 +41,19 @@ from optuna.trial import TrialState
 
 HEARTBEAT_INTERVAL_S = 2.0
 GRACE_PERIOD_S = 20.0   # 10 heartbeats: a worker busy in a long C call still beats (threads run)
+
+
+def grace_period_s() -> float:
+    """Seconds without a heartbeat after which a running trial's owner counts as dead:
+    ``$CALIB_GRACE_PERIOD`` (seconds, e.g. longer over a slow link) or :data:`GRACE_PERIOD_S`."""
+    import os
+
+    raw = os.environ.get("CALIB_GRACE_PERIOD")
+    try:
+        value = float(raw) if raw else GRACE_PERIOD_S
+    except ValueError:
+        value = GRACE_PERIOD_S
+    return max(value, 2 * HEARTBEAT_INTERVAL_S)
 
 
 def _models():
@@ -160,8 +173,9 @@ class RdbTrials:
         now = now.replace(tzinfo=None) if isinstance(now, datetime.datetime) else datetime.datetime.fromisoformat(str(now))
         rows = conn.execute(sa.select(T.c.trial_id, H.c.heartbeat).select_from(T.outerjoin(H, H.c.trial_id == T.c.trial_id))
                             .where((T.c.study_id == self.study_id) & (T.c.state == TrialState.RUNNING))).all()
+        grace = grace_period_s()
         for trial_id, beat in rows:
-            if beat is not None and (now - beat.replace(tzinfo=None)).total_seconds() <= GRACE_PERIOD_S:
+            if beat is not None and (now - beat.replace(tzinfo=None)).total_seconds() <= grace:
                 continue   # its owner is alive
             conn.execute(sa.update(T).where(T.c.trial_id == trial_id).values(state=TrialState.FAIL,
                                                                              datetime_complete=_utcnow()))

@@ -71,3 +71,32 @@ n_trials = {n_trials}
     path = tmp_path / f"{name}.toml"
     path.write_text(text)
     return path
+
+
+@pytest.fixture(scope="session")
+def postgres_base_url():
+    """Base URL ``postgresql://user@127.0.0.1:PORT`` of a real PostgreSQL server: the one ``.ci/run``
+    started (``$CALIB_TEST_POSTGRES``), else one started here for the session (tests/pgserver.py).
+    Skipped only where the PostgreSQL binaries are absent."""
+    import os
+
+    from tests.pgserver import binaries, postgres_server
+
+    if os.environ.get("CALIB_TEST_POSTGRES"):
+        yield os.environ["CALIB_TEST_POSTGRES"]
+        return
+    if binaries() is None:
+        pytest.skip("PostgreSQL binaries (initdb, pg_ctl) are not on this machine: the PostgreSQL tests need a server")
+    with postgres_server() as server:
+        yield server.base_url
+
+
+@pytest.fixture
+def postgres_url(postgres_base_url, request):
+    """URL of a fresh database for this test on the session's PostgreSQL server."""
+    import re
+
+    from tests.pgserver import create_database
+
+    name = "t_" + re.sub(r"[^a-z0-9_]", "_", request.node.name.lower())[:50]
+    return create_database(postgres_base_url, name)
