@@ -14,6 +14,7 @@ follow from the seed and the worker count alone.
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -75,12 +76,19 @@ def open_storage(url: str, create: bool = True):
             from core.outputs import ensure_folder
 
             ensure_folder(path.parent, f"storage '{url}'")
-    try:
-        storage = optuna.storages.RDBStorage(engine_url, engine_kwargs={"connect_args": {"timeout": 30}}
-                                             if url.startswith("sqlite") else {"pool_pre_ping": True})
-    except Exception as exc:  # sqlalchemy raises many types for a bad server, database or file
-        raise CalibError(f"storage '{url}': cannot open ({_one_line(exc)}); check that the server runs and the "
-                         "database exists (PostgreSQL: createdb NAME), or pass another --storage") from None
+    kwargs = {"connect_args": {"timeout": 30}} if url.startswith("sqlite") else {"pool_pre_ping": True}
+    for attempt in range(5):
+        try:
+            storage = optuna.storages.RDBStorage(engine_url, engine_kwargs=kwargs)
+            break
+        except (sqlalchemy.exc.IntegrityError, sqlalchemy.exc.ProgrammingError):
+            # two processes creating the schema of a new database at once: the loser finds it made
+            if attempt == 4:
+                raise
+            time.sleep(0.2 * (attempt + 1))
+        except Exception as exc:  # sqlalchemy raises many types for a bad server, database or file
+            raise CalibError(f"storage '{url}': cannot open ({_one_line(exc)}); check that the server runs and the "
+                             "database exists (PostgreSQL: createdb NAME), or pass another --storage") from None
     if url.startswith("sqlite"):
         # WAL with synchronous=NORMAL: 4x fewer fsyncs per trial (measured 50 -> 12 ms per trial here) and
         # still durable when the process is killed (only a power cut can lose the last commits).

@@ -66,6 +66,7 @@ class _HeldParams:
 
 def _propose(study, trial_id: int, problem, trials, dists) -> optuna.Trial:
     """The sampler's parameters for the claimed trial ``trial_id``, stored in one transaction."""
+    study._thread_local.cached_all_trials = None   # what Study.ask does first: the sampler reads the storage anew
     trial = optuna.Trial(study, trial_id)
     held = _HeldParams(trial.storage)
     trial.storage = held

@@ -1,0 +1,162 @@
+"""Many drivers on one study: the budget is the storage's, a live worker's trial is never taken from it,
+a sequential method refuses a second driver, and the same seed and worker count give the same trials.
+Run on SQLite and on a real PostgreSQL server (tests/pgserver.py, started by .ci/run)."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from collections import Counter
+
+import optuna
+import pytest
+from optuna.trial import TrialState
+
+from calib.runner import join_study, run_study
+from calib.storage import count_evaluations, open_storage, reproducibility
+from calib.study_spec import read_study_file
+from tests.calib.conftest import cli_command, small_study
+
+MODES = ["stick_mode_1_frequency", "stick_mode_2_frequency", "slip_drivetrain_frequency", "slip_brake_frequency"]
+
+
+@pytest.fixture(autouse=True)
+def _quiet():
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def url(request, tmp_path):
+    if request.param == "sqlite":
+        return f"sqlite:///{tmp_path / 'c.db'}"
+    return request.getfixturevalue("postgresql_url")
+
+
+@pytest.fixture
+def postgresql_url(postgres_url):
+    return postgres_url
+
+
+def _trials(url, name):
+    return optuna.load_study(study_name=name, storage=open_storage(url, create=False)).get_trials()
+
+
+def _wait_for(url, name, n, proc, timeout=120):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            if sum(t.state == TrialState.COMPLETE for t in _trials(url, name)) >= n:
+                return
+        except Exception:   # the study may not exist yet
+            pass
+        time.sleep(0.2)
+
+
+def _check_complete(trials, budget):
+    """The budget met exactly: no completed trial duplicated, none left running or waiting."""
+    states = Counter(t.state for t in trials)
+    complete = [tuple(sorted(t.params.items())) for t in trials if t.state == TrialState.COMPLETE]
+    assert len(complete) == budget, states
+    assert len(set(complete)) == budget, "a completed trial was duplicated"
+    assert states[TrialState.RUNNING] == states[TrialState.WAITING] == 0, states
+
+
+def test_a_run_and_a_worker_share_one_budget(url, tmp_path):
+    budget = 120
+    path = small_study(tmp_path, name="shared", method="optuna-tpe", n_trials=budget, use=MODES)
+    run = subprocess.Popen(cli_command("study", "run", str(path), "--storage", url, "--no-progress", "--json"),
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _wait_for(url, "shared", 5, run)
+    worker = subprocess.run(cli_command("study", "worker", "shared", "--storage", url, "--no-progress", "--json"),
+                            capture_output=True, text=True, timeout=300)
+    out, err = run.communicate(timeout=300)
+    assert run.returncode == 0 and worker.returncode == 0, (err, worker.stderr)
+    import json
+
+    a, b = json.loads(out), json.loads(worker.stdout)
+    # each reports its own evaluations; together they are the budget, and both see the same total
+    assert a["n_evaluations_run"] + b["n_evaluations_run"] == budget
+    assert a["n_evaluations_total"] == b["n_evaluations_total"] == budget
+    _check_complete(_trials(url, "shared"), budget)
+    assert b["study"]["reproducible"] is False and "2 drivers" in b["study"]["reproducibility"]
+
+
+def test_a_sequential_method_refuses_a_second_driver(url, tmp_path, cli):
+    path = small_study(tmp_path, name="seq", n_trials=400, use=MODES, settings="settings = { multi_start = 60 }")
+    run = subprocess.Popen(cli_command("study", "run", str(path), "--storage", url, "--no-progress"),
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_for(url, "seq", 3, run)
+        assert run.poll() is None, "the first driver must still run for this test"
+        for command in ("resume", "worker"):
+            code, _, err = cli("study", command, "seq", "--storage", url, "--no-progress")
+            assert code == 2 and err.count("\n") == 1, err
+            assert "method least_squares is sequential: one driver at a time" in err
+            assert "use a population method" in err and f"pid {run.pid}" in err
+    finally:
+        run.send_signal(signal.SIGINT)
+        run.communicate(timeout=120)
+    trials = _trials(url, "seq")
+    params = [tuple(sorted(t.params.items())) for t in trials]
+    assert len(params) == len(set(params)), "no evaluation stored twice"
+
+
+def test_workers_other_than_one_are_refused_for_a_sequential_method(tmp_path, cli):
+    db = tmp_path / "w.db"
+    path = small_study(tmp_path, name="seqw", n_trials=5, use=MODES)
+    code, _, err = cli("study", "run", str(path), "--storage", f"sqlite:///{db}", "--workers", "2", "--no-progress")
+    assert code == 2 and "--workers: must be 1 for the sequential method least_squares, got 2" in err
+    assert not db.exists()   # refused before the storage is opened
+
+
+def test_same_seed_and_worker_count_give_the_same_trials(tmp_path):
+    url = f"sqlite:///{tmp_path / 'd.db'}"
+
+    def run(name, workers):
+        spec = read_study_file(small_study(tmp_path, name=name, method="optuna-tpe", n_trials=24, use=MODES),
+                               storage=url)
+        study, _ = run_study(spec, workers=workers)
+        return [(t.number, tuple(sorted(t.params.items()))) for t in study.get_trials()], study
+
+    two_a, study_a = run("two_a", 2)
+    two_b, _ = run("two_b", 2)
+    one, _ = run("one", 1)
+    # the seed lives in the study file (small_study: seed = 5), the same for all three
+    assert two_a == two_b, "the same seed and worker count must give the same trials"
+    assert one != two_a   # batches of two see less history: other trials, and the study says which count made them
+    assert reproducibility(study_a) == (True, "one driver (run, --workers 2): the same seed and worker count give "
+                                              "the same trials")
+
+
+def test_a_joined_worker_makes_the_study_say_it_is_not_reproducible(tmp_path):
+    url = f"sqlite:///{tmp_path / 'j.db'}"
+    spec = read_study_file(small_study(tmp_path, name="joined", method="optuna-random", n_trials=10, use=MODES),
+                           storage=url)
+    study, _ = run_study(spec)
+    study.set_user_attr("n_trials", 14)
+    _, result = join_study("joined", url)
+    assert result.n_evaluations_run == 4 and count_evaluations(study) == 14
+    ok, why = reproducibility(study)
+    assert not ok and why.startswith("not reproducible: 2 drivers (run --workers 1")
+
+
+@pytest.mark.slow
+def test_sigkill_of_workers_then_restart_loses_and_duplicates_nothing(postgres_url, tmp_path):
+    budget = 200
+    path = small_study(tmp_path, name="killed", method="optuna-tpe", n_trials=budget, use=MODES)
+    env = {**os.environ, "CALIB_GRACE_PERIOD": "4"}   # dead owners are noticed after 4 s (default 20 s)
+    run = subprocess.Popen(cli_command("study", "run", str(path), "--storage", postgres_url, "--no-progress"),
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    _wait_for(postgres_url, "killed", 5, run)
+    workers = [subprocess.Popen(cli_command("study", "worker", "killed", "--storage", postgres_url, "--no-progress"),
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env) for _ in range(2)]
+    time.sleep(1.0)
+    for p in (workers[0], run):
+        p.kill()
+        p.wait()
+    again = subprocess.run(cli_command("study", "worker", "killed", "--storage", postgres_url, "--no-progress"),
+                           capture_output=True, text=True, env=env, timeout=300)
+    assert again.returncode == 0, again.stderr
+    workers[1].communicate(timeout=300)
+    _check_complete(_trials(postgres_url, "killed"), budget)
