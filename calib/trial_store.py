@@ -31,7 +31,9 @@ from __future__ import annotations
 
 import datetime
 import json
+import math
 import threading
+import time
 
 import optuna
 import sqlalchemy as sa
@@ -120,6 +122,7 @@ class RdbTrials:
         self.S, self.H = m.TrialSystemAttributeModel.__table__, m.TrialHeartbeatModel.__table__
         self.SU, self.ST = m.StudyUserAttributeModel.__table__, m.StudyModel.__table__
         self._value_repr = m.TrialValueModel.value_to_stored_repr
+        self._maintained = -math.inf   # when this process last looked for dead trials (monotonic s)
 
     # -- the study lock and counts ----------------------------------------------------------------
     def _lock(self, conn) -> None:
@@ -181,8 +184,8 @@ class RdbTrials:
                                                                              datetime_complete=_utcnow()))
             conn.execute(sa.insert(self.U).values(trial_id=trial_id, key="interrupted", value_json="true"))
 
-    def _retry_failed(self, conn) -> None:
-        """Queue once more every failed trial that has parameters, no failure reason and no retry yet."""
+    def _retry_failed(self, conn, room: int | None) -> None:
+        """Queue once more (at most ``room``) failed trials that have parameters, no failure reason and no retry yet."""
         T, S = self.T, self.S
         retried = sa.select(S.c.value_json).join(T, T.c.trial_id == S.c.trial_id).where(
             (T.c.study_id == self.study_id) & (S.c.key == "failed_trial"))
@@ -194,34 +197,49 @@ class RdbTrials:
             (T.c.study_id == self.study_id) & (T.c.state == TrialState.FAIL) & ~self._has_reason())
             .order_by(T.c.number)).all()
         for trial_id, number in rows:
+            if room is not None and room <= 0:
+                return
             if number in done:
                 continue
             params = self._params_of(conn, trial_id)
             if params:
                 self._insert_trial(conn, TrialState.WAITING, {"fixed_params": params, "failed_trial": number,
                                                               "retry_history": [number]})
+                room = None if room is None else room - 1
 
     # -- the steps of one trial ----------------------------------------------------------------------
     def claim(self) -> int | None:
-        """Start a trial if the stored count allows it (module docstring); its id, or None."""
-        T = self.T
+        """Start a trial if the stored count allows it (module docstring); its id, or None.
+
+        Dead trials are looked for at most once per heartbeat interval, and always before saying no."""
         with self.engine.begin() as conn:
             self._lock(conn)
-            self._fail_stale(conn)
-            self._retry_failed(conn)
-            waiting = conn.execute(sa.select(T.c.trial_id).where(
-                (T.c.study_id == self.study_id) & (T.c.state == TrialState.WAITING)).order_by(T.c.number).limit(1)).scalar()
-            if waiting is not None:
-                conn.execute(sa.update(T).where(T.c.trial_id == waiting).values(state=TrialState.RUNNING,
-                                                                                datetime_start=_utcnow()))
-                trial_id = waiting
-            else:
-                budget = self._budget(conn)
-                if budget is not None and self._counted(conn) >= budget:
-                    return None
-                trial_id = self._insert_trial(conn, TrialState.RUNNING, start=_utcnow())
-            conn.execute(sa.insert(self.H).values(trial_id=trial_id, heartbeat=sa.func.now()))
+            due = time.monotonic() - self._maintained >= HEARTBEAT_INTERVAL_S
+            trial_id = self._claim(conn, maintain=due)
+            if trial_id is None and not due:
+                trial_id = self._claim(conn, maintain=True)
+            if trial_id is not None:
+                conn.execute(sa.insert(self.H).values(trial_id=trial_id, heartbeat=sa.func.now()))
         return trial_id
+
+    def _claim(self, conn, maintain: bool) -> int | None:
+        T = self.T
+        if maintain:
+            self._maintained = time.monotonic()
+            self._fail_stale(conn)
+        budget = self._budget(conn)
+        room = None if budget is None else budget - self._counted(conn)
+        if maintain and (room is None or room > 0):
+            self._retry_failed(conn, room)
+        waiting = conn.execute(sa.select(T.c.trial_id).where(
+            (T.c.study_id == self.study_id) & (T.c.state == TrialState.WAITING)).order_by(T.c.number).limit(1)).scalar()
+        if waiting is not None:
+            conn.execute(sa.update(T).where(T.c.trial_id == waiting).values(state=TrialState.RUNNING,
+                                                                            datetime_start=_utcnow()))
+            return waiting
+        if room is not None and room <= 0:
+            return None
+        return self._insert_trial(conn, TrialState.RUNNING, start=_utcnow())
 
     def unfinished(self) -> int:
         """Running and waiting trials of the study (any process)."""
@@ -290,13 +308,17 @@ class MemoryTrials:
 
         trials = self.study.get_trials(deepcopy=False)
         done = {t.system_attrs["failed_trial"] for t in trials if "failed_trial" in t.system_attrs}
+        budget = self._budget()
+        room = None if budget is None else budget - sum(1 for t in trials if counts_toward_budget(t))
         for t in trials:
+            if room is not None and room <= 0:
+                break
             if t.state == TrialState.FAIL and "failure_reason" not in t.user_attrs and t.params and t.number not in done:
+                room = None if room is None else room - 1
                 self.study.enqueue_trial(dict(t.params))
                 queued = self.study.get_trials(deepcopy=False, states=(TrialState.WAITING,))[-1]
                 self.study._storage.set_trial_system_attr(queued._trial_id, "failed_trial", t.number)
         waiting = self.study.get_trials(deepcopy=False, states=(TrialState.WAITING,))
-        budget = self._budget()
         if not waiting and budget is not None and sum(
                 1 for t in self.study.get_trials(deepcopy=False) if counts_toward_budget(t)) >= budget:
             return None
