@@ -18,11 +18,26 @@ SCALES = ("lin", "log")
 
 
 @dataclass(frozen=True)
+class Physical:
+    """The values a parameter can physically take (SI): ``low`` .. ``high``, ``low`` itself excluded
+    when ``low_open``; ``rule`` says it in words ("> 0", "a friction coefficient in [0, 2]", ...)."""
+
+    low: float = -math.inf
+    high: float = math.inf
+    low_open: bool = False
+    rule: str = "finite"
+
+    def allows(self, value: float) -> bool:
+        return (value > self.low if self.low_open else value >= self.low) and value <= self.high
+
+
+@dataclass(frozen=True)
 class Parameter:
     """One calibration parameter.
 
     path : address in the model description; unit : SI unit of ``nominal``/``lower``/``upper``;
-    scale : "lin" or "log" (log needs ``lower > 0``).
+    scale : "lin" or "log" (log needs ``lower > 0``); physical : the values it can physically take
+    (a study's bounds must lie within them).
     """
 
     path: str
@@ -31,6 +46,7 @@ class Parameter:
     lower: float
     upper: float
     scale: str = "lin"
+    physical: Physical = field(default_factory=Physical)
 
     def __post_init__(self):
         if self.scale not in SCALES:

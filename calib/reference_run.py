@@ -23,6 +23,7 @@ from model.reference import (
 )
 from model.solve import simulate_regularized, simulate_switch
 from signals.stickslip import analyze_relative_velocity
+from core.errors import InputError
 
 MODELS = {"sdof": (SdofParameters, sdof_system), "3dof": (ThreeDofParameters, three_dof_system)}
 LAWS = ("regularized", "switch", "stribeck", "adams")
@@ -79,6 +80,17 @@ class ReferenceRun:
                 "stick_slip": self.stick_slip.summary(), "plots": list(self.plots)}
 
 
+def _rates():
+    from calib.limits import Rate
+
+    # per simulated second, measured on the 2-core reference machine (slowest law of each model):
+    # SDOF 25000 samples of 41 B, 0.28 s (switch law); 3-DOF 100000 samples of 73 B, 4.6 s (switch law)
+    return {"sdof": Rate(25_000, 41, 0.3), "3dof": Rate(100_000, 73, 5.0)}
+
+
+RATES = _rates()
+
+
 def run_reference(model: str, friction: str, overrides: dict, duration: float, stick_tolerance: float | None = None,
                   plot_dir=None) -> ReferenceRun:
     """Integrate reference model ``model`` for ``duration`` s and analyse its stick-slip.
@@ -93,6 +105,11 @@ def run_reference(model: str, friction: str, overrides: dict, duration: float, s
         exact: :data:`SWITCH_STICK_TOLERANCE`)
     plot_dir : write time histories, phase plot, friction curve and eigenvalue map there
     """
+    from calib.limits import check_duration
+
+    if not duration > 0:
+        raise InputError("--duration", "must be > 0 s", duration, 'give a positive duration, e.g. "2 s"')
+    check_duration("--duration", duration, RATES[model], f"the {model} model")
     params = reference_parameters(model, overrides)
     law = law_for(model, friction)
     system = MODELS[model][1](params)

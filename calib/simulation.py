@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from calib.jsonout import to_json_ready
+from core.errors import InputError
 
 # the thesis's driven-run results, sec. 6.1: ADAMS model and rig stick-slip frequency, stick:slip time
 THESIS_STICK_SLIP = {"adams_f_ss_hz": 3.61, "rig_f_ss_hz": 3.49, "stick_slip_ratio": 9.0}
@@ -104,6 +105,16 @@ def run_rig_simulation(rig, bushings: str, duration: float, friction: str, overr
     from model.rig.sim.simulate import simulate_rig
     from model.rig.spec.load import load_rig
 
+    from calib.limits import Rate, check_duration
+    from core.outputs import check_output_path
+
+    if not duration > 0:
+        raise InputError("--duration", "must be > 0 s", duration, 'give a positive duration, e.g. "3 s"')
+    # per simulated second at 12.5 kHz, measured on the 2-core reference machine: 12501 samples of 778 B,
+    # 5.6 s (adams) to 14.6 s (switch) of computing
+    check_duration("--duration", duration, Rate(12_500, 800, 15.0), "the rig simulation")
+    if out:
+        check_output_path(out, "--out")
     spec = load_rig(rig, bushings)
     model = compile_rig(spec, overrides)
     law = rig_friction_law(model.spec, friction, model.effects)

@@ -191,8 +191,13 @@ def _parameters(rows, ties, model, where) -> ParameterSpace:
         if "nominal" in row:
             nominal = to_si(row["nominal"], base.unit, element=f"parameter '{path}' nominal",
                             source=where("parameters", i, "nominal"))
+        for what, value in (("lower bound", lo), ("upper bound", hi), ("nominal", nominal)):
+            if not base.physical.allows(value):
+                raise InputError(f"parameter '{path}' {what}", f"must be physically possible: {base.physical.rule} "
+                                 f"({base.unit})", value, "give bounds inside the physical range",
+                                 bloc if what != "nominal" else where("parameters", i, "nominal"))
         with at_source(loc):
-            p = Parameter(path, base.unit, nominal, lo, hi, scale)
+            p = Parameter(path, base.unit, nominal, lo, hi, scale, base.physical)
         if not lo <= nominal <= hi:
             raise InputError(f"parameter '{path}'", f"nominal {nominal:g} {base.unit} must lie within the bounds",
                              (lo, hi), "widen the bounds or give a nominal inside them", bloc)

@@ -155,12 +155,25 @@ class SourceMap:
         return self.path if number is None else f"{self.path}:{number}"
 
 
-def read_toml(path) -> tuple[dict, SourceMap]:
-    """Parse ``path``; a missing file or a syntax error is an :class:`InputError` naming the line."""
+def read_text(path) -> str:
+    """The text of the file ``path``, which must exist and be UTF-8 (an :class:`InputError` naming the
+    first bad byte otherwise)."""
     p = Path(path)
     if not p.is_file():
         raise InputError(f"file '{path}'", "must exist and be a file", str(path), "check the path")
-    text = p.read_text(encoding="utf-8")
+    data = p.read_bytes()
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise InputError(f"file '{path}'", "must be UTF-8 text", f"byte 0x{data[exc.start]:02x} at line {line}",
+                         "save the file as UTF-8", f"{path}:{line}") from None
+
+
+def read_toml(path) -> tuple[dict, SourceMap]:
+    """Parse ``path``; a missing file, a file that is not UTF-8 or a syntax error is an
+    :class:`InputError` naming the line."""
+    text = read_text(path)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -6,7 +6,7 @@ a bare number means the SI unit named in the option's help. Every command takes 
 from __future__ import annotations
 
 from calib.cli import emit
-from calib.commands._options import quantity, rig_overrides
+from calib.commands._options import output_path, positive_quantity, quantity, rig_overrides
 from core.errors import InputError
 
 
@@ -80,6 +80,7 @@ def register(subparsers) -> None:
 def _load(args):
     from calib.data.dataset import load_dataset
 
+    output_path(getattr(args, "plot", None), "--plot")
     return load_dataset(args.dataset, require_all_channels=not args.partial)
 
 
@@ -172,7 +173,9 @@ def run_generate(args) -> int:
     from calib.data.dataset import OperatingCondition
     from calib.data.synthetic import write_synthetic_dataset
 
-    condition = OperatingCondition(quantity(args.pressure, "Pa", "--pressure"), quantity(args.speed, "m/s", "--speed"))
+    condition = OperatingCondition(positive_quantity(args.pressure, "Pa", "--pressure"),
+                                   positive_quantity(args.speed, "m/s", "--speed"))
+    output_path(args.out, "--out")
     if args.rig is not None and args.synthetic:
         raise InputError("calib data generate", "takes either a RIG file or --synthetic", args.rig,
                          "drop one of them")
@@ -180,8 +183,8 @@ def run_generate(args) -> int:
         return _generate_rig(args, condition)
     if not args.synthetic:
         raise InputError("calib data generate", "needs a RIG file or --synthetic", None, "add --synthetic")
-    made = write_synthetic_dataset(args.out, stick_slip_frequency=quantity(args.stick_slip, "Hz", "--stick-slip"),
-                                   duration=quantity(args.duration, "s", "--duration"), condition=condition,
+    made = write_synthetic_dataset(args.out, stick_slip_frequency=positive_quantity(args.stick_slip, "Hz", "--stick-slip"),
+                                   duration=positive_quantity(args.duration, "s", "--duration"), condition=condition,
                                    seed=args.seed)
     ds, truth = made.dataset, made.truth
     emit(args, made.to_dict(), f"wrote {made.sidecar} ({ds.n_samples} samples, true stick-slip "
@@ -194,7 +197,7 @@ def _generate_rig(args, condition) -> int:
     """``calib data generate RIG``: the rig simulation at the given pressure and speed, as a dataset."""
     from calib.simulation import simulate_rig_dataset
 
-    duration = quantity(args.duration, "s", "--duration")
+    duration = positive_quantity(args.duration, "s", "--duration")
     sim = simulate_rig_dataset(args.rig, condition, bushings=args.bushings, duration=duration, friction=args.friction,
                                overrides=rig_overrides(args.overrides), cutoff_hz=quantity(args.cutoff, "Hz", "--cutoff"),
                                out=args.out, seed=args.seed)

@@ -32,9 +32,13 @@ def run(args: argparse.Namespace) -> int:
     from calib.cli import emit
     from calib.reference_run import run_reference
 
+    from calib.commands._options import output_path
+
     overrides = parse_overrides(args.model, args.set)
-    duration = to_si(args.duration or DEFAULT_DURATION[args.model], "s", element="--duration")
-    tolerance = None if args.friction == "switch" else to_si(args.stick_tolerance, "m/s", element="--stick-tolerance")
+    duration = to_si(args.duration or DEFAULT_DURATION[args.model], "s", element="--duration", positive=True)
+    tolerance = None if args.friction == "switch" else to_si(args.stick_tolerance, "m/s", element="--stick-tolerance",
+                                                             positive=True)
+    output_path(args.plot, "--plot")
     ref = run_reference(args.model, args.friction, overrides, duration, tolerance, plot_dir=args.plot)
     trajectory, result = ref.trajectory, ref.stick_slip
     lines = [f"{args.model} with {type(ref.law).__name__}: {duration:g} s by {trajectory.solver} in "

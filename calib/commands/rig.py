@@ -2,13 +2,14 @@
 
 RIG is a path to a rig TOML file or the name of a packaged rig (``thesis``). ``--set PATH=VALUE``
 overrides any parameter addressed by a path (see :mod:`model.rig.spec.params`), e.g.
-``--set bushing.B3.k.z="900 N/mm"``; a bare number is SI.
+``--set bushing.B3.k.z="900 N/mm"``; a bare number only for a dimensionless path.
 """
 from __future__ import annotations
 
 import argparse
 
-from calib.commands._options import rig_overrides
+from calib.commands._options import output_path, rig_overrides
+from core.errors import InputError
 
 
 def register(subparsers) -> None:
@@ -29,6 +30,9 @@ def run_modes(args: argparse.Namespace) -> int:
     from calib.cli import emit
     from calib.rig_modes import rig_mode_table
 
+    if not args.max_frequency > 0:
+        raise InputError("--max-frequency", "must be > 0 Hz", args.max_frequency, "give e.g. --max-frequency 200")
+    output_path(args.plot, "--plot", kind="file")
     table = rig_mode_table(args.rig, args.bushings, rig_overrides(args.overrides), args.state, args.max_frequency,
                            plot=args.plot)
     rows, result = table.rows(), table.result

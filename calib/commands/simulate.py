@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from calib.commands._options import quantity, rig_overrides
+from calib.commands._options import output_path, positive_quantity, rig_overrides
 from model.rig.friction import FRICTION_KINDS as FRICTION
 
 
@@ -35,8 +35,9 @@ def run_simulate(args: argparse.Namespace) -> int:
     from calib.cli import emit
     from calib.simulation import run_rig_simulation
 
-    duration = quantity(args.duration, "s", "--duration")
-    cutoff = quantity(args.cutoff, "Hz", "--cutoff")
+    duration = positive_quantity(args.duration, "s", "--duration")
+    cutoff = positive_quantity(args.cutoff, "Hz", "--cutoff")
+    output_path(args.out, "--out")
     sim = run_rig_simulation(args.rig, args.bushings, duration, args.friction, rig_overrides(args.overrides), cutoff,
                              args.out, seed=args.seed, pads=args.pads)
     ss, sf = sim.stick_slip["disc_vs_caliper"], sim.stick_slip["rod_force"]

@@ -40,8 +40,11 @@ def run(args: argparse.Namespace) -> int:
     from calib.cli import emit
     from calib.reference_stability import FactorStudy, stability_of_reference
 
+    from calib.commands._options import output_path
+
     overrides = parse_overrides(args.model, args.set)
     v_rel0 = to_si(args.v_rel0, "m/s", element="--v-rel0")
+    output_path(args.plot, "--plot")
     sweep = _sweep(args) if args.sweep else None
     study = (FactorStudy(args.study, tuple(args.factors), to_si(args.t_end, "s", element="--t-end"))
              if args.study else None)

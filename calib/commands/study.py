@@ -230,8 +230,10 @@ def _sensitivity(args) -> int:
 
 
 def _report(args) -> int:
+    from calib.commands._options import output_path
     from calib.stored import write_stored_report
 
+    output_path(args.out, "--out")
     _quiet_optuna()
     files = write_stored_report(args.name, args.storage, args.out)
     emit(args, {"study": args.name, "html": files.html, "markdown": files.markdown, "data_json": files.data,

@@ -234,7 +234,9 @@ def _read_sidecar(path: Path):
         raise InputError("dataset", "sidecar file not found", str(path),
                          f"a dataset is a directory with {SIDECAR} and {SIGNALS}; "
                          "create it with `calib data generate` or an importer")
-    text = path.read_text(errors="replace")
+    from core.tomlsource import read_text
+
+    text = read_text(path)
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

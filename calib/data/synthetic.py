@@ -74,6 +74,9 @@ def _sawtooth(t, periods, stick_fraction, low, high):
     return force, drops
 
 
+MIN_SAMPLES = 16   # signals.stickslip analyses need a time vector of at least 16 samples
+
+
 def generate_synthetic(modes: tuple[Mode, ...] | None = None, *, stick_slip_frequency: float = 3.49,
                        stick_fraction: float = 0.9, force_low: float = 300.0, force_high: float = 1100.0,
                        duration: float = 6.0, condition: OperatingCondition = OperatingCondition(8e5, 4e-3),
@@ -88,6 +91,14 @@ def generate_synthetic(modes: tuple[Mode, ...] | None = None, *, stick_slip_freq
     for name, v in (("stick_slip_frequency", stick_slip_frequency), ("duration", duration)):
         if not np.isfinite(v) or v <= 0:
             raise InputError(name, "must be > 0", v, "give a positive value")
+    if duration * chain.sample_rate < MIN_SAMPLES:
+        raise InputError("duration", f"must give at least {MIN_SAMPLES} samples at {chain.sample_rate:g} Hz "
+                         f"(the stick-slip analysis needs them)", duration,
+                         f'give at least {MIN_SAMPLES / chain.sample_rate:.3g} s, e.g. "1 s"')
+    from calib.limits import Rate, check_duration
+
+    # 30 channels of 8 B per sample, and the modal synthesis's work arrays (~3x): 720 B per sample
+    check_duration("duration", duration, Rate(chain.sample_rate, 720, 2e-6 * chain.sample_rate), "synthetic data")
     if not 0 < stick_fraction < 1:
         raise InputError("stick_fraction", "must be in (0, 1)", stick_fraction, "use e.g. 0.9")
     if not 0 <= period_jitter < 0.3:

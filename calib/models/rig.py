@@ -44,14 +44,14 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from calib.models.rig_time import TIME_LAWS, time_law
-from calib.parameters import Parameter, ParameterSpace
+from calib.parameters import Parameter, ParameterSpace, Physical
 from core.errors import EvaluationFailure, InputError
 from model.rig import effects as E
 from model.rig.compile import Structure, compile_rig, compile_structure, finish, structure_paths
 from model.rig.modes import mac, modes, track
 from model.rig.spec import types as S
 from model.rig.spec.load import load_rig
-from model.rig.spec.params import get_parameter, with_values
+from model.rig.spec.params import get_parameter, physical_range, with_values
 
 PARAMETER_SETS = ("nominal", "thesis-calibrated")
 MODAL_FEATURES = {"mode_a_frequency": "Hz", "mode_b_frequency": "Hz", "mode_a_damping_ratio": "dimensionless",
@@ -75,8 +75,10 @@ def default_space(spec: S.RigSpec, effects=()) -> ParameterSpace:
 
     def add(path, lo_factor, hi_factor, scale="log", lo=None, hi=None):
         v, unit = get_parameter(spec, path)
-        params.append(Parameter(path, _unit_label(unit), v, v * lo_factor if lo is None else lo,
-                                v * hi_factor if hi is None else hi, scale))
+        physical = Physical(*physical_range(spec, path))
+        lo = v * lo_factor if lo is None else lo
+        hi = min(v * hi_factor if hi is None else hi, physical.high)   # e.g. an inertia's triangle inequality
+        params.append(Parameter(path, _unit_label(unit), v, lo, hi, scale, physical))
 
     for b in spec.bushings:
         for kc in ("k", "c"):
@@ -95,8 +97,9 @@ def default_space(spec: S.RigSpec, effects=()) -> ParameterSpace:
     add("body.disc.inertia.yy", 0.5, 2.0)
     for name in spec.flex:
         add(f"flex.{name}.stiffness_scale", 0.5, 2.0)
-    for path, p in E.effect_parameters(effects).items():
-        params.append(Parameter(path, _unit_label(p.unit), p.value, p.lower, p.upper, p.scale))
+    for path, p in E.effect_parameters(effects).items():   # an effect's bounds are its physical range
+        params.append(Parameter(path, _unit_label(p.unit), p.value, p.lower, p.upper, p.scale,
+                                Physical(p.lower, p.upper, False, f"within the effect's physical bounds")))
     return ParameterSpace(tuple(params))
 
 

@@ -37,7 +37,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 from scipy.linalg import eig, eigh
 
-from calib.parameters import Parameter, ParameterSpace
+from calib.parameters import Parameter, ParameterSpace, Physical
 from core.errors import EvaluationFailure, InputError
 from model.reference import THESIS_3DOF_FRICTION, ThreeDofParameters, with_overrides
 
@@ -57,13 +57,23 @@ TIME_DOMAIN_FEATURES = {"breakaway_time": "s"}
 PARAMETER_SETS = ("thesis",)
 
 
+# what each parameter can physically be: masses and the normal force > 0, stiffness and damping >= 0,
+# the friction coefficient in [0, 2], the static/dynamic ratio >= 0
+PHYSICAL = {"m1": Physical(0.0, math.inf, True, "a mass: > 0"), "m2": Physical(0.0, math.inf, True, "a mass: > 0"),
+            "m3": Physical(0.0, math.inf, True, "a mass: > 0"), "k1": Physical(0.0, math.inf, False, "a stiffness: >= 0"),
+            "k3": Physical(0.0, math.inf, False, "a stiffness: >= 0"), "c1": Physical(0.0, math.inf, False, "a damping: >= 0"),
+            "c3": Physical(0.0, math.inf, False, "a damping: >= 0"), "N": Physical(0.0, math.inf, True, "a normal force: > 0"),
+            "friction.mag": Physical(0.0, 2.0, False, "a friction coefficient in [0, 2]"),
+            "friction.fr": Physical(0.0, math.inf, False, "a ratio of friction coefficients: >= 0")}
+
+
 def _default_space(base: ThreeDofParameters, law) -> ParameterSpace:
     params = []
     for name in ("m1", "m2", "m3", "k1", "k3", "c1", "c3", "N"):
         v = getattr(base, name)
-        params.append(Parameter(name, UNITS[name], v, v / 10, v * 10, "log"))
-    params.append(Parameter("friction.mag", "dimensionless", law.mag, 0.1, 1.0, "lin"))
-    params.append(Parameter("friction.fr", "dimensionless", law.fr, 1.0, 2.0, "lin"))
+        params.append(Parameter(name, UNITS[name], v, v / 10, v * 10, "log", PHYSICAL[name]))
+    params.append(Parameter("friction.mag", "dimensionless", law.mag, 0.1, 1.0, "lin", PHYSICAL["friction.mag"]))
+    params.append(Parameter("friction.fr", "dimensionless", law.fr, 1.0, 2.0, "lin", PHYSICAL["friction.fr"]))
     return ParameterSpace(tuple(params))
 
 

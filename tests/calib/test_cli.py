@@ -102,11 +102,12 @@ def test_pareto_study_with_two_workers_and_its_report(tmp_path, cli):
 
 
 def test_failed_evaluations_leave_no_traceback_on_stderr(tmp_path, cli):
-    # failures forced by a linear k1 range that includes negative stiffness (the model reports
-    # 'masses and stiffnesses must be > 0'): recorded, counted in the budget, no traceback
-    path = small_study(tmp_path, name="fails", method="optuna-random", n_trials=15, use=MODES)
-    text = path.read_text().replace('bounds = ["3e5 N/m", "1.5e7 N/m"]', 'bounds = ["-1.5e7 N/m", "1.5e7 N/m"]\nscale = "lin"')
-    path.write_text(text)
+    # failures forced by a brake damping c3 up to 1e6 N*s/m: above ~5e4 N*s/m the slip brake mode is overdamped
+    # (measured: 'slip brake mode not found'), so its damping-ratio target cannot be computed; recorded,
+    # counted in the budget, no traceback. (Negative stiffness bounds, used here before, are refused now.)
+    path = small_study(tmp_path, name="fails", method="optuna-random", n_trials=15, parameters=("k1", "c3"),
+                       use=MODES + ["slip_brake_damping_ratio"])
+    path.write_text(path.read_text().replace('bounds = ["5 N*s/m", "500 N*s/m"]', 'bounds = ["5 N*s/m", "1e6 N*s/m"]'))
     code, out, err = cli("study", "run", str(path), "--storage", f"sqlite:///{tmp_path / 'f.db'}", "--no-progress",
                          "--json")
     doc = json.loads(out)

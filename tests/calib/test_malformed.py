@@ -59,7 +59,7 @@ CORPUS = {
                         ["lower < upper", ":11"]),
     "nominal_outside": (_mutate(GOOD_STUDY, '"3e5 N/m", "1.5e7 N/m"', '"3e6 N/m", "1.5e7 N/m"'), GOOD_TARGETS,
                         ["must lie within the bounds", ":13"]),
-    "log_nonpositive": (_mutate(GOOD_STUDY, '"3e5 N/m", "1.5e7 N/m"', '"-1 N/m", "1.5e7 N/m"'), GOOD_TARGETS,
+    "log_nonpositive": (_mutate(GOOD_STUDY, '"3e5 N/m", "1.5e7 N/m"', '"0 N/m", "1.5e7 N/m"'), GOOD_TARGETS,
                         ["log-scale parameter needs lower > 0"]),
     "bad_scale": (_mutate(GOOD_STUDY, 'scale = "log"', 'scale = "exp"'), GOOD_TARGETS, ["scale", ":14"]),
     "tie_unknown_leader": (GOOD_STUDY + '\n[ties]\n"k3" = "k5"\n', GOOD_TARGETS, ["the leader must be a free parameter"]),

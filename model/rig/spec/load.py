@@ -21,6 +21,7 @@ from model.rig.spec import types as S
 from core.units import to_si
 
 _VEC = re.compile(r"^\s*\(([^)]*)\)\s*(.*)$")
+FRICTION_COEFFICIENT_MAX = 2.0   # physical range of a friction coefficient: [0, 2]
 
 
 class _Source:
@@ -54,8 +55,10 @@ def resolve_rig(rig: str | Path) -> Path:
 
 def load_rig(path: str | Path, bushings: str = "nominal") -> S.RigSpec:
     """Read, convert to SI and validate a rig file; ``bushings`` selects the active bushing set."""
+    from core.tomlsource import read_text
+
     path = resolve_rig(path)
-    text = path.read_text()
+    text = read_text(path)
     src = _Source(str(path), text)
     try:
         doc = tomllib.loads(text)
@@ -76,6 +79,9 @@ def vector(text, unit: str, element: str, source: str, n: int = 3) -> tuple[floa
         raise InputError(element, "vector entries must be numbers", text, "write numbers separated by commas", source) from None
     if len(nums) != n:
         raise InputError(element, f"must have {n} entries", text, f"give {n} comma-separated numbers", source)
+    if not all(np.isfinite(nums)):
+        raise InputError(element, "vector entries must be finite numbers (no nan or inf)", text,
+                         "give a finite number for every entry", source)
     unit_text = m.group(2).strip()
     if not unit:
         if unit_text:
@@ -83,6 +89,19 @@ def vector(text, unit: str, element: str, source: str, n: int = 3) -> tuple[floa
         return tuple(nums)
     factor = to_si(f"1 {unit_text}" if unit_text else 1.0, unit, element=element, source=source)
     return tuple(v * factor for v in nums)
+
+
+def check_inertia(J, element: str, shown, source: str) -> None:
+    """An inertia tensor (3x3, kg*m^2) must be positive definite.
+
+    The triangle inequality of the principal moments (each at most the sum of the other two) is not
+    enforced yet: the packaged rig's disc (Ixx = Izz = 0.10, fitted Iyy = 0.2374 kg*m^2) breaks it, and
+    its honest estimate Ixx = Izz = Iyy/2 + m h^2/12 = 0.12 kg*m^2 loses mode B of the
+    thesis-calibrated bushings (it mixes with the 52.6 Hz mode), so the anchor needs refitting first."""
+    moments = np.linalg.eigvalsh(np.asarray(J, dtype=float).reshape(3, 3))
+    if moments.min() <= 0:
+        raise InputError(element, "must be positive definite", shown,
+                         "check Ixx, Iyy, Izz > 0 and the products of inertia", source)
 
 
 def unit_direction(text, element: str, source: str) -> S.Vec3:
@@ -143,6 +162,28 @@ class _Builder:
             raise InputError(f"{header}.{key}", f"must be >= 0 {unit}", raw, "give a non-negative value", loc)
         return val
 
+    def number(self, table, key, header) -> float:
+        """A plain (dimensionless, finite) number."""
+        return to_si(self._get(table, key, header), "dimensionless", element=f"{header}.{key}",
+                     source=self.src.line(header, key))
+
+    def integer(self, table, key, header) -> int:
+        raw = self._get(table, key, header)
+        if isinstance(raw, bool) or not isinstance(raw, int):
+            raise InputError(f"{header}.{key}", "must be an integer", raw, f"write e.g. {key} = 6",
+                             self.src.line(header, key))
+        return raw
+
+    def coefficient(self, table, key, header) -> float:
+        """A friction coefficient: a number in [0, 2] (no dry friction pair exceeds 2)."""
+        raw = self._get(table, key, header)
+        loc = self.src.line(header, key)
+        val = to_si(raw, "dimensionless", element=f"{header}.{key}", source=loc)
+        if not 0 <= val <= FRICTION_COEFFICIENT_MAX:
+            raise InputError(f"{header}.{key}", f"must be a friction coefficient in [0, {FRICTION_COEFFICIENT_MAX:g}]",
+                             raw, "give e.g. 0.35", loc)
+        return val
+
     def vec(self, table, key, unit, header, required=True):
         raw = self._get(table, key, header, required)
         if raw is None:
@@ -191,7 +232,11 @@ class _Builder:
 
     def material(self, n, t):
         h = f"material.{n}"
-        return S.Material(n, self.q(t, "E", "Pa", h, positive=True), float(self._get(t, "nu", h)),
+        nu = self.number(t, "nu", h)
+        if not -1 < nu < 0.5:
+            raise InputError(f"{h}.nu", "Poisson's ratio must be in (-1, 0.5)", t["nu"], "give e.g. 0.3 (steel)",
+                             self.src.line(h, "nu"))
+        return S.Material(n, self.q(t, "E", "Pa", h, positive=True), nu,
                           self.q(t, "density", "kg/m^3", h, positive=True), self.src.line(h))
 
     def rigid(self, n, t):
@@ -199,9 +244,7 @@ class _Builder:
         iner = vector(self._get(t, "inertia", h), "kg*m^2", f"{h}.inertia", self.src.line(h, "inertia"), n=6)
         ixx, iyy, izz, ixy, ixz, iyz = iner
         J = np.array([[ixx, -ixy, -ixz], [-ixy, iyy, -iyz], [-ixz, -iyz, izz]])
-        if np.linalg.eigvalsh(J).min() <= 0:
-            raise InputError(f"rigid body '{n}'", "inertia must be positive definite", iner,
-                             "check Ixx, Iyy, Izz > 0 and the products of inertia", self.src.line(h, "inertia"))
+        check_inertia(J, f"rigid body '{n}' inertia", iner, self.src.line(h, "inertia"))
         return S.RigidBody(n, self.q(t, "mass", "kg", h, positive=True), self.vec(t, "com", "m", h),
                            tuple(J.ravel()), self.src.line(h))
 
@@ -231,12 +274,14 @@ class _Builder:
                 if v <= 0:
                     raise InputError(f"{el}.{key}", "must be > 0 m", m[key], "give a positive dimension", loc)
                 dims.append((key, v))
-            ne = int(m.get("elements", 1))
+            ne = m.get("elements", 1)
+            if isinstance(ne, bool) or not isinstance(ne, int):
+                raise InputError(f"{el}.elements", "must be an integer", ne, "write e.g. elements = 4", loc)
             if ne < 1:
                 raise InputError(f"{el}.elements", "must be >= 1", ne, "use 1 or more elements", loc)
             up = unit_direction(m["up"], f"{el}.up", loc) if "up" in m else None
             members.append(S.Member(m["from"], m["to"], kind, tuple(dims), ne, up))
-        modes = int(self._get(t, "modes", h))
+        modes = self.integer(t, "modes", h)
         if modes < 0:
             raise InputError(f"{h}.modes", "must be >= 0", modes, "give the number of retained modes", self.src.line(h, "modes"))
         return S.FlexBody(n, mat, self.q(t, "mass", "kg", h, positive=True), modes,
@@ -353,15 +398,19 @@ class _Builder:
 
     def contact_law(self, t):
         h = "contact_law"
-        e = float(self._get(t, "exponent", h))
+        e = self.number(t, "exponent", h)
         if not e >= 1:
             raise InputError("contact_law.exponent", "must be >= 1", e, "use e.g. 2.0 (thesis)", self.src.line(h, "exponent"))
         k = self.q(t, "k", f"N/m^{e:g}", h, positive=True)   # the unit rule depends on the exponent
-        kt = float("inf") if t.get("tangential_stiffness", "rigid") == "rigid" else \
-            self.q(t, "tangential_stiffness", "N/m", h, positive=True)
-        if not np.isfinite(kt) and t.get("tangential_stiffness", "rigid") != "rigid":
-            raise InputError("contact_law.tangential_stiffness", "must be finite", t["tangential_stiffness"],
-                             'write "rigid" for the rigid pad lock', self.src.line(h, "tangential_stiffness"))
+        kt = float("inf")
+        if t.get("tangential_stiffness", "rigid") != "rigid":
+            try:
+                kt = self.q(t, "tangential_stiffness", "N/m", h, positive=True)
+            except InputError as exc:
+                if "finite" not in exc.rule:
+                    raise
+                raise InputError("contact_law.tangential_stiffness", "must be finite", t["tangential_stiffness"],
+                                 'write "rigid" for the rigid pad lock', self.src.line(h, "tangential_stiffness")) from None
         ct = self.q(t, "tangential_damping", "N*s/m", h, nonneg=True) if "tangential_damping" in t else 0.0
         if "tangential_damping" in t and not np.isfinite(kt):
             raise InputError("contact_law.tangential_damping", "needs a finite tangential_stiffness (a rigid lock has no damper)",
@@ -376,7 +425,7 @@ class _Builder:
         if law != "adams_step":
             raise InputError("friction.law", "must be 'adams_step' in the file (other laws: augmentations)", law,
                              "use 'adams_step'", self.src.line(h, "law"))
-        f = S.Friction(law, float(self._get(t, "mu_s", h)), float(self._get(t, "mu_d", h)),
+        f = S.Friction(law, self.coefficient(t, "mu_s", h), self.coefficient(t, "mu_d", h),
                        self.q(t, "v_s", "m/s", h, positive=True), self.q(t, "v_d", "m/s", h, positive=True),
                        self.q(t, "slip_speed", "m/s", h, positive=True), self.src.line(h))
         if not f.v_d > f.v_s:

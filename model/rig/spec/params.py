@@ -71,16 +71,17 @@ def _tuple_with(t, i, v):
 
 def _checked_inertia(J, path, source):
     """The 9-tuple inertia ``J`` if it is positive definite, else an InputError."""
-    if np.linalg.eigvalsh(np.reshape(J, (3, 3))).min() <= 0:
-        raise InputError(f"parameter '{path}'", "inertia must stay positive definite", J[_INERTIA[path[-2:]]],
-                         "give a larger principal moment", source)
+    from model.rig.spec.load import check_inertia
+
+    check_inertia(J, f"parameter '{path}'", J[_INERTIA[path[-2:]]], source)
     return tuple(J)
 
 
 @dataclass(frozen=True)
 class PathRule:
     """One path form: ``template`` parts ("<rigid>", "<flex>", ... placeholders, else literal), SI
-    ``unit`` (a string or ``unit(spec, parts)``), physical ``rule`` ("> 0", ">= 0" or "finite"),
+    ``unit`` (a string or ``unit(spec, parts)``), physical ``rule`` ("> 0", ">= 0", "[0, 2]" (friction
+    coefficients) or "finite"; a principal moment of inertia also keeps the tensor positive definite),
     ``element(spec, parts)`` (what holds the value; its ``source`` is the file:line),
     ``get(element, parts) -> float`` and ``put(spec, parts, element, value) -> spec``."""
     template: tuple[str, ...]
@@ -146,8 +147,8 @@ GRAMMAR: tuple[PathRule, ...] = (
     _scalar("contact_law", "penetration_depth", "m", "> 0"),
     _scalar("contact_law", "tangential_stiffness", "N/m", "> 0"),
     _scalar("contact_law", "tangential_damping", "N*s/m", ">= 0"),
-    _scalar("friction", "mu_s", "", ">= 0"),
-    _scalar("friction", "mu_d", "", ">= 0"),
+    _scalar("friction", "mu_s", "", "[0, 2]"),
+    _scalar("friction", "mu_d", "", "[0, 2]"),
     _scalar("friction", "v_s", "m/s", "> 0"),
     _scalar("friction", "v_d", "m/s", "> 0"),
     _scalar("friction", "slip_speed", "m/s", "> 0"),
@@ -192,6 +193,14 @@ def get_parameter(spec: S.RigSpec, path: str) -> tuple[float, str]:
     return float(rule.get(rule.element(spec, parts), parts)), _unit(rule, spec, parts)
 
 
+def physical_range(spec: S.RigSpec, path: str) -> tuple[float, float, bool, str]:
+    """(low, high, low_open, rule text) of the values ``path`` can physically take (SI)."""
+    rule, parts = _lookup(spec, path)
+    return {"> 0": (0.0, np.inf, True, "> 0"), ">= 0": (0.0, np.inf, False, ">= 0"),
+            "[0, 2]": (0.0, 2.0, False, "a friction coefficient in [0, 2]"),
+            "finite": (-np.inf, np.inf, False, "finite")}[rule.rule]
+
+
 def parameter_source(spec: S.RigSpec, path: str) -> str:
     """``file:line`` of the element ``path`` points into (the rig file if unknown)."""
     rule, parts = _lookup(spec, path)
@@ -214,7 +223,7 @@ def with_values(spec: S.RigSpec, values: dict) -> S.RigSpec:
                              "has no damper)", raw, "set contact_law.tangential_stiffness in N/m first", source)
         v = to_si(raw, unit or "dimensionless", element=f"parameter '{path}'", source=source) if isinstance(raw, str) \
             else float(raw)
-        ok = np.isfinite(v) and {"> 0": v > 0, ">= 0": v >= 0, "finite": True}[rule.rule]
+        ok = np.isfinite(v) and {"> 0": v > 0, ">= 0": v >= 0, "[0, 2]": 0 <= v <= 2, "finite": True}[rule.rule]
         if not ok:
             shown = "" if rule.rule == "finite" else rule.rule
             raise InputError(f"parameter '{path}'", f"must be {shown or 'finite'} {unit}".rstrip(), raw,

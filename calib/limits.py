@@ -1,0 +1,51 @@
+"""Resource limits of a request, checked before any work starts.
+
+A simulated duration implies a number of stored samples (memory) and a computing time. Both are
+estimated from rates measured on the 2-core reference machine (noted where each rate is defined)
+and refused, with the number and the limit, when they exceed :func:`memory_limit_bytes` (a quarter of
+the machine's memory: results are copied by the analyses and plots) or :data:`TIME_LIMIT_S`.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+from core.errors import InputError
+
+TIME_LIMIT_S = 3600.0   # one hour of computing for one command
+
+
+def memory_limit_bytes() -> float:
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 4
+    except (ValueError, OSError, AttributeError):
+        return 4 * 2 ** 30
+
+
+@dataclass(frozen=True)
+class Rate:
+    """Cost of one simulated second: ``samples`` stored, ``bytes_per_sample``, ``wall_s`` of computing."""
+
+    samples: float
+    bytes_per_sample: float
+    wall_s: float
+
+
+def _size(n: float) -> str:
+    for unit, scale in (("GiB", 2 ** 30), ("MiB", 2 ** 20), ("KiB", 2 ** 10)):
+        if n >= scale:
+            return f"{n / scale:.3g} {unit}"
+    return f"{n:.0f} B"
+
+
+def check_duration(element: str, duration: float, rate: Rate, what: str) -> None:
+    """Refuse a simulated ``duration`` (s) whose memory or computing time exceeds the limits."""
+    memory = duration * rate.samples * rate.bytes_per_sample
+    seconds = duration * rate.wall_s
+    limit = memory_limit_bytes()
+    if memory <= limit and seconds <= TIME_LIMIT_S:
+        return
+    longest = min(limit / (rate.samples * rate.bytes_per_sample), TIME_LIMIT_S / rate.wall_s)
+    raise InputError(element, f"must fit the resource limits: {duration:g} s of {what} implies {_size(memory)} of "
+                     f"results and ~{seconds:.3g} s of computing (limits {_size(limit)} and {TIME_LIMIT_S:g} s)",
+                     f"{duration:g} s", f"give at most {longest:.4g} s")

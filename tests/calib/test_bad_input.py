@@ -1,0 +1,296 @@
+"""Bad input at 100 %: a corpus of study, target, rig and dataset files and command-line arguments.
+
+Every case gets one line on stderr naming the element, the rule, the value and the fix, exit code 2,
+no traceback, and nothing written: the folder the command runs in holds exactly the files the case
+set up (no database, no partial output folder). The resource cases are refused before any work
+starts (each would take hours or more memory than the machine has).
+"""
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from model.rig.spec.load import packaged_rig
+from tests.calib.conftest import cli_command
+from tests.calib.test_malformed import GOOD_STUDY, GOOD_TARGETS
+
+# element[ (source)]: rule, got value; fix   (core.errors.InputError)
+INPUT_ERROR = re.compile(r"^calib: error: (?P<element>.+?)(?: \((?P<source>[^()]*)\))?: (?P<rule>.+), got (?P<value>.+?); "
+                         r"(?P<fix>.+)$")
+# argparse's own errors, one line: the command, the argument, what is wrong with the value, where to look
+USAGE_ERROR = re.compile(r"^calib: error: calib[a-z ]*: .+: .+; see 'calib[a-z -]* --help'$")
+RIG = packaged_rig("thesis").read_text()
+
+
+def _study(tmp, text=GOOD_STUDY, targets=GOOD_TARGETS):
+    (tmp / "targets.toml").write_text(targets)
+    (tmp / "study.toml").write_text(text)
+    return ["study", "run", "study.toml", "--no-progress"]
+
+
+def _lin(path, lo, hi, extra=""):
+    """GOOD_STUDY with one lin-scale parameter ``path`` and the bounds given."""
+    return GOOD_STUDY.replace('path = "k1"\nbounds = ["3e5 N/m", "1.5e7 N/m"]\nscale = "log"',
+                              f'path = "{path}"\nbounds = [{lo}, {hi}]\nscale = "lin"{extra}')
+
+
+RIG_STUDY = """[study]
+name = "rigbad"
+
+[model]
+name = "rig"
+parameter_set = "nominal"
+
+[targets]
+file = "targets.toml"
+
+[[parameters]]
+path = "PATH"
+bounds = [LO, HI]
+scale = "lin"
+
+[optimizer]
+method = "least_squares"
+n_trials = 5
+"""
+RIG_TARGETS = GOOD_TARGETS.replace("stick_mode_1_frequency", "mode_a_frequency")
+
+
+def _rig_study(path, lo, hi):
+    return lambda tmp: _study(tmp, RIG_STUDY.replace("PATH", path).replace("LO", lo).replace("HI", hi), RIG_TARGETS)
+
+
+def _rig(old, new):
+    def setup(tmp):
+        assert old in RIG, old
+        (tmp / "rig.toml").write_text(RIG.replace(old, new, 1))
+        return ["modes", "rig.toml"]
+    return setup
+
+
+def _rig_text(data: bytes):
+    def setup(tmp):
+        (tmp / "rig.toml").write_bytes(data)
+        return ["modes", "rig.toml"]
+    return setup
+
+
+def _bytes(name, argv, data=b"\xff\xfe[study]\n"):
+    def setup(tmp):
+        _study(tmp)
+        (tmp / name).write_bytes(data)
+        return argv
+    return setup
+
+
+def _afile(argv):
+    def setup(tmp):
+        (tmp / "afile").write_text("a file, not a folder")
+        return argv
+    return setup
+
+
+def _with_study_in_afile(tmp):
+    (tmp / "afile").write_text("a file, not a folder")
+    return _study(tmp) + ["--storage", "sqlite:///afile/x.db"]
+
+
+def _dataset(edit=None):
+    def setup(tmp):
+        from calib.data.synthetic import write_synthetic_dataset
+
+        write_synthetic_dataset(tmp / "ds", duration=1.0)
+        if edit:
+            edit(tmp / "ds" / "dataset.toml")
+        return ["data", "show", "ds"]
+    return setup
+
+
+def _sidecar(old, new):
+    def edit(path):
+        text = path.read_text()
+        assert old in text, old
+        path.write_text(text.replace(old, new, 1))
+    return edit
+
+
+def _afile_and(setup):
+    def both(tmp):
+        (tmp / "afile").write_text("a file, not a folder")
+        return setup(tmp) + ["--plot", "afile/p"]
+    return both
+
+
+def _argv(*argv):
+    return lambda tmp: list(argv)
+
+
+# name -> (setup(tmp) -> argv, fragment the message must contain)
+CASES = {
+    # -- study files ---------------------------------------------------------------------------------
+    "study_not_utf8": (_bytes("study.toml", ["study", "run", "study.toml"]), "must be UTF-8 text, got 'byte 0xff at line 1'"),
+    "stiffness_bound_below_zero": (lambda t: _study(t, _lin("k3", '"-300 N/mm"', '"30000 N/mm"')),
+                                   "parameter 'k3' lower bound (study.toml:13): must be physically possible: a stiffness: >= 0"),
+    "all_negative_bounds": (lambda t: _study(t, _lin("k3", '"-3000 N/mm"', '"-300 N/mm"')),
+                            "must be physically possible: a stiffness: >= 0"),
+    "mass_bound_zero": (lambda t: _study(t, _lin("m3", '"0 kg"', '"14.7 kg"')), "a mass: > 0 (kg), got 0.0"),
+    "damping_below_zero": (lambda t: _study(t, _lin("c3", '"-5 N*s/m"', '"500 N*s/m"')), "a damping: >= 0"),
+    "friction_above_two": (lambda t: _study(t, _lin("friction.mag", "0.3", "2.5")),
+                           "parameter 'friction.mag' upper bound (study.toml:13): must be physically possible: "
+                           "a friction coefficient in [0, 2]"),
+    "normal_force_negative": (lambda t: _study(t, _lin("N", '"-100 N"', '"9000 N"')), "a normal force: > 0"),
+    "nominal_impossible": (lambda t: _study(t, _lin("k3", '"0 N/mm"', '"30000 N/mm"', '\nnominal = "-5 N/mm"')),
+                           "parameter 'k3' nominal (study.toml:15): must be physically possible"),
+    "bound_nan": (lambda t: _study(t, GOOD_STUDY.replace('"3e5 N/m"', '"nan N/m"')),
+                  "must be a finite quantity (no nan or inf), got 'nan N/m'"),
+    "bound_inf": (lambda t: _study(t, GOOD_STUDY.replace('"1.5e7 N/m"', '"inf N/m"')),
+                  "must be a finite quantity (no nan or inf), got 'inf N/m'"),
+    "bound_not_a_number": (lambda t: _study(t, GOOD_STUDY.replace('"3e5 N/m"', '"abc N/m"')),
+                           "parameter 'k1' bounds (study.toml:13): must be a quantity in N/m"),
+    "seed_negative": (lambda t: _study(t, GOOD_STUDY.replace("seed = 1", "seed = -1")), "study.seed (study.toml:3): must be an integer >= 0"),
+    "storage_in_a_file": (_with_study_in_afile, "storage 'sqlite:///afile/x.db': must be a folder (or a path where one "
+                                                "can be made), got 'afile'; it is an existing file"),
+    "storage_unknown_dialect": (lambda t: _study(t) + ["--storage", "mysql://u@h/db"],
+                                "storage: must be a SQLite or PostgreSQL URL"),
+    "workers_zero": (lambda t: _study(t) + ["--workers", "0"], "--workers: must be >= 1, got 0"),
+    "workers_for_least_squares": (lambda t: _study(t) + ["--workers", "2"],
+                                  "--workers: must be 1 for the sequential method least_squares, got 2"),
+    "n_trials_zero": (lambda t: _study(t) + ["--n-trials", "0"], "--n-trials: must be >= 1, got 0"),
+    "rig_mu_above_two": (_rig_study("friction.mu_s", "0.3", "2.5"), "a friction coefficient in [0, 2]"),
+    "rig_stiffness_below_zero": (_rig_study("bushing.B1.k.z", '"-270 N/mm"', '"2700 N/mm"'),
+                                 "parameter 'bushing.B1.k.z' lower bound (study.toml:13): must be physically possible: >= 0"),
+    "rig_mass_zero": (_rig_study("body.caliper.mass", '"0 kg"', '"8 kg"'), "must be physically possible: > 0 (kg)"),
+    # -- target files ----------------------------------------------------------------------------------
+    "targets_not_utf8": (_bytes("targets.toml", ["study", "run", "study.toml"], b"[target_set]\nname = \"\xe9\"\n"),
+                         "targets.toml:2): must be UTF-8 text, got 'byte 0xe9 at line 2'"),
+    "target_value_nan": (lambda t: _study(t, targets=GOOD_TARGETS.replace('"11.5 Hz"', '"nan Hz"')),
+                         "targets.toml:7): value must be finite, got 'nan Hz'"),
+    "target_uncertainty_inf": (lambda t: _study(t, targets=GOOD_TARGETS.replace('"0.06 Hz"', '"inf Hz"')),
+                               "got 'inf Hz'"),
+    # -- rig files (calib modes RIG.toml) ------------------------------------------------------------------
+    "rig_not_utf8": (_rig_text(RIG.encode()[:200] + b"\xff\n"),
+                     "must be UTF-8 text, got 'byte 0xff at line"),
+    "rig_com_nan": (_rig('com = "(-137, 21, 0) mm"', 'com = "(nan, 21, 0) mm"'),
+                    "rigid.outer_back_plate.com (rig.toml:46): vector entries must be finite numbers (no nan or inf)"),
+    "rig_com_inf": (_rig('com = "(-137, 21, 0) mm"', 'com = "(inf, 21, 0) mm"'), "vector entries must be finite numbers"),
+    "rig_com_two_entries": (_rig('com = "(-137, 21, 0) mm"', 'com = "(-137, 21) mm"'), "must have 3 entries"),
+    "rig_com_text": (_rig('com = "(-137, 21, 0) mm"', 'com = "(a, 21, 0) mm"'), "vector entries must be numbers"),
+    "rig_inertia_not_definite": (_rig('inertia = "(600, 700, 120, 0, 0, 0) kg*mm^2"',
+                                      'inertia = "(600, 700, -120, 0, 0, 0) kg*mm^2"'),
+                                 "rigid body 'outer_back_plate' inertia (rig.toml:47): must be positive definite"),
+    "rig_mass_negative": (_rig('mass = "0.35 kg"', 'mass = "-0.35 kg"'), "rigid.outer_back_plate.mass (rig.toml:45): must be > 0 kg"),
+    "rig_mass_no_unit": (_rig('mass = "0.35 kg"', "mass = 0.35"), "needs a unit compatible with kg"),
+    "rig_mu_s_three": (_rig('mu_s = 0.34', 'mu_s = 3.0'), "friction.mu_s (rig.toml:"),
+    "rig_mu_d_negative": (_rig('mu_d = ', 'mu_d = -0.1 #'), "must be a friction coefficient in [0, 2], got -0.1"),
+    "rig_mu_text": (_rig('mu_s = 0.34', 'mu_s = "a lot"'), "friction.mu_s (rig.toml:"),
+    "rig_poisson_too_large": (_rig("nu = 0.28", "nu = 0.7"), "Poisson's ratio must be in (-1, 0.5), got 0.7"),
+    "rig_poisson_text": (_rig("nu = 0.28", 'nu = "steel"'), "must be a quantity in dimensionless"),
+    "rig_modes_text": (_rig("modes = ", 'modes = "six" #'), "must be an integer, got 'six'"),
+    "rig_exponent_text": (_rig("exponent = ", 'exponent = "two" #'), "contact_law.exponent (rig.toml:"),
+    "rig_unknown_key": (_rig('mass = "0.35 kg"', 'mass = "0.35 kg"\nmas = "1 kg"'), "unknown key, got 'mas'; did you mean 'mass'?"),
+    "rig_bushing_negative": (_rig('k = "(', 'k = "(-'), "must be >= 0 N/m"),
+    "rig_direction_zero": (_rig('axis = "(0, 1, 0)"', 'axis = "(0, 0, 0)"'), "direction must be non-zero"),
+    "rig_toml_syntax": (_rig('mass = "0.35 kg"', 'mass = = "0.35 kg"'), "must be valid TOML"),
+    "rig_missing_section": (_rig_text(RIG.replace("[wire]", "[wirex]").encode()),
+                            "unknown key, got 'wirex'"),
+    "rig_file_missing": (_argv("modes", "nope.toml"), "rig file: must exist, got 'nope.toml'"),
+    # -- command-line arguments ----------------------------------------------------------------------------
+    "n_trials_not_a_number": (lambda t: _study(t) + ["--n-trials", "abc"], "argument --n-trials: invalid int value: 'abc'"),
+    "unknown_option": (_argv("modes", "thesis", "--max-frequncy", "5"), "unrecognized arguments: --max-frequncy 5"),
+    "max_frequency_negative": (_argv("modes", "thesis", "--max-frequency", "-5"), "--max-frequency: must be > 0 Hz, got -5.0"),
+    "max_frequency_zero": (_argv("modes", "thesis", "--max-frequency", "0"), "--max-frequency: must be > 0 Hz"),
+    "set_bare_number_with_unit_path": (_argv("modes", "thesis", "--set", "bushing.B1.k.z=1e-3"),
+                                       "parameter 'bushing.B1.k.z' (", ),
+    "set_negative_stiffness": (_argv("modes", "thesis", "--set", "bushing.B1.k.z=-5 N/mm"), "must be >= 0 N/m"),
+    "set_friction_above_two": (_argv("modes", "thesis", "--set", "friction.mu_s=3"), "must be [0, 2]"),
+    "set_unknown_path": (_argv("modes", "thesis", "--set", "bushing.B9.k.z=5 N/mm"), "parameter path"),
+    "set_without_value": (_argv("modes", "thesis", "--set", "bushing.B1.k.z"), "--set: must be PATH=VALUE"),
+    "modes_plot_in_a_file": (_afile(["modes", "thesis", "--plot", "afile/modes.png"]),
+                             "--plot: must be a path whose folders can be created, got 'afile/modes.png'"),
+    "reference_plot_in_a_file": (_afile(["reference", "sdof", "--plot", "afile/p"]),
+                                 "--plot: must be a path whose folders can be created, got 'afile/p'"),
+    "reference_plot_is_a_file": (_afile(["reference", "sdof", "--plot", "afile"]),
+                                 "--plot: must be a folder (or a path where one can be made), got 'afile'"),
+    "reference_duration_huge": (_argv("reference", "sdof", "--duration", "1e7 s"),
+                                "--duration: must fit the resource limits: 1e+07 s of the sdof model implies"),
+    "reference_duration_negative": (_argv("reference", "sdof", "--duration", "-1"), "--duration: must be > 0 s, got '-1'"),
+    "reference_duration_nan": (_argv("reference", "sdof", "--duration", "nan s"), "must be a finite quantity"),
+    "reference_duration_no_unit": (_argv("reference", "sdof", "--duration", "5"), 'needs a unit compatible with s, got \'5\'; write it as "5 s"'),
+    "reference_set_not_a_quantity": (_argv("reference", "sdof", "--set", "k=abc"), "parameter 'k'"),
+    "stability_plot_in_a_file": (_afile(["stability", "sdof", "--plot", "afile/p"]), "--plot: must be a path whose folders"),
+    "simulate_duration_huge": (_argv("simulate", "thesis", "--duration", "1e6 s"),
+                               "--duration: must fit the resource limits: 1e+06 s of the rig simulation implies"),
+    "simulate_duration_negative": (_argv("simulate", "thesis", "--duration", "-1"), "--duration: must be > 0 s, got '-1'"),
+    "simulate_out_in_a_file": (_afile(["simulate", "thesis", "--out", "afile/sim"]), "--out: must be a path whose folders"),
+    "simulate_cutoff_zero": (_argv("simulate", "thesis", "--cutoff", "0 Hz"), "--cutoff: must be > 0 Hz"),
+    "generate_duration_tiny": (_argv("data", "generate", "--synthetic", "--duration", "1e-6", "--out", "d"),
+                               "duration: must give at least 16 samples at 12500 Hz (the stick-slip analysis needs them), got 1e-06"),
+    "generate_duration_huge": (_argv("data", "generate", "--synthetic", "--duration", "1e9 s", "--out", "d"),
+                               "duration: must fit the resource limits"),
+    "generate_out_in_a_file": (_afile(["data", "generate", "--synthetic", "--out", "afile/d"]), "--out: must be a path"),
+    "generate_pressure_negative": (_argv("data", "generate", "--synthetic", "--pressure", "-8 bar", "--out", "d"),
+                                   "--pressure: must be > 0 Pa"),
+    "report_out_in_a_file": (_afile(["report", "anything", "--out", "afile/r"]), "--out: must be a path whose folders"),
+    "worker_unknown_study": (lambda t: _study(t) and ["study", "worker", "nope", "--storage", "sqlite:///nope.db"],
+                             "no such database file"),
+    # -- dataset files -------------------------------------------------------------------------------------
+    "dataset_sidecar_not_utf8": (_dataset(lambda p: p.write_bytes(p.read_bytes() + b"# \xff\n")), "must be UTF-8 text"),
+    "dataset_sample_rate_nan": (_dataset(_sidecar('sample_rate = "12500.0 Hz"', 'sample_rate = "nan Hz"')),
+                                "sample_rate (ds/dataset.toml:4): must be a finite quantity"),
+    "dataset_plot_in_a_file": (_afile_and(_dataset()), 
+                               "--plot: must be a path whose folders can be created"),
+}
+
+
+def test_corpus_has_sixty_kinds_or_more():
+    assert len(CASES) >= 60, len(CASES)
+
+
+def _files(folder: Path) -> set:
+    return {str(p.relative_to(folder)) for p in folder.rglob("*")}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_bad_input_gets_one_line_exit_2_and_writes_nothing(case, tmp_path, cli, monkeypatch):
+    setup, fragment = CASES[case]
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("CALIB_STORAGE", "sqlite:///out/studies.db")   # the default a valid run would create
+    argv = setup(tmp_path)
+    before = _files(tmp_path)
+    code, out, err = cli(*argv)
+    assert code == 2, (out, err)
+    assert "Traceback" not in err and err.count("\n") == 1, err
+    line = err.rstrip("\n")
+    assert INPUT_ERROR.match(line) or USAGE_ERROR.match(line) or line.startswith("calib: error: storage"), line
+    assert fragment in line, (fragment, line)
+    assert _files(tmp_path) == before, "nothing may be written for bad input"
+
+
+def test_the_issue_cases_in_a_subprocess_have_no_traceback(tmp_path):
+    """The first reproductions of the issue, as a user runs them (a fresh interpreter, the real entry point)."""
+    (tmp_path / "bad.toml").write_bytes(b"\xff\xfe[study]\n")
+    (tmp_path / "afile").write_text("x")
+    for argv in (["study", "run", "bad.toml"], ["reference", "sdof", "--plot", "afile/p"],
+                 ["simulate", "thesis", "--duration", "1e6 s"], ["study", "run", "bad.toml", "--n-trials", "abc"]):
+        proc = subprocess.run(cli_command(*argv), capture_output=True, text=True, cwd=tmp_path, timeout=120)
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1, proc.stderr
+    assert sorted(os.listdir(tmp_path)) == ["afile", "bad.toml"]
+
+
+def test_a_read_only_folder_is_refused_before_any_work(tmp_path, cli, monkeypatch):
+    """Root may write anywhere, so the test plays an unprivileged user: os.access (what the check asks)
+    says no for the read-only folder; the command must stop before computing anything."""
+    import core.outputs
+
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    real = os.access
+    monkeypatch.setattr(core.outputs.os, "access", lambda p, mode: False if Path(p) == folder else real(p, mode))
+    code, _, err = cli("reference", "sdof", "--plot", str(folder / "p"))
+    assert code == 2 and f"--plot: must be in a folder you can write to, got '{folder / 'p'}'; '{folder}' is not " \
+                         "writable" in err
+    assert os.listdir(folder) == []
