@@ -24,6 +24,7 @@ from optuna.distributions import FloatDistribution
 from optuna.trial import TrialState
 
 from calib.objective import Evaluation, Problem
+from calib.trial_store import counts_toward_budget, is_evaluation, is_interrupted, trials_for  # noqa: F401
 from core.errors import CalibError, InputError
 
 
@@ -139,28 +140,11 @@ def clipped_params(evaluation: Evaluation, problem: Problem) -> dict[str, float]
 def add_evaluation(study: optuna.Study, evaluation: Evaluation, problem: Problem, pareto: bool, method: str,
                    trials=None) -> None:
     """Record an evaluation made outside Optuna's ask/tell loop as a finished trial (one transaction)."""
-    from calib.trial_store import trials_for
-
     trials = trials or trials_for(study)
     state = TrialState.COMPLETE if evaluation.ok else TrialState.FAIL
     trials.add_finished(clipped_params(evaluation, problem), distributions(problem), state,
                         trial_values(evaluation, problem, pareto) if evaluation.ok else None,
                         evaluation_attrs(evaluation, method))
-
-
-def is_evaluation(trial) -> bool:
-    """True for trials that count toward the budget: complete ones and failed evaluations (with a reason)."""
-    return trial.state == TrialState.COMPLETE or (trial.state == TrialState.FAIL and "failure_reason" in trial.user_attrs)
-
-
-def is_interrupted(trial) -> bool:
-    """A trial stopped by a crash or Ctrl-C (FAIL without a failure reason): retried once."""
-    return trial.state == TrialState.FAIL and "failure_reason" not in trial.user_attrs
-
-
-def counts_toward_budget(trial) -> bool:
-    """Evaluations, and trials a worker is running or will run (the budget reserves them)."""
-    return is_evaluation(trial) or trial.state in (TrialState.RUNNING, TrialState.WAITING)
 
 
 def count_evaluations(study: optuna.Study) -> int:

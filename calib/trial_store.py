@@ -68,6 +68,21 @@ def _utcnow() -> datetime.datetime:
     return datetime.datetime.now(datetime.timezone.utc).replace(tzinfo=None)   # Optuna stores naive UTC
 
 
+def is_evaluation(trial) -> bool:
+    """True for trials that count toward the budget: complete ones and failed evaluations (with a reason)."""
+    return trial.state == TrialState.COMPLETE or (trial.state == TrialState.FAIL and "failure_reason" in trial.user_attrs)
+
+
+def is_interrupted(trial) -> bool:
+    """A trial stopped by a crash or Ctrl-C (FAIL without a failure reason): retried once."""
+    return trial.state == TrialState.FAIL and "failure_reason" not in trial.user_attrs
+
+
+def counts_toward_budget(trial) -> bool:
+    """Evaluations, and trials a worker is running or will run (the budget reserves them)."""
+    return is_evaluation(trial) or trial.state in (TrialState.RUNNING, TrialState.WAITING)
+
+
 def rdb_backend(study: optuna.Study) -> RDBStorage | None:
     """The :class:`RDBStorage` under ``study`` (Optuna wraps it in a cache), or None for other storages."""
     storage = study._storage
@@ -304,8 +319,6 @@ class MemoryTrials:
         return self.study.user_attrs.get("n_trials")
 
     def claim(self) -> int | None:
-        from calib.storage import counts_toward_budget
-
         trials = self.study.get_trials(deepcopy=False)
         done = {t.system_attrs["failed_trial"] for t in trials if "failed_trial" in t.system_attrs}
         budget = self._budget()

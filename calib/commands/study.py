@@ -104,10 +104,13 @@ def _result_doc(study, result) -> dict:
 
 
 def _result_text(study, result) -> str:
+    from calib.storage import reproducibility
+
     lines = [f"study {study.study_name}: {result.status} ({result.method}) - {result.message}",
              f"evaluations: {result.n_evaluations_run} this run, {result.n_evaluations_total} in total, "
              f"{result.n_failed_total} failed", f"best chi-square cost: {result.best_cost:.6g}",
              f"regularization: {result.regularization}",
+             f"reproducibility: {reproducibility(study)[1]}",
              f"stored in {study._storage._backend.url if hasattr(study._storage, '_backend') else 'the storage'}"
              f" as study '{study.study_name}'"]
     lines += [f"  {k} = {v:.6g}" for k, v in result.best_values.items()]
@@ -156,7 +159,8 @@ def _status(args) -> int:
     text = "\n".join(f"{d['study']}: {d['n_evaluations']}/{d['budget_n_trials']} evaluations "
                      f"({d['n_failed_evaluations']} failed, {d['n_interrupted']} interrupted, {d['n_running']} running), "
                      f"best cost {d['best_cost'] if d['best_cost'] is None else format(d['best_cost'], '.6g')}, "
-                     f"method {d['method']}" for d in status.studies) or "no studies"
+                     f"method {d['method']}" + ("" if d["reproducible"] else f"; {d['reproducibility']}")
+                     for d in status.studies) or "no studies"
     emit(args, status, text)
     return 0
 
