@@ -98,7 +98,8 @@ def soak(url: str, folder: Path, method: str, workers: int, budget: int, kills: 
     interrupted = sum(1 for t in final if t.state == TrialState.FAIL and "failure_reason" not in t.user_attrs)
     retried = sum(1 for t in final if "failed_trial" in t.system_attrs)
     bad_exits = [p.returncode for p in procs if p.returncode not in (0,)]
-    print(f"soak: {workers} workers, {done_kills} SIGKILLs with restarts, {wall:.0f} s, method {method}")
+    print(f"soak: {workers} workers, {done_kills} SIGKILLs with restarts, {wall:.0f} s, method {method}, "
+          f"load average {os.getloadavg()[0]:.1f}")
     print(f"  budget {budget}: completed {len(complete)}, failed evaluations {failed_eval} "
           f"(evaluations {len(complete) + failed_eval})")
     print(f"  lost {lost} (of {len(seen)} complete trials seen during the run), duplicated {duplicated}, "
@@ -135,12 +136,14 @@ def speedup(make_url, folder: Path, method: str, n: int) -> None:
         else:
             workers = "2" if label.endswith("2") else "1"
             spawn("study", "run", str(path), "--storage", url, "--no-progress", "--workers", workers).wait()
-        rows[label] = (span(url, name), time.monotonic() - t0, len(trials(url, name)))
-    base_span, base_wall, _ = rows["1 driver, --workers 1"]
-    print(f"speedup on {n} rig evaluations ({method}), 2 cores:")
-    for label, (s, w, count) in rows.items():
+        rows[label] = (span(url, name), time.monotonic() - t0, len(trials(url, name)), os.getloadavg()[0])
+    base_span, base_wall, _, _ = rows["1 driver, --workers 1"]
+    print(f"speedup on {n} rig evaluations ({method}), {os.cpu_count()} cores:")
+    for label, (s, w, count, load) in rows.items():
         print(f"  {label:26s}: trials {s:6.1f} s, command {w:6.1f} s ({count} trials)  "
-              f"speedup {base_span / s:4.2f}x (trials), {base_wall / w:4.2f}x (command)")
+              f"speedup {base_span / s:4.2f}x (trials), {base_wall / w:4.2f}x (command); load average {load:.1f}")
+    print("  (a load average above the core count means other processes share the cores: the speedup is then "
+          "bounded by the share the workers get, not by the study)")
 
 
 def main(argv=None) -> int:
@@ -152,6 +155,7 @@ def main(argv=None) -> int:
     ap.add_argument("--speed-trials", type=int, default=120)
     ap.add_argument("--method", default="optuna-random")
     ap.add_argument("--seed", type=int, default=0, help="seed of the kill schedule")
+    ap.add_argument("--no-soak", action="store_true", help="only the speedup")
     args = ap.parse_args(argv)
     from tests.pgserver import create_database, postgres_server
 
@@ -160,7 +164,9 @@ def main(argv=None) -> int:
         if base is None:
             print("no PostgreSQL server: give --url or install the PostgreSQL binaries")
             return 1
-        soak(create_database(base, "soak"), Path(tmp), args.method, args.workers, args.budget, args.kills, args.seed)
+        if not args.no_soak:
+            soak(create_database(base, "soak"), Path(tmp), args.method, args.workers, args.budget, args.kills,
+                 args.seed)
         speedup(lambda name: create_database(base, name), Path(tmp), args.method, args.speed_trials)
     return 0
 
