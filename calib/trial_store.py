@@ -141,34 +141,35 @@ class RdbTrials:
 
     # -- the study lock and counts ----------------------------------------------------------------
     def _lock(self, conn) -> None:
-        stmt = sa.select(self.ST.c.study_id).where(self.ST.c.study_id == self.study_id)
         if conn.dialect.name != "sqlite":   # SQLite: BEGIN IMMEDIATE already holds the write lock
-            stmt = stmt.with_for_update()
-        conn.execute(stmt)
+            conn.execute(sa.select(self.ST.c.study_id).where(self.ST.c.study_id == self.study_id).with_for_update())
 
-    def _budget(self, conn) -> int | None:
-        raw = conn.execute(sa.select(self.SU.c.value_json).where(
-            (self.SU.c.study_id == self.study_id) & (self.SU.c.key == "n_trials"))).scalar()
-        return None if raw is None else int(json.loads(raw))
+    def _state(self, conn) -> tuple[int | None, int, int | None, int]:
+        """(budget, counted, first waiting trial id, number of trials) in one statement."""
+        T, SU = self.T, self.SU
+        mine = T.c.study_id == self.study_id
+        live = T.c.state.in_([TrialState.COMPLETE, TrialState.RUNNING, TrialState.WAITING])
+        row = conn.execute(sa.select(
+            sa.select(SU.c.value_json).where((SU.c.study_id == self.study_id) & (SU.c.key == "n_trials"))
+            .scalar_subquery(),
+            sa.select(sa.func.count()).select_from(T).where(
+                mine & (live | ((T.c.state == TrialState.FAIL) & self._has_reason()))).scalar_subquery(),
+            sa.select(T.c.trial_id).where(mine & (T.c.state == TrialState.WAITING)).order_by(T.c.number).limit(1)
+            .scalar_subquery(),
+            sa.select(sa.func.count()).select_from(T).where(mine).scalar_subquery())).one()
+        return (None if row[0] is None else int(json.loads(row[0])), row[1], row[2], row[3])
 
     def _has_reason(self):
         U = self.U
         return sa.exists().where((U.c.trial_id == self.T.c.trial_id) & (U.c.key == "failure_reason"))
 
-    def _counted(self, conn) -> int:
-        """Trials that use up budget: complete, failed evaluations (with a reason), running, waiting."""
-        T = self.T
-        live = T.c.state.in_([TrialState.COMPLETE, TrialState.RUNNING, TrialState.WAITING])
-        return conn.execute(sa.select(sa.func.count()).select_from(T).where(
-            (T.c.study_id == self.study_id) & (live | ((T.c.state == TrialState.FAIL) & self._has_reason())))).scalar()
-
     def _next_number(self, conn) -> int:
         T = self.T
         return conn.execute(sa.select(sa.func.count()).select_from(T).where(T.c.study_id == self.study_id)).scalar()
 
-    def _insert_trial(self, conn, state, system_attrs=None, start=None, complete=None) -> int:
+    def _insert_trial(self, conn, state, system_attrs=None, start=None, complete=None, number=None) -> int:
         trial_id = conn.execute(sa.insert(self.T).values(
-            number=self._next_number(conn), study_id=self.study_id, state=state,
+            number=self._next_number(conn) if number is None else number, study_id=self.study_id, state=state,
             datetime_start=start, datetime_complete=complete)).inserted_primary_key[0]
         if system_attrs:
             conn.execute(sa.insert(self.S), [{"trial_id": trial_id, "key": k, "value_json": json.dumps(v)}
@@ -242,19 +243,19 @@ class RdbTrials:
         if maintain:
             self._maintained = time.monotonic()
             self._fail_stale(conn)
-        budget = self._budget(conn)
-        room = None if budget is None else budget - self._counted(conn)
+        budget, counted, waiting, number = self._state(conn)
+        room = None if budget is None else budget - counted
         if maintain and (room is None or room > 0):
             self._retry_failed(conn, room)
-        waiting = conn.execute(sa.select(T.c.trial_id).where(
-            (T.c.study_id == self.study_id) & (T.c.state == TrialState.WAITING)).order_by(T.c.number).limit(1)).scalar()
+            budget, counted, waiting, number = self._state(conn)
+            room = None if budget is None else budget - counted
         if waiting is not None:
             conn.execute(sa.update(T).where(T.c.trial_id == waiting).values(state=TrialState.RUNNING,
                                                                             datetime_start=_utcnow()))
             return waiting
         if room is not None and room <= 0:
             return None
-        return self._insert_trial(conn, TrialState.RUNNING, start=_utcnow())
+        return self._insert_trial(conn, TrialState.RUNNING, start=_utcnow(), number=number)
 
     def unfinished(self) -> int:
         """Running and waiting trials of the study (any process)."""
