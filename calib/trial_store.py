@@ -138,6 +138,7 @@ class RdbTrials:
         self.SU, self.ST = m.StudyUserAttributeModel.__table__, m.StudyModel.__table__
         self._value_repr = m.TrialValueModel.value_to_stored_repr
         self._maintained = -math.inf   # when this process last looked for dead trials (monotonic s)
+        self._claimed: dict[int, optuna.trial.FrozenTrial] = {}
 
     # -- the study lock and counts ----------------------------------------------------------------
     def _lock(self, conn) -> None:
@@ -252,10 +253,25 @@ class RdbTrials:
         if waiting is not None:
             conn.execute(sa.update(T).where(T.c.trial_id == waiting).values(state=TrialState.RUNNING,
                                                                             datetime_start=_utcnow()))
+            number = conn.execute(sa.select(T.c.number).where(T.c.trial_id == waiting)).scalar()
+            attrs = {k: json.loads(v) for k, v in conn.execute(
+                sa.select(self.S.c.key, self.S.c.value_json).where(self.S.c.trial_id == waiting)).all()}
+            self._remember(waiting, number, attrs)
             return waiting
         if room is not None and room <= 0:
             return None
-        return self._insert_trial(conn, TrialState.RUNNING, start=_utcnow(), number=number)
+        trial_id = self._insert_trial(conn, TrialState.RUNNING, start=_utcnow(), number=number)
+        self._remember(trial_id, number, {})
+        return trial_id
+
+    def _remember(self, trial_id: int, number: int, system_attrs: dict) -> None:
+        self._claimed[trial_id] = optuna.trial.FrozenTrial(
+            number, TrialState.RUNNING, None, datetime.datetime.now(), None, {}, {}, {}, system_attrs, {}, trial_id)
+
+    def claimed(self, trial_id: int) -> optuna.trial.FrozenTrial:
+        """The trial this process just claimed, as Optuna would read it back (no parameters yet), without
+        reading it back (a ~6 ms ORM query on PostgreSQL)."""
+        return self._claimed.pop(trial_id)
 
     def unfinished(self) -> int:
         """Running and waiting trials of the study (any process)."""
@@ -340,6 +356,9 @@ class MemoryTrials:
 
     def unfinished(self) -> int:
         return len(self.study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)))
+
+    def claimed(self, trial_id: int) -> optuna.trial.FrozenTrial:
+        return self.study._storage.get_trial(trial_id)
 
     def write_params(self, trial_id, params, dists) -> None:
         storage = self.study._storage

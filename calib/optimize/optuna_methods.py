@@ -18,6 +18,7 @@ the trials' system attributes and NSGA-II rebuilds its generations from the stor
 from __future__ import annotations
 
 import contextlib
+import copy
 import time
 
 import optuna
@@ -50,6 +51,20 @@ def make_sampler(kind: str, problem, settings: dict, seed: int, n_done: int):
     raise KeyError(kind)
 
 
+class _Claimed:
+    """Stands in for the study's storage while Optuna builds the Trial of a trial this process just
+    claimed: that trial is answered from memory, everything else goes to the real storage."""
+
+    def __init__(self, storage, frozen):
+        self._storage, self._frozen = storage, frozen
+
+    def get_trial(self, trial_id):
+        return self._frozen if trial_id == self._frozen._trial_id else self._storage.get_trial(trial_id)
+
+    def __getattr__(self, name):
+        return getattr(self._storage, name)
+
+
 class _HeldParams:
     """Stands in for a trial's storage while the sampler suggests: parameter writes are collected
     (then stored in one transaction), everything else goes to the real storage."""
@@ -67,7 +82,13 @@ class _HeldParams:
 def _propose(study, trial_id: int, problem, trials, dists) -> optuna.Trial:
     """The sampler's parameters for the claimed trial ``trial_id``, stored in one transaction."""
     study._thread_local.cached_all_trials = None   # what Study.ask does first: the sampler reads the storage anew
-    trial = optuna.Trial(study, trial_id)
+    real = study._storage
+    study._storage = _Claimed(real, trials.claimed(trial_id))
+    try:
+        trial = optuna.Trial(study, trial_id)
+    finally:
+        study._storage = real
+    trial.storage = real
     held = _HeldParams(trial.storage)
     trial.storage = held
     for p in problem.space.parameters:
@@ -116,7 +137,7 @@ def run(kind, problem, recorder, settings, seed, workers):
 def _finish(study, trials, trial, ev, problem, recorder) -> None:
     state = TrialState.COMPLETE if ev.ok else TrialState.FAIL
     values = trial_values(ev, problem, recorder.pareto) if ev.ok else None
-    frozen = study._storage.get_trial(trial._trial_id)
+    frozen = copy.copy(trial._cached_frozen_trial)   # the trial as proposed, not read back from the database
     study.sampler.after_trial(study, frozen, state, values)
     if trials.finish(trial._trial_id, state, values, evaluation_attrs(ev, recorder.method)):
         recorder.note(ev)
