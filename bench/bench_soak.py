@@ -12,9 +12,11 @@ the speedup is the storage's and the coordination's). A throwaway PostgreSQL ser
    seen during the run and gone at the end), duplicated (complete trials with the same parameters),
    stuck (RUNNING or WAITING at the end), interrupted and retried.
 2. speedup: the same study, fresh databases, ``--speed-trials`` evaluations: one ``study run`` against
-   ``study run`` + one ``study worker`` (two drivers) and against ``study run --workers 2`` (one driver,
-   two evaluating processes). Wall time from the first trial's start to the last trial's end (the
-   database's timestamps: process start-up, the same in both, is left out) and of the whole command.
+   ``study run --workers 2`` (one driver, two evaluating processes) and ``study run`` + one ``study
+   worker`` (two drivers; the worker starts once the study exists, so it joins late). Wall time from
+   the first trial's start to the last trial's end (the database's timestamps: process start-up is
+   left out) and of the whole command; best of ``--repeat`` interleaved runs (other sessions share
+   this machine's cores, and their bursts would otherwise decide the ratio).
 
     .venv/bin/python bench/bench_soak.py [--workers 3] [--budget 300] [--kills 8] [--speed-trials 120]
 """
@@ -115,35 +117,55 @@ def span(url: str, name: str) -> float:
     return (end - start).total_seconds()
 
 
-def speedup(make_url, folder: Path, method: str, n: int) -> None:
-    rows = {}
-    for label in ("1 driver, --workers 1", "2 drivers (run + worker)", "1 driver, --workers 2"):
-        name = "speed" + str(len(rows))
-        url = make_url(name)
-        path = study_file(folder, name, method, n)
-        t0 = time.monotonic()
-        if label.startswith("2 drivers"):
-            run = spawn("study", "run", str(path), "--storage", url, "--no-progress")
-            while True:   # the worker joins as soon as the study exists
-                try:
-                    trials(url, name)
-                    break
-                except Exception:
-                    time.sleep(0.2)
-            worker = spawn("study", "worker", name, "--storage", url, "--no-progress")
-            run.wait()
-            worker.wait()
-        else:
-            workers = "2" if label.endswith("2") else "1"
-            spawn("study", "run", str(path), "--storage", url, "--no-progress", "--workers", workers).wait()
-        rows[label] = (span(url, name), time.monotonic() - t0, len(trials(url, name)), os.getloadavg()[0])
-    base_span, base_wall, _, _ = rows["1 driver, --workers 1"]
-    print(f"speedup on {n} rig evaluations ({method}), {os.cpu_count()} cores:")
-    for label, (s, w, count, load) in rows.items():
-        print(f"  {label:26s}: trials {s:6.1f} s, command {w:6.1f} s ({count} trials)  "
-              f"speedup {base_span / s:4.2f}x (trials), {base_wall / w:4.2f}x (command); load average {load:.1f}")
+def _one(make_url, folder: Path, method: str, n: int, label: str, tag: str) -> tuple[float, float, float]:
+    """(trial span, command wall time, load average, CPU seconds of the processes) of one configuration."""
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    name = f"speed_{tag}"
+    url = make_url(name)
+    path = study_file(folder, name, method, n)
+    t0 = time.monotonic()
+    if label.startswith("2 drivers"):
+        run = spawn("study", "run", str(path), "--storage", url, "--no-progress")
+        while True:   # the worker joins as soon as the study exists
+            try:
+                trials(url, name)
+                break
+            except Exception:
+                time.sleep(0.2)
+        worker = spawn("study", "worker", name, "--storage", url, "--no-progress")
+        run.wait()
+        worker.wait()
+    else:
+        workers = "2" if label.endswith("2") else "1"
+        spawn("study", "run", str(path), "--storage", url, "--no-progress", "--workers", workers).wait()
+    assert len(trials(url, name)) >= n
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    return span(url, name), time.monotonic() - t0, os.getloadavg()[0], cpu
+
+
+def speedup(make_url, folder: Path, method: str, n: int, repeat: int) -> None:
+    labels = ("1 driver, --workers 1", "1 driver, --workers 2", "2 drivers (run + worker)")
+    runs = {label: [] for label in labels}
+    for r in range(repeat):   # interleaved, so a burst of other load hits every configuration alike
+        for k, label in enumerate(labels):
+            runs[label].append(_one(make_url, folder, method, n, label, f"{r}_{k}"))
+    best = {label: (min(x[0] for x in rs), min(x[1] for x in rs)) for label, rs in runs.items()}
+    base_span, base_wall = best[labels[0]]
+    loads = [x[2] for rs in runs.values() for x in rs]
+    print(f"speedup on {n} rig evaluations ({method}), {os.cpu_count()} cores, best of {repeat} interleaved runs "
+          f"(load average {min(loads):.1f} to {max(loads):.1f}):")
+    for label in labels:
+        s, w = best[label]
+        spans = ", ".join(f"{x[0]:.1f}" for x in runs[label])
+        cpu = min(x[3] for x in runs[label]) / n
+        print(f"  {label:26s}: trials {s:6.1f} s (runs {spans}), command {w:6.1f} s  "
+              f"speedup {base_span / s:4.2f}x (trials), {base_wall / w:4.2f}x (command); "
+              f"{1e3 * cpu:.0f} ms CPU per trial")
     print("  (a load average above the core count means other processes share the cores: the speedup is then "
-          "bounded by the share the workers get, not by the study)")
+          "bounded by the share the workers get, not by the study; equal CPU per trial means the work scales)")
 
 
 def main(argv=None) -> int:
@@ -156,6 +178,7 @@ def main(argv=None) -> int:
     ap.add_argument("--method", default="optuna-random")
     ap.add_argument("--seed", type=int, default=0, help="seed of the kill schedule")
     ap.add_argument("--no-soak", action="store_true", help="only the speedup")
+    ap.add_argument("--repeat", type=int, default=3, help="interleaved runs of each speedup configuration (best kept)")
     args = ap.parse_args(argv)
     from tests.pgserver import create_database, postgres_server
 
@@ -167,7 +190,7 @@ def main(argv=None) -> int:
         if not args.no_soak:
             soak(create_database(base, "soak"), Path(tmp), args.method, args.workers, args.budget, args.kills,
                  args.seed)
-        speedup(lambda name: create_database(base, name), Path(tmp), args.method, args.speed_trials)
+        speedup(lambda name: create_database(base, name), Path(tmp), args.method, args.speed_trials, args.repeat)
     return 0
 
 
