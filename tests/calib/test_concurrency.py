@@ -160,3 +160,41 @@ def test_sigkill_of_workers_then_restart_loses_and_duplicates_nothing(postgres_u
     assert again.returncode == 0, again.stderr
     workers[1].communicate(timeout=300)
     _check_complete(_trials(postgres_url, "killed"), budget)
+
+
+def test_postgresql_errors_are_one_line_naming_the_fix(postgres_base_url, tmp_path, cli, monkeypatch):
+    import importlib.util
+
+    path = small_study(tmp_path, name="pgerr", n_trials=5, use=MODES)
+    for url, words in ((f"{postgres_base_url}/no_such_db", 'database "no_such_db" does not exist'),
+                       ("postgresql://calib@127.0.0.1:1/x", "Connection refused")):
+        code, _, err = cli("study", "run", str(path), "--storage", url, "--no-progress")
+        assert code == 2 and err.count("\n") == 1 and words in err, err
+        assert "check that the server runs and the database exists" in err
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "psycopg" else real(name, *a))
+    code, _, err = cli("study", "run", str(path), "--storage", f"{postgres_base_url}/x", "--no-progress")
+    assert code == 2 and err.count("\n") == 1
+    assert "a PostgreSQL URL needs the database driver package 'psycopg'" in err
+    assert "pip install -e '.[postgres]' (installs psycopg 3)" in err
+
+
+def test_a_trial_written_in_one_transaction_reads_back_as_optunas_own(url):
+    """The slim writer's rows are the ones Optuna writes: the same FrozenTrial, read by Optuna."""
+    from optuna.distributions import FloatDistribution
+    from optuna.trial import create_trial
+
+    from calib.trial_store import RdbTrials, rdb_backend
+
+    storage = open_storage(url)
+    dists = {"k1": FloatDistribution(1.0, 10.0, log=True), "c": FloatDistribution(-1.0, 1.0)}
+    params, attrs = {"k1": 2.5, "c": -0.25}, {"evaluation": {"cost": 1.5, "x": [1.0, float("nan")]}, "note": "x"}
+    own = optuna.create_study(storage=storage, study_name="own", directions=["minimize", "minimize"])
+    own.add_trial(create_trial(params=params, distributions=dists, values=[1.5, float("inf")], user_attrs=attrs))
+    slim = optuna.create_study(storage=storage, study_name="slim", directions=["minimize", "minimize"])
+    RdbTrials(slim, rdb_backend(slim)).add_finished(params, dists, TrialState.COMPLETE, [1.5, float("inf")], attrs)
+    a, b = own.trials[0], slim.trials[0]
+    for field in ("number", "state", "values", "params", "distributions", "system_attrs", "intermediate_values"):
+        assert getattr(a, field) == getattr(b, field), field
+    assert a.user_attrs["note"] == b.user_attrs["note"] and a.user_attrs.keys() == b.user_attrs.keys()
+    assert repr(a.user_attrs["evaluation"]) == repr(b.user_attrs["evaluation"])   # NaN compares unequal to itself
