@@ -82,12 +82,11 @@ def open_storage(url: str, create: bool = True):
         try:
             storage = optuna.storages.RDBStorage(engine_url, engine_kwargs=kwargs)
             break
-        except (sqlalchemy.exc.IntegrityError, sqlalchemy.exc.ProgrammingError):
-            # two processes creating the schema of a new database at once: the loser finds it made
-            if attempt == 4:
-                raise
-            time.sleep(0.2 * (attempt + 1))
         except Exception as exc:  # sqlalchemy raises many types for a bad server, database or file
+            text = str(exc).lower()
+            if attempt < 4 and any(w in text for w in ("already exists", "unique constraint", "duplicate key")):
+                time.sleep(0.2 * (attempt + 1))   # two processes made a new database's schema at once
+                continue
             raise CalibError(f"storage '{url}': cannot open ({_one_line(exc)}); check that the server runs and the "
                              "database exists (PostgreSQL: createdb NAME), or pass another --storage") from None
     if url.startswith("sqlite"):
