@@ -8,7 +8,7 @@ evaluation), evaluates them in parallel and finishes them in the order they were
 sampler therefore sees the same history at every batch whatever the timing: the same seed and the
 same worker count give the same trials, as long as no other driver joins (see
 :func:`calib.storage.reproducibility`). A trial whose owner died (no heartbeat for
-:data:`calib.trial_store.GRACE_PERIOD_S`) or that Ctrl-C stopped is failed and queued again once.
+:func:`calib.trial_store.grace_period_s`) or that Ctrl-C stopped is failed and queued again once.
 
 Optuna stores trials, not sampler state, so a resumed run builds a fresh sampler that must not
 replay its start-up phase: ``n_startup_trials = max(0, n_startup - n_done)`` and the seed is
