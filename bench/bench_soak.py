@@ -60,7 +60,10 @@ def trials(url: str, name: str):
 
 
 def spawn(*argv, env=None) -> subprocess.Popen:
-    return subprocess.Popen(cli_command(*argv), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    """A ``calib`` process in its own session, as if started from its own shell (Linux's autogroup
+    scheduler shares the CPU per session)."""
+    return subprocess.Popen(cli_command(*argv), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env,
+                            start_new_session=True)
 
 
 def soak(url: str, folder: Path, method: str, workers: int, budget: int, kills: int, seed: int) -> None:

@@ -4,7 +4,10 @@ Processes, not threads: an evaluation is Python and numpy on small matrices, whi
 a time (``--workers 2`` with threads gave 1.03-1.5x on 2 cores). The children are forked, so the
 problem (compiled model, cached structure) is shared without pickling; they ignore Ctrl-C (the
 driver stops at a batch boundary), die with the driver (``PR_SET_PDEATHSIG``) and never touch the
-driver's database connections (``engine.dispose(close=False)``). One worker evaluates in-process.
+driver's database connections (``engine.dispose(close=False)``). Each child runs in its own session
+(``setsid``), as a worker started from its own shell would: with the kernel's autogroup scheduling
+(Debian's default) the CPU is shared per session, so K children in the driver's session would get
+the share of one process when other sessions are busy. One worker evaluates in-process.
 """
 from __future__ import annotations
 
@@ -22,6 +25,8 @@ def _child_start(problem) -> None:
     global _PROBLEM
     _PROBLEM = problem
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    with contextlib.suppress(OSError):
+        os.setsid()   # its own session: Linux's autogroup scheduler shares the CPU per session, not per process
     with contextlib.suppress(OSError, AttributeError):
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG
     if os.getppid() == 1:   # the driver died before the line above
