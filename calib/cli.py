@@ -37,6 +37,7 @@ EXAMPLES = {
     "study resume": ["calib study resume rig_4mms_8bar", "calib study resume rig_4mms_8bar --n-trials 400"],
     "study status": ["calib study status", "calib study status rig_4mms_8bar --json"],
     "study export": ["calib study export rig_4mms_8bar --out calibrated.toml"],
+    "study worker": ["calib study worker three_dof_pareto --storage postgresql://calib@dbhost/studies --workers 2"],
     "study list": ["calib study list --storage sqlite:///out/studies.db"],
     "compare": ["calib compare rig_4mms_8bar",
                 "calib compare rig_4mms_8bar --parameters studies/parameter_sets/thesis_table_6_2.toml"],
@@ -79,8 +80,15 @@ def _version() -> str:
         return "unknown (not installed)"
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its usage errors as one line (argparse prints the usage block first)."""
+
+    def error(self, message: str):
+        self.exit(2, f"calib: error: {self.prog}: {message}; see '{self.prog} --help'\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="calib", description=__doc__.splitlines()[0],
+    parser = _Parser(prog="calib", description=__doc__.splitlines()[0],
                                      epilog="Run 'calib COMMAND --help' for a command's options and examples.")
     parser.add_argument("--version", action="version", version=f"calib {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from calib.jsonout import to_json_ready
+from core.errors import InputError
 
 # the thesis's driven-run results, sec. 6.1: ADAMS model and rig stick-slip frequency, stick:slip time
 THESIS_STICK_SLIP = {"adams_f_ss_hz": 3.61, "rig_f_ss_hz": 3.49, "stick_slip_ratio": 9.0}
@@ -115,6 +116,16 @@ def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str
     from calib.progress import quiet
     from calib.rig_inputs import rig_inputs
 
+    from calib.limits import Rate, check_duration
+    from core.outputs import check_output_path
+
+    if not duration > 0:
+        raise InputError("--duration", "must be > 0 s", duration, 'give a positive duration, e.g. "3 s"')
+    # per simulated second at 12.5 kHz, measured on the 2-core reference machine: 12501 samples of 778 B,
+    # about 1-6 s of computing with a smooth law (CVODES) and 0.05 s with the switch law's exact path
+    check_duration("--duration", duration, Rate(12_500, 800, 0.1 if friction == "switch" else 6.0), "the rig simulation")
+    if out:
+        check_output_path(out, "--out")
     progress = quiet(progress)
     progress.stage("loading and compiling the rig")
     inputs = rig_inputs(rig, bushings, parameters, overrides, si=si, storage=storage,

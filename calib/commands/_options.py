@@ -15,7 +15,8 @@ def quantity(text, unit: str, element: str) -> float:
 
 
 def rig_overrides(items: list[str]) -> dict[str, float | str]:
-    """``--set PATH=VALUE`` items as {path: value}: a bare number is SI, text keeps its unit."""
+    """``--set PATH=VALUE`` items as {path: value}: a bare number stays a number (refused for a
+    dimensional path unless ``--si``, :func:`calib.rig_inputs.override_si`), text keeps its unit."""
     out = {}
     for item in items:
         path, sep, value = item.partition("=")
@@ -55,3 +56,26 @@ def echo_applied(applied) -> list[str]:
             lines.append(f"applied {origin}:")
         lines.append(f"  {r['path']} = {r['value']} (rig file {r['was']})")
     return lines
+
+
+def output_path(path, element: str, kind: str = "folder"):
+    """Refuse, before any work, an output ``path`` that cannot be created (see :mod:`core.outputs`)."""
+    from core.outputs import check_output_path
+
+    if path is not None:
+        check_output_path(path, element, kind)
+    return path
+
+
+def positive_quantity(text, unit: str, element: str) -> float:
+    """:func:`quantity` that must be > 0 (checked before the unit is suggested, so the fix is valid)."""
+    try:
+        bare = float(text)
+    except (TypeError, ValueError):
+        bare = None
+    if bare is not None and not bare > 0:
+        raise InputError(element, f"must be > 0 {unit}", text, f'give a positive value, e.g. "1 {unit}"')
+    value = quantity(text, unit, element)
+    if not value > 0:
+        raise InputError(element, f"must be > 0 {unit}", text, f'give a positive value, e.g. "1 {unit}"')
+    return value

@@ -10,7 +10,8 @@ from __future__ import annotations
 import argparse
 
 from calib.progress import stderr_progress
-from calib.commands._options import add_rig_value_options, echo_applied, rig_overrides
+from calib.commands._options import add_rig_value_options, echo_applied, output_path, rig_overrides
+from core.errors import InputError
 
 EXAMPLES = """examples:
   calib modes thesis
@@ -35,6 +36,9 @@ def run_modes(args: argparse.Namespace) -> int:
     from calib.cli import emit
     from calib.rig_modes import rig_mode_table
 
+    if not args.max_frequency > 0:
+        raise InputError("--max-frequency", "must be > 0 Hz", args.max_frequency, "give e.g. --max-frequency 200")
+    output_path(args.plot, "--plot", kind="file")
     table = rig_mode_table(args.rig, args.bushings, rig_overrides(args.overrides), args.state, args.max_frequency,
                            plot=args.plot, parameters=args.parameters, si=args.si, storage=args.storage,
                            progress=stderr_progress())

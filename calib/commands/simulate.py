@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 
 from calib.progress import stderr_progress
-from calib.commands._options import add_rig_value_options, echo_applied, quantity, rig_overrides
+from calib.commands._options import add_rig_value_options, echo_applied, output_path, positive_quantity, rig_overrides
 from model.rig.friction import FRICTION_KINDS as FRICTION
 
 EXAMPLES = """examples:
@@ -41,8 +41,9 @@ def run_simulate(args: argparse.Namespace) -> int:
     from calib.cli import emit
     from calib.simulation import run_rig_simulation
 
-    duration = quantity(args.duration, "s", "--duration")
-    cutoff = quantity(args.cutoff, "Hz", "--cutoff")
+    duration = positive_quantity(args.duration, "s", "--duration")
+    cutoff = positive_quantity(args.cutoff, "Hz", "--cutoff")
+    output_path(args.out, "--out")
     sim = run_rig_simulation(args.rig, args.bushings, duration, args.friction, rig_overrides(args.overrides), cutoff,
                              args.out, seed=args.seed, pads=args.pads, parameters=args.parameters, si=args.si,
                              storage=args.storage, progress=stderr_progress())

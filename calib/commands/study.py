@@ -31,7 +31,9 @@ def register(subparsers) -> None:
     run = ssub.add_parser("run", help="validate STUDY.toml and run it to its budget")
     run.add_argument("study_file")
     run.add_argument("--n-trials", type=int, help="budget (total evaluations), overrides the file")
-    run.add_argument("--workers", type=int, default=1, help="parallel Optuna workers (threads)")
+    run.add_argument("--workers", type=int, default=1,
+                     help="processes evaluating in parallel (population methods: optuna-*); the same seed and "
+                          "worker count give the same trials")
     run.add_argument("--no-progress", action="store_true")
     _common(run)
     run.set_defaults(func=_run)
@@ -39,10 +41,20 @@ def register(subparsers) -> None:
     res = ssub.add_parser("resume", help="continue a stored study to its (or a new total) budget")
     res.add_argument("name")
     res.add_argument("--n-trials", type=int, help="new total budget")
-    res.add_argument("--workers", type=int, default=1)
+    res.add_argument("--workers", type=int, default=1, help="processes evaluating in parallel (optuna-* methods)")
     res.add_argument("--no-progress", action="store_true")
     _common(res)
     res.set_defaults(func=_resume)
+
+    wk = ssub.add_parser("worker", help="join a running study from another shell or machine (population methods)",
+                         description="Claim and evaluate trials of the stored study NAME until its budget is used up. "
+                                     "Any number of workers on any machines can share one study on PostgreSQL; "
+                                     "a sequential method (least_squares, casadi, gp) takes one driver at a time.")
+    wk.add_argument("name")
+    wk.add_argument("--workers", type=int, default=1, help="processes evaluating in parallel on this machine")
+    wk.add_argument("--no-progress", action="store_true")
+    _common(wk)
+    wk.set_defaults(func=_worker)
 
     st = ssub.add_parser("status", help="progress and best value of one or every stored study")
     st.add_argument("name", nargs="?")
@@ -108,12 +120,14 @@ def _result_doc(study, result) -> dict:
 def _result_text(study, result, units: dict) -> str:
     """The result of a run in words; ``units`` {path: SI unit} for the display units of the values."""
     from calib.display import display_units
+    from calib.storage import reproducibility
 
     display = display_units()
     lines = [f"study {study.study_name}: {result.status} ({result.method}) - {result.message}",
              f"evaluations: {result.n_evaluations_run} this run, {result.n_evaluations_total} in total, "
              f"{result.n_failed_total} failed", f"best chi-square cost: {result.best_cost:.6g}",
              f"regularization: {result.regularization}",
+             f"reproducibility: {reproducibility(study)[1]}",
              f"stored in {study._storage._backend.url if hasattr(study._storage, '_backend') else 'the storage'}"
              f" as study '{study.study_name}'"]
     lines += [f"  {k} = {display.text(v, units.get(k, 'dimensionless'), 6)}" for k, v in result.best_values.items()]
@@ -175,7 +189,18 @@ def _study_line(d: dict) -> str:
            + (f" (unmet: {', '.join(d['unmet'])})" if d["unmet"] else "")) if d["met"] or d["unmet"] else "met -"
     return (f"{d['study']}: {d['state']}, {d['n_evaluations']}/{d['budget_n_trials']} evaluations "
             f"({d['n_failed_evaluations']} failed), best cost {best}, {met}; method {d['method']}; "
-            f"started {d['started'] or '-'}, last activity {d['last_activity'] or '-'}")
+            f"started {d['started'] or '-'}, last activity {d['last_activity'] or '-'}"
+            + ("" if d.get("reproducible", True) else f"; {d['reproducibility']}"))
+
+
+def _worker(args) -> int:
+    from calib.runner import join_study
+
+    _check_positive(args.workers, "--workers")
+    _quiet_optuna()
+    study, result = join_study(args.name, args.storage, args.workers, progress=not args.no_progress)
+    emit(args, _result_doc(study, result), _result_text(study, result, {}))
+    return 130 if result.status == "interrupted" else 0
 
 
 def _status(args) -> int:
@@ -323,8 +348,10 @@ def sensitivity_text(spec, sens, display) -> str:
 
 
 def _report(args) -> int:
+    from calib.commands._options import output_path
     from calib.stored import write_stored_report
 
+    output_path(args.out, "--out")
     _quiet_optuna()
     from calib.progress import stderr_progress
 
