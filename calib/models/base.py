@@ -1,6 +1,7 @@
 """The calibration-model protocol and the check of a study's ``model.options`` (see :mod:`calib.models`)."""
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 from calib.parameters import ParameterSpace
@@ -19,6 +20,20 @@ class CalibrationModel(Protocol):
     def features(self) -> dict[str, str]: ...
 
     def evaluate(self, values: dict[str, float]) -> dict[str, float]: ...
+
+
+@dataclass(frozen=True)
+class FeatureJacobian:
+    """What a model's optional ``feature_jacobian(values, directions, features)`` hook returns.
+
+    derivatives : {feature: {direction: d feature / d t}} (feature SI unit per unit t of the
+    direction) for the features the model differentiates; a feature left out is one it cannot
+    (the caller differences it); methods : {feature: how its derivatives were obtained}, e.g.
+    ``"exact: ..."`` or ``"central differences ..."``.
+    """
+
+    derivatives: dict
+    methods: dict = field(default_factory=dict)
 
 
 def parse_options(model_name: str, options: dict, units: dict) -> dict:

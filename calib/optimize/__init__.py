@@ -33,7 +33,9 @@ class CalibrationResult:
 
     best_values : {path: SI} every path (free and tied); best_x : (n_free,) internal coordinates;
     best_features : {feature: SI}; best_residuals : (n_targets,) -; pareto_front : list of
-    {"values": {path: SI}, "group_costs": {group: chi2}} (empty unless NSGA-II).
+    {"values": {path: SI}, "group_costs": {group: chi2}} (empty unless NSGA-II); jacobian : how a
+    gradient-based method got its Jacobian (least_squares: the model's hook, which targets' rows were
+    exact; or scipy's differences), empty for the others.
     """
 
     method: str
@@ -49,6 +51,7 @@ class CalibrationResult:
     n_failed_total: int
     regularization: str
     pareto_front: list = field(default_factory=list)
+    jacobian: dict = field(default_factory=dict)
 
 
 def _least_squares(problem, recorder, settings, seed, workers):
@@ -81,7 +84,8 @@ def _casadi(problem, recorder, settings, seed, workers):
 class Method:
     """One entry of :data:`METHODS`.
 
-    runner : ``runner(problem, recorder, settings, seed, workers) -> (status, message)``
+    runner : ``runner(problem, recorder, settings, seed, workers) -> (status, message)`` or
+        ``(status, message, details)`` with details ``{"jacobian": {...}}``
     settings : the setting names the method accepts (``[optimizer] settings``)
     pareto : one objective per target group (a Pareto front) instead of one chi-square cost
     """
@@ -162,11 +166,12 @@ def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.
     if workers > 1 and not method.startswith("optuna-"):
         warnings.warn(f"method {method} evaluates sequentially; workers={workers} ignored", stacklevel=2)
     recorder = Recorder(problem, study, method, budget, pareto, progress)
-    status, message = "budget_exhausted", ""
+    status, message, details = "budget_exhausted", "", {}
     try:
         with stop_on_sigint(recorder):
             if recorder.remaining > 0:
-                status, message = chosen.runner(problem, recorder, settings, seed, workers)
+                status, message, *extra = chosen.runner(problem, recorder, settings, seed, workers)
+                details = extra[0] if extra else {}
             else:
                 message = "budget already used"
         if recorder.stop_requested:
@@ -175,10 +180,10 @@ def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.
         status, message = "interrupted", "stopped by Ctrl-C; resume continues from the stored trials"
     finally:
         recorder.close()
-    return _result(problem, method, status, message, recorder, pareto)
+    return _result(problem, method, status, message, recorder, pareto, details.get("jacobian", {}))
 
 
-def _result(problem, method, status, message, recorder, pareto) -> CalibrationResult:
+def _result(problem, method, status, message, recorder, pareto, jacobian=None) -> CalibrationResult:
     evals = [e for e in recorder.cache.values() if e.ok]
     n_failed = sum(1 for e in recorder.cache.values() if not e.ok)
     best: Evaluation | None = min(evals, key=lambda e: e.cost) if evals else None
@@ -198,7 +203,7 @@ def _result(problem, method, status, message, recorder, pareto) -> CalibrationRe
     if best is None:
         return CalibrationResult(method, "failed" if status != "interrupted" else status,
                                  message or "no successful evaluation", {}, (), float("nan"), {}, (),
-                                 recorder.n_new, recorder.n_done, n_failed, reg, front)
+                                 recorder.n_new, recorder.n_done, n_failed, reg, front, dict(jacobian or {}))
     return CalibrationResult(method, status, message, dict(best.values), tuple(best.x), best.cost,
                              dict(best.features), tuple(best.residuals), recorder.n_new, recorder.n_done, n_failed,
-                             reg, front)
+                             reg, front, dict(jacobian or {}))
