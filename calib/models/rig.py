@@ -26,7 +26,17 @@ Features (all of the stick state, pads locked to the disc, as ADAMS's Table 6.1)
 - with ``options = { time_domain = true }`` (and ``friction = "adams"|"switch"``, the driven run's
   law, see :func:`calib.models.rig_time.time_law`): ``stick_slip_frequency`` Hz, ``stick_slip_ratio`` -
   (stick duration / slip duration), ``stick_fraction`` -, ``peak_rod_force`` N from the driven
-  simulation :func:`model.rig.sim.simulate.simulate_rig` (see :mod:`calib.models.rig_time`).
+  simulation :func:`model.rig.sim.simulate.simulate_rig` (see :mod:`calib.models.rig_time`);
+  with ``stick_slip = "limit_cycle"`` (switch law only) the same features from the stable periodic
+  orbit of the exact switch-law path, and an irregular run is a failure with its reason
+  (:mod:`calib.models.rig_orbit`; options ``pads``, ``duration`` (the orbit search's first run),
+  ``max_duration``, ``max_period``).
+
+Derivatives (optional hook :meth:`RigCalibrationModel.feature_jacobian`, used by the least-squares
+runner and the local sensitivity; :mod:`calib.models.rig_jacobian`): the modal features by eigenvalue
+perturbation, ``stick_slip_frequency`` of a stable orbit by the implicit function theorem on its
+shooting equations, ``static_friction_coefficient`` by a central difference; the other stick-slip
+features not (the caller differences them).
 
 Evaluations run with BLAS limited to one thread (``threadpoolctl``): the matrices are ~160 x 160,
 where OpenBLAS's threads cost more than they give (measured on 2 loaded cores: compile 1.9 s ->
@@ -38,11 +48,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+import threading
+from collections import OrderedDict
+from dataclasses import dataclass, field
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from calib.models.base import FeatureJacobian
+from calib.models.rig_orbit import PADS, Orbit, OrbitSearch, find_orbit, orbit_features
 from calib.models.rig_time import TIME_LAWS, time_law
 from calib.parameters import Parameter, ParameterSpace
 from core.errors import EvaluationFailure, InputError
@@ -58,10 +72,15 @@ MODAL_FEATURES = {"mode_a_frequency": "Hz", "mode_b_frequency": "Hz", "mode_a_da
                   "mode_b_damping_ratio": "dimensionless", "static_friction_coefficient": "dimensionless"}
 TIME_DOMAIN_FEATURES = {"stick_slip_frequency": "Hz", "stick_slip_ratio": "dimensionless",
                         "stick_fraction": "dimensionless", "peak_rod_force": "N"}
+# limit-cycle features only: how sure f_ss is (0 on a stable orbit) and which regime gave it
+ORBIT_FEATURES = {"stick_slip_frequency_uncertainty": "Hz", "stick_slip_periodic": "dimensionless"}
+STICK_SLIP_SOURCES = ("run", "limit_cycle")
 # option -> SI unit (None: not a quantity)
 OPTIONS = {"rig": None, "time_domain": bool, "mac_threshold": None, "truncate_hz": "Hz", "duration": "s",
-           "transient": "s", "friction": TIME_LAWS}
+           "transient": "s", "friction": TIME_LAWS, "stick_slip": STICK_SLIP_SOURCES, "pads": PADS,
+           "max_duration": "s", "max_period": None}
 DEFAULT_MAC_THRESHOLD = 0.7
+MEMO_SIZE = 4       # orbits kept for the Jacobian of the point just evaluated (least squares: f, then J)
 
 
 def _unit_label(unit: str) -> str:
@@ -124,7 +143,14 @@ class RigCalibrationModel:
     duration: float = 3.0
     transient: float = 1.0
     friction: str = "adams"
+    stick_slip: str = "run"
+    pads: str = "separate"
+    orbit_search: OrbitSearch = field(default_factory=OrbitSearch)
     name: str = "rig"
+    # orbits of the last few points evaluated, keyed by their values: a pure memo (an orbit is a
+    # function of the values), so feature_jacobian does not repeat the search evaluate just did
+    _memo: OrderedDict = field(default_factory=OrderedDict, init=False, repr=False, compare=False)
+    _memo_lock: threading.Lock = field(default_factory=threading.Lock, init=False, repr=False, compare=False)
 
     @classmethod
     def from_parameter_set(cls, parameter_set: str, options: dict) -> "RigCalibrationModel":
@@ -134,12 +160,19 @@ class RigCalibrationModel:
         from calib.models.base import parse_options
 
         kw = parse_options("rig", options, OPTIONS)
-        for k in ("truncate_hz", "duration", "transient"):
+        for k in ("truncate_hz", "duration", "transient", "max_duration"):
             if k in kw and not kw[k] > 0:
                 raise InputError(f"model.options.{k}", "must be > 0", options[k], "give a positive quantity")
         if "transient" in kw and kw["transient"] >= kw.get("duration", 3.0):
             raise InputError("model.options.transient", "must be shorter than the duration", options["transient"],
                              "shorten the transient or lengthen the duration")
+        if kw.get("stick_slip") == "limit_cycle":
+            kw.update(_orbit_options(kw, options))
+            kw.pop("max_duration", None)
+        elif "max_duration" in kw or "max_period" in options or "pads" in kw and not kw.get("time_domain"):
+            raise InputError("model.options", 'max_duration and max_period belong to stick_slip = "limit_cycle", pads '
+                             'to time_domain = true', sorted(k for k in ("max_duration", "max_period", "pads") if k in options),
+                             'add stick_slip = "limit_cycle" (and time_domain = true) or remove them')
         if "mac_threshold" in options:
             t = options["mac_threshold"]
             if isinstance(t, bool) or not isinstance(t, (int, float)) or not 0 < t < 1:
@@ -199,7 +232,16 @@ class RigCalibrationModel:
 
     @property
     def features(self) -> dict[str, str]:
-        return {**MODAL_FEATURES, **(TIME_DOMAIN_FEATURES if self.time_domain else {})}
+        orbit = ORBIT_FEATURES if self.time_domain and self.stick_slip == "limit_cycle" else {}
+        return {**MODAL_FEATURES, **(TIME_DOMAIN_FEATURES if self.time_domain else {}), **orbit}
+
+    @property
+    def feature_uncertainties(self) -> dict[str, str]:
+        """{feature: the feature holding its own uncertainty} (same unit; the objective combines it with
+        the target's, :func:`calib.objective.target_residuals`)."""
+        if self.time_domain and self.stick_slip == "limit_cycle":
+            return {"stick_slip_frequency": "stick_slip_frequency_uncertainty"}
+        return {}
 
     def compiled(self, values: dict):
         """The compiled :class:`~model.rig.compile.RigModel` at ``values`` ({path: SI}).
@@ -252,13 +294,53 @@ class RigCalibrationModel:
         out = {"mode_a_frequency": found["A"].mode.frequency_hz, "mode_b_frequency": found["B"].mode.frequency_hz,
                "mode_a_damping_ratio": found["A"].mode.damping_ratio,
                "mode_b_damping_ratio": found["B"].mode.damping_ratio}
-        out["static_friction_coefficient"] = float(time_law(compiled, self.friction).peak()[1])
-        if self.time_domain:
+        out["static_friction_coefficient"] = float(self.law(compiled).peak()[1])
+        if self.time_domain and self.stick_slip == "limit_cycle":
+            out.update(orbit_features(self.orbit(values, compiled), self.orbit_search))
+        elif self.time_domain:
             from calib.models.rig_time import time_domain_features
 
             with threadpool_limits(1):
-                out.update(time_domain_features(compiled, self.duration, self.transient, self.friction))
+                out.update(time_domain_features(compiled, self.duration, self.transient, self.friction, self.pads))
         return out
+
+    def law(self, compiled, name: str | None = None):
+        """The friction law ``name`` (default the model's) of the compiled rig; parameters an optimizer
+        made invalid (e.g. mu_d > mu_s for the switch law) are an EvaluationFailure."""
+        try:
+            return time_law(compiled, name or self.friction)
+        except InputError as exc:
+            raise EvaluationFailure(f"invalid parameters: {exc}") from None
+
+    # -- the limit cycle and the Jacobian hook ----------------------------------------------------
+    def orbit(self, values: dict, compiled=None) -> Orbit:
+        """The orbit search (:func:`calib.models.rig_orbit.find_orbit`) at ``values`` ({path: SI}),
+        remembered for the few points evaluated last."""
+        key = tuple(sorted((k, float(v)) for k, v in values.items()))
+        with self._memo_lock:
+            if key in self._memo:
+                self._memo.move_to_end(key)
+                return self._memo[key]
+        with threadpool_limits(1):
+            compiled = self.compiled(values) if compiled is None else compiled
+            found = find_orbit(compiled, self.law(compiled, "switch"), self.orbit_search)
+        with self._memo_lock:
+            self._memo[key] = found
+            while len(self._memo) > MEMO_SIZE:
+                self._memo.popitem(last=False)
+        return found
+
+    def feature_jacobian(self, values: dict, directions: dict, features=None) -> FeatureJacobian:
+        """Derivatives of the features at ``values`` ({path: SI}) along ``directions`` ({name: {path:
+        d value / d t}}, SI per unit t): ``{feature: {name: d feature / d t}}`` with how each was
+        obtained (:func:`calib.models.rig_jacobian.rig_feature_jacobian`: the modes by eigenvalue
+        perturbation, f_ss of a stable orbit by the implicit function theorem, both exact given the
+        compile step's differenced matrices). Raises EvaluationFailure where the features themselves
+        fail (a lost mode)."""
+        from calib.models.rig_jacobian import rig_feature_jacobian
+
+        with threadpool_limits(1):
+            return rig_feature_jacobian(self, values, directions, features)
 
     def spectra(self, values: dict) -> dict:
         """Caliper z acceleration spectrum of a driven run at ``values`` (plotted in reports, before
@@ -272,7 +354,7 @@ class RigCalibrationModel:
                 rig_values, effect_values = E.split_values(dict(values))
                 compiled = compile_rig(with_values(self.spec, rig_values),
                                        effects=E.with_effect_values(self.effects, effect_values))
-            return caliper_spectrum_at(compiled, self.duration, self.transient, law=self.friction)
+            return caliper_spectrum_at(compiled, self.duration, self.transient, law=self.friction, pads=self.pads)
 
     def claims(self) -> tuple:
         """Claims of the thesis about this model's parameters, checked by
@@ -301,3 +383,22 @@ class RigCalibrationModel:
         """MAC of the tracked A/B shapes at ``values`` against the nominal ones."""
         found = self.tracked_modes(values)
         return {k: mac(self.reference_shapes[k], found[k].mode.shape) for k in found}
+
+
+
+def _orbit_options(kw: dict, options: dict) -> dict:
+    """The checked limit-cycle options (``stick_slip = "limit_cycle"``): the orbit search and the run length."""
+    if kw.get("friction") != "switch" or not kw.get("time_domain"):
+        raise InputError("model.options.stick_slip", 'the limit cycle needs time_domain = true and friction = "switch" '
+                         '(the exact path is piecewise linear)', options["stick_slip"],
+                         'add friction = "switch", time_domain = true')
+    if "transient" in kw:
+        raise InputError("model.options.transient", 'counts the cycles of one run (stick_slip = "run"); the limit '
+                         'cycle is judged by its own search', options["transient"], "remove transient")
+    period = options.get("max_period", OrbitSearch.max_period)
+    if isinstance(period, bool) or not isinstance(period, int):
+        raise InputError("model.options.max_period", "must be an integer 1 .. 8", period, "write max_period = 1")
+    duration = kw.get("duration", OrbitSearch.transient)
+    search = OrbitSearch(kw.get("pads", "separate"), transient=duration, max_transient=kw.get("max_duration", duration),
+                         max_period=period)
+    return {"orbit_search": search, "duration": duration}

@@ -41,15 +41,15 @@ def time_law(model, name: str):
     return rig_friction_law(model.spec, name, model.effects)
 
 
-def time_domain_features(model, duration: float, transient: float, law: str = "adams") -> dict:
+def time_domain_features(model, duration: float, transient: float, law: str = "adams", pads: str = "separate") -> dict:
     """Features (module docstring) of a ``duration`` s run of the compiled rig ``model`` with the
-    friction ``law`` (:func:`time_law`)."""
+    friction ``law`` (:func:`time_law`), ``pads`` separate or combined (one equivalent contact)."""
     try:
         from model.rig.sim.analysis import stick_slip
         from model.rig.sim.simulate import simulate_rig
     except ImportError:
         raise EvaluationFailure(MISSING) from None
-    traj = simulate_rig(model, duration, time_law(model, law))
+    traj = simulate_rig(model, duration, time_law(model, law), pads=pads)
     ss = stick_slip(traj, transient=transient)
     if not ss.disc.has_stick_slip:
         raise EvaluationFailure(f"no stick-slip of the disc against the caliper in a {duration:g} s run: {ss.disc.reason}")
@@ -59,7 +59,8 @@ def time_domain_features(model, duration: float, transient: float, law: str = "a
             "stick_fraction": ratio / (1.0 + ratio), "peak_rod_force": float(np.max(traj.wire_tension[after]))}
 
 
-def caliper_spectrum_at(model, duration: float, transient: float, channel: str = "a1z", law: str = "adams") -> dict:
+def caliper_spectrum_at(model, duration: float, transient: float, channel: str = "a1z", law: str = "adams",
+                        pads: str = "separate") -> dict:
     """Caliper z acceleration spectrum (thesis Fig. 6.5) of a ``duration`` s run of the compiled rig
     ``model``, after ``transient`` s: ``{channel: (frequency (n,) Hz, amplitude (n,) m/s^2)}``."""
     try:
@@ -67,6 +68,6 @@ def caliper_spectrum_at(model, duration: float, transient: float, channel: str =
         from model.rig.sim.simulate import simulate_rig
     except ImportError:
         raise EvaluationFailure(MISSING) from None
-    traj = simulate_rig(model, duration, time_law(model, law))
+    traj = simulate_rig(model, duration, time_law(model, law), pads=pads)
     spectrum = caliper_spectrum(traj, channel, t_start=traj.t[0] + transient)
     return {channel: (spectrum.frequency_hz, spectrum.amplitude)}
