@@ -13,7 +13,14 @@ A model is anything with named parameters that computes named features:
   before/after in reports), ``spectra(values) -> {channel: (frequency Hz, amplitude)}`` (spectra
   before/after in reports), ``at_nominal(values) -> model`` (the same model with its reference
   state, e.g. the mode shapes it tracks, at a study's nominal values) and ``claims()`` (claims
-  about its parameters that reports check, see :mod:`calib.sensitivity.statements`).
+  about its parameters that reports check, see :mod:`calib.sensitivity.statements`);
+- optionally ``feature_jacobian(values, directions, features) ->``
+  :class:`~calib.models.base.FeatureJacobian`: derivatives of features along parameter directions
+  (``{name: {path: d value / d t}}``), each feature with how it was obtained; least_squares and the
+  local sensitivity use it and difference only what it leaves out (:func:`calib.objective.residual_jacobian`);
+- optionally ``feature_uncertainties -> {feature: feature holding its own uncertainty}`` (e.g. the
+  rate of an irregular stick-slip run and its standard error): the objective combines it with the
+  target's uncertainty and charges for it (:mod:`calib.objective`).
 """
 from __future__ import annotations
 

@@ -1,7 +1,8 @@
 """Local sensitivity and identifiability at one parameter point (nominal, or a study's optimum).
 
-- normalized sensitivity ``S_ij = (p_j / f_i) df_i/dp_j`` (central differences in the internal
-  coordinates; on a log scale ``p df/dp = df/d(ln p)``);
+- normalized sensitivity ``S_ij = (p_j / f_i) df_i/dp_j`` (the model's ``feature_jacobian`` hook where
+  it has one, else central differences in the internal coordinates; on a log scale
+  ``p df/dp = df/d(ln p)``);
 - the weighted Jacobian ``J_ij = sqrt(w_i)/sigma_i * df_i/du_j`` of the normalized residuals (targets
   with weight > 0) and its singular values, condition number and numerical rank;
 - null directions (right singular vectors with ``s_k < rank_tol * s_max``) and the parameters that
@@ -16,7 +17,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,7 +31,8 @@ Z95 = 1.959963984540054
 class LocalResult:
     """paths (n_p,), targets (n_t,); sensitivity (n_t, n_p) -; weighted_jacobian (n_fit, n_p) per
     internal unit; singular_values (min(n_fit, n_p),); null_directions: list of {path: loading};
-    ci_low/ci_high (n_p,) SI; collinearity: list of (paths, gamma) sorted high to low."""
+    ci_low/ci_high (n_p,) SI; collinearity: list of (paths, gamma) sorted high to low; methods: {target:
+    how its derivatives were obtained (the model's hook, or central differences)}."""
 
     at: str
     paths: tuple
@@ -47,6 +49,7 @@ class LocalResult:
     collinearity: list
     ci_low: np.ndarray
     ci_high: np.ndarray
+    methods: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return {"method": "local", "at": self.at, "parameters": list(self.paths), "values_si": self.values,
@@ -55,7 +58,8 @@ class LocalResult:
                 "singular_values": self.singular_values.tolist(), "condition_number": self.condition_number,
                 "rank": self.rank, "null_directions": self.null_directions, "undetermined": list(self.undetermined),
                 "collinearity": [{"parameters": list(k), "gamma": g} for k, g in self.collinearity],
-                "ci95_low_si": self.ci_low.tolist(), "ci95_high_si": self.ci_high.tolist()}
+                "ci95_low_si": self.ci_low.tolist(), "ci95_high_si": self.ci_high.tolist(),
+                "derivatives": self.methods}
 
 
 def _features(problem: Problem, x) -> np.ndarray:
@@ -67,17 +71,25 @@ def _features(problem: Problem, x) -> np.ndarray:
 
 def analyze(problem: Problem, x=None, step: float = 1e-5, rank_tol: float = 1e-6, at: str = "nominal",
             null_loading: float = 0.3) -> LocalResult:
-    """Local analysis at internal ``x`` (n_free,) (default: nominal)."""
+    """Local analysis at internal ``x`` (n_free,) (default: nominal).
+
+    Derivatives from the model's ``feature_jacobian`` hook where it gives them (``methods`` says how),
+    central differences of the model (step ``step * max(1, |x_j|)``) for the rest."""
     space = problem.space
     x = space.as_vector(space.nominal()) if x is None else np.asarray(x, dtype=float)
     f0 = _features(problem, x)
     n = len(x)
-    D = np.zeros((len(f0), n))  # df/du
+    D, methods = _hook_derivatives(problem, x)   # df/du, NaN where the hook gave nothing
     for j in range(n):
+        if not np.any(np.isnan(D[:, j])):
+            continue
         h = step * max(1.0, abs(x[j]))
         e = np.zeros(n)
         e[j] = h
-        D[:, j] = (_features(problem, x + e) - _features(problem, x - e)) / (2 * h)
+        fd = (_features(problem, x + e) - _features(problem, x - e)) / (2 * h)
+        D[:, j] = np.where(np.isnan(D[:, j]), fd, D[:, j])
+    for name, f in zip(problem.targets.names, problem.targets.features):
+        methods.setdefault(name, f"central differences of the model (step {step:g} in internal units)")
     values = space.with_values(x)
     S = np.zeros_like(D)
     for j, p in enumerate(space.parameters):
@@ -105,7 +117,28 @@ def analyze(problem: Problem, x=None, step: float = 1e-5, rank_tol: float = 1e-6
         else:
             lo[j], hi[j] = v - Z95 * std[j], v + Z95 * std[j]
     return LocalResult(at, space.paths, values, t.names, dict(zip(t.names, f0.tolist())), S, J, sv, cond, rank,
-                       null_dirs, undetermined, collinearity(S[fit], space.paths), lo, hi)
+                       null_dirs, undetermined, collinearity(S[fit], space.paths), lo, hi, methods)
+
+
+def _hook_derivatives(problem: Problem, x) -> tuple[np.ndarray, dict]:
+    """(df/du (n_targets, n_free) with NaN where the model's hook gave nothing, {target: how})."""
+    from calib.objective import parameter_directions
+
+    space, t = problem.space, problem.targets
+    D = np.full((len(t.features), len(x)), np.nan)
+    hook = getattr(problem.model, "feature_jacobian", None)
+    if hook is None:
+        return D, {}
+    try:
+        got = hook(space.with_values(x), parameter_directions(space, x), tuple(dict.fromkeys(t.features)))
+    except EvaluationFailure:
+        return D, {}
+    methods = {}
+    for i, (name, f) in enumerate(zip(t.names, t.features)):
+        if f in got.derivatives:
+            D[i] = [got.derivatives[f].get(p, np.nan) for p in space.paths]
+            methods[name] = got.methods.get(f, "model hook")
+    return D, methods
 
 
 def collinearity(S: np.ndarray, paths, max_size: int = 3) -> list:

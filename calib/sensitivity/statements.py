@@ -72,7 +72,8 @@ def check_claim(model, values: dict, path: str, moves: tuple, still: tuple, clai
             out.append(model.evaluate({**base, path: p0 * math.exp(sign * step)}))
         except EvaluationFailure as exc:
             raise EvaluationFailure(f"claim check of {path} at {p0:g} * exp({sign * step:+g}): {exc.reason}") from None
-    sens, thr, mv = {}, {}, {}
+    sens, thr, mv, noise = {}, {}, {}, {}
+    own = getattr(model, "feature_uncertainties", {}) or {}
     for f in wanted:
         hi, lo = out[0].get(f), out[1].get(f)
         if hi is None or lo is None or hi <= 0 or lo <= 0:
@@ -81,10 +82,15 @@ def check_claim(model, values: dict, path: str, moves: tuple, still: tuple, clai
         sens[f] = (math.log(hi) - math.log(lo)) / (2 * step)
         thr[f] = rel.get(f, default_relative_sigma) / reference_change
         mv[f] = abs(sens[f]) > thr[f]
+        if f in own:   # e.g. the rate of an irregular stick-slip run: S carries the two values' own uncertainty
+            u = math.hypot(out[0].get(own[f], 0.0) / hi, out[1].get(own[f], 0.0) / lo) / (2 * step)
+            if u > 0:
+                noise[f] = u
     expected = {**{f: True for f in moves}, **{f: False for f in still}}
     checked = [f for f in features if f in mv]
     confirmed = None if not checked else all(mv[f] == expected[f] for f in checked)
-    parts = [f"{f}: S = {sens[f]:+.4f} ({'moves' if mv[f] else 'does not move'}; threshold {thr[f]:.4f}, "
+    parts = [f"{f}: S = {sens[f]:+.4f}" + (f" +- {noise[f]:.2g} (own uncertainty of the values)" if f in noise else "")
+             + f" ({'moves' if mv[f] else 'does not move'}; threshold {thr[f]:.4f}, "
              f"claim: {'moves' if expected[f] else 'does not move'})" for f in checked]
     verdict = {True: "confirms", False: "does not confirm", None: "cannot check"}[confirmed]
     text = f"This model {verdict} the claim '{claim}' at {path} = {p0:.6g}: " + "; ".join(parts)

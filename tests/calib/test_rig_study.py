@@ -220,3 +220,17 @@ def test_time_domain_friction_option_is_checked():
     assert time_law(compiled, "adams") == compiled.friction_law
     with pytest.raises(InputError, match="time-domain friction"):
         time_law(compiled, "coulomb")
+
+
+@pytest.mark.slow
+def test_main_study_fits_stick_slip_with_the_modes(tmp_path):
+    # the README's main study with all four targets (bench/bench_rig_study.py: 17 evaluations, ~15-30 s):
+    # f_ss, mode B and mu_s met, mode A at the bushings' bound (+2.0 sigma; 26.08 Hz with every helping
+    # bushing at its bound, the report's corner value)
+    spec = read_study_file(Path(ROOT, "studies", "rig_4mms_8bar.toml"), storage=f"sqlite:///{tmp_path / 'db.sqlite'}")
+    _, result = run_study(spec)
+    r = dict(zip(spec.problem.targets.names, result.best_residuals))
+    assert result.n_failed_total == 0
+    assert abs(r["stick_slip_frequency"]) <= 1 and abs(r["ods_mode_b"]) <= 1 and abs(r["static_friction"]) <= 1
+    assert 1.7 < r["ods_mode_a"] < 2.2
+    assert result.jacobian["source"].startswith("model hook") and "ods_mode_a" in result.jacobian["exact_targets"]
