@@ -28,9 +28,10 @@ Features (all of the stick state, pads locked to the disc, as ADAMS's Table 6.1)
   (stick duration / slip duration), ``stick_fraction`` -, ``peak_rod_force`` N from the driven
   simulation :func:`model.rig.sim.simulate.simulate_rig` (see :mod:`calib.models.rig_time`);
   with ``stick_slip = "limit_cycle"`` (switch law only) the same features from the stable periodic
-  orbit of the exact switch-law path, and an irregular run is a failure with its reason
-  (:mod:`calib.models.rig_orbit`; options ``pads``, ``duration`` (the orbit search's first run),
-  ``max_duration``, ``max_period``).
+  orbit of the exact switch-law path; an irregular run gives only ``stick_slip_frequency``, its own
+  mean rate, with ``stick_slip_frequency_uncertainty`` Hz (its standard error; 0 on a stable orbit) and
+  ``stick_slip_periodic`` (1 stable orbit, 0 irregular run) (:mod:`calib.models.rig_orbit`; options
+  ``pads``, ``duration`` (the orbit search's run), ``max_duration``, ``max_period``).
 
 Derivatives (optional hook :meth:`RigCalibrationModel.feature_jacobian`, used by the least-squares
 runner and the local sensitivity; :mod:`calib.models.rig_jacobian`): the modal features by eigenvalue
