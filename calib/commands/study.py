@@ -62,6 +62,8 @@ def register(subparsers) -> None:
     sen.add_argument("--method", choices=("local", "morris", "sobol"), default="local")
     sen.add_argument("--samples", type=int, help="morris trajectories / sobol base samples")
     sen.add_argument("--seed", type=int, default=0)
+    sen.add_argument("--workers", type=int, default=2,
+                     help="morris / sobol: processes evaluating the samples (default 2, the machine's two cores)")
     sen.add_argument("--at", default="nominal", help="local method: 'nominal' or the name of a stored study "
                                                     "(its best trial)")
     _common(sen)
@@ -177,10 +179,12 @@ def _sensitivity(args) -> int:
     from calib.study_spec import read_study_file
 
     _check_positive(args.samples, "--samples")
+    _check_positive(args.workers, "--workers")
     spec = read_study_file(args.study_file)
     if args.method == "local" and args.at != "nominal":
         _quiet_optuna()
-    sens = study_sensitivity(spec, args.method, samples=args.samples, seed=args.seed, at=args.at, storage=args.storage)
+    sens = study_sensitivity(spec, args.method, samples=args.samples, seed=args.seed, at=args.at, storage=args.storage,
+                             workers=args.workers)
     res = sens.result
     w = max([14] + [len(p) + 1 for p in res.paths])
     if args.method == "local":
@@ -200,9 +204,13 @@ def _sensitivity(args) -> int:
                  " " * 28 + "".join(f"{p:>{w}s}" for p in res.paths)]
         lines += [f"{n:28s}" + "".join(f"{v:{w}.4g}" for v in row) for n, row in zip(res.targets, res.mu_star)]
     else:
-        lines = [f"Sobol total indices ST ({res.n_evaluations} evaluations, {res.n_failed} failed):",
+        lines = [f"Sobol total indices ST ({res.n_base} base samples, {res.n_evaluations} evaluations, {res.n_failed} "
+                 f"failed, {res.wall_s:.0f} s), each +- its bootstrap 95 % half-width:",
                  " " * 28 + "".join(f"{p:>{w}s}" for p in res.paths)]
         lines += [f"{n:28s}" + "".join(f"{v:{w}.3f}" for v in row) for n, row in zip(res.targets, res.ST)]
+        lines += [f"{n + ' +-':28s}" + "".join(f"{v:{w}.3f}" for v in row) for n, row in zip(res.targets, res.ST_conf)]
+        lines += [f"largest change of ST from {res.n_base // 2} to {res.n_base} base samples: "
+                  + ", ".join(f"{n} {c:.3f}" for n, c in zip(res.targets, res.convergence))]
     emit(args, sens.to_dict(), "\n".join(lines))
     return 0
 

@@ -30,10 +30,10 @@ class MorrisResult:
                 "n_evaluations": self.n_evaluations, "n_failed": self.n_failed}
 
 
-def analyze(problem, n_trajectories: int = 20, num_levels: int = 4, seed: int = 0) -> MorrisResult:
+def analyze(problem, n_trajectories: int = 20, num_levels: int = 4, seed: int = 0, workers: int = 1) -> MorrisResult:
     sp = salib_problem(problem)
     X = morris_sample.sample(sp, n_trajectories, num_levels=num_levels, seed=seed)
-    Y, failed = feature_matrix(problem, X)
+    Y, failed = feature_matrix(problem, X, workers)
     mu, sd = [], []
     for i in range(Y.shape[1]):
         res = morris_analyze.analyze(sp, X, Y[:, i], num_levels=num_levels, seed=seed)

@@ -34,17 +34,19 @@ class StudySensitivity:
 
 
 def study_sensitivity(spec, method: str = "local", *, samples: int | None = None, seed: int = 0,
-                      at: str = "nominal", storage: str | None = None) -> StudySensitivity:
+                      at: str = "nominal", storage: str | None = None, workers: int = 1) -> StudySensitivity:
     """Sensitivity of ``spec.problem`` (a :class:`~calib.study_spec.StudySpec`) by ``method``.
 
     Parameters
     ----------
     method : ``local``, ``morris`` or ``sobol``
-    samples : Morris trajectories (default 20) / Sobol base samples (default 256)
+    samples : Morris trajectories (default 20) / Sobol base samples (default
+        :data:`calib.sensitivity.sobol.DEFAULT_N_BASE`)
     seed : sampling seed (morris, sobol)
     at : local method: ``"nominal"`` or the name of a stored study (its best trial), which must free
         the same parameters
     storage : URL of the storage holding ``at``
+    workers : processes evaluating the Morris / Sobol samples
     """
     if method == "local":
         x, where = None, "nominal"
@@ -59,5 +61,7 @@ def study_sensitivity(spec, method: str = "local", *, samples: int | None = None
         res = local.analyze(spec.problem, x, at=where)
         return StudySensitivity(spec.path, method, res, where, check_claims(spec.problem, res.values))
     if method == "morris":
-        return StudySensitivity(spec.path, method, morris.analyze(spec.problem, samples or 20, seed=seed))
-    return StudySensitivity(spec.path, method, sobol.analyze(spec.problem, samples or 256, seed=seed))
+        return StudySensitivity(spec.path, method, morris.analyze(spec.problem, samples or 20, seed=seed,
+                                                                  workers=workers))
+    return StudySensitivity(spec.path, method, sobol.analyze(spec.problem, samples or sobol.DEFAULT_N_BASE, seed=seed,
+                                                             workers=workers))

@@ -66,3 +66,58 @@ def test_morris_mu_star_is_zero_for_absent_parameters():
     M = dict(zip(res.targets, res.mu_star))
     assert M["slip_drivetrain_frequency"][1] == 0.0 and M["slip_drivetrain_frequency"][2] == 0.0  # no k3, m3 in it
     assert M["slip_drivetrain_frequency"][0] > 0
+
+
+def test_sobol_workers_and_the_nested_half_sample():
+    pb = problem(("k1", "k3", "m3"), MODES, spread=2.0)
+    one = sobol.analyze(pb, n_base=32, seed=1)
+    two = sobol.analyze(pb, n_base=32, seed=1, workers=2)
+    # independent deterministic evaluations: the same matrix whichever process evaluated a row
+    assert np.array_equal(one.ST, two.ST) and np.array_equal(one.S1, two.S1)
+    # Saltelli samples are nested: the first half of the 32-sample run is the 16-sample run
+    half = sobol.analyze(pb, n_base=16, seed=1)
+    assert np.array_equal(one.ST_half, half.ST)
+    assert one.convergence == pytest.approx(np.max(np.abs(one.ST - half.ST), axis=1), abs=0)
+    assert one.to_dict()["max_change_on_doubling"] == one.convergence.tolist()
+    assert one.ST_conf.shape == one.ST.shape and np.all(one.ST_conf >= 0)
+
+
+class _FailsWhereBIsLarge:
+    """f = a, g = a + b; the evaluation fails for b > 0.7 (like a mode lost in a corner of a box)."""
+
+    name = "fails"
+
+    def __init__(self):
+        from calib.parameters import Parameter, ParameterSpace
+
+        self.space = ParameterSpace((Parameter("a", "-", 0.5, 0.0, 1.0), Parameter("b", "-", 0.5, 0.0, 1.0)))
+
+    @property
+    def parameters(self):
+        return self.space
+
+    @property
+    def features(self):
+        return {"f": "-", "g": "-"}
+
+    def evaluate(self, v):
+        from core.errors import EvaluationFailure
+
+        if v["b"] > 0.7:
+            raise EvaluationFailure("b too large")
+        return {"f": v["a"], "g": v["a"] + v["b"]}
+
+
+def test_sobol_drops_the_blocks_of_failed_evaluations():
+    from calib.objective import Problem
+    from calib.targets import BoundTargets
+
+    model = _FailsWhereBIsLarge()
+    pb = Problem(model, model.space, BoundTargets(("f", "g"), ("f", "g"), ("-", "-"), (0.5, 1.0), (0.1, 0.1),
+                                                  (1.0, 1.0), ("all", "all")))
+    res = sobol.analyze(pb, n_base=64, seed=3)
+    assert res.n_failed > 0 and 0 < res.n_blocks_used < 64
+    # f depends on a alone: every A_B^(b) row repeats its A row, so ST(b) is exactly 0 on complete
+    # blocks (a median fill of the failed rows made it positive)
+    assert res.ST[0][1] == 0.0
+    assert res.ST[0][0] == pytest.approx(1.0, abs=0.3)      # 1 up to the sampling noise of ~30 blocks
