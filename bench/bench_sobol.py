@@ -51,7 +51,7 @@ def main(argv=None) -> int:
           f"{res.n_blocks_used} complete blocks used), "
           f"{args.workers} worker(s): {res.wall_s:.0f} s against the target {TARGET_S:.0f} s: "
           f"{res.wall_s / TARGET_S:.2f} x ({'met' if res.wall_s <= TARGET_S else 'NOT met'})")
-    print(f"  {per_eval:.2f} s CPU per evaluation; the old default ({OLD_N_BASE} base samples, {old} evaluations) at this "
+    print(f"  {per_eval:.2f} worker-seconds per evaluation; the old default ({OLD_N_BASE} base samples, {old} evaluations) at this "
           f"rate: {old * per_eval / args.workers / 60:.0f} min ({old * per_eval / args.workers / res.wall_s:.0f} x)")
     _table(problem, res.ST, res.ST_conf, res.convergence, res.n_base)
     return 0
