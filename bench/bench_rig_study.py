@@ -74,7 +74,8 @@ def main(argv=None) -> int:
         ok = abs(r) <= 1
         met += ok
         extra = "" if own is None else f" (own uncertainty {own:.3g}, periodic {feats.get('stick_slip_periodic'):.0f})"
-        print(f"  {name:22s} {feats[f]:10.5g}{extra} target {y:g} +- {s:g}: {r:+.2f} sigma {'met' if ok else 'NOT met'}")
+        verdict = "met" if ok else "NOT met"
+        print(f"  {name:22s} {feats[f]:10.5g}{extra} target {y:g} +- {s:g}: {r:+.2f} sigma {verdict}")
     print(f"targets met: {met} of {len(t.names)}")
     jac = result.jacobian
     print(f"Jacobian: {jac.get('source')}; {jac.get('n_jacobians', 0)} computed; exact for {jac.get('exact_targets')}, "
@@ -140,7 +141,8 @@ def _long_run(problem, values, seconds, feats):
     rate = (late.size - 1) / (late[-1] - late[0]) if late.size > 1 else math.nan
     print(f"long run at the optimum ({seconds:g} s from rest, 3 s dropped): {rate:.4f} Hz over {late.size - 1} cycles; "
           f"6 s windows {np.round(windows, 3).tolist()}; the study's feature "
-          f"{feats.get('stick_slip_frequency', math.nan):.4f} +- {feats.get('stick_slip_frequency_uncertainty', 0):.3g} Hz")
+          f"{feats.get('stick_slip_frequency', math.nan):.4f} "
+          f"+- {feats.get('stick_slip_frequency_uncertainty', 0):.3g} Hz")
 
 
 if __name__ == "__main__":

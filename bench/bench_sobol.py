@@ -51,8 +51,9 @@ def main(argv=None) -> int:
           f"{res.n_blocks_used} complete blocks used), "
           f"{args.workers} worker(s): {res.wall_s:.0f} s against the target {TARGET_S:.0f} s: "
           f"{res.wall_s / TARGET_S:.2f} x ({'met' if res.wall_s <= TARGET_S else 'NOT met'})")
-    print(f"  {per_eval:.2f} worker-seconds per evaluation; the old default ({OLD_N_BASE} base samples, {old} evaluations) at this "
-          f"rate: {old * per_eval / args.workers / 60:.0f} min ({old * per_eval / args.workers / res.wall_s:.0f} x)")
+    old_s = old * per_eval / args.workers
+    print(f"  {per_eval:.2f} worker-seconds per evaluation; the old default ({OLD_N_BASE} base samples, "
+          f"{old} evaluations) at this rate: {old_s / 60:.0f} min ({old_s / res.wall_s:.0f} x)")
     _table(problem, res.ST, res.ST_conf, res.convergence, res.n_base)
     return 0
 
@@ -102,7 +103,8 @@ def _convergence(problem, n_max, rows_file, workers):
     n = 4
     while n <= n_max:
         Yn = Y[: n * (len(problem.space) + 2)]
-        print(f"  n_base {n}: {len(complete_blocks(Yn, len(problem.space))) // (len(problem.space) + 2)} complete blocks")
+        n_p = len(problem.space)
+        print(f"  n_base {n}: {len(complete_blocks(Yn, n_p)) // (n_p + 2)} complete blocks")
         S1, ST, S1c, STc = indices(sp, Yn, 0)
         change = np.max(np.abs(ST - last), axis=1) if last is not None else np.full(nf, np.nan)
         _table(problem, ST, STc, change, n)

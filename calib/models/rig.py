@@ -171,9 +171,10 @@ class RigCalibrationModel:
             kw.update(_orbit_options(kw, options))
             kw.pop("max_duration", None)
         elif "max_duration" in kw or "max_period" in options or "pads" in kw and not kw.get("time_domain"):
+            given = sorted(k for k in ("max_duration", "max_period", "pads") if k in options)
             raise InputError("model.options", 'max_duration and max_period belong to stick_slip = "limit_cycle", pads '
-                             'to time_domain = true', sorted(k for k in ("max_duration", "max_period", "pads") if k in options),
-                             'add stick_slip = "limit_cycle" (and time_domain = true) or remove them')
+                             'to time_domain = true', given, 'add stick_slip = "limit_cycle" (and time_domain = true) '
+                             'or remove them')
         if "mac_threshold" in options:
             t = options["mac_threshold"]
             if isinstance(t, bool) or not isinstance(t, (int, float)) or not 0 < t < 1:

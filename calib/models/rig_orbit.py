@@ -149,7 +149,9 @@ def point_difference(plus, minus, step: float):
     def diff(a, b):
         if a is None or b is None:
             return a
-        return (np.asarray(a, float) - np.asarray(b, float)) / (2 * step) if isinstance(a, np.ndarray) else (a - b) / (2 * step)
+        if isinstance(a, np.ndarray):
+            return (np.asarray(a, float) - np.asarray(b, float)) / (2 * step)
+        return (a - b) / (2 * step)
 
     fields = {f.name: diff(getattr(plus.system, f.name), getattr(minus.system, f.name))
               for f in dataclasses.fields(ContactSystem)}

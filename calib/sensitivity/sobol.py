@@ -52,7 +52,9 @@ class SobolResult:
 
     @property
     def convergence(self) -> np.ndarray:
-        return np.max(np.abs(self.ST - self.ST_half), axis=1) if self.ST_half is not None else np.full(len(self.targets), np.nan)
+        if self.ST_half is None:
+            return np.full(len(self.targets), np.nan)
+        return np.max(np.abs(self.ST - self.ST_half), axis=1)
 
     def to_dict(self) -> dict:
         out = {"method": "sobol", "parameters": list(self.paths), "targets": list(self.targets),

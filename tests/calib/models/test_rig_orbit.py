@@ -75,7 +75,8 @@ def test_irregular_run_is_its_rate_with_a_standard_error_never_an_orbit_frequenc
     assert f["stick_slip_frequency"] != pytest.approx(lc.k / lc.period_s, rel=0.01)   # ... not the unstable orbit's
     # standard error of the mean over the judged 2 .. 6 s: 2 x rate x spread / sqrt(n), n = 4 s x rate - 1
     rate, spread = lc.run_frequency_hz, lc.run_period_spread
-    assert f["stick_slip_frequency_uncertainty"] == pytest.approx(2 * rate * spread / math.sqrt(4 * rate - 1), rel=1e-12)
+    expected = 2 * rate * spread / math.sqrt(4 * rate - 1)
+    assert f["stick_slip_frequency_uncertainty"] == pytest.approx(expected, rel=1e-12)
     assert f["stick_slip_frequency_uncertainty"] == rate_uncertainty(lc, rig.orbit_search)
     # an irregular run has no orbit to read a stick:slip ratio or a peak force off
     assert "stick_slip_ratio" not in f and "peak_rod_force" not in f
@@ -96,7 +97,7 @@ def test_fss_derivatives_are_the_orbit_s_own(rig, stable):
     # continued from the orbit), relative step 1e-4: the acceptance is 1e-4 relative (the
     # physics engineer measured 3e-9 .. 8e-8 for the paths of model.rig.orbit.sensitivity)
     directions = _directions(rig, stable, ["friction.mu_d", "contact_law.k", "contact_law.c_max"])
-    directions["bushing.B1.k.z"] = {"bushing.B1.k.z": stable["bushing.B1.k.z"], "bushing.B2.k.z": stable["bushing.B2.k.z"]}
+    directions["bushing.B1.k.z"] = {p: stable[p] for p in ("bushing.B1.k.z", "bushing.B2.k.z")}   # the tie
     jac = rig.feature_jacobian(stable, directions, ["stick_slip_frequency"])
     assert jac.methods["stick_slip_frequency"].startswith("exact: implicit function theorem")
     orbit = rig.orbit(stable)
