@@ -85,6 +85,8 @@ def register(subparsers) -> None:
     sen.add_argument("--method", choices=("local", "morris", "sobol"), default="local")
     sen.add_argument("--samples", type=int, help="morris trajectories / sobol base samples")
     sen.add_argument("--seed", type=int, default=0)
+    sen.add_argument("--workers", type=int, default=2,
+                     help="morris / sobol: processes evaluating the samples (default 2, the machine's two cores)")
     sen.add_argument("--at", default="nominal", help="local method: 'nominal' or the name of a stored study "
                                                     "(its best trial)")
     sen.add_argument("--parameters", metavar="FILE|STUDY",
@@ -290,12 +292,13 @@ def _sensitivity(args) -> int:
     from calib.study_spec import read_study_file
 
     _check_positive(args.samples, "--samples")
+    _check_positive(args.workers, "--workers")
     spec = read_study_file(args.study_file)
     if args.method == "local" and (args.at != "nominal" or args.parameters):
         _quiet_optuna()
     progress = stderr_progress()
     sens = study_sensitivity(spec, args.method, samples=args.samples, seed=args.seed, at=args.at, storage=args.storage,
-                             parameters=args.parameters, progress=progress)
+                             parameters=args.parameters, progress=progress, workers=args.workers)
     progress.close()
     emit(args, sens.to_dict(), sensitivity_text(spec, sens, display_units()))
     return 0
@@ -332,7 +335,7 @@ def sensitivity_text(spec, sens, display) -> str:
         lines += [c["statement"] for c in sens.claims]
         return "\n".join(lines)
     name = "Morris mu* (mean |elementary effect| per e-fold, feature units)" if sens.method == "morris" else \
-        "Sobol total indices ST (share of the variance)"
+        f"Sobol total indices ST (share of the variance; {res.n_base} base samples, {res.wall_s:.0f} s)"
     matrix = res.mu_star if sens.method == "morris" else res.ST
     lines = [f"{name} over the study's bounds, {res.n_evaluations} evaluations, {res.n_failed} failed:",
              f"{'parameter':{width}s}{cols}"]
@@ -340,9 +343,16 @@ def sensitivity_text(spec, sens, display) -> str:
                                   axis=0))
     for j in order:
         lines.append(f"{res.paths[j]:{width}s}" + "".join(f" {v:18.4g}" for v in matrix[:, j]))
+    if sens.method == "sobol" and res.ST_conf is not None:
+        lines.append("bootstrap 95 % half-width of ST, the largest per target: "
+                     + ", ".join(f"{n} {c:.3f}" for n, c in zip(targets, np.nanmax(res.ST_conf, axis=1))))
+        lines.append(f"largest change of ST from {res.n_base // 2} to {res.n_base} base samples: "
+                     + ", ".join(f"{n} {c:.3f}" for n, c in zip(targets, res.convergence)))
+        lines.append(f"{res.n_blocks_used} of {res.n_base} Saltelli blocks complete (a block with a failed evaluation "
+                     "is left out, never imputed)")
     for f in res.failures:
         lines.append(f"failed {f['count']}x: {f['reason']} (first at sample {f['first_row']})")
-    if res.missing:
+    if getattr(res, "missing", ""):
         lines.append(f"missing evaluations: {res.missing}.")
     return "\n".join(lines)
 

@@ -39,10 +39,11 @@ class MorrisResult:
                 "n_trajectories_used": self.n_trajectories_used, "missing_evaluations": self.missing}
 
 
-def analyze(problem, n_trajectories: int = 20, num_levels: int = 4, seed: int = 0, progress=None) -> MorrisResult:
+def analyze(problem, n_trajectories: int = 20, num_levels: int = 4, seed: int = 0, progress=None,
+            workers: int = 1) -> MorrisResult:
     sp = salib_problem(problem)
     X = morris_sample.sample(sp, n_trajectories, num_levels=num_levels, seed=seed)
-    Y, failures = feature_matrix(problem, X, progress, f"Morris, {n_trajectories} trajectories")
+    Y, failures = feature_matrix(problem, X, progress, f"Morris, {n_trajectories} trajectories", workers)
     size = sp["num_vars"] + 1
     rows = np.isnan(Y).any(axis=1).reshape(-1, size)
     keep = np.repeat(~rows.any(axis=1), size)

@@ -35,13 +35,14 @@ class StudySensitivity:
 
 def study_sensitivity(spec, method: str = "local", *, samples: int | None = None, seed: int = 0,
                       at: str = "nominal", storage: str | None = None, parameters: str | None = None,
-                      progress=None) -> StudySensitivity:
+                      progress=None, workers: int = 1) -> StudySensitivity:
     """Sensitivity of ``spec.problem`` (a :class:`~calib.study_spec.StudySpec`) by ``method``.
 
     Parameters
     ----------
     method : ``local``, ``morris`` or ``sobol``
-    samples : Morris trajectories (default 20) / Sobol base samples (default 256)
+    samples : Morris trajectories (default 20) / Sobol base samples (default
+        :data:`calib.sensitivity.sobol.DEFAULT_N_BASE`)
     seed : sampling seed (morris, sobol)
     at : local method: ``"nominal"`` or the name of a stored study (its best trial), which must free
         the same parameters
@@ -49,6 +50,7 @@ def study_sensitivity(spec, method: str = "local", *, samples: int | None = None
     parameters : local method: a parameter-set file or stored study to evaluate at instead (free paths
         it lacks stay nominal; it may not change a fixed parameter)
     progress : a :class:`calib.progress.Progress` told of every evaluation
+    workers : processes evaluating the Morris / Sobol samples
     """
     if method == "local":
         x, where = None, "nominal"
@@ -69,9 +71,9 @@ def study_sensitivity(spec, method: str = "local", *, samples: int | None = None
                          parameters, "drop --parameters or use --method local")
     if method == "morris":
         return StudySensitivity(spec.path, method, morris.analyze(spec.problem, samples or 20, seed=seed,
-                                                                  progress=progress))
-    return StudySensitivity(spec.path, method, sobol.analyze(spec.problem, samples or 256, seed=seed,
-                                                             progress=progress))
+                                                                  progress=progress, workers=workers))
+    return StudySensitivity(spec.path, method, sobol.analyze(spec.problem, samples or sobol.DEFAULT_N_BASE, seed=seed,
+                                                             progress=progress, workers=workers))
 
 
 def _point(spec, ref: str, storage):
