@@ -182,6 +182,13 @@ CASES = {
     "rig_inertia_not_definite": (_rig('inertia = "(600, 700, 120, 0, 0, 0) kg*mm^2"',
                                       'inertia = "(600, 700, -120, 0, 0, 0) kg*mm^2"'),
                                  "rigid body 'outer_back_plate' inertia (rig.toml:47): must be positive definite"),
+    "rig_inertia_triangle": (_rig('inertia = "(600, 700, 120, 0, 0, 0) kg*mm^2"',
+                                  'inertia = "(100, 100, 5000, 0, 0, 0) kg*mm^2"'),
+                             "rigid body 'outer_back_plate' inertia (rig.toml:47): principal moments must satisfy the "
+                             "triangle inequality (I1 + I2 >= I3, as for any real body), got (0.0001, 0.0001, 0.005)"),
+    "rig_effective_inertia_text": (_rig('inertia = "(600, 700, 120, 0, 0, 0) kg*mm^2"',
+                                        'inertia = "(600, 700, 120, 0, 0, 0) kg*mm^2"\neffective_inertia = "yes"'),
+                                   "rigid.outer_back_plate.effective_inertia (rig.toml:48): must be true or false"),
     "rig_mass_negative": (_rig('mass = "0.35 kg"', 'mass = "-0.35 kg"'), "rigid.outer_back_plate.mass (rig.toml:45): must be > 0 kg"),
     "rig_mass_no_unit": (_rig('mass = "0.35 kg"', "mass = 0.35"), "needs a unit compatible with kg"),
     "rig_mu_s_three": (_rig('mu_s = 0.34', 'mu_s = 3.0'), "friction.mu_s (rig.toml:"),

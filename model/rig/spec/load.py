@@ -91,17 +91,20 @@ def vector(text, unit: str, element: str, source: str, n: int = 3) -> tuple[floa
     return tuple(v * factor for v in nums)
 
 
-def check_inertia(J, element: str, shown, source: str) -> None:
-    """An inertia tensor (3x3, kg*m^2) must be positive definite.
-
-    The triangle inequality of the principal moments (each at most the sum of the other two) is not
-    enforced yet: the packaged rig's disc (Ixx = Izz = 0.10, fitted Iyy = 0.2374 kg*m^2) breaks it, and
-    its honest estimate Ixx = Izz = Iyy/2 + m h^2/12 = 0.12 kg*m^2 loses mode B of the
-    thesis-calibrated bushings (it mixes with the 52.6 Hz mode), so the anchor needs refitting first."""
-    moments = np.linalg.eigvalsh(np.asarray(J, dtype=float).reshape(3, 3))
-    if moments.min() <= 0:
+def check_inertia(J, element: str, shown, source: str, effective: bool = False) -> None:
+    """An inertia tensor (3x3, kg*m^2) must be positive definite and, for a real body, its principal
+    moments must satisfy the triangle inequality (each at most the sum of the other two; 1e-9 relative
+    for rounding). ``effective``: the file declares a lumped inertia (``effective_inertia = true``), which
+    only has to be positive definite."""
+    moments = np.sort(np.linalg.eigvalsh(np.asarray(J, dtype=float).reshape(3, 3)))
+    if moments[0] <= 0:
         raise InputError(element, "must be positive definite", shown,
                          "check Ixx, Iyy, Izz > 0 and the products of inertia", source)
+    if not effective and moments[0] + moments[1] < moments[2] * (1 - 1e-9):
+        raise InputError(element, "principal moments must satisfy the triangle inequality (I1 + I2 >= I3, as for "
+                         "any real body)", tuple(float(f"{m:.6g}") for m in moments),
+                         "give moments a body can have, or declare a lumped inertia with effective_inertia = true "
+                         "and say why", source)
 
 
 def unit_direction(text, element: str, source: str) -> S.Vec3:
@@ -246,9 +249,13 @@ class _Builder:
         iner = vector(self._get(t, "inertia", h), "kg*m^2", f"{h}.inertia", self.src.line(h, "inertia"), n=6)
         ixx, iyy, izz, ixy, ixz, iyz = iner
         J = np.array([[ixx, -ixy, -ixz], [-ixy, iyy, -iyz], [-ixz, -iyz, izz]])
-        check_inertia(J, f"rigid body '{n}' inertia", iner, self.src.line(h, "inertia"))
+        effective = t.get("effective_inertia", False)
+        if not isinstance(effective, bool):
+            raise InputError(f"{h}.effective_inertia", "must be true or false", effective,
+                             "write effective_inertia = true", self.src.line(h, "effective_inertia"))
+        check_inertia(J, f"rigid body '{n}' inertia", iner, self.src.line(h, "inertia"), effective)
         return S.RigidBody(n, self.q(t, "mass", "kg", h, positive=True), self.vec(t, "com", "m", h),
-                           tuple(J.ravel()), self.src.line(h))
+                           tuple(J.ravel()), self.src.line(h), effective)
 
     def flex(self, n, t, materials):
         h = f"flex.{n}"

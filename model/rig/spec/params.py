@@ -69,11 +69,12 @@ def _tuple_with(t, i, v):
     return tuple(out)
 
 
-def _checked_inertia(J, path, source):
-    """The 9-tuple inertia ``J`` if it is positive definite, else an InputError."""
+def _checked_inertia(J, path, source, effective: bool):
+    """The 9-tuple inertia ``J`` if it is a body's inertia (:func:`model.rig.spec.load.check_inertia`:
+    positive definite, and the triangle inequality unless the file declares ``effective_inertia``)."""
     from model.rig.spec.load import check_inertia
 
-    check_inertia(J, f"parameter '{path}'", J[_INERTIA[path[-2:]]], source)
+    check_inertia(J, f"parameter '{path}'", J[_INERTIA[path[-2:]]], source, effective)
     return tuple(J)
 
 
@@ -117,7 +118,7 @@ GRAMMAR: tuple[PathRule, ...] = (
     PathRule(("body", "<rigid>", "inertia", "<inertia>"), "kg*m^2", "> 0", lambda s, p: _rigid(s, p[1]),
              lambda e, p: e.inertia[_INERTIA[p[3]]],
              lambda s, p, e, v: _set_rigid(s, p[1], _R(e, inertia=_checked_inertia(
-                 _tuple_with(e.inertia, _INERTIA[p[3]], v), ".".join(p), e.source)))),
+                 _tuple_with(e.inertia, _INERTIA[p[3]], v), ".".join(p), e.source, e.effective_inertia)))),
     PathRule(("body", "<flex>", "mass"), "kg", "> 0", lambda s, p: _flex(s, p[1]), lambda e, p: e.mass,
              lambda s, p, e, v: _set_flex(s, p[1], _R(e, mass=v))),
     PathRule(("flex", "<flex>", "modes"), "", ">= 0", lambda s, p: _flex(s, p[1]), lambda e, p: float(e.modes),

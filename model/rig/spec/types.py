@@ -26,7 +26,7 @@ FILE_KEYS = {
          "contact", "contact_law", "friction", "sensor"},
     "rig": {"name", "source"},
     "material": {"E", "nu", "density"},
-    "rigid": {"mass", "com", "inertia"},
+    "rigid": {"mass", "com", "inertia", "effective_inertia"},
     "flex": {"material", "mass", "modes", "stiffness_damping", "stiffness_scale", "nodes", "members"},
     "member": {"from", "to", "section", "d", "t", "b", "h", "up", "elements"},
     "joint": {"type", "a", "b", "at", "axis"},
@@ -54,12 +54,18 @@ class Material:
 
 @dataclass(frozen=True)
 class RigidBody:
-    """Rigid lumped mass: ``mass`` kg, ``com`` m, ``inertia`` (3x3 as 9-tuple, row major) kg*m^2 about com."""
+    """Rigid lumped mass: ``mass`` kg, ``com`` m, ``inertia`` (3x3 as 9-tuple, row major) kg*m^2 about com.
+
+    ``effective_inertia``: the file declares the inertia an effective (lumped) quantity, e.g. a spin
+    inertia that carries rotating inertia the model does not represent elsewhere; such a tensor need
+    not satisfy the triangle inequality of a real body's principal moments (it must stay positive
+    definite)."""
     name: str
     mass: float
     com: Vec3
     inertia: tuple[float, ...]
     source: str = ""
+    effective_inertia: bool = False
 
 
 @dataclass(frozen=True)

@@ -127,3 +127,22 @@ def test_pad_stick_stiffness_rules(tmp_path):
     assert not r.compliant_stick and r.tangential_damping == 0.0
     with pytest.raises(InputError, match="needs a finite contact_law.tangential_stiffness"):
         with_values(with_values(spec, {"contact_law.tangential_stiffness": "rigid"}), {"contact_law.tangential_damping": 100.0})
+
+
+def test_inertia_triangle_inequality_and_the_declared_effective_spin_inertia():
+    # a real body's principal moments obey I1 + I2 >= I3; the packaged disc's fitted spin inertia
+    # (0.2374 > 0.10 + 0.10 kg*m^2) is declared effective in the rig file and passes
+    from core.errors import InputError
+    from model.rig.spec import load_rig
+    from model.rig.spec.params import with_values
+
+    spec = load_rig("thesis", bushings="thesis-calibrated")
+    assert spec.rigid["disc"].effective_inertia and not spec.rigid["caliper"].effective_inertia
+    assert with_values(spec, {"body.disc.inertia.yy": 0.30}).rigid["disc"].inertia[4] == 0.30
+    # caliper (5.0e3, 4.0e3, 3.0e3) kg*mm^2: Ixx = 20000 kg*mm^2 exceeds 4000 + 3000
+    with pytest.raises(InputError, match=r"parameter 'body.caliper.inertia.xx' \(.*thesis_rig.toml:\d+\): principal "
+                                         r"moments must satisfy the triangle inequality"):
+        with_values(spec, {"body.caliper.inertia.xx": "20000 kg*mm^2"})
+    # the boundary (a thin plate: I3 = I1 + I2) is a body: 3000 + 4000 = 7000
+    assert with_values(spec, {"body.caliper.inertia.xx": "7000 kg*mm^2"}).rigid["caliper"].inertia[0] == \
+        pytest.approx(7e-3)
