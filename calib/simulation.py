@@ -61,12 +61,15 @@ class RigSimulation:
     caliper_z_spectrum: dict
     files: dict
     dataset_stick_slip_frequency_rod_force_hz: float | None = None
+    applied: tuple = ()
+    parameter_set: str | None = None
     effects: tuple = ()
 
     def to_dict(self) -> dict:
         """The summary document (``summary.json``, ``calib simulate --json``), SI values; the
         dataset's stick-slip key is present only when a dataset was written."""
-        doc = {"rig": self.rig, "bushings": self.bushings, "overrides": self.overrides, "friction": self.friction,
+        doc = {"rig": self.rig, "bushings": self.bushings, "overrides": self.overrides,
+               "parameter_set": self.parameter_set, "applied": list(self.applied), "friction": self.friction,
                "law": self.law, "pads": self.pads, "duration_s": self.duration_s, "cutoff_hz": self.cutoff_hz,
                "reduced_coordinates": self.reduced_coordinates, "solver": self.solver,
                "wall_time_s": self.wall_time_s, "pressure_pa": self.pressure_pa,
@@ -85,15 +88,18 @@ class RigSimulation:
         return doc
 
 
-def run_rig_simulation(rig, bushings: str, duration: float, friction: str, overrides: dict, cutoff_hz: float,
+def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str, overrides: dict, cutoff_hz: float,
                        out=None, *, seed: int = 0, plots: bool = True, pads: str = "separate",
-                       effects: tuple = ()) -> RigSimulation:
+                       parameters: str | None = None, si: bool = False, storage: str | None = None,
+                       operating: dict | None = None, progress=None, effects: tuple = (),
+                       condition=None) -> RigSimulation:
     """Simulate ``rig`` driven for ``duration`` s and analyse the run; write files into ``out`` if given.
 
     Parameters
     ----------
     rig : rig TOML path or packaged rig name (``thesis``)
-    bushings : bushing set (``nominal``, ``thesis-calibrated``)
+    bushings : bushing set (``nominal``, ``thesis-calibrated``); None: the parameter set's, else
+        ``thesis-calibrated``
     duration : s
     friction : a key of :data:`model.rig.friction.FRICTION_KINDS` (``adams``, ``regularized``, ``switch``)
     overrides : {parameter path: SI value or quantity string}
@@ -101,19 +107,53 @@ def run_rig_simulation(rig, bushings: str, duration: float, friction: str, overr
     out : output directory for ``dataset/``, the PNG plots (if ``plots``) and ``summary.json``
     seed : sensor noise seed of the dataset
     pads : ``separate`` or ``combined`` (one equivalent contact)
-    effects : unmodelled effects (or twins) built into the simulated rig (:mod:`model.rig.effects`)
+    parameters, si, storage : a parameter-set file or stored study applied before ``overrides``, and
+        how bare ``--set`` numbers are read (:func:`calib.rig_inputs.rig_inputs`)
+    operating : {path: SI} of the operating condition (chamber force, drive speed), applied last
+    progress : a :class:`calib.progress.Progress` told of each stage
+    effects : unmodelled effects (or twins) built into the simulated rig (:mod:`model.rig.effects`),
+        listed in ``summary.json``, never in the dataset
+    condition : an :class:`~calib.data.dataset.OperatingCondition` turned into ``operating`` with the
+        rig's own chamber (:func:`calib.data.rig_sim.operating_overrides`)
     """
     from model.rig.compile import compile_rig
     from model.rig.compile.statics import breakaway_wire_force
     from model.rig.friction import rig_friction_law
     from model.rig.sim.analysis import caliper_spectrum, stick_slip
     from model.rig.sim.simulate import simulate_rig
-    from model.rig.spec.load import load_rig
+    from calib.progress import quiet
+    from calib.rig_inputs import rig_inputs
 
-    spec = load_rig(rig, bushings)
-    model = compile_rig(spec, overrides, effects=effects)
+    from calib.limits import Rate, check_duration
+    from core.outputs import check_output_path
+
+    if not duration > 0:
+        raise InputError("--duration", "must be > 0 s", duration, 'give a positive duration, e.g. "3 s"')
+    # per simulated second at 12.5 kHz, measured on the 2-core reference machine: 12501 samples of 778 B,
+    # about 1-6 s of computing with a smooth law (CVODES) and 0.05 s with the switch law's exact path
+    check_duration("--duration", duration, Rate(12_500, 800, 0.1 if friction == "switch" else 6.0), "the rig simulation")
+    if out:
+        check_output_path(out, "--out")
+    progress = quiet(progress)
+    progress.stage("loading and compiling the rig")
+    inputs = rig_inputs(rig, bushings, parameters, overrides, si=si, storage=storage,
+                        default_bushings="thesis-calibrated")
+    spec = inputs.spec
+    if condition is not None:
+        from calib.data.rig_sim import operating_overrides
+
+        clash = sorted(set(inputs.values) & {"chamber.force", "chamber.pressure", "drive.speed"})
+        if clash:
+            raise InputError("--set", "must not set the operating condition (it comes from --pressure and --speed)",
+                             clash, "drop the --set and give --pressure / --speed")
+        operating = {**(operating or {}), **operating_overrides(spec, condition.brake_pressure, condition.ramp_speed)}
+    values = {**inputs.values, **(operating or {})}
+    model = compile_rig(spec, values, effects=effects)
     law = rig_friction_law(model.spec, friction, model.effects)
+    progress.stage(f"simulating {duration:g} s of the driven rig ({friction} friction; a few s of wall time "
+                   "per simulated second)")
     traj = simulate_rig(model, duration, law, cutoff_hz=cutoff_hz, pads=pads)
+    progress.stage("stick-slip, spectrum" + (", dataset and plots" if out else ""))
     ss = stick_slip(traj)
     spectrum = caliper_spectrum(traj)
     brk = breakaway_wire_force(model)
@@ -129,7 +169,7 @@ def run_rig_simulation(rig, bushings: str, duration: float, friction: str, overr
             files.update(_write_plots(traj, ss, spectrum, d))
         files["summary"] = str(d / "summary.json")
     result = RigSimulation(
-        rig=str(spec.path), bushings=spec.bushing_set, overrides=overrides, friction=friction, law=repr(law),
+        rig=str(spec.path), bushings=spec.bushing_set, overrides=values, friction=friction, law=repr(law),
         pads=pads, duration_s=duration, cutoff_hz=cutoff_hz, reduced_coordinates=traj.rig.m, solver=traj.solver,
         wall_time_s=traj.wall_time_s, pressure_pa=traj.pressure, drive_speed_m_per_s=traj.rig.speed,
         stick_slip=ss.summary(), stick_slip_frequency_hz=f, stick_slip_ratio=ss.disc.stick_slip_ratio,
@@ -141,29 +181,24 @@ def run_rig_simulation(rig, bushings: str, duration: float, friction: str, overr
         caliper_z_spectrum={"channel": spectrum.channel, "resolution_hz": spectrum.resolution_hz,
                             "window_s": spectrum.window,
                             "peaks": [{"frequency_hz": a, "amplitude_m_per_s2": b} for a, b in spectrum.peaks]},
-        files=files, dataset_stick_slip_frequency_rod_force_hz=dataset_frequency, effects=tuple(model.effects))
+        files=files, dataset_stick_slip_frequency_rod_force_hz=dataset_frequency, applied=inputs.applied,
+        parameter_set=inputs.parameter_set, effects=tuple(model.effects))
     if out:
         Path(files["summary"]).write_text(json.dumps(to_json_ready(result.to_dict()), indent=2))
+    progress.close()
     return result
 
 
-def simulate_rig_dataset(rig, condition, *, bushings: str, duration: float, friction: str, overrides: dict,
-                         cutoff_hz: float, out, seed: int = 0, effects: tuple = ()) -> RigSimulation:
+def simulate_rig_dataset(rig, condition, *, bushings: str | None, duration: float, friction: str, overrides: dict,
+                         cutoff_hz: float, out, seed: int = 0, parameters: str | None = None, si: bool = False,
+                         storage: str | None = None, progress=None, effects: tuple = ()) -> RigSimulation:
     """:func:`run_rig_simulation` at ``condition`` (a :class:`~calib.data.dataset.OperatingCondition`:
     brake pressure -> chamber force of the rig file's chamber, speed -> drive speed,
-    :func:`calib.data.rig_sim.operating_overrides`) with ``effects``, writing the dataset and
-    ``summary.json`` into ``out``, no plots. ``overrides`` must not set the operating condition itself."""
-    from calib.data.rig_sim import operating_overrides
-    from model.rig.spec.load import load_rig
-
-    clash = sorted(set(overrides) & {"chamber.force", "chamber.pressure", "drive.speed"})
-    if clash:
-        raise InputError("--set", "must not set the operating condition (it comes from --pressure and --speed)", clash,
-                         "drop the --set and give --pressure / --speed")
-    spec = load_rig(rig, bushings)
-    overrides = {**overrides, **operating_overrides(spec, condition.brake_pressure, condition.ramp_speed)}
+    :func:`calib.data.rig_sim.operating_overrides`, over ``parameters`` and ``overrides``) with
+    ``effects``, writing the dataset and ``summary.json`` into ``out``, no plots."""
     return run_rig_simulation(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=seed, plots=False,
-                              effects=effects)
+                              parameters=parameters, si=si, storage=storage, progress=progress, effects=effects,
+                              condition=condition)
 
 
 def _write_dataset(traj, spec, directory: Path, seed: int, friction: str) -> float | None:

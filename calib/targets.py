@@ -20,7 +20,7 @@ Values stay quantity strings until a model says which unit its feature has
 (:func:`bind_targets`), so a unit that does not fit the feature is reported with the target's line.
 
 A target measured on a rig dataset carries where it was measured (``calib data targets`` writes
-them, :mod:`calib.data.dataset_targets`)::
+them, :func:`calib.data.measured_targets.dataset_feature_targets`)::
 
     condition = { brake_pressure = "8 bar", ramp_speed = "4 mm/s" }   # the operating condition
     sensor = "ERA"                      # F (rod force), a1..a9, ERA (stick modes), FRF (resonances)

@@ -27,8 +27,12 @@ _SCALAR = re.compile(r"[^\s,\]}#]+")
 _TRIPLE = ('"""', "'''")
 
 
+_KEY_PART = re.compile(r'\s*("(?:[^"\\]|\\.)*"|[^.]+)\s*(?:\.|$)')
+
+
 def _split_key(key: str) -> tuple[str, ...]:
-    return tuple(part.strip().strip('"') for part in key.split("."))
+    """``a."b.c".d`` -> ``("a", "b.c", "d")``: a quoted part keeps its dots."""
+    return tuple(m.group(1).strip().strip('"') for m in _KEY_PART.finditer(key) if m.group(1).strip())
 
 
 class _Values:
@@ -155,12 +159,30 @@ class SourceMap:
         return self.path if number is None else f"{self.path}:{number}"
 
 
-def read_toml(path) -> tuple[dict, SourceMap]:
-    """Parse ``path``; a missing file or a syntax error is an :class:`InputError` naming the line."""
+def toml_string(text) -> str:
+    """``text`` as a TOML basic string (quotes and backslashes escaped), for files this program writes."""
+    return '"' + str(text).replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def read_text(path) -> str:
+    """The text of the file ``path``, which must exist and be UTF-8 (an :class:`InputError` naming the
+    first bad byte otherwise)."""
     p = Path(path)
     if not p.is_file():
         raise InputError(f"file '{path}'", "must exist and be a file", str(path), "check the path")
-    text = p.read_text(encoding="utf-8")
+    data = p.read_bytes()
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise InputError(f"file '{path}'", "must be UTF-8 text", f"byte 0x{data[exc.start]:02x} at line {line}",
+                         "save the file as UTF-8", f"{path}:{line}") from None
+
+
+def read_toml(path) -> tuple[dict, SourceMap]:
+    """Parse ``path``; a missing file, a file that is not UTF-8 or a syntax error is an
+    :class:`InputError` naming the line."""
+    text = read_text(path)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import argparse
 import math
+
+import numpy as np
 import warnings
 
 from calib.cli import emit
@@ -29,7 +31,9 @@ def register(subparsers) -> None:
     run = ssub.add_parser("run", help="validate STUDY.toml and run it to its budget")
     run.add_argument("study_file")
     run.add_argument("--n-trials", type=int, help="budget (total evaluations), overrides the file")
-    run.add_argument("--workers", type=int, default=1, help="parallel Optuna workers (threads)")
+    run.add_argument("--workers", type=int, default=1,
+                     help="processes evaluating in parallel (population methods: optuna-*); the same seed and "
+                          "worker count give the same trials")
     run.add_argument("--no-progress", action="store_true")
     _common(run)
     run.set_defaults(func=_run)
@@ -37,23 +41,42 @@ def register(subparsers) -> None:
     res = ssub.add_parser("resume", help="continue a stored study to its (or a new total) budget")
     res.add_argument("name")
     res.add_argument("--n-trials", type=int, help="new total budget")
-    res.add_argument("--workers", type=int, default=1)
+    res.add_argument("--workers", type=int, default=1, help="processes evaluating in parallel (optuna-* methods)")
     res.add_argument("--no-progress", action="store_true")
     _common(res)
     res.set_defaults(func=_resume)
+
+    wk = ssub.add_parser("worker", help="join a running study from another shell or machine (population methods)",
+                         description="Claim and evaluate trials of the stored study NAME until its budget is used up. "
+                                     "Any number of workers on any machines can share one study on PostgreSQL; "
+                                     "a sequential method (least_squares, casadi, gp) takes one driver at a time.")
+    wk.add_argument("name")
+    wk.add_argument("--workers", type=int, default=1, help="processes evaluating in parallel on this machine")
+    wk.add_argument("--no-progress", action="store_true")
+    _common(wk)
+    wk.set_defaults(func=_worker)
 
     st = ssub.add_parser("status", help="progress and best value of one or every stored study")
     st.add_argument("name", nargs="?")
     _common(st)
     st.set_defaults(func=_status)
 
+    ex = ssub.add_parser("export", help="write the best trial of a study as a parameter-set file (with units)")
+    ex.add_argument("name")
+    ex.add_argument("--out", required=True, help="parameter-set TOML file to write")
+    _common(ex)
+    ex.set_defaults(func=_export)
+
     ls = ssub.add_parser("list", help="stored studies")
     _common(ls)
     ls.set_defaults(func=_list)
 
-    cmp_ = subparsers.add_parser("compare", help="calibrated vs nominal (and a parameter-set file)")
+    cmp_ = subparsers.add_parser("compare", help="calibrated vs nominal (and parameter sets)")
     cmp_.add_argument("name")
-    cmp_.add_argument("--against", default="nominal", help="'nominal' or a parameter-set TOML file")
+    cmp_.add_argument("--parameters", action="append", default=[], metavar="FILE|STUDY",
+                      help="a further column: a parameter-set file or another stored study (its best trial); repeatable")
+    cmp_.add_argument("--against", default="nominal", help="same as --parameters (kept for old scripts)")
+    cmp_.add_argument("--all", action="store_true", help="also list the fixed parameters no set changes")
     _common(cmp_)
     cmp_.set_defaults(func=_compare)
 
@@ -62,14 +85,19 @@ def register(subparsers) -> None:
     sen.add_argument("--method", choices=("local", "morris", "sobol"), default="local")
     sen.add_argument("--samples", type=int, help="morris trajectories / sobol base samples")
     sen.add_argument("--seed", type=int, default=0)
+    sen.add_argument("--workers", type=int, default=2,
+                     help="morris / sobol: processes evaluating the samples (default 2, the machine's two cores)")
     sen.add_argument("--at", default="nominal", help="local method: 'nominal' or the name of a stored study "
                                                     "(its best trial)")
+    sen.add_argument("--parameters", metavar="FILE|STUDY",
+                     help="local method: evaluate at this parameter set (a file from 'calib study export' or a study)")
     _common(sen)
     sen.set_defaults(func=_sensitivity)
 
     rep = subparsers.add_parser("report", help="HTML + Markdown report of a stored study")
     rep.add_argument("name")
     rep.add_argument("--out", default="out/reports")
+    rep.add_argument("--measured", metavar="DATASET", help="a measured dataset whose spectra are drawn with the model's")
     _common(rep)
     rep.set_defaults(func=_report)
 
@@ -91,15 +119,28 @@ def _result_doc(study, result) -> dict:
     return doc
 
 
-def _result_text(study, result) -> str:
+def _result_text(study, result, units: dict) -> str:
+    """The result of a run in words; ``units`` {path: SI unit} for the display units of the values."""
+    from calib.display import display_units
+    from calib.storage import reproducibility
+
+    display = display_units()
     lines = [f"study {study.study_name}: {result.status} ({result.method}) - {result.message}",
              f"evaluations: {result.n_evaluations_run} this run, {result.n_evaluations_total} in total, "
              f"{result.n_failed_total} failed", f"best chi-square cost: {result.best_cost:.6g}",
              f"regularization: {result.regularization}",
+             f"reproducibility: {reproducibility(study)[1]}",
              f"stored in {study._storage._backend.url if hasattr(study._storage, '_backend') else 'the storage'}"
              f" as study '{study.study_name}'"]
-    lines += [f"  {k} = {v:.6g}" for k, v in result.best_values.items()]
+    lines += [f"  {k} = {display.text(v, units.get(k, 'dimensionless'), 6)}" for k, v in result.best_values.items()]
+    lines.append(f"next: calib study export {study.study_name} --out {study.study_name}.toml ; "
+                 f"calib report {study.study_name}")
     return "\n".join(lines)
+
+
+def _units(problem) -> dict:
+    catalog = problem.model.parameters
+    return {p: catalog[p].unit for p in problem.space.all_paths}
 
 
 def _run(args) -> int:
@@ -111,7 +152,7 @@ def _run(args) -> int:
     spec = read_study_file(args.study_file, n_trials=args.n_trials, storage=args.storage)
     _quiet_optuna()
     study, result = run_study(spec, workers=args.workers, progress=not args.no_progress)
-    emit(args, _result_doc(study, result), _result_text(study, result))
+    emit(args, _result_doc(study, result), _result_text(study, result, _units(spec.problem)))
     return 130 if result.status == "interrupted" else 0
 
 
@@ -122,7 +163,45 @@ def _resume(args) -> int:
     _check_positive(args.workers, "--workers")
     _quiet_optuna()
     study, result = resume_study(args.name, args.storage, args.n_trials, args.workers, progress=not args.no_progress)
-    emit(args, _result_doc(study, result), _result_text(study, result))
+    units = {}
+    if not args.json:
+        from calib.study_spec import read_study_file
+
+        units = _units(read_study_file(study.user_attrs["spec_path"]).problem)
+    emit(args, _result_doc(study, result), _result_text(study, result, units))
+    return 130 if result.status == "interrupted" else 0
+
+
+def _export(args) -> int:
+    from calib.stored import export_study
+
+    _quiet_optuna()
+    exported = export_study(args.name, args.storage, args.out)
+    lines = [f"wrote {exported.path}: {len(exported.rows)} parameters of study '{args.name}' "
+             f"(best trial {exported.parameter_set.info['best_trial']})"]
+    lines += [f"  {r['path']} = {r['value']}" + ("" if r["free"] else " (tied)") for r in exported.rows]
+    lines.append(f"use it with: calib modes thesis --parameters {exported.path}")
+    emit(args, exported, "\n".join(lines))
+    return 0
+
+
+def _study_line(d: dict) -> str:
+    best = "-" if d["best_cost"] is None else format(d["best_cost"], ".4g")
+    met = (f"met {len(d['met'])}/{len(d['met']) + len(d['unmet'])}"
+           + (f" (unmet: {', '.join(d['unmet'])})" if d["unmet"] else "")) if d["met"] or d["unmet"] else "met -"
+    return (f"{d['study']}: {d['state']}, {d['n_evaluations']}/{d['budget_n_trials']} evaluations "
+            f"({d['n_failed_evaluations']} failed), best cost {best}, {met}; method {d['method']}; "
+            f"started {d['started'] or '-'}, last activity {d['last_activity'] or '-'}"
+            + ("" if d.get("reproducible", True) else f"; {d['reproducibility']}"))
+
+
+def _worker(args) -> int:
+    from calib.runner import join_study
+
+    _check_positive(args.workers, "--workers")
+    _quiet_optuna()
+    study, result = join_study(args.name, args.storage, args.workers, progress=not args.no_progress)
+    emit(args, _result_doc(study, result), _result_text(study, result, {}))
     return 130 if result.status == "interrupted" else 0
 
 
@@ -131,11 +210,12 @@ def _status(args) -> int:
 
     _quiet_optuna()
     status = study_status(args.storage, args.name)
-    text = "\n".join(f"{d['study']}: {d['n_evaluations']}/{d['budget_n_trials']} evaluations "
-                     f"({d['n_failed_evaluations']} failed, {d['n_interrupted']} interrupted, {d['n_running']} running), "
-                     f"best cost {d['best_cost'] if d['best_cost'] is None else format(d['best_cost'], '.6g')}, "
-                     f"method {d['method']}" for d in status.studies) or "no studies"
-    emit(args, status, text)
+    lines = []
+    for d in status.studies:
+        lines.append(_study_line(d))
+        lines.append(f"  {d['state_reason']}")
+        lines += [f"  {n}: {r:+.2f} sd ({'met' if abs(r) <= 1 else 'NOT met'})" for n, r in d["residuals_sigma"].items()]
+    emit(args, status, "\n".join(lines) or "no studies")
     return 0
 
 
@@ -144,74 +224,149 @@ def _list(args) -> int:
 
     _quiet_optuna()
     listed = list_studies(args.storage)
-    emit(args, listed,
-         "\n".join(f"{r['study']}  ({r['n_trials']} trials, {r['method']})" for r in listed.studies) or "no studies")
+    emit(args, listed, "\n".join(_study_line(r) for r in listed.studies) or "no studies")
     return 0
 
 
 def _compare(args) -> int:
+    from calib.display import display_units
     from calib.stored import compare_stored
 
     _quiet_optuna()
-    c = compare_stored(args.name, args.storage, args.against)
-    labels = [lab for lab in c.labels if lab not in ("nominal", "calibrated")]
-    width = max([14] + [len(r["path"]) for r in c.parameters])
-    lines = [f"{'parameter':{width}s} {'unit (SI)':14s} {'nominal':>12s} {'calibrated':>12s} {'ratio':>8s} {'change %':>9s}"
-             + "".join(f" {lab:>16s} {'ratio':>8s} {'change %':>9s}" for lab in labels)]
-    for r in c.parameters:
-        lines.append(f"{r['path']:{width}s} {r['unit']:14s} {r['nominal']:12.5g} {r['calibrated']:12.5g} {r['ratio']:8.4f} "
-                     f"{r['change_percent']:9.2f}" + "".join(f" {r[lab]:16.5g} {r[f'{lab}_ratio']:8.4f} "
-                                                            f"{r[f'{lab}_change_percent']:9.2f}" for lab in labels))
-    lines.append("")
-    lines.append(f"{'target':28s} {'target':>12s} {'sigma':>10s}" + "".join(f" {lab:>16s}" for lab in c.labels))
-    for r in c.targets:
-        vals = "".join(f" {'failed' if r[f'value_{lab}'] is None else format(r[f'value_{lab}'], '16.5g'):>16s}"
-                       for lab in c.labels)
-        lines.append(f"{r['name']:28s} {r['target']:12.5g} {r['uncertainty']:10.3g}{vals}")
-    emit(args, {"study": args.name, **c.to_dict()}, "\n".join(lines))
+    c = compare_stored(args.name, args.storage, args.against, args.parameters)
+    emit(args, {"study": args.name, **c.to_dict()}, compare_text(c, display_units(), show_all=args.all))
     return 0
 
 
+def _met(row, label) -> str:
+    met = row.get(f"met_{label}")
+    if met is None:
+        return "failed"
+    return f"{'yes' if met else 'NO'} ({row[f'residual_{label}']:+.2f} sd)"
+
+
+def compare_text(c, display, show_all: bool = False) -> str:
+    """The ``calib compare`` table: free and tied parameters, then the fixed ones that some set changes
+    (all with ``show_all``), in display units; targets with units and met? per set."""
+    others = [lab for lab in c.labels if lab not in ("nominal", "calibrated")]
+    moved = [r for r in c.parameters if r["free"] or r["tied"] or show_all
+             or any(r[lab] != r["nominal"] for lab in others)]
+    width = max([14] + [len(r["path"]) for r in moved])
+    wide = {lab: max(12, len(lab) + len("/nominal")) for lab in others}
+    head = (f"{'parameter':{width}s} {'kind':5s} {'unit':10s} {'nominal':>11s} {'calibrated':>11s} {'calib/nominal':>13s}"
+            + "".join(f" {lab:>{wide[lab]}s} {lab + '/nominal':>{wide[lab]}s}" for lab in others))
+    lines = [head]
+    for r in moved:
+        unit = display.unit(r["unit"]) or "-"
+        kind = "free" if r["free"] else "tied" if r["tied"] else "fixed"
+        ratio = "placeholder" if r["placeholder"] else f"{r['ratio']:.4f}"
+        line = (f"{r['path']:{width}s} {kind:5s} {unit:10s} {display.value(r['nominal'], r['unit']):11.5g} "
+                f"{display.value(r['calibrated'], r['unit']):11.5g} {ratio:>13s}")
+        for lab in others:
+            other = "placeholder" if r["placeholder"] else f"{r[f'{lab}_ratio']:.4f}"
+            line += f" {display.value(r[lab], r['unit']):{wide[lab]}.5g} {other:>{wide[lab]}s}"
+        lines.append(line)
+    hidden = len(c.parameters) - len(moved)
+    if hidden:
+        lines.append(f"({hidden} fixed parameters at their nominal value in every set not shown; --all lists them)")
+    marked = sorted({r["placeholder"] for r in moved if r["placeholder"]})
+    lines += [f"placeholder: {m.removeprefix('placeholder: ')}" for m in marked]
+    lines.append("")
+    col = {lab: max(10, len(lab)) for lab in c.labels}
+    lines.append(f"{'target':24s} {'unit':6s} {'target':>10s} {'sd':>8s}"
+                 + "".join(f" {lab:>{col[lab]}s} {'met?':>15s}" for lab in c.labels))
+    for r in c.targets:
+        unit = display.unit(r["unit"]) or "-"
+        vals = "".join(f" {'failed' if r[f'value_{lab}'] is None else format(display.value(r[f'value_{lab}'], r['unit']), '.5g'):>{col[lab]}s}"
+                       f" {_met(r, lab):>15s}" for lab in c.labels)
+        weight = "" if r["weight"] > 0 else " (weight 0: reported, not fitted)"
+        lines.append(f"{r['name']:24s} {unit:6s} {display.value(r['target'], r['unit']):10.5g} "
+                     f"{display.value(r['uncertainty'], r['unit']):8.3g}{vals}{weight}")
+    return "\n".join(lines)
+
+
 def _sensitivity(args) -> int:
+    from calib.display import display_units
+    from calib.progress import stderr_progress
     from calib.sensitivity.study import study_sensitivity
     from calib.study_spec import read_study_file
 
     _check_positive(args.samples, "--samples")
+    _check_positive(args.workers, "--workers")
     spec = read_study_file(args.study_file)
-    if args.method == "local" and args.at != "nominal":
+    if args.method == "local" and (args.at != "nominal" or args.parameters):
         _quiet_optuna()
-    sens = study_sensitivity(spec, args.method, samples=args.samples, seed=args.seed, at=args.at, storage=args.storage)
-    res = sens.result
-    w = max([14] + [len(p) + 1 for p in res.paths])
-    if args.method == "local":
-        lines = [f"local sensitivity of {spec.name} at {sens.at}: rank {res.rank}/{len(res.paths)}, "
-                 f"condition number {res.condition_number:.4g}",
-                 "singular values: " + ", ".join(f"{s:.4g}" for s in res.singular_values),
-                 "not determined by the targets: " + (", ".join(res.undetermined) or "none")]
-        lines += [f"  null direction: {d}" for d in res.null_directions]
-        lines.append("normalized sensitivity p/f df/dp:")
-        lines.append(" " * 28 + "".join(f"{p:>{w}s}" for p in res.paths))
-        for name, row in zip(res.targets, res.sensitivity):
-            lines.append(f"{name:28s}" + "".join(f"{v:{w}.4f}" if math.isfinite(v) else f"{'nan':>{w}s}" for v in row))
-        lines += [f"collinearity {'+'.join(k)}: {g:.4g}" for k, g in res.collinearity[:5]]
-        lines += [c["statement"] for c in sens.claims]
-    elif args.method == "morris":
-        lines = [f"Morris mu* ({res.n_evaluations} evaluations, {res.n_failed} failed):",
-                 " " * 28 + "".join(f"{p:>{w}s}" for p in res.paths)]
-        lines += [f"{n:28s}" + "".join(f"{v:{w}.4g}" for v in row) for n, row in zip(res.targets, res.mu_star)]
-    else:
-        lines = [f"Sobol total indices ST ({res.n_evaluations} evaluations, {res.n_failed} failed):",
-                 " " * 28 + "".join(f"{p:>{w}s}" for p in res.paths)]
-        lines += [f"{n:28s}" + "".join(f"{v:{w}.3f}" for v in row) for n, row in zip(res.targets, res.ST)]
-    emit(args, sens.to_dict(), "\n".join(lines))
+    progress = stderr_progress()
+    sens = study_sensitivity(spec, args.method, samples=args.samples, seed=args.seed, at=args.at, storage=args.storage,
+                             parameters=args.parameters, progress=progress, workers=args.workers)
+    progress.close()
+    emit(args, sens.to_dict(), sensitivity_text(spec, sens, display_units()))
     return 0
 
 
+def sensitivity_text(spec, sens, display) -> str:
+    """Readable ``calib sensitivity`` output: parameters ranked by influence, values rounded, one column
+    per target, null directions in words, failed samples with their reasons."""
+    res = sens.result
+    targets = list(res.targets)
+    width = max([14] + [len(p) for p in res.paths])
+    cols = "".join(f" {t[:18]:>18s}" for t in targets)
+    if sens.method == "local":
+        lines = [f"Local sensitivity of {spec.name} at {sens.at}: the targets determine {res.rank} of "
+                 f"{len(res.paths)} free parameters (condition number {res.condition_number:.3g}).", "",
+                 "Parameters by influence on the fitted targets (change in uncertainties per e-fold), and the "
+                 "normalized sensitivity p/f df/dp of each target:",
+                 f"{'parameter':{width}s} {'influence':>10s}{cols}"]
+        index = {p: j for j, p in enumerate(res.paths)}
+        for path, influence in res.ranking():
+            j = index[path]
+            row = "".join(f" {v:18.3f}" if math.isfinite(v) else f" {'-':>18s}" for v in res.sensitivity[:, j])
+            lines.append(f"{path:{width}s} {influence:10.3g}{row}")
+        lines.append("")
+        lines.append("Not determined by the targets: " + (", ".join(res.undetermined) or "none") + ".")
+        n_fit = sum(1 for w in spec.problem.targets.weights if w > 0)
+        if res.rank < len(res.paths):
+            lines.append(f"{n_fit} fitted targets cannot determine {len(res.paths)} parameters "
+                         f"({len(res.paths) - res.rank} directions change no target): add targets or fix parameters.")
+        lines += res.null_statements()
+        if res.collinearity:
+            worst = ", ".join(f"{'+'.join(k)} ({g:.3g})" for k, g in res.collinearity[:3])
+            lines.append(f"Most collinear parameter groups (above 20: practically not identifiable): {worst}.")
+        lines += [c["statement"] for c in sens.claims]
+        return "\n".join(lines)
+    name = "Morris mu* (mean |elementary effect| per e-fold, feature units)" if sens.method == "morris" else \
+        f"Sobol total indices ST (share of the variance; {res.n_base} base samples, {res.wall_s:.0f} s)"
+    matrix = res.mu_star if sens.method == "morris" else res.ST
+    lines = [f"{name} over the study's bounds, {res.n_evaluations} evaluations, {res.n_failed} failed:",
+             f"{'parameter':{width}s}{cols}"]
+    order = np.argsort(-np.nanmax(np.abs(matrix / np.maximum(np.nanmax(np.abs(matrix), axis=1, keepdims=True), 1e-300)),
+                                  axis=0))
+    for j in order:
+        lines.append(f"{res.paths[j]:{width}s}" + "".join(f" {v:18.4g}" for v in matrix[:, j]))
+    if sens.method == "sobol" and res.ST_conf is not None:
+        lines.append("bootstrap 95 % half-width of ST, the largest per target: "
+                     + ", ".join(f"{n} {c:.3f}" for n, c in zip(targets, np.nanmax(res.ST_conf, axis=1))))
+        lines.append(f"largest change of ST from {res.n_base // 2} to {res.n_base} base samples: "
+                     + ", ".join(f"{n} {c:.3f}" for n, c in zip(targets, res.convergence)))
+        lines.append(f"{res.n_blocks_used} of {res.n_base} Saltelli blocks complete (a block with a failed evaluation "
+                     "is left out, never imputed)")
+    for f in res.failures:
+        lines.append(f"failed {f['count']}x: {f['reason']} (first at sample {f['first_row']})")
+    if getattr(res, "missing", ""):
+        lines.append(f"missing evaluations: {res.missing}.")
+    return "\n".join(lines)
+
+
 def _report(args) -> int:
+    from calib.commands._options import output_path
     from calib.stored import write_stored_report
 
+    output_path(args.out, "--out")
     _quiet_optuna()
-    files = write_stored_report(args.name, args.storage, args.out)
+    from calib.progress import stderr_progress
+
+    progress = stderr_progress()
+    files = write_stored_report(args.name, args.storage, args.out, progress=progress, measured=args.measured)
     emit(args, {"study": args.name, "html": files.html, "markdown": files.markdown, "data_json": files.data,
                 "figures": list(files.figures)}, f"wrote {files.html}, {files.markdown} and {files.data}")
     return 0

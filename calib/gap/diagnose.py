@@ -38,7 +38,7 @@ import numpy as np
 from calib.data.features import FeatureSettings, extract_features
 from calib.gap import stats as ST
 from calib.gap.candidates import Candidate, select_candidates
-from calib.gap.compare import (FLOORS, SUPPORTING, Ensemble, condition_label, decisive, ensemble, measured_values,
+from calib.gap.compare import (FLOORS, SUPPORTING, condition_label, decisive, ensemble, measured_values,
                                pooled_spread, rows_for, simulated_values, spread_correlation)
 from calib.gap.fit import Emulator, build_layout, fit_candidate
 from calib.gap.inputs import CALIBRATED_PRIOR, check_conditions, load_baseline, load_measurements
@@ -247,10 +247,19 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
     unknown candidate, contradictory options).
     """
     t0 = time.perf_counter()
+    if report:
+        from core.outputs import check_output_path
+
+        check_output_path(report, "--report")      # refused before any work, nothing half-written
     baseline = load_baseline(rig, bushings, parameters, friction)
     train = load_measurements(datasets, baseline.spec)
     hold = load_measurements(holdout, baseline.spec, holdout=True)
     check_conditions(train, hold)
+    from calib.limits import Rate, check_duration
+
+    for m in train + hold:   # each condition is simulated several times for as long as it was measured
+        check_duration(f"dataset {m.path}", m.dataset.duration,
+                       Rate(m.dataset.sample_rate, 800, 0.1 if friction == "switch" else 6.0), "the rig simulation")
     cands = select_candidates(baseline.spec, candidates)
     fs = settings.features
     everything = train + hold

@@ -1,12 +1,10 @@
 """What a diagnosis starts from, checked at the boundary: the baseline model and the measured datasets.
 
 Baseline (:func:`load_baseline`): a rig file (or packaged name) with one of its bushing sets
-(``--bushings``, default the file's ``nominal``), or a parameter set (``--parameters``): a
-parameter-set TOML (``[parameters] "bushing.B3.k.z" = "900 N/mm"``, units checked per line, the
-format of ``studies/parameter_sets/``) applied over the nominal set, or the name of a stored study
-(its best trial, over the study's own bushing set). The two options exclude each other. Calibrated
-parameters -- the translational bushing stiffnesses a parameter set moves by more than 1 % -- are
-the ones a candidate refit regularizes toward their values (:data:`CALIBRATED_PRIOR`).
+(``--bushings``, default the file's ``nominal``) and a parameter set on top (``--parameters``: a
+parameter-set file or a stored study, :func:`calib.rig_inputs.rig_inputs`, as every rig command).
+Calibrated parameters -- the translational bushing stiffnesses a parameter set moves by more than
+1 % -- are the ones a candidate refit regularizes toward their values (:data:`CALIBRATED_PRIOR`).
 
 Measurements (:func:`load_measurements`): every dataset is one operating condition; conditions
 must be distinct and a held-out condition must not be a training one. A dataset of another rig is
@@ -25,7 +23,7 @@ from calib.data.channels import AXES
 from calib.data.dataset import RigDataset, load_dataset
 from calib.data.features import SENSORS
 from calib.gap.compare import condition_label
-from core.errors import CalibError, InputError
+from core.errors import InputError
 
 CALIBRATED_PRIOR = math.log(1.25)   # prior sd of a calibrated parameter (internal, ln): +-25 %, a bushing's spread
 LAYOUT_TOLERANCE = (0.05, 0.3)      # m and relative: a pairwise sensor distance may differ by max(50 mm, 30 %)
@@ -50,70 +48,30 @@ class Baseline:
                 "overrides": self.overrides, "calibrated": list(self.calibrated)}
 
 
-def _parameter_file(path: Path, spec) -> dict:
-    from core.tomlsource import check_keys, read_toml
-    from core.units import to_si
-    from model.rig.spec.params import get_parameter
-
-    data, smap = read_toml(path)
-    check_keys(data, {"parameter_set", "parameters"}, {"parameters"}, f"parameter set '{path}'", smap.where())
-    out = {}
-    for key, value in data["parameters"].items():
-        try:
-            _, unit = get_parameter(spec, key)
-        except InputError as exc:
-            raise InputError(f"parameter '{key}'", "must be a path of the rig", key, exc.fix,
-                             smap.where("parameters", key)) from None
-        out[key] = to_si(value, unit or "dimensionless", element=f"parameter '{key}'", source=smap.where("parameters", key))
-    return out
-
-
-def load_baseline(rig: str, bushings: str | None, parameters: str | None, friction: str) -> Baseline:
-    """The baseline of a diagnosis (module docstring)."""
+def load_baseline(rig: str, bushings: str | None, parameters: str | None, friction: str,
+                  storage: str | None = None) -> Baseline:
+    """The baseline of a diagnosis (module docstring), through :func:`calib.rig_inputs.rig_inputs`."""
+    from calib.rig_inputs import rig_inputs
     from model.rig.friction import FRICTION_KINDS
-    from model.rig.spec.load import load_rig, resolve_rig
     from model.rig.spec.params import get_parameter, with_values
 
     if friction not in ("adams", "switch"):
         raise InputError("--friction", f"must be one of ('adams', 'switch') of {FRICTION_KINDS}", friction,
                          'use "switch" (fast, exact) or "adams" (eq. 5.2)')
-    if bushings is not None and parameters is not None:
-        raise InputError("--bushings/--parameters", "exclude each other (a parameter set brings its own bushings)",
-                         f"--bushings {bushings} --parameters {parameters}", "give one of them")
-    rig_path = str(resolve_rig(rig))
-    overrides, source, set_name = {}, f"bushing set {bushings or 'nominal'}", bushings or "nominal"
-    if parameters is not None:
-        p = Path(parameters)
-        if p.suffix == ".toml" or p.exists():
-            if not p.exists():
-                raise InputError("--parameters", "must be a parameter-set file or a stored study", parameters,
-                                 "give an existing .toml file or a study name")
-            overrides = _parameter_file(p, load_rig(rig_path, "nominal"))
-        else:
-            from calib.stored import stored_optimum
-
-            try:
-                opt = stored_optimum(parameters)
-            except CalibError as exc:
-                raise InputError("--parameters", "must be a parameter-set file or a stored study", parameters,
-                                 f"the study could not be read: {exc}") from None
-            set_name = getattr(opt.spec.problem.model, "parameter_set", "nominal")
-            study_rig = getattr(getattr(opt.spec.problem.model, "spec", None), "path", rig_path)
-            if Path(study_rig).resolve() != Path(rig_path).resolve():
-                raise InputError("--parameters", "must be a study of the same rig as --rig", study_rig,
-                                 f"give --rig {study_rig} or another study")
-            overrides = {k: v for k, v in opt.values.items() if not k.startswith("effect.")}
-        source = str(parameters)
-    base = load_rig(rig_path, set_name)
+    inputs = rig_inputs(rig, bushings, parameters, storage=storage, default_bushings="nominal")
+    base = inputs.spec
+    overrides = dict(inputs.values)
     spec = with_values(base, overrides)
     changed = []
     for path, v in overrides.items():
-        if path.startswith("bushing.") and path.split(".")[2] == "k" and path.split(".")[3] in AXES:
+        parts = path.split(".")
+        if path.startswith("bushing.") and parts[2] == "k" and parts[3] in AXES:
             v0 = get_parameter(base, path)[0]
             if v0 > 0 and abs(v / v0 - 1) > 0.01:
                 changed.append((abs(math.log(v / v0)), path))
     calibrated = tuple(p for _, p in sorted(changed, reverse=True)[:MAX_CALIBRATED])
-    return Baseline(rig_path, set_name, spec, dict(overrides), calibrated, source, friction)
+    source = f"parameter set {inputs.parameter_set or parameters}" if parameters else f"bushing set {base.bushing_set}"
+    return Baseline(str(base.path), base.bushing_set, spec, overrides, calibrated, source, friction)
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,9 @@ class CalibrationResult:
 
     best_values : {path: SI} every path (free and tied); best_x : (n_free,) internal coordinates;
     best_features : {feature: SI}; best_residuals : (n_targets,) -; pareto_front : list of
-    {"values": {path: SI}, "group_costs": {group: chi2}} (empty unless NSGA-II).
+    {"values": {path: SI}, "group_costs": {group: chi2}} (empty unless NSGA-II); jacobian : how a
+    gradient-based method got its Jacobian (least_squares: the model's hook, which targets' rows were
+    exact; or scipy's differences), empty for the others.
     """
 
     method: str
@@ -49,6 +51,7 @@ class CalibrationResult:
     n_failed_total: int
     regularization: str
     pareto_front: list = field(default_factory=list)
+    jacobian: dict = field(default_factory=dict)
 
 
 def _least_squares(problem, recorder, settings, seed, workers):
@@ -81,7 +84,8 @@ def _casadi(problem, recorder, settings, seed, workers):
 class Method:
     """One entry of :data:`METHODS`.
 
-    runner : ``runner(problem, recorder, settings, seed, workers) -> (status, message)``
+    runner : ``runner(problem, recorder, settings, seed, workers) -> (status, message)`` or
+        ``(status, message, details)`` with details ``{"jacobian": {...}}``
     settings : the setting names the method accepts (``[optimizer] settings``)
     pareto : one objective per target group (a Pareto front) instead of one chi-square cost
     """
@@ -147,26 +151,47 @@ def check_settings(method: str, settings: dict, problem: Problem) -> None:
                              "set their weight to 0, use targets.use, or choose least_squares")
 
 
+def is_sequential(method: str) -> bool:
+    """True for a method that is one optimizer path (one driver per study); False for Optuna's
+    population samplers, which any number of workers can share."""
+    return not method.startswith("optuna-")
+
+
+def check_workers(method: str, workers: int) -> None:
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError("--workers", "must be an integer >= 1", workers, "give --workers 1 or more")
+    if workers > 1 and is_sequential(method):
+        from calib.leases import POPULATION_HINT
+
+        raise InputError("--workers", f"must be 1 for the sequential method {method}", workers,
+                         f"drop --workers, or {POPULATION_HINT}")
+
+
 def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.Study, budget: int, seed: int = 0,
               settings: dict | None = None, workers: int = 1, progress: bool = False) -> CalibrationResult:
     """Run ``method`` on ``problem`` until ``budget`` evaluations are stored in ``study`` in total.
 
-    Evaluations already in ``study`` (a resumed run) count toward ``budget`` and prefill the cache.
+    Evaluations already in ``study`` (a resumed run, or other workers) count toward ``budget`` and
+    prefill the cache. ``workers`` processes evaluate in parallel (population methods only). Drivers
+    of a stored study go through :mod:`calib.runner`, which holds the driver lease of a sequential method.
     """
     from calib.optimize._recorder import Recorder, StopRequested, stop_on_sigint
 
     settings = dict(settings or {})
     check_settings(method, settings, problem)
+    check_workers(method, workers)
     chosen = METHODS[method]
     pareto = chosen.pareto
-    if workers > 1 and not method.startswith("optuna-"):
-        warnings.warn(f"method {method} evaluates sequentially; workers={workers} ignored", stacklevel=2)
+    _name_metrics(study, problem, pareto)
+    if study.user_attrs.get("n_trials") != budget:
+        study.set_user_attr("n_trials", budget)   # the storage enforces the budget for every worker
     recorder = Recorder(problem, study, method, budget, pareto, progress)
-    status, message = "budget_exhausted", ""
+    status, message, details = "budget_exhausted", "", {}
     try:
         with stop_on_sigint(recorder):
-            if recorder.remaining > 0:
-                status, message = chosen.runner(problem, recorder, settings, seed, workers)
+            if recorder.remaining > 0 or not is_sequential(method):
+                status, message, *extra = chosen.runner(problem, recorder, settings, seed, workers)
+                details = extra[0] if extra else {}
             else:
                 message = "budget already used"
         if recorder.stop_requested:
@@ -175,10 +200,25 @@ def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.
         status, message = "interrupted", "stopped by Ctrl-C; resume continues from the stored trials"
     finally:
         recorder.close()
-    return _result(problem, method, status, message, recorder, pareto)
+    recorder.refresh()
+    return _result(problem, method, status, message, recorder, pareto, details.get("jacobian", {}))
 
 
-def _result(problem, method, status, message, recorder, pareto) -> CalibrationResult:
+def metric_names(problem: Problem, pareto: bool) -> list[str]:
+    """What each objective value of a trial is, for optuna-dashboard and other Optuna tools."""
+    if pareto:
+        return [f"chi_square_{g}" for g in problem.targets.group_names]
+    return ["chi_square_cost"]
+
+
+def _name_metrics(study: optuna.Study, problem: Problem, pareto: bool) -> None:
+    if study.metric_names is None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            study.set_metric_names(metric_names(problem, pareto))
+
+
+def _result(problem, method, status, message, recorder, pareto, jacobian=None) -> CalibrationResult:
     evals = [e for e in recorder.cache.values() if e.ok]
     n_failed = sum(1 for e in recorder.cache.values() if not e.ok)
     best: Evaluation | None = min(evals, key=lambda e: e.cost) if evals else None
@@ -198,7 +238,7 @@ def _result(problem, method, status, message, recorder, pareto) -> CalibrationRe
     if best is None:
         return CalibrationResult(method, "failed" if status != "interrupted" else status,
                                  message or "no successful evaluation", {}, (), float("nan"), {}, (),
-                                 recorder.n_new, recorder.n_done, n_failed, reg, front)
+                                 recorder.n_new, recorder.n_done, n_failed, reg, front, dict(jacobian or {}))
     return CalibrationResult(method, status, message, dict(best.values), tuple(best.x), best.cost,
                              dict(best.features), tuple(best.residuals), recorder.n_new, recorder.n_done, n_failed,
-                             reg, front)
+                             reg, front, dict(jacobian or {}))

@@ -102,13 +102,46 @@ def test_pareto_study_with_two_workers_and_its_report(tmp_path, cli):
 
 
 def test_failed_evaluations_leave_no_traceback_on_stderr(tmp_path, cli):
-    # failures forced by a linear k1 range that includes negative stiffness (the model reports
-    # 'masses and stiffnesses must be > 0'): recorded, counted in the budget, no traceback
-    path = small_study(tmp_path, name="fails", method="optuna-random", n_trials=15, use=MODES)
-    text = path.read_text().replace('bounds = ["3e5 N/m", "1.5e7 N/m"]', 'bounds = ["-1.5e7 N/m", "1.5e7 N/m"]\nscale = "lin"')
-    path.write_text(text)
+    # failures forced by a brake damping c3 up to 1e6 N*s/m: above ~5e4 N*s/m the slip brake mode is overdamped
+    # (measured: 'slip brake mode not found'), so its damping-ratio target cannot be computed; recorded,
+    # counted in the budget, no traceback. (Negative stiffness bounds, used here before, are refused now.)
+    path = small_study(tmp_path, name="fails", method="optuna-random", n_trials=15, parameters=("k1", "c3"),
+                       use=MODES + ["slip_brake_damping_ratio"])
+    path.write_text(path.read_text().replace('bounds = ["5 N*s/m", "500 N*s/m"]', 'bounds = ["5 N*s/m", "1e6 N*s/m"]'))
     code, out, err = cli("study", "run", str(path), "--storage", f"sqlite:///{tmp_path / 'f.db'}", "--no-progress",
                          "--json")
     doc = json.loads(out)
     assert code == 0 and "Traceback" not in err
     assert doc["n_failed_total"] > 0 and doc["study"]["n_evaluations"] == 15
+
+
+def test_status_says_state_dates_and_met(stored, cli):
+    import optuna
+
+    url, _, _ = stored
+    code, out, _ = cli("study", "status", "cli_study", "--storage", url, "--json")
+    row = json.loads(out)["studies"][0]
+    # least squares converges on the recovery study before its budget of 60 (synthetic truth inside the
+    # bounds): complete, every target met
+    assert row["state"] == "complete" and row["state_reason"].startswith("optimizer finished: converged")
+    assert row["started"] <= row["last_activity"] and row["unmet"] == [] and set(row["met"]) == set(MODES)
+    code, text, _ = cli("study", "list", "--storage", url)
+    assert text.startswith(f"cli_study: complete, {row['n_evaluations']}/60 evaluations (0 failed)") and "met 4/4" in text
+    # the objective is named for optuna-dashboard
+    assert optuna.load_study(study_name="cli_study", storage=url).metric_names == ["chi_square_cost"]
+
+
+def test_state_of_a_study_a_crash_left_running(tmp_path):
+    import datetime
+
+    import optuna
+
+    from calib.stored import STALE_RUNNING_S, study_row
+
+    study = optuna.create_study(storage=f"sqlite:///{tmp_path / 'r.db'}", study_name="crashed")
+    study.set_user_attr("n_trials", 10)
+    study.ask()                                   # a trial left RUNNING
+    now = datetime.datetime.now()
+    assert study_row(study, now)["state"] == "running"
+    later = now + datetime.timedelta(seconds=STALE_RUNNING_S + 1)
+    assert study_row(study, later)["state"] == "interrupted"

@@ -71,18 +71,20 @@ def _tuple_with(t, i, v):
     return tuple(out)
 
 
-def _checked_inertia(J, path, source):
-    """The 9-tuple inertia ``J`` if it is positive definite, else an InputError."""
-    if np.linalg.eigvalsh(np.reshape(J, (3, 3))).min() <= 0:
-        raise InputError(f"parameter '{path}'", "inertia must stay positive definite", J[_INERTIA[path[-2:]]],
-                         "give a larger principal moment", source)
+def _checked_inertia(J, path, source, effective: bool):
+    """The 9-tuple inertia ``J`` if it is a body's inertia (:func:`model.rig.spec.load.check_inertia`:
+    positive definite, and the triangle inequality unless the file declares ``effective_inertia``)."""
+    from model.rig.spec.load import check_inertia
+
+    check_inertia(J, f"parameter '{path}'", J[_INERTIA[path[-2:]]], source, effective)
     return tuple(J)
 
 
 @dataclass(frozen=True)
 class PathRule:
     """One path form: ``template`` parts ("<rigid>", "<flex>", ... placeholders, else literal), SI
-    ``unit`` (a string or ``unit(spec, parts)``), physical ``rule`` ("> 0", ">= 0" or "finite"),
+    ``unit`` (a string or ``unit(spec, parts)``), physical ``rule`` ("> 0", ">= 0", "[0, 2]" (friction
+    coefficients) or "finite"; a principal moment of inertia also keeps the tensor positive definite),
     ``element(spec, parts)`` (what holds the value; its ``source`` is the file:line),
     ``get(element, parts) -> float`` and ``put(spec, parts, element, value) -> spec``."""
     template: tuple[str, ...]
@@ -118,7 +120,7 @@ GRAMMAR: tuple[PathRule, ...] = (
     PathRule(("body", "<rigid>", "inertia", "<inertia>"), "kg*m^2", "> 0", lambda s, p: _rigid(s, p[1]),
              lambda e, p: e.inertia[_INERTIA[p[3]]],
              lambda s, p, e, v: _set_rigid(s, p[1], _R(e, inertia=_checked_inertia(
-                 _tuple_with(e.inertia, _INERTIA[p[3]], v), ".".join(p), e.source)))),
+                 _tuple_with(e.inertia, _INERTIA[p[3]], v), ".".join(p), e.source, e.effective_inertia)))),
     PathRule(("body", "<flex>", "mass"), "kg", "> 0", lambda s, p: _flex(s, p[1]), lambda e, p: e.mass,
              lambda s, p, e, v: _set_flex(s, p[1], _R(e, mass=v))),
     PathRule(("flex", "<flex>", "modes"), "", ">= 0", lambda s, p: _flex(s, p[1]), lambda e, p: float(e.modes),
@@ -153,8 +155,8 @@ GRAMMAR: tuple[PathRule, ...] = (
     _scalar("contact_law", "penetration_depth", "m", "> 0"),
     _scalar("contact_law", "tangential_stiffness", "N/m", "> 0"),
     _scalar("contact_law", "tangential_damping", "N*s/m", ">= 0"),
-    _scalar("friction", "mu_s", "", ">= 0"),
-    _scalar("friction", "mu_d", "", ">= 0"),
+    _scalar("friction", "mu_s", "", "[0, 2]"),
+    _scalar("friction", "mu_d", "", "[0, 2]"),
     _scalar("friction", "v_s", "m/s", "> 0"),
     _scalar("friction", "v_d", "m/s", "> 0"),
     _scalar("friction", "slip_speed", "m/s", "> 0"),
@@ -199,6 +201,14 @@ def get_parameter(spec: S.RigSpec, path: str) -> tuple[float, str]:
     return float(rule.get(rule.element(spec, parts), parts)), _unit(rule, spec, parts)
 
 
+def physical_range(spec: S.RigSpec, path: str) -> tuple[float, float, bool, str]:
+    """(low, high, low_open, rule text) of the values ``path`` can physically take (SI)."""
+    rule, parts = _lookup(spec, path)
+    return {"> 0": (0.0, np.inf, True, "> 0"), ">= 0": (0.0, np.inf, False, ">= 0"),
+            "[0, 2]": (0.0, 2.0, False, "a friction coefficient in [0, 2]"),
+            "finite": (-np.inf, np.inf, False, "finite")}[rule.rule]
+
+
 def parameter_source(spec: S.RigSpec, path: str) -> str:
     """``file:line`` of the element ``path`` points into (the rig file if unknown)."""
     rule, parts = _lookup(spec, path)
@@ -221,7 +231,7 @@ def with_values(spec: S.RigSpec, values: dict) -> S.RigSpec:
                              "has no damper)", raw, "set contact_law.tangential_stiffness in N/m first", source)
         v = to_si(raw, unit or "dimensionless", element=f"parameter '{path}'", source=source) if isinstance(raw, str) \
             else float(raw)
-        ok = np.isfinite(v) and {"> 0": v > 0, ">= 0": v >= 0, "finite": True}[rule.rule]
+        ok = np.isfinite(v) and {"> 0": v > 0, ">= 0": v >= 0, "[0, 2]": 0 <= v <= 2, "finite": True}[rule.rule]
         if not ok:
             shown = "" if rule.rule == "finite" else rule.rule
             raise InputError(f"parameter '{path}'", f"must be {shown or 'finite'} {unit}".rstrip(), raw,

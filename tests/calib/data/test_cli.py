@@ -119,7 +119,7 @@ def test_generate_rig_with_an_effect_at_the_rig_files_pressure(tmp_path, capsys)
 
 
 def test_generate_refuses_setting_the_operating_condition_twice(capsys):
-    code, _, err = _run(capsys, "data", "generate", "thesis", "--set", "drive.speed=0.002", "--out", "X")
+    code, _, err = _run(capsys, "data", "generate", "thesis", "--set", "drive.speed=2 mm/s", "--out", "X")
     assert code == 2
     assert err == ("calib: error: --set: must not set the operating condition (it comes from --pressure and --speed), "
                    "got ['drive.speed']; drop the --set and give --pressure / --speed\n")

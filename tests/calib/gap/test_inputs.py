@@ -45,13 +45,13 @@ def test_unknown_candidate(cli, rig_datasets):
                           "choose from [")
 
 
-def test_contradictory_baseline_options(cli, rig_datasets):
-    code, _, err = cli("diagnose", rig_datasets["p6"], "--bushings", "nominal", "--parameters",
-                       "studies/parameter_sets/thesis_table_6_2.toml")
+def test_contradictory_options(cli, rig_datasets):
+    code, _, err = cli("diagnose", rig_datasets["p6"], "--targets", "targets/rig_4mms_8bar.toml")
     assert code == 2
-    assert err.startswith("calib: error: --bushings/--parameters: exclude each other (a parameter set brings its own "
-                          "bushings), got '--bushings nominal --parameters studies/parameter_sets/thesis_table_6_2.toml'; "
-                          "give one of them")
+    assert err.startswith("calib: error: --targets: excludes DATASET, --holdout and --report (published numbers, no "
+                          "data), got [")
+    code, _, err = cli("diagnose", rig_datasets["p6"], "--use", "ods_mode_a")
+    assert code == 2 and err.startswith("calib: error: --use: selects targets of --targets")
 
 
 def test_missing_dataset_and_bad_replicates(cli, rig_datasets, tmp_path):

@@ -66,3 +66,110 @@ def test_morris_mu_star_is_zero_for_absent_parameters():
     M = dict(zip(res.targets, res.mu_star))
     assert M["slip_drivetrain_frequency"][1] == 0.0 and M["slip_drivetrain_frequency"][2] == 0.0  # no k3, m3 in it
     assert M["slip_drivetrain_frequency"][0] > 0
+
+
+class _FailsAboveK3:
+    """The 3-DOF model that fails (EvaluationFailure) for k3 above a threshold: a known failure region."""
+
+    def __init__(self, model, k3_max):
+        self.model, self.k3_max = model, k3_max
+
+    def __getattr__(self, name):
+        return getattr(self.model, name)
+
+    def evaluate(self, values):
+        from core.errors import EvaluationFailure
+
+        if values.get("k3", 0.0) > self.k3_max:
+            raise EvaluationFailure(f"k3 above {self.k3_max:g} N/m (planted failure)")
+        return self.model.evaluate(values)
+
+
+def _failing_problem():
+    import dataclasses
+
+    pb = problem(("k1", "k3", "m3"), MODES, spread=2.0)
+    k3 = pb.space["k3"]
+    # the upper ~30 % of ln k3's range fails
+    limit = math.exp(math.log(k3.lower) + 0.7 * (math.log(k3.upper) - math.log(k3.lower)))
+    return dataclasses.replace(pb, model=_FailsAboveK3(pb.model, limit))
+
+
+def test_morris_leaves_out_failed_trajectories_and_names_the_reason():
+    res = morris.analyze(_failing_problem(), n_trajectories=12, seed=3)
+    assert res.n_failed > 0
+    assert res.n_trajectories == 12 and 2 <= res.n_trajectories_used < 12
+    assert "left out, not imputed" in res.missing
+    assert res.failures[0]["reason"].endswith("(planted failure)") and res.failures[0]["count"] == res.n_failed
+    # slip_brake_frequency = sqrt(k3/m3)/2pi does not see k1: its elementary effect stays exactly 0
+    mu = dict(zip(res.targets, res.mu_star))
+    assert mu["slip_brake_frequency"][0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_sobol_names_the_reason_of_what_it_left_out():
+    res = sobol.analyze(_failing_problem(), n_base=16, seed=1)
+    assert res.n_failed > 0 and res.n_blocks_used < 16
+    assert "planted failure" in res.failures[0]["reason"] and res.failures[0]["count"] == res.n_failed
+
+
+def test_null_direction_in_words():
+    res = local.analyze(problem(("k1", "k3", "m1", "m2", "m3"), MODES, spread=2.0))
+    (text,) = res.null_statements()
+    # the null vector is (1,1,1,1,1)/sqrt(5) = 0.45 each (see the test above)
+    assert text.startswith("Moving ") and text.count("by 0.45") == 5 and "cannot tell these apart" in text
+    assert [p for p, _ in res.ranking()][:1] and len(res.ranking()) == 5
+
+
+def test_sobol_workers_and_the_nested_half_sample():
+    pb = problem(("k1", "k3", "m3"), MODES, spread=2.0)
+    one = sobol.analyze(pb, n_base=32, seed=1)
+    two = sobol.analyze(pb, n_base=32, seed=1, workers=2)
+    # independent deterministic evaluations: the same matrix whichever process evaluated a row
+    assert np.array_equal(one.ST, two.ST) and np.array_equal(one.S1, two.S1)
+    # Saltelli samples are nested: the first half of the 32-sample run is the 16-sample run
+    half = sobol.analyze(pb, n_base=16, seed=1)
+    assert np.array_equal(one.ST_half, half.ST)
+    assert one.convergence == pytest.approx(np.max(np.abs(one.ST - half.ST), axis=1), abs=0)
+    assert one.to_dict()["max_change_on_doubling"] == one.convergence.tolist()
+    assert one.ST_conf.shape == one.ST.shape and np.all(one.ST_conf >= 0)
+
+
+class _FailsWhereBIsLarge:
+    """f = a, g = a + b; the evaluation fails for b > 0.7 (like a mode lost in a corner of a box)."""
+
+    name = "fails"
+
+    def __init__(self):
+        from calib.parameters import Parameter, ParameterSpace
+
+        self.space = ParameterSpace((Parameter("a", "-", 0.5, 0.0, 1.0), Parameter("b", "-", 0.5, 0.0, 1.0)))
+
+    @property
+    def parameters(self):
+        return self.space
+
+    @property
+    def features(self):
+        return {"f": "-", "g": "-"}
+
+    def evaluate(self, v):
+        from core.errors import EvaluationFailure
+
+        if v["b"] > 0.7:
+            raise EvaluationFailure("b too large")
+        return {"f": v["a"], "g": v["a"] + v["b"]}
+
+
+def test_sobol_drops_the_blocks_of_failed_evaluations():
+    from calib.objective import Problem
+    from calib.targets import BoundTargets
+
+    model = _FailsWhereBIsLarge()
+    pb = Problem(model, model.space, BoundTargets(("f", "g"), ("f", "g"), ("-", "-"), (0.5, 1.0), (0.1, 0.1),
+                                                  (1.0, 1.0), ("all", "all")))
+    res = sobol.analyze(pb, n_base=64, seed=3)
+    assert res.n_failed > 0 and 0 < res.n_blocks_used < 64
+    # f depends on a alone: every A_B^(b) row repeats its A row, so ST(b) is exactly 0 on complete
+    # blocks (a median fill of the failed rows made it positive)
+    assert res.ST[0][1] == 0.0
+    assert res.ST[0][0] == pytest.approx(1.0, abs=0.3)      # 1 up to the sampling noise of ~30 blocks
