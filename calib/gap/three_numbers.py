@@ -225,6 +225,12 @@ def diagnose_targets(target_file, *, rig: str = "thesis", bushings: str | None =
     shapes, separating = {}, []
     if len(meeting) >= 2:
         shapes, separating = _separate(base_model, baseline, friction, meeting[:4], cands, replicates, progress)
+    elif gap and not meeting:   # none meets: what would tell the closest apart is still what to measure next
+        close = [r for r in fits if np.isfinite(r.chi2)][:3]
+        if len(close) >= 2:
+            notes.append("no two candidates meet every target: the separating measurements are those of the "
+                         "closest three (" + ", ".join(r.name for r in close) + ")")
+            shapes, separating = _separate(base_model, baseline, friction, close, cands, replicates, progress)
     return TargetDiagnosis(verdict, rows, baseline.describe(), fits, separating, shapes, notes)
 
 
@@ -255,10 +261,10 @@ def _separate(base_model, baseline, friction, fits, cands, replicates, progress)
                 ma, sa = probe_vals[(a, p, v)]
                 mb, sb = probe_vals[(b, p, v)]
                 for k in ma:
-                    if k not in mb:
+                    if k not in mb or k not in MODEL_FLOOR_NAMES:   # a feature without a floor is not compared
                         continue
                     s = math.sqrt(np.nan_to_num(sa.get(k, 0)) ** 2 + np.nan_to_num(sb.get(k, 0)) ** 2
-                                  + floor(MODEL_FLOOR_NAMES.get(k, k), ma[k]) ** 2) or 1.0
+                                  + floor(MODEL_FLOOR_NAMES[k], ma[k]) ** 2) or 1.0
                     out.append({"candidates": [a, b], "condition": f"{p / 1e5:g} bar, {v * 1e3:g} mm/s", "feature": k,
                                 a: ma[k], b: mb[k], "difference_sigma": abs(ma[k] - mb[k]) / s})
     out.sort(key=lambda d: -d["difference_sigma"])
@@ -280,7 +286,7 @@ def targets_text(d: TargetDiagnosis) -> str:
         params = ", ".join(f"{k.rsplit('.', 1)[-1]} {v:.4g}" for k, v in r.parameters.items())
         lines.append(f"  {'*' if r.meets else ' '} {r.evidence:8.1f}  {r.name:22s} {params:40s} {feats}")
     if d.shapes:
-        lines.append("mode-shape MAC between the candidates that meet the numbers (A, B; ODS accelerometers a1..a8):")
+        lines.append("mode-shape MAC between the candidates compared (A, B; ODS accelerometers a1..a8):")
         lines += [f"  {k}: A {v['A']:.3f}, B {v['B']:.3f}" for k, v in d.shapes.items()]
     if d.separating:
         lines.append("where they differ most (other conditions):")
