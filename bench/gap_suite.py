@@ -1,7 +1,7 @@
 """Withheld-effect benchmark of the gap diagnosis (issue 10 item 4): twin rigs whose effect is built in
 higher fidelity than any candidate, datasets at five conditions, the labels kept apart from the data.
 
-Cases (``CASES``): null rigs (nothing withheld: the baseline itself, two bushing sets); single
+Cases (``CASES``): null rigs (nothing withheld: the baseline itself, two bushing sets, both friction laws); single
 in-library effects at two strengths, each a *twin* (``model.rig.effects.twins``: ``bearing_body``
 (a ring with inertia on a bearing seat, not a point mass), ``rig_frame`` (one frame body on clamps
 under every ground attachment, not a spring under one console), ``pad_layer`` (a friction-layer
@@ -180,6 +180,7 @@ def cases() -> tuple[Case, ...]:
                 Case(f"drive_{label}", cal, "switch", c, "outside"),
                 Case(f"arms_{label}", cal, "switch", CarrierArms("carrier_arms", 0.85 if label == "mild" else 0.7),
                      "outside")]
+    out.append(Case("null_adams", cal, "adams", None, "none"))   # last: the seeds of the others stay as they were
     return tuple(out)
 
 
@@ -218,7 +219,9 @@ def _simulate_case(case, p, v, seed, path):
 def generate(chosen, out: Path, workers: int) -> dict:
     """Write every dataset of ``chosen`` (cached on disk) and the labels; {case: (train, holdout) paths}."""
     jobs, paths = [], {}
-    for i, case in enumerate(chosen):
+    index = {c.name: i for i, c in enumerate(cases())}   # a case's seeds do not depend on which cases are run
+    for case in chosen:
+        i = index[case.name]
         tr, ho = [], []
         for j, (p, v) in enumerate(TRAIN + HOLDOUT):
             path = out / "data" / case.name / _cond_name(p, v)
@@ -237,8 +240,9 @@ def generate(chosen, out: Path, workers: int) -> dict:
     for name, err in failed.items():
         print(f"{name}: skipped, its data could not be generated ({err})", flush=True)
         paths.pop(name, None)
-    labels = {c.name: {"answer": c.answer, "twin": None if c.twin is None else c.twin.describe(),
-                       "bushings": c.bushings, "friction": c.friction} for c in chosen}
+    labels = json.loads((out / "labels.json").read_text()) if (out / "labels.json").exists() else {}
+    labels |= {c.name: {"answer": c.answer, "twin": None if c.twin is None else c.twin.describe(),
+                        "bushings": c.bushings, "friction": c.friction} for c in chosen}
     (out / "labels.json").write_text(json.dumps(labels, indent=2, default=str))
     return paths
 
