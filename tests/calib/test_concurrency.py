@@ -83,7 +83,9 @@ def test_a_run_and_a_worker_share_one_budget(url, tmp_path):
 
 
 def test_a_sequential_method_refuses_a_second_driver(url, tmp_path, cli):
-    path = small_study(tmp_path, name="seq", n_trials=400, use=MODES, settings="settings = { multi_start = 60 }")
+    # a budget far beyond the test's life (400 evaluations take ~2.5 s here and finished before the second
+    # driver asked on a faster CI machine): the first driver is stopped by SIGINT below, never by its budget
+    path = small_study(tmp_path, name="seq", n_trials=200_000, use=MODES, settings="settings = { multi_start = 20000 }")
     run = subprocess.Popen(cli_command("study", "run", str(path), "--storage", url, "--no-progress"),
                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
