@@ -42,7 +42,7 @@ def main() -> None:
     with threadpool_limits(1):
         P = reduce_rig(compile_rig(spec), 400.0).P
         t0 = time.perf_counter()
-        plain = stick_slip_orbit(spec, basis=P)
+        stick_slip_orbit(spec, basis=P)
         w_orbit = time.perf_counter() - t0
         t0 = time.perf_counter()
         lc = stick_slip_orbit(spec, derivatives=PARAMETERS, basis=P)

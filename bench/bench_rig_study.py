@@ -94,7 +94,7 @@ def main(argv=None) -> int:
     x = np.asarray(result.best_x)
     ev = evaluate_point(problem, x)
     t0 = time.perf_counter()
-    hook = residual_jacobian(problem, x, ev)
+    residual_jacobian(problem, x, ev)
     t_hook = time.perf_counter() - t0
     t0 = time.perf_counter()
     for j in range(len(x)):

@@ -147,7 +147,6 @@ def simulate_exact(system: ContactSystem, law: Friction, grid: np.ndarray, X0: n
     eng = Engine(system, law) if engine is None else engine
     L = eng.layout
     grid = np.asarray(grid, float)
-    t_end = float(grid[-1])
     X = eng.initial_state(t0=float(grid[0])) if X0 is None else np.asarray(X0, float).copy()
     modes = tuple([STICK] * system.n_contacts) if modes0 is None else tuple(modes0)
     modes, X = eng.settle(X, modes)

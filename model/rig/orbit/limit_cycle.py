@@ -113,7 +113,6 @@ def newton_orbit(point: Point, Y0: np.ndarray, section: Section, k: int, scale: 
 def _orbit_summary(point: Point, Y: np.ndarray, section: Section, T: float, events, engine, rate: float = 50_000.0):
     """stick:slip ratio (pads' flags), rod force extremes (sampled at ``rate`` Hz plus the events), pattern."""
     eng = engine
-    L = eng.layout
     n = int(np.ceil(T * rate))
     grid = np.linspace(0.0, T, n + 1)
     count = [0]
