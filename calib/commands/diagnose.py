@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from calib.cli import emit
+from calib.commands._options import add_rig_value_options, rig_overrides
 
 
 def register(subparsers) -> None:
@@ -12,8 +13,7 @@ def register(subparsers) -> None:
                    "conditions, e.g. targets/rig_4mms_8bar.toml): the diagnosis of calib.gap.three_numbers")
     p.add_argument("--use", nargs="+", metavar="NAME", help="with --targets: the targets to use (default all)")
     p.add_argument("--rig", default="thesis", help="rig TOML path or packaged rig name (default thesis)")
-    p.add_argument("--bushings", help="bushing set of the rig (default: nominal)")
-    p.add_argument("--parameters", metavar="FILE|STUDY", help="parameter-set TOML or stored study (excludes --bushings)")
+    add_rig_value_options(p, "nominal")
     p.add_argument("--friction", default="switch", choices=("adams", "switch"),
                    help="friction law of the model's runs (default switch: the exact closed-form path)")
     p.add_argument("--holdout", nargs="+", default=[], metavar="DATASET", help="held-out datasets (not fitted)")
@@ -39,7 +39,8 @@ def run(args) -> int:
 
         res = diagnose_targets(args.targets, rig=args.rig, bushings=args.bushings, parameters=args.parameters,
                                friction=args.friction, candidates=args.candidates, use=args.use,
-                               replicates=args.replicates, progress=not args.no_progress)
+                               replicates=args.replicates, progress=not args.no_progress, storage=args.storage,
+                               overrides=rig_overrides(args.overrides), si=args.si)
         emit(args, res.to_dict(), targets_text(res))
         return 0
     if not args.datasets:
@@ -55,6 +56,6 @@ def run(args) -> int:
     result = diagnose(args.datasets, rig=args.rig, bushings=args.bushings, parameters=args.parameters,
                       friction=args.friction, holdout=args.holdout, candidates=args.candidates, workers=args.workers,
                       progress=not args.no_progress, settings=DiagnosisSettings(replicates=args.replicates),
-                      report=args.report)
+                      report=args.report, storage=args.storage, overrides=rig_overrides(args.overrides), si=args.si)
     emit(args, result.to_dict(), summary_text(result))
     return 0

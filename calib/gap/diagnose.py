@@ -226,7 +226,8 @@ def _describe_residual(rows, crit) -> str:
 def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, parameters: str | None = None,
              friction: str = "switch", holdout=(), candidates=None, workers: int | None = None,
              progress: bool = True, settings: DiagnosisSettings = DiagnosisSettings(), report: str | None = None,
-             runner: Runner | None = None) -> Diagnosis:
+             runner: Runner | None = None, storage: str | None = None, overrides: dict | None = None,
+             si: bool = False) -> Diagnosis:
     """Diagnose the gap between ``datasets`` and the baseline (module docstring).
 
     Parameters
@@ -251,7 +252,7 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
         from core.outputs import check_output_path
 
         check_output_path(report, "--report")      # refused before any work, nothing half-written
-    baseline = load_baseline(rig, bushings, parameters, friction)
+    baseline = load_baseline(rig, bushings, parameters, friction, storage, overrides, si)
     train = load_measurements(datasets, baseline.spec)
     hold = load_measurements(holdout, baseline.spec, holdout=True)
     check_conditions(train, hold)

@@ -49,8 +49,9 @@ class Baseline:
 
 
 def load_baseline(rig: str, bushings: str | None, parameters: str | None, friction: str,
-                  storage: str | None = None) -> Baseline:
-    """The baseline of a diagnosis (module docstring), through :func:`calib.rig_inputs.rig_inputs`."""
+                  storage: str | None = None, overrides: dict | None = None, si: bool = False) -> Baseline:
+    """The baseline of a diagnosis (module docstring), through :func:`calib.rig_inputs.rig_inputs`
+    (``overrides`` {path: quantity string or SI float} as ``--set``, applied after the parameter set)."""
     from calib.rig_inputs import rig_inputs
     from model.rig.friction import FRICTION_KINDS
     from model.rig.spec.params import get_parameter, with_values
@@ -58,12 +59,16 @@ def load_baseline(rig: str, bushings: str | None, parameters: str | None, fricti
     if friction not in ("adams", "switch"):
         raise InputError("--friction", f"must be one of ('adams', 'switch') of {FRICTION_KINDS}", friction,
                          'use "switch" (fast, exact) or "adams" (eq. 5.2)')
-    inputs = rig_inputs(rig, bushings, parameters, storage=storage, default_bushings="nominal")
+    inputs = rig_inputs(rig, bushings, parameters, overrides, si=si, storage=storage, default_bushings="nominal")
     base = inputs.spec
-    overrides = dict(inputs.values)
-    spec = with_values(base, overrides)
+    values = dict(inputs.values)
+    clash = sorted(set(values) & {"chamber.force", "chamber.pressure", "drive.speed"})
+    if clash:   # every dataset brings its own operating condition
+        raise InputError("--set/--parameters", "must not set the operating condition (it comes from each dataset)",
+                         clash, "drop those paths; the datasets' pressure and speed are used")
+    spec = with_values(base, values)
     changed = []
-    for path, v in overrides.items():
+    for path, v in values.items():
         parts = path.split(".")
         if path.startswith("bushing.") and parts[2] == "k" and parts[3] in AXES:
             v0 = get_parameter(base, path)[0]
@@ -71,7 +76,9 @@ def load_baseline(rig: str, bushings: str | None, parameters: str | None, fricti
                 changed.append((abs(math.log(v / v0)), path))
     calibrated = tuple(p for _, p in sorted(changed, reverse=True)[:MAX_CALIBRATED])
     source = f"parameter set {inputs.parameter_set or parameters}" if parameters else f"bushing set {base.bushing_set}"
-    return Baseline(str(base.path), base.bushing_set, spec, overrides, calibrated, source, friction)
+    if overrides:
+        source += " with --set " + ", ".join(sorted(overrides))
+    return Baseline(str(base.path), base.bushing_set, spec, values, calibrated, source, friction)
 
 
 @dataclass(frozen=True)

@@ -132,13 +132,14 @@ def _time(spec, friction, effect, replicates, pressure=None, speed=None):
 
 def diagnose_targets(target_file, *, rig: str = "thesis", bushings: str | None = None, parameters: str | None = None,
                      friction: str = "switch", candidates=None, use=None, replicates: int = 3,
-                     progress: bool = True) -> TargetDiagnosis:
+                     progress: bool = True, storage: str | None = None, overrides: dict | None = None,
+                     si: bool = False) -> TargetDiagnosis:
     """The gap between published target numbers and the baseline model (module docstring)."""
     from tqdm import tqdm
 
     from calib.targets import bind_targets, load_targets
 
-    baseline = load_baseline(rig, bushings, parameters, friction)
+    baseline = load_baseline(rig, bushings, parameters, friction, storage, overrides, si)
     ts = load_targets(target_file)
     base_model = _model(baseline.spec, friction)
     bound = bind_targets(ts, base_model.features, use)

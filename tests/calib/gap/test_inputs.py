@@ -65,3 +65,23 @@ def test_missing_dataset_and_bad_replicates(cli, rig_datasets, tmp_path):
 def test_unknown_bushing_set(cli, rig_datasets):
     code, _, err = cli("diagnose", rig_datasets["p6"], "--bushings", "soft")
     assert code == 2 and "bushings: must be one of ['nominal', 'thesis-calibrated'], got 'soft'" in err
+
+
+def test_set_moves_the_baseline_and_counts_as_calibrated():
+    """--set on a diagnosis: applied over the bushing set with its unit, echoed in the source, and a
+    bushing stiffness moved by more than 1 % is regularized toward its value like a parameter set's."""
+    from calib.gap.inputs import load_baseline
+    from model.rig.spec.params import get_parameter
+
+    b = load_baseline("thesis", "thesis-calibrated", None, "switch", overrides={"bushing.B4.k.y": "700 N/mm"})
+    assert get_parameter(b.spec, "bushing.B4.k.y")[0] == pytest.approx(7e5)   # 700 N/mm in SI, exact
+    assert b.calibrated == ("bushing.B4.k.y",) and "--set bushing.B4.k.y" in b.source
+
+
+def test_set_refuses_a_bare_number_and_the_operating_condition(cli, rig_datasets):
+    code, _, err = cli("diagnose", rig_datasets["p6"], "--set", "bushing.B4.k.y=700")
+    assert code == 2 and err.startswith("calib: error: --set bushing.B4.k.y: needs a unit")
+    code, _, err = cli("diagnose", rig_datasets["p6"], "--set", "drive.speed=2 mm/s")
+    assert code == 2 and err == ("calib: error: --set/--parameters: must not set the operating condition (it comes "
+                                 "from each dataset), got ['drive.speed']; drop those paths; the datasets' pressure "
+                                 "and speed are used\n")
