@@ -224,6 +224,8 @@ def _channel(name: str, table, src: SourceMap) -> tuple[ChannelInfo, float]:
 
 
 def _read_sidecar(path: Path):
+    if path.is_dir() and not (path / SIDECAR).exists() and (path / "dataset" / SIDECAR).is_file():
+        path = path / "dataset"    # the --out directory of calib simulate / calib data generate RIG
     if path.is_dir():
         path = path / SIDECAR
     if path.is_file() and path.suffix.lower() in (".csv", ".tsv", ".txt", ".dat", ".xlsx", ".xls"):

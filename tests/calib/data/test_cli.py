@@ -123,3 +123,13 @@ def test_generate_refuses_setting_the_operating_condition_twice(capsys):
     assert code == 2
     assert err == ("calib: error: --set: must not set the operating condition (it comes from --pressure and --speed), "
                    "got ['drive.speed']; drop the --set and give --pressure / --speed\n")
+
+
+def test_a_generate_output_directory_reads_as_its_dataset(tmp_path):
+    """calib data generate RIG --out DIR writes DIR/dataset and DIR/summary.json: DIR itself is accepted
+    wherever a dataset is read (the engineer passes on what they gave to --out)."""
+    from calib.data.dataset import load_dataset
+    from calib.data.synthetic import write_synthetic_dataset
+
+    made = write_synthetic_dataset(tmp_path / "run" / "dataset", duration=1.0, seed=1)
+    assert load_dataset(tmp_path / "run").n_samples == made.dataset.n_samples
