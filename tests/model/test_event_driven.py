@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from scipy.integrate import solve_ivp
 
 from core.errors import InputError
 from model.friction import ExponentialLaw, SwitchLaw
 from model.reference import SdofParameters, sdof_system
 from model.solve import simulate_switch
+from tests.model.leine import leine_reference
 
 
 def closed_form_period(m, k, N, v, mu_s, mu_k):
@@ -65,17 +65,7 @@ def test_leine_1998_benchmark():
     # Reference: the slip phase integrated on its own (DOP853, rtol 1e-13) from break-away (x = F_s/k,
     # x' = v_dr) to the first v_rel = 0 root; stick then lasts (F_s/k - x_restick)/v_dr.
     v_dr, delta = 0.2, 3.0
-
-    def slip(t, y):
-        return [y[1], -y[0] + 1.0 / (1.0 + delta * (v_dr - y[1]))]
-
-    def restick(t, y):
-        return y[1] - v_dr
-    restick.terminal, restick.direction = True, 1
-    ref = solve_ivp(slip, (0, 50), [1.0, v_dr], method="DOP853", rtol=1e-13, atol=1e-15, events=restick,
-                    first_step=1e-3)
-    t_slip, x_restick = ref.t_events[0][0], ref.y_events[0][0][0]
-    period = t_slip + (1.0 - x_restick) / v_dr
+    period, t_slip, x_restick = leine_reference(v_dr, delta)
 
     system = sdof_system(SdofParameters(v=v_dr, m=1.0, k=1.0, N=1.0))
     trajectory = simulate_switch(system, SwitchLaw(mu_s=1.0, mu_k=1.0, delta=delta), 40.0)

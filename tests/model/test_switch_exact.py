@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from scipy.integrate import solve_ivp
 from threadpoolctl import threadpool_limits
 
 from core.errors import InputError
 from model.friction import SwitchLaw
 from model.reference import SdofParameters, sdof_system, three_dof_system
 from model.solve.switch_exact import from_reference, simulate_exact
+from tests.model.leine import leine_reference
 
 
 @pytest.fixture(autouse=True)
@@ -76,16 +76,7 @@ def test_leine_1998_decaying_friction_benchmark():
     # tests/model/test_event_driven.py). Through the new path: stick phases closed form, the decaying slip
     # phases integrated at rtol 1e-12 (model.solve.switch_decay); 1e-9 relative (measured 4e-13).
     v_dr, delta = 0.2, 3.0
-
-    def slip(t, y):
-        return [y[1], -y[0] + 1.0 / (1.0 + delta * (v_dr - y[1]))]
-
-    def restick(t, y):
-        return y[1] - v_dr
-    restick.terminal, restick.direction = True, 1
-    ref = solve_ivp(slip, (0, 50), [1.0, v_dr], method="DOP853", rtol=1e-13, atol=1e-15, events=restick, first_step=1e-3)
-    t_slip, x_restick = ref.t_events[0][0], ref.y_events[0][0][0]
-    period = t_slip + (1.0 - x_restick) / v_dr
+    period, t_slip, x_restick = leine_reference(v_dr, delta)
     run = _run(sdof_system(SdofParameters(v=v_dr, m=1.0, k=1.0, N=1.0)), SwitchLaw(mu_s=1.0, mu_k=1.0, delta=delta), 40.0)
     kinds = [e.kind for e in run.events]
     slips = np.array([e.t for e in run.events if e.kind == "slip"])
