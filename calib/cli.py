@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "calib.commands.rig",
     "calib.commands.study",
     "calib.commands.simulate",
+    "calib.commands.diagnose",
 )
 
 
@@ -30,7 +31,15 @@ EXAMPLES = {
     "data show": ["calib data show data/run1 --partial --plot out/run1"],
     "data spectrum": ['calib data spectrum data/run1 --channel a1z --t-start 4 --t-end 5.8'],
     "data generate": ["calib data generate --synthetic --out data/synthetic",
-                      "calib data generate thesis --parameters calibrated.toml --duration 3s --out data/sim"],
+                      "calib data generate thesis --parameters calibrated.toml --duration 3s --out data/sim",
+                      'calib data generate thesis --pressure "10 bar" --effect "kind=added_mass, name=bearing, '
+                      'body=knuckle.hub, mass=0.8 kg" --out data/p10bar'],
+    "data targets": ["calib data targets data/p6bar data/p8bar data/p10bar --out targets/measured.toml"],
+    "diagnose": ["calib diagnose data/p6bar data/p8bar data/p10bar --bushings thesis-calibrated --holdout data/p12bar",
+                 "calib diagnose data/p6bar data/p8bar --parameters calibrated.toml --candidates mass@knuckle.hub "
+                 "mount@JOINT_13 --report out/gap",
+                 "calib diagnose --targets targets/rig_4mms_8bar.toml --bushings thesis-calibrated "
+                 "--use stick_slip_frequency ods_mode_a ods_mode_b"],
     "ods": ["calib ods data/run1 --freq 25 --snap 1 --plot out/ods"],
     "wire-id": ["calib wire-id", 'calib wire-id --length "0.6 m" --json'],
     "study run": ["calib study run studies/rig_4mms_8bar.toml", "calib study run studies/three_dof_recovery.toml --n-trials 50"],

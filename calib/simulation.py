@@ -29,7 +29,8 @@ class RigSimulation:
     :func:`model.rig.sim.analysis.stick_slip`); stick_slip_frequency_hz / stick_slip_ratio : of the
     disc-vs-caliper slip velocity, None without stick-slip; deviation_from_adams / _rig : relative to
     :data:`THESIS_STICK_SLIP`; rod_force_after_transient_n : {"max", "min"} N over the second half;
-    breakaway_wire_force_n : {"gross", "first_pad"} N (statics); caliper_z_spectrum : {channel,
+    breakaway_wire_force_n : {"gross", "first_pad"} N (statics); effects : the effects built in (written
+    to ``summary.json``, never into the dataset, so a benchmark's answer stays apart from its data); caliper_z_spectrum : {channel,
     resolution_hz, window_s, peaks: [{frequency_hz, amplitude_m_per_s2}]}; files : {name: path} written;
     dataset_stick_slip_frequency_rod_force_hz : the rod-force analysis of the written dataset (None
     when no dataset was written).
@@ -62,6 +63,7 @@ class RigSimulation:
     dataset_stick_slip_frequency_rod_force_hz: float | None = None
     applied: tuple = ()
     parameter_set: str | None = None
+    effects: tuple = ()
 
     def to_dict(self) -> dict:
         """The summary document (``summary.json``, ``calib simulate --json``), SI values; the
@@ -79,7 +81,8 @@ class RigSimulation:
                "deviation_from_rig": self.deviation_from_rig,
                "rod_force_after_transient_n": self.rod_force_after_transient_n,
                "breakaway_wire_force_n": self.breakaway_wire_force_n,
-               "caliper_z_spectrum": self.caliper_z_spectrum, "files": self.files}
+               "caliper_z_spectrum": self.caliper_z_spectrum, "files": self.files,
+               "effects": [e.describe() for e in self.effects]}
         if "dataset" in self.files:
             doc["dataset_stick_slip_frequency_rod_force_hz"] = self.dataset_stick_slip_frequency_rod_force_hz
         return doc
@@ -88,7 +91,8 @@ class RigSimulation:
 def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str, overrides: dict, cutoff_hz: float,
                        out=None, *, seed: int = 0, plots: bool = True, pads: str = "separate",
                        parameters: str | None = None, si: bool = False, storage: str | None = None,
-                       operating: dict | None = None, progress=None) -> RigSimulation:
+                       operating: dict | None = None, progress=None, effects: tuple = (),
+                       condition=None) -> RigSimulation:
     """Simulate ``rig`` driven for ``duration`` s and analyse the run; write files into ``out`` if given.
 
     Parameters
@@ -107,6 +111,10 @@ def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str
         how bare ``--set`` numbers are read (:func:`calib.rig_inputs.rig_inputs`)
     operating : {path: SI} of the operating condition (chamber force, drive speed), applied last
     progress : a :class:`calib.progress.Progress` told of each stage
+    effects : unmodelled effects (or twins) built into the simulated rig (:mod:`model.rig.effects`),
+        listed in ``summary.json``, never in the dataset
+    condition : an :class:`~calib.data.dataset.OperatingCondition` turned into ``operating`` with the
+        rig's own chamber (:func:`calib.data.rig_sim.operating_overrides`)
     """
     from model.rig.compile import compile_rig
     from model.rig.compile.statics import breakaway_wire_force
@@ -131,8 +139,16 @@ def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str
     inputs = rig_inputs(rig, bushings, parameters, overrides, si=si, storage=storage,
                         default_bushings="thesis-calibrated")
     spec = inputs.spec
+    if condition is not None:
+        from calib.data.rig_sim import operating_overrides
+
+        clash = sorted(set(inputs.values) & {"chamber.force", "chamber.pressure", "drive.speed"})
+        if clash:
+            raise InputError("--set", "must not set the operating condition (it comes from --pressure and --speed)",
+                             clash, "drop the --set and give --pressure / --speed")
+        operating = {**(operating or {}), **operating_overrides(spec, condition.brake_pressure, condition.ramp_speed)}
     values = {**inputs.values, **(operating or {})}
-    model = compile_rig(spec, values)
+    model = compile_rig(spec, values, effects=effects)
     law = rig_friction_law(model.spec, friction, model.effects)
     progress.stage(f"simulating {duration:g} s of the driven rig ({friction} friction; a few s of wall time "
                    "per simulated second)")
@@ -166,7 +182,7 @@ def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str
                             "window_s": spectrum.window,
                             "peaks": [{"frequency_hz": a, "amplitude_m_per_s2": b} for a, b in spectrum.peaks]},
         files=files, dataset_stick_slip_frequency_rod_force_hz=dataset_frequency, applied=inputs.applied,
-        parameter_set=inputs.parameter_set)
+        parameter_set=inputs.parameter_set, effects=tuple(model.effects))
     if out:
         Path(files["summary"]).write_text(json.dumps(to_json_ready(result.to_dict()), indent=2))
     progress.close()
@@ -175,15 +191,14 @@ def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str
 
 def simulate_rig_dataset(rig, condition, *, bushings: str | None, duration: float, friction: str, overrides: dict,
                          cutoff_hz: float, out, seed: int = 0, parameters: str | None = None, si: bool = False,
-                         storage: str | None = None, progress=None) -> RigSimulation:
+                         storage: str | None = None, progress=None, effects: tuple = ()) -> RigSimulation:
     """:func:`run_rig_simulation` at ``condition`` (a :class:`~calib.data.dataset.OperatingCondition`:
-    brake pressure -> chamber force, speed -> drive speed, over ``parameters`` and ``overrides``),
-    writing the dataset and ``summary.json`` into ``out``, no plots."""
-    from calib.data.rig_sim import operating_overrides
-
+    brake pressure -> chamber force of the rig file's chamber, speed -> drive speed,
+    :func:`calib.data.rig_sim.operating_overrides`, over ``parameters`` and ``overrides``) with
+    ``effects``, writing the dataset and ``summary.json`` into ``out``, no plots."""
     return run_rig_simulation(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=seed, plots=False,
-                              parameters=parameters, si=si, storage=storage, progress=progress,
-                              operating=operating_overrides(condition.brake_pressure, condition.ramp_speed))
+                              parameters=parameters, si=si, storage=storage, progress=progress, effects=effects,
+                              condition=condition)
 
 
 def _write_dataset(traj, spec, directory: Path, seed: int, friction: str) -> float | None:

@@ -1,4 +1,4 @@
-"""``calib data show|spectrum|generate``, ``calib ods``, ``calib wire-id``: rig measurements.
+"""``calib data show|spectrum|frf|generate|import|targets``, ``calib ods``, ``calib wire-id``: rig measurements.
 
 Values given on the command line carry their unit (``--pressure "8 bar"``, ``--speed 4mm/s``);
 a bare number means the SI unit named in the option's help. Every command takes ``--json``.
@@ -67,12 +67,18 @@ def register(subparsers) -> None:
     gen = sub.add_parser("generate", help="write a synthetic dataset (or, later, a rig simulation)")
     gen.add_argument("rig", nargs="?", help="rig TOML path or packaged rig name: simulate it (model.rig.sim.simulate)")
     gen.add_argument("--synthetic", action="store_true", help="modal synthesis with two thesis-like modes")
-    gen.add_argument("--pressure", default="8 bar", help="brake pressure (Pa), default 8 bar")
+    gen.add_argument("--pressure", help="brake pressure (Pa); default: the rig file's chamber pressure (RIG), 8 bar "
+                     "(--synthetic); the chamber force is pressure * pi * r_p^2 with the rig file's piston radius")
     gen.add_argument("--speed", default="4 mm/s", help="ramp speed (m/s), default 4 mm/s")
     gen.add_argument("--stick-slip", default="3.49 Hz", help="stick-slip frequency (Hz), synthetic only")
     gen.add_argument("--duration", default="6 s", help="record length (s)")
     gen.add_argument("--friction", default="adams", choices=("adams", "regularized", "switch"), help="friction law (RIG only)")
     add_rig_value_options(gen, "thesis-calibrated")
+    gen.add_argument("--effect", dest="effects", action="append", default=[], metavar="FIELDS",
+                     help='an effect or twin built into the simulated rig, repeatable: "kind=added_mass, name=m, '
+                          'body=knuckle.hub, mass=0.8 kg" (RIG only; see calib.effect_specs)')
+    gen.add_argument("--effects", dest="effects_file", metavar="FILE",
+                     help="TOML file of [[effect]] tables (kind, name, fields with units), RIG only")
     gen.add_argument("--cutoff", default="400 Hz", help="modal truncation (Hz), RIG only")
     gen.add_argument("--seed", type=int, default=0, help="noise and jitter seed")
     gen.add_argument("--out", required=True, help="output dataset directory")
@@ -103,6 +109,13 @@ def register(subparsers) -> None:
     frf.add_argument("--targets", metavar="FILE", help="write a target set (modes A/B, stick-slip, mu_s) to FILE")
     frf.add_argument("--name", default="measured", help="name of the target set written (default measured)")
     frf.set_defaults(func=run_frf)
+
+    tg = sub.add_parser("targets", help="a target set of every feature of measured datasets, with condition and sensor")
+    tg.add_argument("datasets", nargs="+", metavar="DATASET", help="dataset directories, one operating condition each")
+    tg.add_argument("--out", required=True, help="target file to write (.toml)")
+    tg.add_argument("--name", default="measured", help="name of the target set written (default measured)")
+    tg.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
+    tg.set_defaults(func=run_targets)
 
     ods = subparsers.add_parser("ods", help="operating deflection shape at a frequency (Appendix C, Fig. 4.6)")
     _common(ods)
@@ -184,6 +197,14 @@ def run_frf(args) -> int:
                                                              for t in rep.targets))
     lines += [f"plot: {p}" for p in rep.plots]
     emit(args, rep.to_dict(), "\n".join(lines))
+    return 0
+
+
+def run_targets(args) -> int:
+    from calib.data.measured_targets import dataset_feature_targets
+
+    made = dataset_feature_targets(args.datasets, args.out, name=args.name)
+    emit(args, made.to_dict(), f"wrote {made.out}: {len(made.targets)} targets from {len(made.datasets)} dataset(s)")
     return 0
 
 
@@ -271,16 +292,19 @@ def run_generate(args) -> int:
     from calib.data.dataset import OperatingCondition
     from calib.data.synthetic import write_synthetic_dataset
 
-    condition = OperatingCondition(positive_quantity(args.pressure, "Pa", "--pressure"),
-                                   positive_quantity(args.speed, "m/s", "--speed"))
     output_path(args.out, "--out")
     if args.rig is not None and args.synthetic:
         raise InputError("calib data generate", "takes either a RIG file or --synthetic", args.rig,
                          "drop one of them")
     if args.rig is not None:
-        return _generate_rig(args, condition)
+        return _generate_rig(args)
     if not args.synthetic:
         raise InputError("calib data generate", "needs a RIG file or --synthetic", None, "add --synthetic")
+    if args.effects or args.effects_file:
+        raise InputError("--effect/--effects", "act on a simulated RIG, not on --synthetic data",
+                         args.effects or args.effects_file, "give a RIG file instead of --synthetic")
+    condition = OperatingCondition(positive_quantity(args.pressure or "8 bar", "Pa", "--pressure"),
+                                   positive_quantity(args.speed, "m/s", "--speed"))
     made = write_synthetic_dataset(args.out, stick_slip_frequency=positive_quantity(args.stick_slip, "Hz", "--stick-slip"),
                                    duration=positive_quantity(args.duration, "s", "--duration"), condition=condition,
                                    seed=args.seed)
@@ -291,15 +315,30 @@ def run_generate(args) -> int:
     return 0
 
 
-def _generate_rig(args, condition) -> int:
+def _generate_rig(args) -> int:
     """``calib data generate RIG``: the rig simulation at the given pressure and speed, as a dataset."""
+    from calib.data.dataset import OperatingCondition
+    from calib.effect_specs import load_effects_file, parse_effect_option
     from calib.simulation import simulate_rig_dataset
+    from model.rig.spec.load import load_rig
 
+    effects = tuple(parse_effect_option(e) for e in args.effects)
+    if args.effects_file:
+        effects += load_effects_file(args.effects_file)
+    if args.pressure is None:
+        reading = load_rig(args.rig, args.bushings or "thesis-calibrated").chamber.reading()
+        if reading is None:
+            raise InputError("--pressure", "is needed: the rig file's chamber gives no pressure", None,
+                             'give --pressure "8 bar"')
+        pressure = reading
+    else:
+        pressure = positive_quantity(args.pressure, "Pa", "--pressure")
+    condition = OperatingCondition(pressure, positive_quantity(args.speed, "m/s", "--speed"))
     duration = positive_quantity(args.duration, "s", "--duration")
     sim = simulate_rig_dataset(args.rig, condition, bushings=args.bushings, duration=duration, friction=args.friction,
                                overrides=rig_overrides(args.overrides), cutoff_hz=quantity(args.cutoff, "Hz", "--cutoff"),
                                out=args.out, seed=args.seed, parameters=args.parameters, si=args.si,
-                               storage=args.storage, progress=stderr_progress())
+                               storage=args.storage, progress=stderr_progress(), effects=effects)
     out = {"dataset": sim.files["dataset"], "summary": sim.files["summary"],
            "parameter_set": sim.parameter_set, "applied": list(sim.applied),
            "brake_pressure_pa": condition.brake_pressure, "ramp_speed_m_per_s": condition.ramp_speed,

@@ -143,19 +143,90 @@ def _targets(dataset, frf, mode_a, mode_b) -> tuple[list, list]:
     return out, notes
 
 
+def _toml_value(v) -> str:
+    if isinstance(v, str):
+        return toml_string(v)
+    if isinstance(v, dict):     # an inline table (a target's condition)
+        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
+    return str(v)
+
+
 def write_target_set(path, targets, *, name: str, source: str) -> Path:
-    """Write ``targets`` (dicts of :func:`frf_report`) as a target file (:mod:`calib.targets` format)."""
+    """Write ``targets`` (dicts of :func:`frf_report` or :func:`dataset_feature_targets`) as a target
+    file (:mod:`calib.targets` format): the one writer of targets derived from data."""
     path = Path(path)
     if path.suffix.lower() != ".toml":
         raise InputError("--targets", "must be a .toml file", str(path), "write e.g. --targets measured_targets.toml")
     path.parent.mkdir(parents=True, exist_ok=True)
-    lines = ["# Targets derived from a measurement by calib data frf (edit the uncertainties if you know better).",
+    tool = " ".join(str(source).split(" ")[:3]) or "calib data frf"
+    lines = [f"# Targets derived from a measurement by {tool} (edit the uncertainties if you know better).",
              "[target_set]", f"name = {toml_string(name)}", f"source = {toml_string(source)}", ""]
     for t in targets:
-        lines += ["[[targets]]"] + [f"{k} = {toml_string(v) if isinstance(v, str) else v}" for k, v in t.items()
-                                    if k not in ("value", "uncertainty")]
+        lines += ["[[targets]]"] + [f"{k} = {_toml_value(v)}" for k, v in t.items() if k not in ("value", "uncertainty")]
         value, sigma = t["value"], t["uncertainty"]
         lines += [f"value = {toml_string(value) if ' ' in value else value}", f"uncertainty = {toml_string(sigma) if ' ' in sigma else sigma}",
                   "weight = 1.0", ""]
     path.write_text("\n".join(lines), encoding="utf-8")
     return path
+
+
+@dataclass(frozen=True)
+class DatasetTargets:
+    """``calib data targets``: the file written, the datasets read, one dict per target written."""
+
+    out: str
+    datasets: tuple
+    targets: tuple
+
+    def to_dict(self) -> dict:
+        return {"out": self.out, "datasets": list(self.datasets), "n_targets": len(self.targets),
+                "targets": list(self.targets)}
+
+
+def _tag(x: float) -> str:
+    return f"{x:.4g}".replace(".", "p").replace("-", "m")
+
+
+def dataset_feature_targets(paths, out, *, name: str = "measured", settings=None) -> DatasetTargets:
+    """Every feature of every dataset (:func:`calib.data.features.extract_features`) as a target that
+    carries its operating condition and sensor (and for a mode ``near`` = its frequency), so a rig study
+    evaluates it at that condition (``dataset_features = true``, :mod:`calib.models.rig_dataset`).
+    Uncertainty: the dataset's own in quadrature with the gap diagnosis' model-form floor
+    (:data:`calib.gap.compare.FLOORS`): a study should not chase the third digit of an irregular
+    stick-slip. Band levels are dB re 1 m/s^2, written as bare numbers."""
+    from calib.data.dataset import load_dataset
+    from calib.data.features import FeatureSettings, extract_features
+    from calib.gap.compare import family, floor
+
+    out = Path(out)
+    if out.suffix.lower() != ".toml":
+        raise InputError("--out", "must be a .toml file", str(out), "give e.g. --out targets/measured.toml")
+    rows, seen = [], set()
+    for p in paths:
+        ds = load_dataset(p)
+        fe = extract_features(ds, settings or FeatureSettings())
+        c = ds.condition
+        cond = f"{_tag(c.brake_pressure / 1e5)}bar_{_tag(c.ramp_speed * 1e3)}mms"
+        modes = {f"stick_mode_{k}@ERA#{i}": m.frequency_hz for i, m in enumerate(fe.stick_modes)
+                 for k in ("frequency", "damping")}
+        modes.update({f"resonance_{k}@FRF#{i}": r.frequency_hz for i, r in enumerate(fe.resonances)
+                      for k in ("frequency", "damping")})
+        for f in fe.features:
+            near = modes.get(f.key)
+            label = f"{f.name}_{f.sensor}" + ("" if near is None else f"_{_tag(near)}hz") + f"_{cond}"
+            if label in seen:
+                raise InputError(f"dataset {p}", "conditions must differ between the datasets", label,
+                                 "give one dataset per operating condition")
+            seen.add(label)
+            sigma = math.hypot(f.sigma, floor(f.name, f.value))
+            unit = "" if f.unit in ("dimensionless",) or f.unit.startswith("dB") else f" {f.unit}"
+            row = {"name": label, "feature": f.name, "sensor": f.sensor,
+                   "condition": {"brake_pressure": f"{c.brake_pressure!r} Pa", "ramp_speed": f"{c.ramp_speed!r} m/s"},
+                   "value": f"{f.value!r}{unit}", "uncertainty": f"{sigma!r}{unit}"}
+            if near is not None:
+                row["near"] = f"{near!r} Hz"
+            row.update({"group": family(f.name), "source": str(p),
+                        "justification": f"measured sigma {f.sigma:.3g} (+) model-form floor {floor(f.name, f.value):.3g}"})
+            rows.append(row)
+    written = write_target_set(out, rows, name=name, source=f"calib data targets {' '.join(str(p) for p in paths)}")
+    return DatasetTargets(str(written), tuple(str(p) for p in paths), tuple(rows))
