@@ -177,14 +177,23 @@ def write_report(d, directory) -> dict:
     doc = d.to_dict()
     crit = d.gap_train.z_crit
     bad = sorted((r for r in d.rows_train + d.rows_holdout if abs(r.z) > crit), key=lambda r: -abs(r.z))
-    where = _table(("feature", "sensor", "condition", "measured", "baseline", "uncertainty", "z", "held out"),
+    where = _table(("feature", "sensor", "condition", "measured", "baseline", "uncertainty", "unit", "z", "held out"),
                    [(r.feature, r.sensor, r.condition, _g(r.measured), _g(r.simulated), _g(r.uncertainty),
-                     f"{r.z:+.1f}", "yes" if r.holdout else "") for r in bad[:60]])
-    ranking = _table(("effect", "category", "location", "stage", "2 ln B", "BIC", "chi2", "parameters (SI)",
+                     "" if r.unit == "dimensionless" else r.unit, f"{r.z:+.1f}", "yes" if r.holdout else "")
+                    for r in bad[:60]])
+    from calib.display import display_units
+
+    du = display_units()
+
+    def interval(a, b, unit):   # both ends in the display unit, the unit once
+        return f"[{du.text(a, unit, 3).split(' ')[0]}, {du.text(b, unit, 3)}]"
+
+    ranking = _table(("effect", "category", "location", "stage", "2 ln B", "BIC", "chi2", "parameters",
                       "95 % interval", "shrink train", "shrink held out", "consistent"),
                      [(r["effect"], r["category"], r["location"], r["stage"], f"{r['evidence']:.1f}", f"{r['bic']:.1f}",
-                       f"{r['chi2']:.1f}", ", ".join(f"{k.rsplit('.', 1)[-1]}={v:.4g}" for k, v in r["parameters"].items()),
-                       ", ".join(f"[{a:.3g}, {b:.3g}]" for a, b in r["intervals_95"].values()),
+                       f"{r['chi2']:.1f}", ", ".join(f"{k.rsplit('.', 1)[-1]} = {du.text(v, r['units'].get(k, ''), 4)}"
+                                                     for k, v in r["parameters"].items()),
+                       ", ".join(interval(a, b, r["units"].get(k, "")) for k, (a, b) in r["intervals_95"].items()),
                        _g(r["shrink_train"], "{:.0%}"), _g(r["shrink_holdout"], "{:.0%}"),
                        _g(r["consistent_after_fit"], "{}")) for r in doc["ranking"]])
     amb = ""

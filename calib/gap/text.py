@@ -1,6 +1,8 @@
 """The plain-text summary of a diagnosis (``calib diagnose`` without ``--json``)."""
 from __future__ import annotations
 
+from calib.display import display_units
+
 
 def _fmt(v, unit=""):
     if v is None:
@@ -22,14 +24,16 @@ def summary_text(d) -> str:
     bad = sorted((r for r in d.rows_train + d.rows_holdout if abs(r.z) > g.z_crit), key=lambda r: -abs(r.z))
     for r in bad[:12]:
         lines.append(f"  {r.feature:22s} {r.sensor:4s} {r.condition:18s} measured {_fmt(r.measured, r.unit):>14s}  "
-                     f"model {_fmt(r.simulated, r.unit):>14s}  +- {_fmt(r.uncertainty)}  z {r.z:+.1f}"
+                     f"model {_fmt(r.simulated, r.unit):>14s}  +- {_fmt(r.uncertainty, r.unit)}  z {r.z:+.1f}"
                      + ("  (held out)" if r.holdout else ""))
     if not bad:
         lines.append("  none")
     lines.append("ranking (2 ln B against the baseline; shrink = fraction of the gap closed):")
+    du = display_units()
     for r in d.ranking[:8]:
+        units = {f"effect.{r.candidate.name}.{p.name}": p.unit for p in r.candidate.effect.parameters()}
         st = "" if r.stage == "refit" else " [screening]"
-        params = ", ".join(f"{k.rsplit('.', 1)[-1]} {v:.4g}" for k, v in r.parameters().items())
+        params = ", ".join(f"{k.rsplit('.', 1)[-1]} {du.text(v, units.get(k, ''), 4)}" for k, v in r.parameters().items())
         shrink = "" if r.shrink_train is None else f", shrink {r.shrink_train:.0%}"
         shrink += "" if r.shrink_holdout is None else f" / held out {r.shrink_holdout:.0%}"
         lines.append(f"  {r.evidence:8.1f}  {r.candidate.name:22s} {r.candidate.category:22s} {params}{shrink}{st}")
