@@ -45,7 +45,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from model.rig.effects.base import Effect  # noqa: E402
+from model.rig.effects.base import STRUCTURAL_PATHS, Effect  # noqa: E402
 from model.rig.effects.twins import (BearingBody, BushingLossFactor, DriveCompliance, GuidePinCompliance,  # noqa: E402
                                      PadLayer, RigFrame, StribeckFriction, Twin)
 
@@ -74,7 +74,7 @@ class CarrierArms(Twin):
     parameter_fields = ("section_scale",)
     units = {"section_scale": ""}
     bounds = {"section_scale": (0.3, 2.0)}
-    reaches: ClassVar[tuple] = ("stick_modes", "slip_modes", "pad_split", "break_away", "adams_run", "switch_run")
+    reaches: ClassVar[tuple] = STRUCTURAL_PATHS
 
     @property
     def location(self) -> str:
@@ -99,7 +99,7 @@ class KnuckleUpright(Twin):
     parameter_fields = ("section_scale",)
     units = {"section_scale": ""}
     bounds = {"section_scale": (0.3, 2.0)}
-    reaches: ClassVar[tuple] = ("stick_modes", "slip_modes", "pad_split", "break_away", "adams_run", "switch_run")
+    reaches: ClassVar[tuple] = STRUCTURAL_PATHS
     MEMBERS: ClassVar[tuple] = (("hub", "s_top"), ("s_top", "top"), ("hub", "s_bot"))
 
     @property

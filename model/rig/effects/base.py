@@ -38,6 +38,8 @@ CATEGORIES = ("added_mass", "compliant_mount", "structural_stiffness", "friction
 # wire force (model.rig.compile.statics), the pad friction law of any kind (and its peak, the static
 # friction feature), the driven run with eq. 5.2 (smooth) and with the switch law (event-driven)
 ANALYSIS_PATHS = ("stick_modes", "slip_modes", "pad_split", "break_away", "friction_law", "adams_run", "switch_run")
+# every path but the friction law itself: what a change of the structure (or of the pads' contact) reaches
+STRUCTURAL_PATHS = tuple(p for p in ANALYSIS_PATHS if p != "friction_law")
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ import numpy as np
 from core.errors import InputError
 from model.friction import AdamsStepLaw, ExponentialLaw, SwitchLaw
 from model.friction.shaped import VelocityDecayLaw
-from model.rig.effects.base import Effect
+from model.rig.effects.base import STRUCTURAL_PATHS, Effect
 from model.rig.spec.geometry import contact_directions, disc_joint
 
 _FRICTION = ("slip_modes", "break_away", "friction_law", "adams_run", "switch_run")
@@ -157,7 +157,7 @@ class PadCompliance(Effect):
     meanings = {"stiffness": "tangential stick stiffness per pad and direction",
                 "damping": "tangential stick damping per pad and direction"}
     # the slip state and the eq. 5.2 run only through the static configuration (slip eigenvalues ~1e-7)
-    reaches = ("stick_modes", "slip_modes", "pad_split", "break_away", "adams_run", "switch_run")
+    reaches = STRUCTURAL_PATHS
 
     @property
     def location(self) -> str:
@@ -191,7 +191,7 @@ class PressureCentroid(Effect):
     scales = {"radial_offset": "lin", "circumferential_offset": "lin"}
     meanings = {"radial_offset": "centroid shift outwards from the axle",
                 "circumferential_offset": "centroid shift along the disc's sliding direction"}
-    reaches = ("stick_modes", "slip_modes", "pad_split", "break_away", "adams_run", "switch_run")
+    reaches = STRUCTURAL_PATHS
 
     @property
     def location(self) -> str:

@@ -12,11 +12,11 @@ import numpy as np
 
 from core.errors import InputError
 from model.rig.effects import _edit
-from model.rig.effects.base import Effect
+from model.rig.effects.base import STRUCTURAL_PATHS, Effect
 from model.rig.spec import types as S
 
 FRAME_RADIUS_OF_GYRATION = 0.1   # m, ESTIMATE: a compact frame piece ~0.3 m across under one console
-_STRUCTURE = ("stick_modes", "slip_modes", "pad_split", "break_away", "adams_run", "switch_run")
+_STRUCTURE = STRUCTURAL_PATHS
 # a mount sits outside the loop disc - hub - knuckle - guide pins - caliper - pads that splits the wire
 # load between the pads: the split and the break-away move by < 1e-10 (relative, measured), round-off
 _MOUNT = ("stick_modes", "slip_modes", "adams_run", "switch_run")

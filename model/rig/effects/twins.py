@@ -49,7 +49,7 @@ from core.errors import InputError
 from model.friction.shaped import StribeckStepLaw
 from model.rig.compile.assemble import perpendicular_pair
 from model.rig.effects import _edit
-from model.rig.effects.base import Effect, build_registered
+from model.rig.effects.base import STRUCTURAL_PATHS, Effect, build_registered
 from model.rig.spec import types as S
 from model.rig.spec.geometry import contact_directions, disc_joint
 
@@ -57,7 +57,7 @@ TWIN_ANSWERS = ("added_mass", "compliant_mount", "friction_law", "pad_compliance
 FRAME_MARGIN = 0.1            # m, ESTIMATE: the frame reaches this far beyond its outermost attachment
 LAYER_NORMAL_STIFFNESS = 1e11  # N/m: ~3000x the pads' normal contact stiffness (2.97e7 N/m at 2200 N)
 LAYER_RADIUS = 0.02           # m: the pad's half-width, the lever of the layer's rotational stiffness
-_STRUCTURE = ("stick_modes", "slip_modes", "pad_split", "break_away", "adams_run", "switch_run")
+_STRUCTURE = STRUCTURAL_PATHS
 
 
 class Twin(Effect):
