@@ -4,10 +4,14 @@
 :func:`model.rig.sim.reduce.reduce_rig` (free-state modes below ``cutoff_hz`` + static correction for
 the pad and wire loads) with the nonlinear wire (clipped tension) and the nonlinear pad friction:
 
-* smooth laws (:class:`~model.friction.AdamsStepLaw` eq. 5.2, the default from the rig file;
-  :class:`~model.friction.ExponentialLaw`, ...): one stiff ODE, integrated by casadi's CVODES (BDF,
-  AD Jacobian; the default, measured fastest, see bench/bench_rig_simulate.py) or by scipy
-  (LSODA/Radau/BDF) with the exact analytic Jacobian of :mod:`model.rig.sim.smooth`;
+* eq. 5.2 (:class:`~model.friction.AdamsStepLaw`, the default from the rig file): exponential
+  collocation (:mod:`model.rig.sim.expo`, ``solver="exponential"``, the default): the linear rig in
+  closed form (modal), only the wire slack and the pad friction forces solved for, implicitly, step by
+  step; 5-11x less CPU than CVODES and closer to a 100x tighter CVODES run (bench/bench_adams_law.py);
+* every smooth law (eq. 5.2 with ``solver="cvodes"``, the reference path; :class:`~model.friction.ExponentialLaw`,
+  ...; eq. 5.2 with ``radial_friction`` or ``energy``): one stiff ODE, integrated by casadi's CVODES (BDF,
+  AD Jacobian; the default there, see bench/bench_rig_simulate.py) or by scipy (LSODA/Radau/BDF) with the
+  exact analytic Jacobian of :mod:`model.rig.sim.smooth`;
 * :class:`~model.friction.SwitchLaw`: event-driven. Without velocity decay (``delta = 0``) the
   default is the exact closed-form path (:mod:`model.rig.sim.exact`, ``solver="exact"``); the
   integrator path (:mod:`model.rig.sim.switch`, LSODA per phase, ``solver="integrator"``) handles a
@@ -30,13 +34,13 @@ from scipy.integrate import solve_ivp
 
 from core.errors import EvaluationFailure, InputError
 from core.threads import one_blas_thread
-from model.friction import SwitchLaw
+from model.friction import AdamsStepLaw, SwitchLaw
 from model.rig.sim.reduce import ReducedRig, combine_pads, reduce_rig
 from model.rig.sim.result import RigTrajectory, SolverOutput
 from model.rig.sim.smooth import SmoothEquations, casadi_ode
 
 PISTON_RADIUS = 0.030   # m, thesis sec. 4.3.2 (r_p = 30 mm): the p channel of a rig file without pressure or piston
-SOLVERS = ("cvodes", "LSODA", "Radau", "BDF")
+SOLVERS = ("exponential", "cvodes", "LSODA", "Radau", "BDF")
 SWITCH_SOLVERS = ("exact", "integrator")
 
 
@@ -103,9 +107,12 @@ def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_50
         :class:`~model.friction.SwitchLaw` selects the event-driven solver.
     sample_rate : Hz, output grid (the dataset rate of Appendix C is 12.5 kHz)
     cutoff_hz : modal truncation of the free state (None: all coordinates, slow)
-    solver : smooth laws: "cvodes" (casadi, AD Jacobian; default) or a scipy method with the analytic
-        Jacobian; switch law: "exact" (closed form, default when ``law.delta == 0``) or "integrator"
-    rtol, atol : integrator tolerances (atol on q ~ sqrt(kg)*m)
+    solver : eq. 5.2: "exponential" (default; :mod:`model.rig.sim.expo`) or any of the integrators;
+        smooth laws: "cvodes" (casadi, AD Jacobian; default for the other laws and for eq. 5.2 with
+        ``radial_friction`` or ``energy``) or a scipy method with the analytic Jacobian; switch law:
+        "exact" (closed form, default when ``law.delta == 0``) or "integrator"
+    rtol, atol : integrator tolerances (atol on q ~ sqrt(kg)*m; the exponential solver applies them to
+        its step-doubling estimate in the same weighted norm)
     stick_tolerance : m/s, ``|u| <`` this counts as stick for a smooth law
     reduced : a ready :class:`ReducedRig` (skips the reduction; ``cutoff_hz`` is then ignored)
     radial_friction : friction against the in-plane slip (sliding + radial) instead of the sliding
@@ -139,10 +146,19 @@ def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_50
 
             out = simulate_switch_rig(rig, law, grid, rtol=rtol, atol=atol)
     else:
-        solver = "cvodes" if solver is None else solver
+        exponential_fits = isinstance(law, AdamsStepLaw) and not radial_friction and not energy
+        solver = ("exponential" if exponential_fits else "cvodes") if solver is None else solver
         if solver not in SOLVERS:
             raise InputError("solver", f"must be one of {SOLVERS}", solver, "use cvodes")
-        out = _smooth(rig, law, grid, solver, rtol, atol, max_step, radial_friction, energy)
+        if solver == "exponential":
+            if not exponential_fits:
+                raise InputError("solver", "exponential needs eq. 5.2 (AdamsStepLaw) along the sliding direction "
+                                 "without the work integrals", solver, "use solver='cvodes'")
+            from model.rig.sim.expo import simulate_exponential_rig
+
+            out = simulate_exponential_rig(rig, law, grid, rtol, atol)
+        else:
+            out = _smooth(rig, law, grid, solver, rtol, atol, max_step, radial_friction, energy)
     return trajectory(model, rig, law, grid, sample_rate, out, stick_tolerance)
 
 
