@@ -26,14 +26,16 @@ typedef struct {
     long n_out;            /* rows of the output arrays */
     const double *nodes;   /* (S,) collocation nodes in (0, 1], the last = 1 */
     const double *h;       /* (n_levels,) step of each level, s: h[l] = 2^(K+1) dt / 2^l */
-    const cplx *E, *P1, *P2, *W;   /* (L,S,n), (L,S,n), (L,S,n), (L,S,S,n) */
+    /* outputs at the nodes of a step of level l from (z0, t0): y_j = Re(CE_j z0) + yc0_j + t0 yc1_j + G_j Psi */
+    const cplx *CE;        /* (L,S,ny,n) */
+    const double *yc0, *yc1;  /* (L,S,ny) */
     const double *G;       /* (L,S,S,ny,np) output response at node j to the input basis k */
-    const cplx *Eo, *P1o, *P2o, *Wo;  /* interior output points of levels 0..K: (count,n) x3, (count,S,n) */
+    /* state at the end of a step: z = Ee z0 + c0 + t0 c1 + WB Psi; the same at interior output times */
+    const cplx *Ee, *c0, *c1, *WB;   /* (L,n) x3, (L,S,np,n) */
+    const cplx *Eo, *co0, *co1, *WBo;  /* interior output points of levels 0..K: (count,n) x3, (count,S,np,n) */
     const long *o_off;     /* (K+1,) first row of level l in the interior-output arrays */
     const cplx *Cz;        /* (ny, n) */
-    const cplx *Bz;        /* (n, np) */
     const double *Vre, *Vim;  /* (nx, n): x = Vre Re z - Vim Im z */
-    const cplx *beta0, *beta1;  /* (n,) */
     const double *d0, *d1; /* (ny,) */
     const double *law;     /* (4,) mu_s, mu_d, v_s, v_d */
     double newton_tol;     /* |Newton step of an input| at which it stops, relative to 1 + max |input| */
@@ -86,7 +88,6 @@ static int solve_small(int m, double *a, double *b) {
         }
         for (int i = k + 1; i < m; i++) {
             double f = a[i * m + k] / a[k * m + k];
-            if (f == 0.0) continue;
             for (int j = k; j < m; j++) a[i * m + j] -= f * a[k * m + j];
             b[i] -= f * b[k];
         }
@@ -150,19 +151,16 @@ static double residual_max(const Problem *P, const double *G, const double *yf, 
     return worst;
 }
 
-/* z(tau) of a step from (z0, t0) whose inputs are the polynomial through Psi, with the weights e, p1,
- * p2 (n,) and w (S, n) of tau */
-static void propagate(const Problem *P, const cplx *e, const cplx *p1, const cplx *p2, const cplx *w,
+/* z(tau) of a step from (z0, t0) whose inputs are the polynomial through Psi (S, np), with the
+ * precomputed e, c0, c1 (n,) and wb (S, np, n) of tau */
+static void propagate(const Problem *P, const cplx *e, const cplx *c0, const cplx *c1, const cplx *wb,
                       const cplx *z0, double t0, const double *Psi, cplx *z) {
-    int n = P->n, np = P->np, S = P->S;
-    for (int k = 0; k < n; k++) {
-        cplx v = e[k] * z0[k] + P->beta0[k] * p1[k] + P->beta1[k] * (t0 * p1[k] + p2[k]);
-        for (int kk = 0; kk < S; kk++) {
-            cplx f = 0.0;
-            for (int i = 0; i < np; i++) f += P->Bz[(size_t)k * np + i] * Psi[kk * np + i];
-            v += w[(size_t)kk * n + k] * f;
-        }
-        z[k] = v;
+    int n = P->n, m = P->S * P->np;
+    for (int k = 0; k < n; k++) z[k] = e[k] * z0[k] + c0[k] + t0 * c1[k];
+    for (int u = 0; u < m; u++) {
+        double a = Psi[u];
+        const cplx *w = wb + (size_t)u * n;
+        for (int k = 0; k < n; k++) z[k] += a * w[k];
     }
 }
 
@@ -171,21 +169,15 @@ static void propagate(const Problem *P, const cplx *e, const cplx *p1, const cpl
 static int colloc(const Problem *P, int lv, const cplx *z0, double t0, const double *guess, cplx *z1,
                   double *Psi, long *iters) {
     int n = P->n, ny = P->ny, np = P->np, S = P->S, m = S * np;
-    double h = P->h[lv];
-    const cplx *E = P->E + (size_t)lv * S * n, *P1 = P->P1 + (size_t)lv * S * n, *P2 = P->P2 + (size_t)lv * S * n;
-    const cplx *W = P->W + (size_t)lv * S * S * n;
     const double *G = P->G + (size_t)lv * S * S * ny * np;
+    const cplx *CE = P->CE + (size_t)lv * S * ny * n;
+    const double *yc0 = P->yc0 + (size_t)lv * S * ny, *yc1 = P->yc1 + (size_t)lv * S * ny;
     double yf[MAX_NODES * MAX_OUT];
-    for (int j = 0; j < S; j++) {
-        const cplx *e = E + (size_t)j * n, *p1 = P1 + (size_t)j * n, *p2 = P2 + (size_t)j * n;
-        for (int r = 0; r < ny; r++) yf[j * ny + r] = P->d0[r] + P->d1[r] * (t0 + P->nodes[j] * h);
-        for (int k = 0; k < n; k++) {
-            cplx v = e[k] * z0[k] + P->beta0[k] * p1[k] + P->beta1[k] * (t0 * p1[k] + p2[k]);
-            for (int r = 0; r < ny; r++) {
-                cplx c = P->Cz[(size_t)r * n + k];
-                yf[j * ny + r] += creal(c) * creal(v) - cimag(c) * cimag(v);
-            }
-        }
+    for (int u = 0; u < S * ny; u++) {
+        const cplx *c = CE + (size_t)u * n;
+        double acc = yc0[u] + t0 * yc1[u];
+        for (int k = 0; k < n; k++) acc += creal(c[k]) * creal(z0[k]) - cimag(c[k]) * cimag(z0[k]);
+        yf[u] = acc;
     }
     double val[MAX_UNKNOWNS], res[MAX_UNKNOWNS], Jp[MAX_NODES * MAX_IN * MAX_OUT];
     double jac[MAX_UNKNOWNS * MAX_UNKNOWNS], d[MAX_UNKNOWNS], trial[MAX_UNKNOWNS];
@@ -198,12 +190,14 @@ static int colloc(const Problem *P, int lv, const cplx *z0, double t0, const dou
             for (int i = 0; i < np; i++) {
                 int row = j * np + i;
                 const double *jp = Jp + ((size_t)j * np + i) * ny;
-                for (int k = 0; k < S; k++)
-                    for (int l = 0; l < np; l++) {
-                        double s = 0.0;
-                        for (int r = 0; r < ny; r++) s += jp[r] * G[(((size_t)j * S + k) * ny + r) * np + l];
-                        jac[row * m + k * np + l] = (row == k * np + l ? 1.0 : 0.0) - s;
+                for (int u = 0; u < m; u++) jac[row * m + u] = (row == u ? 1.0 : 0.0);
+                for (int r = 0; r < ny; r++) {        /* an input depends on 1 or 2 outputs: skip the zeros */
+                    if (jp[r] == 0.0) continue;
+                    for (int k = 0; k < S; k++) {
+                        const double *g = G + (((size_t)j * S + k) * ny + r) * np;
+                        for (int l = 0; l < np; l++) jac[row * m + k * np + l] -= jp[r] * g[l];
                     }
+                }
                 d[row] = -res[row];
             }
         if (solve_small(m, jac, d)) return 1;
@@ -225,8 +219,8 @@ static int colloc(const Problem *P, int lv, const cplx *z0, double t0, const dou
         if (step_max <= P->newton_tol * (1.0 + scale)) { ok = 1; break; }
     }
     if (!ok) return 1;
-    propagate(P, E + (size_t)(S - 1) * n, P1 + (size_t)(S - 1) * n, P2 + (size_t)(S - 1) * n,
-              W + (size_t)(S - 1) * S * n, z0, t0, Psi, z1);
+    size_t o = (size_t)lv * n;
+    propagate(P, P->Ee + o, P->c0 + o, P->c1 + o, P->WB + o * m, z0, t0, Psi, z1);
     return 0;
 }
 
@@ -239,17 +233,18 @@ static int colloc2(const Problem *P, int lv, const cplx *z0, double t0, const do
     return colloc(P, lv, z0, t0, flat, z1, Psi, iters);
 }
 
-static void write_row(const Problem *P, const cplx *z, double t, double *X, double *Y, double *U, long row) {
+/* an output row: the modal state (the caller forms x = Re(V z) for all rows at once), outputs, inputs */
+static void write_row(const Problem *P, const cplx *z, double t, cplx *Zo, double *Y, double *U, long row) {
     double y[MAX_OUT];
     if (row >= P->n_out) return;          /* never past the arrays (the run then reports -2) */
-    to_state(P, z, X + (size_t)row * P->nx);
+    memcpy(Zo + (size_t)row * P->n, z, sizeof(cplx) * P->n);
     outputs_of(P, z, t, y);
     memcpy(Y + (size_t)row * P->ny, y, sizeof(double) * P->ny);
     inputs(P, y, U + (size_t)row * P->np, NULL);
 }
 
 /* the interior output points of a step of level lv from (z0, t0) with node values Psi */
-static long interior(const Problem *P, int lv, const cplx *z0, double t0, const double *Psi, double dt, double *X,
+static long interior(const Problem *P, int lv, const cplx *z0, double t0, const double *Psi, double dt, cplx *X,
                      double *Y, double *U, long row) {
     if (lv > P->K) return row;
     int n = P->n, S = P->S;
@@ -257,7 +252,7 @@ static long interior(const Problem *P, int lv, const cplx *z0, double t0, const 
     cplx z[MAX_STATE];
     for (long i = 0; i < count; i++) {
         size_t o = (size_t)(first + i);
-        propagate(P, P->Eo + o * n, P->P1o + o * n, P->P2o + o * n, P->Wo + o * S * n, z0, t0, Psi, z);
+        propagate(P, P->Eo + o * n, P->co0 + o * n, P->co1 + o * n, P->WBo + o * S * P->np * n, z0, t0, Psi, z);
         write_row(P, z, t0 + (double)(i + 1) * dt, X, Y, U, row++);
     }
     return row;
@@ -266,12 +261,12 @@ static long interior(const Problem *P, int lv, const cplx *z0, double t0, const 
 /* Integrate from z (n,) at t = 0 over n_out - 1 output intervals dt = h[K+1]. An accepted step of
  * level lv >= 1 (advance h[lv] <= 2^K dt) is two collocation steps of level lv + 1 checked against one
  * of level lv (step doubling; error: weighted RMS of the state difference with CVODES's weights
- * rtol |x| + atol); Newton starts from the previous step's polynomial. X (n_out, nx), Y (n_out, ny),
- * U (n_out, np): states, outputs and inputs at the output times. stats: accepted, rejected (error),
- * failed (Newton), Newton iterations, deepest level used. Returns 0, -1 (sizes), or the 1-based index
+ * rtol |x| + atol); Newton starts from the previous step's polynomial. X (n_out, n) modal states,
+ * Y (n_out, ny), U (n_out, np): outputs and inputs at the output times. stats: accepted, rejected (error),
+ * failed (Newton), Newton iterations, deepest level used; by_level (n_levels,) accepted steps per level. Returns 0, -1 (sizes), or the 1-based index
  * of the output interval where the step fell below the smallest level. */
 int lure_exp_run(const Problem *P, cplx *z, int start_level, double rtol, double atol,
-                 double grow_below, double *X, double *Y, double *U, long *stats) {
+                 double grow_below, cplx *X, double *Y, double *U, long *stats, long *by_level) {
     int n = P->n, nx = P->nx, np = P->np, S = P->S, L = P->n_levels, K = P->K, m = S * np;
     long n_out = P->n_out;
     if (n > MAX_STATE || nx > MAX_STATE || S > MAX_NODES || np > MAX_IN || P->ny > MAX_OUT || L > 62 || K + 2 > L)
@@ -292,25 +287,30 @@ int lure_exp_run(const Problem *P, cplx *z, int start_level, double rtol, double
     long row = 1;
     memset(stats, 0, sizeof(long) * 5);
     stats[4] = lv;
+    int reuse = 0;   /* zF, PsiF already hold this step: the first half of a rejected step twice as long */
     while (pos < end) {
-        while (pos + ((int64_t)1 << (L - 1 - lv)) > end) lv++;   /* the last steps end on the last output */
+        while (pos + ((int64_t)1 << (L - 1 - lv)) > end) { lv++; reuse = 0; }   /* end on the last output */
         if (lv > stats[4]) stats[4] = lv;
         double t = (double)pos * unit, h = P->h[lv];
-        if (h_prev > 0)
-            for (int j = 0; j < S; j++) poly_at(P, prev, 1.0 + P->nodes[j] * h / h_prev, guess + j * np);
-        int fail = colloc2(P, lv, z, t, h_prev > 0 ? guess : NULL, psi, zF, PsiF, &stats[3]);
+        int fail = 0;
+        if (!reuse) {
+            if (h_prev > 0)
+                for (int j = 0; j < S; j++) poly_at(P, prev, 1.0 + P->nodes[j] * h / h_prev, guess + j * np);
+            fail = colloc2(P, lv, z, t, h_prev > 0 ? guess : NULL, psi, zF, PsiF, &stats[3]);
+        }
+        reuse = 0;
+        double err = 0.0;
         if (!fail) {
             for (int j = 0; j < S; j++) poly_at(P, PsiF, 0.5 * P->nodes[j], guess + j * np);
             fail = colloc2(P, lv + 1, z, t, guess, psi, zH, PsiH, &stats[3]);
+            if (!fail) {
+                for (int j = 0; j < S; j++) poly_at(P, PsiF, 0.5 + 0.5 * P->nodes[j], guess + j * np);
+                memcpy(mid, PsiH + (S - 1) * np, sizeof(double) * np);
+                fail = colloc2(P, lv + 1, zH, t + 0.5 * h, guess, mid, zH2, PsiH2, &stats[3]);
+            }
+            if (!fail) for (int k = 0; k < n; k++) dz[k] = zH2[k] - zF[k];
         }
         if (!fail) {
-            for (int j = 0; j < S; j++) poly_at(P, PsiF, 0.5 + 0.5 * P->nodes[j], guess + j * np);
-            memcpy(mid, PsiH + (S - 1) * np, sizeof(double) * np);
-            fail = colloc2(P, lv + 1, zH, t + 0.5 * h, guess, mid, zH2, PsiH2, &stats[3]);
-        }
-        double err = 0.0;
-        if (!fail) {
-            for (int k = 0; k < n; k++) dz[k] = zH2[k] - zF[k];
             to_state(P, zH2, xnew);
             to_state(P, dz, dx);
             for (int k = 0; k < nx; k++) {
@@ -323,19 +323,25 @@ int lure_exp_run(const Problem *P, cplx *z, int start_level, double rtol, double
         if (fail || !(err <= 1.0)) {
             stats[fail ? 2 : 1]++;
             if (lv + 1 > top) return (int)(pos / out_units) + 1;
+            if (!fail) {
+                memcpy(zF, zH, sizeof(cplx) * n);
+                memcpy(PsiF, PsiH, sizeof(double) * m);
+                reuse = 1;
+            }
             lv++;
             if (lv > stats[4]) stats[4] = lv;
             continue;
         }
         stats[0]++;
+        by_level[lv]++;
         row = interior(P, lv + 1, z, t, PsiH, dt, X, Y, U, row);
         if (((pos + ((int64_t)1 << (L - 2 - lv))) % out_units) == 0) write_row(P, zH, t + 0.5 * h, X, Y, U, row++);
         row = interior(P, lv + 1, zH, t + 0.5 * h, PsiH2, dt, X, Y, U, row);
+        h_prev = 0.5 * h;
         memcpy(z, zH2, sizeof(cplx) * n);
         memcpy(x, xnew, sizeof(double) * nx);
         memcpy(psi, PsiH2 + (S - 1) * np, sizeof(double) * np);
         memcpy(prev, PsiH2, sizeof(double) * m);
-        h_prev = 0.5 * h;
         pos += (int64_t)1 << (L - 1 - lv);
         if (pos % out_units == 0) write_row(P, z, (double)pos * unit, X, Y, U, row++);
         /* grow only where the larger step starts on its own grid (outputs stay on step ends or interior points) */

@@ -56,6 +56,7 @@ GROW_BELOW = 1.0 / 32  # double the step when the doubling error is below this (
 NEWTON_TOL = 1e-8      # Newton stops at |step of an input| <= NEWTON_TOL * (1 + max |input|) (N)
 MAX_NEWTON = 25
 MAX_CONDITION = 1e10   # of the modal basis V; beyond it the modal form is refused
+_LONG = np.int64 if ctypes.sizeof(ctypes.c_long) == 8 else np.int32   # C long
 COMPILER_FLAGS = ("-O2", "-fPIC", "-shared", "-std=c99")
 
 
@@ -81,12 +82,13 @@ class LureSystem:
 
 
 class _Problem(ctypes.Structure):
-    _fields_ = [(name, ctypes.c_int) for name in ("n", "nx", "ny", "np", "nc", "S", "n_levels", "K")] + [
-        ("n_out", ctypes.c_long)] + [
-        (name, ctypes.c_void_p) for name in ("nodes", "h", "E", "P1", "P2", "W", "G", "Eo", "P1o", "P2o", "Wo",
-                                             "o_off", "Cz", "Bz", "Vre", "Vim", "beta0", "beta1", "d0", "d1",
-                                             "law")] + [
-        ("newton_tol", ctypes.c_double), ("max_newton", ctypes.c_int)]
+    """The C ``Problem`` (lure_exp.c), field for field."""
+    _fields_ = ([(name, ctypes.c_int) for name in ("n", "nx", "ny", "np", "nc", "S", "n_levels", "K")]
+                + [("n_out", ctypes.c_long)]
+                + [(name, ctypes.c_void_p) for name in ("nodes", "h", "CE", "yc0", "yc1", "G", "Ee", "c0", "c1", "WB",
+                                                        "Eo", "co0", "co1", "WBo", "o_off", "Cz", "Vre", "Vim",
+                                                        "d0", "d1", "law")]
+                + [("newton_tol", ctypes.c_double), ("max_newton", ctypes.c_int)])
 
 
 def _cache_dir() -> Path:
@@ -135,7 +137,7 @@ def kernel() -> ctypes.CDLL:
     lib = ctypes.CDLL(str(target))
     lib.lure_exp_run.restype = ctypes.c_int
     lib.lure_exp_run.argtypes = [ctypes.POINTER(_Problem), ctypes.c_void_p, ctypes.c_int,
-                                 ctypes.c_double, ctypes.c_double, ctypes.c_double] + [ctypes.c_void_p] * 4
+                                 ctypes.c_double, ctypes.c_double, ctypes.c_double] + [ctypes.c_void_p] * 5
     lib.adams_mu.restype = None
     lib.adams_mu.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.POINTER(ctypes.c_double),
                              ctypes.POINTER(ctypes.c_double)]
@@ -197,46 +199,59 @@ def modal_form(system: LureSystem) -> ModalForm:
     return ModalForm(lam[keep], Vk, Vi, system.C @ Vk, Vi @ system.B, Vi @ system.b0, Vi @ system.b1, condition)
 
 
-def _weights_at(lam: np.ndarray, tau: float, coef: np.ndarray, step: float):
-    """e^{lam tau}, the constant and ramp integrals and the Lagrange weights (S, n) at ``tau`` of a step
-    ``step`` (s)."""
+def _weights_at(lam: np.ndarray, tau: np.ndarray, step: np.ndarray, coef: np.ndarray):
+    """At the times ``tau`` (T,) s into steps of length ``step`` (T,) s: e^{lam tau}, the integrals of the
+    constant and the ramp forcing (T, n) and the Lagrange weights W (T, S, n) (module docstring)."""
     S = coef.shape[0]
-    ph = phi_functions(lam * tau, S)
-    W = np.zeros((S, lam.size), complex)
-    for p in range(S):
-        W += np.outer(coef[:, p], tau * (tau / step) ** p * factorial(p) * ph[p + 1])
-    return ph[0], tau * ph[1], tau ** 2 * ph[2], W
+    ph = phi_functions((tau[:, None] * lam[None, :]).ravel(), S).reshape(S + 1, tau.size, lam.size)
+    ratio = (tau / step)[:, None] ** np.arange(S)[None, :]                               # (T, p)
+    scale = tau[:, None, None] * ratio[:, :, None] * np.array([factorial(p) for p in range(S)])[None, :, None]
+    W = np.einsum("kp,tpn->tkn", coef, scale * np.moveaxis(ph[1:], 0, 1))
+    return ph[0], tau[:, None] * ph[1], tau[:, None] ** 2 * ph[2], W
 
 
-def level_weights(form: ModalForm, h: np.ndarray, dt: float):
-    """Per step level (h (L,) s): E, P1, P2 (L, S, n), W (L, S, S, n), the real output response
-    G (L, S, S, ny, np) of the nodes' outputs to the inputs' Lagrange basis, and the same weights at the
-    interior output times ``i dt`` of the levels longer than ``dt`` (rows from ``offsets[l]``)."""
-    S, lam = NODES.size, form.lam
+def _state_weights(form: ModalForm, E, P1, P2, W):
+    """The state at a time tau into a step, ``z = E z0 + c0 + t0 c1 + WB Psi``, from the weights at tau
+    (E, P1, P2 (T, n), W (T, S, n)): E, c0, c1 (T, n), WB (T, S, np, n)."""
+    c0 = form.beta0 * P1 + form.beta1 * P2
+    c1 = form.beta1 * P1
+    WB = W[:, :, None, :] * form.Bz.T[None, None, :, :]
+    return E, c0, c1, WB
+
+
+def level_weights(form: ModalForm, system: LureSystem, h: np.ndarray, dt: float) -> dict:
+    """The kernel's precomputed arrays (C ``Problem``), per step level (h (L,) s): the outputs at the nodes,
+    ``y_j = Re(CE_j z0) + yc0_j + t0 yc1_j + G_j Psi`` (CE (L, S, ny, n), yc0/yc1 (L, S, ny), G (L, S, S, ny, np)
+    the response to the inputs' Lagrange basis), the state at the end of a step (Ee, c0, c1 (L, n),
+    WB (L, S, np, n)) and at the interior output times ``i dt`` of the levels longer than ``dt`` (Eo, co0,
+    co1, WBo from row ``o_off[l]``)."""
+    S, lam, L = NODES.size, form.lam, h.size
     coef = np.linalg.inv(np.vander(NODES, S, increasing=True)).T     # l_k(s) = sum_p coef[k, p] s^p
-    E = np.empty((h.size, S, lam.size), complex)
-    P1, P2 = np.empty_like(E), np.empty_like(E)
-    W = np.zeros((h.size, S, S, lam.size), complex)
-    for a, step in enumerate(h):
-        for j, c in enumerate(NODES):
-            E[a, j], P1[a, j], P2[a, j], W[a, j] = _weights_at(lam, c * step, coef, step)
-    G = np.einsum("yn,ajkn,ni->ajkyi", form.Cz, W, form.Bz).real
-    interior, offsets = [], []
-    for a in range(LARGEST + 1):
-        offsets.append(len(interior))
-        count = int(round(h[a] / dt))
-        interior += [_weights_at(lam, i * dt, coef, h[a]) for i in range(1, count)]
-    Eo, P1o, P2o, Wo = (np.ascontiguousarray(np.array([w[k] for w in interior])) for k in range(4))
-    return (E, P1, P2, W, np.ascontiguousarray(G), Eo, P1o, P2o, Wo, np.array(offsets, dtype=_LONG))
-
-
-_LONG = np.int64 if ctypes.sizeof(ctypes.c_long) == 8 else np.int32
+    steps = np.repeat(h, S)
+    E, P1, P2, W = _weights_at(lam, steps * np.tile(NODES, L), steps, coef)
+    G = np.einsum("yn,tkn,ni->tkyi", form.Cz, W, form.Bz).real.reshape(L, S, S, system.C.shape[0], -1)
+    tn = (steps * np.tile(NODES, L)).reshape(L, S)
+    yc0 = ((form.beta0 * P1 + form.beta1 * P2) @ form.Cz.T).real.reshape(L, S, -1) + system.d0 \
+        + system.d1 * tn[:, :, None]
+    yc1 = ((form.beta1 * P1) @ form.Cz.T).real.reshape(L, S, -1) + system.d1
+    CE = (form.Cz[None, :, :] * E[:, None, :]).reshape(L, S, *form.Cz.shape)
+    end = np.arange(L) * S + S - 1
+    Ee, c0, c1, WB = _state_weights(form, E[end], P1[end], P2[end], W[end])
+    counts = [int(round(h[a] / dt)) - 1 for a in range(LARGEST + 1)]
+    tau = np.concatenate([dt * np.arange(1, c + 1) for c in counts])
+    within = np.concatenate([np.full(c, h[a]) for a, c in enumerate(counts)])
+    Eo, co0, co1, WBo = _state_weights(form, *_weights_at(lam, tau, within, coef))
+    arrays = dict(CE=CE, yc0=yc0, yc1=yc1, G=G, Ee=Ee, c0=c0, c1=c1, WB=WB, Eo=Eo, co0=co0, co1=co1, WBo=WBo)
+    arrays = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
+    arrays["o_off"] = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(_LONG)
+    return arrays
 
 
 @dataclass(frozen=True)
 class LureRun:
     """X (n_out, nx) states, Y (n_out, ny) outputs, U (n_out, np) inputs on the output grid; steps accepted /
-    rejected (error) / failed (Newton), Newton iterations, smallest accepted step (s)."""
+    rejected (error) / failed (Newton), Newton iterations, smallest accepted step (s); steps_by_size
+    {step s: accepted steps}."""
     X: np.ndarray
     Y: np.ndarray
     U: np.ndarray
@@ -245,6 +260,7 @@ class LureRun:
     newton_failures: int
     newton_iterations: int
     smallest_step: float
+    steps_by_size: dict
 
 
 class LureSolver:
@@ -255,28 +271,26 @@ class LureSolver:
         self.system, self.dt = system, float(dt)
         self.form = modal_form(system)
         self.h = 2.0 ** (LARGEST + 1) * self.dt / 2.0 ** np.arange(N_LEVELS)
-        self._arrays = level_weights(self.form, self.h, self.dt)
+        self._arrays = level_weights(self.form, system, self.h, self.dt)
 
     def run(self, x0: np.ndarray, n_out: int, rtol: float, atol: float) -> LureRun:
         """From the state ``x0`` (nx,) at t = 0 over ``n_out`` output times ``0, dt, ...``."""
         lib = kernel()
         f, s = self.form, self.system
-        E, P1, P2, W, G, Eo, P1o, P2o, Wo, offsets = self._arrays
-        keep = dict(nodes=np.ascontiguousarray(NODES), h=np.ascontiguousarray(self.h), E=E, P1=P1, P2=P2, W=W, G=G,
-                    Eo=Eo, P1o=P1o, P2o=P2o, Wo=Wo, o_off=offsets, Cz=np.ascontiguousarray(f.Cz),
-                    Bz=np.ascontiguousarray(f.Bz), Vre=np.ascontiguousarray(f.V.real),
-                    Vim=np.ascontiguousarray(f.V.imag), beta0=np.ascontiguousarray(f.beta0),
-                    beta1=np.ascontiguousarray(f.beta1), d0=np.ascontiguousarray(s.d0, float),
+        keep = dict(self._arrays, nodes=np.ascontiguousarray(NODES), h=np.ascontiguousarray(self.h),
+                    Cz=np.ascontiguousarray(f.Cz), Vre=np.ascontiguousarray(f.V.real),
+                    Vim=np.ascontiguousarray(f.V.imag), d0=np.ascontiguousarray(s.d0, float),
                     d1=np.ascontiguousarray(s.d1, float), law=np.ascontiguousarray(s.law, float))
         nx, ny, n_in = s.A.shape[0], s.C.shape[0], s.B.shape[1]
         prob = _Problem(n=f.lam.size, nx=nx, ny=ny, np=n_in, nc=s.n_contacts, S=NODES.size, n_levels=N_LEVELS,
                         K=LARGEST, n_out=n_out, newton_tol=NEWTON_TOL, max_newton=MAX_NEWTON,
                         **{k: v.ctypes.data for k, v in keep.items()})
         z = np.ascontiguousarray(f.to_modal @ np.asarray(x0, float))
-        X, Y, U = np.zeros((n_out, nx)), np.zeros((n_out, ny)), np.zeros((n_out, n_in))
-        stats = np.zeros(5, dtype=_LONG)
+        Z, Y, U = np.zeros((n_out, f.lam.size), complex), np.zeros((n_out, ny)), np.zeros((n_out, n_in))
+        stats, by_level = np.zeros(5, dtype=_LONG), np.zeros(N_LEVELS, dtype=_LONG)
         code = lib.lure_exp_run(ctypes.byref(prob), z.ctypes.data, START_LEVEL, rtol, atol, GROW_BELOW,
-                                X.ctypes.data, Y.ctypes.data, U.ctypes.data, stats.ctypes.data)
+                                Z.ctypes.data, Y.ctypes.data, U.ctypes.data, stats.ctypes.data,
+                                by_level.ctypes.data)
         if code == -1:
             raise EvaluationFailure("the exponential solver's kernel refused the problem size")
         if code == -2:
@@ -284,5 +298,6 @@ class LureSolver:
         if code > 0:
             raise EvaluationFailure(f"exponential solver: step below {self.h[-1]:.1e} s at t = "
                                     f"{(code - 1) * self.dt:.6g} s (Newton or error test)")
+        X = Z.real @ f.V.real.T - Z.imag @ f.V.imag.T
         return LureRun(X, Y, U, int(stats[0]), int(stats[1]), int(stats[2]), int(stats[3]),
-                       float(self.h[int(stats[4])]))
+                       float(self.h[int(stats[4])]), {float(self.h[k]): int(c) for k, c in enumerate(by_level) if c})
