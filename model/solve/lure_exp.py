@@ -50,8 +50,8 @@ from core.errors import EvaluationFailure
 SOURCE = Path(__file__).with_name("lure_exp.c")
 NODES = np.array([(4 - np.sqrt(6)) / 10, (4 + np.sqrt(6)) / 10, 1.0])   # Radau IIA, 3 stages
 LARGEST = 4            # the largest step is 2^LARGEST output intervals (1.28 ms at 12.5 kHz)
-N_LEVELS = 40          # step levels: 2^(LARGEST+1) dt / 2^l (the smallest ~4e-14 s at 12.5 kHz output)
-START_LEVEL = 18       # first step ~4e-9 s at 12.5 kHz; the controller grows it at once
+N_LEVELS = 40          # step levels: 2^(LARGEST+1) dt / 2^l (the smallest ~5e-15 s at 12.5 kHz output)
+START_LEVEL = 18       # first step ~1e-8 s at 12.5 kHz; the controller grows it at once
 GROW_BELOW = 1.0 / 32  # double the step when the doubling error is below this (order ~4: 2^5 x after doubling)
 NEWTON_TOL = 1e-8      # Newton stops at |step of an input| <= NEWTON_TOL * (1 + max |input|) (N)
 MAX_NEWTON = 25
