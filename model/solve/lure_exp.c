@@ -262,9 +262,10 @@ static long interior(const Problem *P, int lv, const cplx *z0, double t0, const 
  * level lv >= 1 (advance h[lv] <= 2^K dt) is two collocation steps of level lv + 1 checked against one
  * of level lv (step doubling; error: weighted RMS of the state difference with CVODES's weights
  * rtol |x| + atol); Newton starts from the previous step's polynomial. X (n_out, n) modal states,
- * Y (n_out, ny), U (n_out, np): outputs and inputs at the output times. stats: accepted, rejected (error),
- * failed (Newton), Newton iterations, deepest level used; by_level (n_levels,) accepted steps per level. Returns 0, -1 (sizes), or the 1-based index
- * of the output interval where the step fell below the smallest level. */
+ * Y (n_out, ny), U (n_out, np): outputs and inputs at the output times. stats: accepted, rejected
+ * (error), failed (Newton), Newton iterations, deepest level tried; by_level (n_levels,): accepted
+ * steps per level. Returns 0, -1 (sizes), -2 (output rows missed: a bug), or the 1-based index of the
+ * output interval where the step fell below the smallest level. */
 int lure_exp_run(const Problem *P, cplx *z, int start_level, double rtol, double atol,
                  double grow_below, cplx *X, double *Y, double *U, long *stats, long *by_level) {
     int n = P->n, nx = P->nx, np = P->np, S = P->S, L = P->n_levels, K = P->K, m = S * np;

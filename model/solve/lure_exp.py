@@ -17,15 +17,18 @@ of ``lam c h``). The node values ``Psi`` solve the small nonlinear system ``Psi_
 damped high modes that hold an implicit BDF integrator to steps of ~1/(3 f_max) -- is exact, so the
 step is set by how fast the inputs vary.
 
-Step size: powers of two of the output interval (at most one interval, so every output time is a step
-end and the state there is the integrator's own, no interpolation). Each step is checked by step
-doubling: one step of ``h`` against two of ``h/2`` (the two halves are kept); the error is the weighted
-RMS of their state difference with CVODES's weights ``rtol |x_i| + atol``. The weights of every level
-(``E``, ``W``, the output response ``G``) are computed once per system and output rate.
+Step size: powers of two of the output interval ``dt``, at most ``2^LARGEST dt``, aligned so that every
+output time is a step end or an interior point of a step (there the same closed form at that time:
+the state of the step's own input polynomial, no separate interpolation). Each step is checked by step
+doubling: one step of ``h`` against two of ``h/2`` (the two halves are kept, a rejected step's first
+half is the retry); the error is the weighted RMS of their state difference with CVODES's weights
+``rtol |x_i| + atol``. Newton starts from the previous step's polynomial (the halves from the full
+step's). The weights of every level and output time are computed once per system and output interval
+(:func:`level_weights`).
 
 The kernel is C (``lure_exp.c`` beside this file), compiled with the machine's C compiler on first use
 and cached: per process (loaded once) and on disk (``$CREEPGROAN_CACHE`` or the user cache directory,
-keyed by the source and the compiler), so a pool worker or a later process only loads it. The
+keyed by the source, the compiler and its flags), so a pool worker or a later process only loads it. The
 nonlinearity compiled in is the rig's: wire slack correction and eq. 5.2 (ADAMS STEP) pad friction, see
 the C file's header for the input and output layout.
 """
@@ -45,7 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
-from core.errors import EvaluationFailure
+from core.errors import EvaluationFailure, InputError
 
 SOURCE = Path(__file__).with_name("lure_exp.c")
 NODES = np.array([(4 - np.sqrt(6)) / 10, (4 + np.sqrt(6)) / 10, 1.0])   # Radau IIA, 3 stages
@@ -119,17 +122,17 @@ def kernel() -> ctypes.CDLL:
     if not target.exists():
         try:
             target.parent.mkdir(parents=True, exist_ok=True)
-            where = target.parent
-        except OSError:   # read-only home: compile into a per-process temporary directory
-            where = Path(tempfile.mkdtemp(prefix="creepgroan-kernels-"))
-            target = where / target.name
-        fd, tmp = tempfile.mkstemp(suffix=".so", dir=where)
+            fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
+        except OSError:   # no writable cache: compile into a per-process temporary directory
+            target = Path(tempfile.mkdtemp(prefix="creepgroan-kernels-")) / target.name
+            fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
         os.close(fd)
         try:
             done = subprocess.run([cc, *COMPILER_FLAGS, "-o", tmp, str(SOURCE), "-lm"], capture_output=True,
                                   text=True, timeout=300)
             if done.returncode != 0:
-                raise EvaluationFailure(f"compiling {SOURCE.name} failed: {done.stderr.strip()[-400:]}")
+                raise EvaluationFailure(f"compiling {SOURCE.name} with {cc} failed ({done.stderr.strip()[-300:]}); "
+                                        "use solver='cvodes'")
             os.replace(tmp, target)   # atomic: concurrent processes see a whole file or none
         finally:
             if os.path.exists(tmp):
@@ -268,6 +271,14 @@ class LureSolver:
     every step level (computed once; :meth:`run` may be called for many initial states)."""
 
     def __init__(self, system: LureSystem, dt: float):
+        nx, n_in, ny = system.A.shape[0], system.B.shape[1], system.C.shape[0]
+        if not (system.A.shape == (nx, nx) and system.B.shape[0] == nx and system.C.shape[1] == nx and n_in >= 1
+                and ny == 2 * n_in - 1 and system.law.shape == (4,)):
+            raise InputError("Lur'e system", "must have A (nx, nx), B (nx, 1 + nc), C (1 + 2 nc, nx), law (4,)",
+                             (system.A.shape, system.B.shape, system.C.shape, system.law.shape),
+                             "build it with model.rig.sim.expo.rig_lure_system")
+        if not (np.isfinite(dt) and dt > 0):
+            raise InputError("output interval", "must be > 0 s", dt, "give the sample interval, e.g. 8e-5 s")
         self.system, self.dt = system, float(dt)
         self.form = modal_form(system)
         self.h = 2.0 ** (LARGEST + 1) * self.dt / 2.0 ** np.arange(N_LEVELS)
@@ -275,6 +286,8 @@ class LureSolver:
 
     def run(self, x0: np.ndarray, n_out: int, rtol: float, atol: float) -> LureRun:
         """From the state ``x0`` (nx,) at t = 0 over ``n_out`` output times ``0, dt, ...``."""
+        if not (rtol > 0 and atol > 0):
+            raise InputError("tolerances", "must be > 0 (rtol and atol)", (rtol, atol), "use e.g. rtol 1e-6, atol 1e-9")
         lib = kernel()
         f, s = self.form, self.system
         keep = dict(self._arrays, nodes=np.ascontiguousarray(NODES), h=np.ascontiguousarray(self.h),
@@ -299,5 +312,6 @@ class LureSolver:
             raise EvaluationFailure(f"exponential solver: step below {self.h[-1]:.1e} s at t = "
                                     f"{(code - 1) * self.dt:.6g} s (Newton or error test)")
         X = Z.real @ f.V.real.T - Z.imag @ f.V.imag.T
+        sizes = {float(self.h[k]): int(c) for k, c in enumerate(by_level) if c}
         return LureRun(X, Y, U, int(stats[0]), int(stats[1]), int(stats[2]), int(stats[3]),
-                       float(self.h[int(stats[4])]), {float(self.h[k]): int(c) for k, c in enumerate(by_level) if c})
+                       min(sizes) if sizes else float("nan"), sizes)
