@@ -113,6 +113,8 @@ def simulate_rig(model, duration: float, law=None, *, sample_rate: float = 12_50
         "exact" (closed form, default when ``law.delta == 0``) or "integrator"
     rtol, atol : integrator tolerances (atol on q ~ sqrt(kg)*m; the exponential solver applies them to
         its step-doubling estimate in the same weighted norm)
+    max_step : s, the integrators' largest step (the exponential solver's steps are at most 16 output
+        intervals and ignore it)
     stick_tolerance : m/s, ``|u| <`` this counts as stick for a smooth law
     reduced : a ready :class:`ReducedRig` (skips the reduction; ``cutoff_hz`` is then ignored)
     radial_friction : friction against the in-plane slip (sliding + radial) instead of the sliding
