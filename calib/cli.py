@@ -127,6 +127,9 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # argparse already printed its one-line usage error
         return 2 if exc.code else 0
     try:
+        from calib.commands._options import check_outputs
+
+        check_outputs(args)   # every file or folder a command writes, before it starts
         return int(args.func(args) or 0)
     except CalibError as exc:
         print(f"calib: error: {exc}", file=sys.stderr)

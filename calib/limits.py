@@ -49,3 +49,17 @@ def check_duration(element: str, duration: float, rate: Rate, what: str) -> None
     raise InputError(element, f"must fit the resource limits: {duration:g} s of {what} implies {_size(memory)} of "
                      f"results and ~{seconds:.3g} s of computing (limits {_size(limit)} and {TIME_LIMIT_S:g} s)",
                      f"{duration:g} s", f"give at most {longest:.4g} s")
+
+
+# Counts a user gives (study files and options), each with its reason; a larger number is a typo, and
+# one beyond 64 bits would reach the storage (SQLite and PostgreSQL integers are 64-bit) or numpy.
+MAX_EVALUATIONS = 1_000_000
+MAX_EVALUATIONS_WHY = "a million evaluations of the rig model (~2 s each) is about 3 weeks of one core"
+MAX_SEED = 2 ** 32 - 1
+MAX_SEED_WHY = "numpy's RandomState, which Optuna's samplers use, takes 32-bit seeds"
+MAX_WORKERS = 64
+MAX_WORKERS_WHY = "each worker is a process with its own model on this machine; more machines join with calib study worker"
+MAX_SAMPLES = 100_000
+MAX_SAMPLES_WHY = "a Morris or Sobol design of more samples implies millions of model evaluations"
+MAX_SWEEP_POINTS = 100_000
+MAX_SWEEP_POINTS_WHY = "one eigenvalue problem per point; 100000 points resolve any sweep"

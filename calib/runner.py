@@ -21,6 +21,7 @@ from calib.optimize import CalibrationResult, calibrate, check_workers, is_paret
 from calib.storage import create_study, open_storage, open_stored_study, record_driver
 from calib.study_spec import StudySpec, read_study_file, storage_url
 from core.errors import CalibError
+from core.tomlsource import without_bom
 
 
 def run_study(spec: StudySpec, workers: int = 1, progress: bool = False) -> tuple[optuna.Study, CalibrationResult]:
@@ -75,7 +76,7 @@ def stored_spec(study: optuna.Study, url: str, folder: Path) -> StudySpec:
     import tomllib
 
     text, ttext = study.user_attrs["spec_text"], study.user_attrs["targets_text"]
-    relative = PurePosixPath(tomllib.loads(text)["targets"]["file"])
+    relative = PurePosixPath(tomllib.loads(without_bom(text))["targets"]["file"])
     depth = sum(1 for part in relative.parts if part == "..")
     home = folder.joinpath(*[f"d{i}" for i in range(depth + 1)])
     home.mkdir(parents=True)

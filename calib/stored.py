@@ -18,6 +18,7 @@ from calib.runner import resume_spec
 from calib.storage import best_trial, open_storage, open_stored_study, summary
 from calib.study_spec import StudySpec, storage_url
 from core.errors import CalibError, InputError
+from core.tomlsource import without_bom
 
 
 @dataclass(frozen=True)
@@ -152,7 +153,7 @@ def study_parameter_set(name: str, url: str | None = None) -> ParameterSet:
     import tomllib
 
     opt = stored_optimum(name, url)
-    model = tomllib.loads(opt.spec.text).get("model", {})
+    model = tomllib.loads(without_bom(opt.spec.text)).get("model", {})
     info = {"source": f"calib study export {name}", "study": name, "study_file": opt.spec.path,
             "model": opt.spec.model_name}
     if opt.spec.model_name == "rig":

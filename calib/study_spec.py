@@ -43,6 +43,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from calib.limits import MAX_EVALUATIONS, MAX_EVALUATIONS_WHY, MAX_SEED, MAX_SEED_WHY
 from calib.models import build_model
 from calib.objective import Prior, Problem
 from calib.parameters import SCALES, Parameter, ParameterSpace
@@ -89,9 +90,12 @@ def storage_url(url: str | None, element: str = "storage", source: str | None = 
     return url
 
 
-def _int(value, element, source, minimum):
+def _int(value, element, source, minimum, maximum: int, why: str):
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         raise InputError(element, f"must be an integer >= {minimum}", value, f"write e.g. {element.split('.')[-1]} = {max(minimum, 1)}", source)
+    if value > maximum:
+        raise InputError(element, f"must be <= {maximum} ({why})", value if value < 1e15 else f"{value:.4g}",
+                         f"write e.g. {element.split('.')[-1]} = {min(maximum, 1000)}", source)
     return value
 
 
@@ -112,7 +116,7 @@ def read_study_file(path, n_trials: int | None = None, storage: str | None = Non
     if not isinstance(name, str) or not _NAME.match(name):
         raise InputError("study.name", "must be 1-80 letters, digits, '_' or '-'", name, 'write e.g. name = "my_study"',
                          where("study", "name"))
-    seed = _int(st.get("seed", 0), "study.seed", where("study", "seed"), 0)
+    seed = _int(st.get("seed", 0), "study.seed", where("study", "seed"), 0, MAX_SEED, MAX_SEED_WHY)
     url = storage_url(storage or st.get("storage"), "study.storage", where("study", "storage"))
 
     md = data["model"]
@@ -155,9 +159,10 @@ def read_study_file(path, n_trials: int | None = None, storage: str | None = Non
     if method not in METHODS:
         raise InputError("optimizer.method", f"must be one of {sorted(METHODS)}", method, "choose a registered method",
                          where("optimizer", "method"))
-    budget = _int(op["n_trials"], "optimizer.n_trials", where("optimizer", "n_trials"), 1)
+    budget = _int(op["n_trials"], "optimizer.n_trials", where("optimizer", "n_trials"), 1, MAX_EVALUATIONS,
+                  MAX_EVALUATIONS_WHY)
     if n_trials is not None:
-        budget = _int(n_trials, "--n-trials", None, 1)
+        budget = _int(n_trials, "--n-trials", None, 1, MAX_EVALUATIONS, MAX_EVALUATIONS_WHY)
     settings = op.get("settings", {})
     if not isinstance(settings, dict):
         raise InputError("optimizer.settings", "must be a table", settings, "write settings = { key = value }",

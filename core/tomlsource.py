@@ -164,15 +164,24 @@ def toml_string(text) -> str:
     return '"' + str(text).replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
+BOM = "\ufeff"
+
+
+def without_bom(text: str) -> str:
+    """``text`` without a leading UTF-8 byte-order mark (Windows editors and Excel write one; TOML
+    forbids it and would report "Invalid statement" at line 1)."""
+    return text[1:] if text.startswith(BOM) else text
+
+
 def read_text(path) -> str:
     """The text of the file ``path``, which must exist and be UTF-8 (an :class:`InputError` naming the
-    first bad byte otherwise)."""
+    first bad byte otherwise); a leading byte-order mark is dropped (:func:`without_bom`)."""
     p = Path(path)
     if not p.is_file():
         raise InputError(f"file '{path}'", "must exist and be a file", str(path), "check the path")
     data = p.read_bytes()
     try:
-        return data.decode("utf-8")
+        return without_bom(data.decode("utf-8"))
     except UnicodeDecodeError as exc:
         line = data[:exc.start].count(b"\n") + 1
         raise InputError(f"file '{path}'", "must be UTF-8 text", f"byte 0x{data[exc.start]:02x} at line {line}",

@@ -1,17 +1,16 @@
 """Values given on the command line, shared by the commands: quantities with units,
-``--parameters FILE|STUDY`` and ``--set PATH=VALUE`` rig parameter overrides."""
+``--parameters FILE|STUDY`` and ``--set PATH=VALUE`` rig parameter overrides, output options."""
 from __future__ import annotations
 
+from calib.quantity_options import option_quantity
 from core.errors import InputError
-from core.units import to_si
 
 
-def quantity(text, unit: str, element: str) -> float:
-    """A quantity from the command line: '8 bar', '8bar' or a bare number in ``unit`` (SI)."""
-    try:
-        return float(text)
-    except (TypeError, ValueError):
-        return to_si(text, unit, element=element)
+def quantity(text, unit: str, element: str, si: bool | None = None) -> float:
+    """A quantity from the command line: '8 bar', '8bar'; a bare number only where it cannot be misread
+    (Hz, s, dimensionless) or with ``--si`` (``si``: the option's value, None if the command has none),
+    see :mod:`calib.quantity_options`."""
+    return option_quantity(text, unit, element, si=si)
 
 
 def rig_overrides(items: list[str]) -> dict[str, float | str]:
@@ -41,7 +40,8 @@ def add_rig_value_options(p, default_bushings: str) -> None:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
                    help='parameter override with its unit, repeatable, applied after --parameters '
                         '(e.g. --set bushing.B4.k.y="600 N/mm")')
-    p.add_argument("--si", action="store_true", help="a bare --set number of a quantity is SI (N/m, N*s/m, ...)")
+    p.add_argument("--si", action="store_true",
+                   help="a bare number of a quantity (--set, --pressure, --speed, ...) is SI (N/m, Pa, m/s, ...)")
     p.add_argument("--storage", help="SQLAlchemy URL of the study named by --parameters "
                                      "(default $CALIB_STORAGE or sqlite:///out/studies.db)")
 
@@ -58,24 +58,48 @@ def echo_applied(applied) -> list[str]:
     return lines
 
 
-def output_path(path, element: str, kind: str = "folder"):
-    """Refuse, before any work, an output ``path`` that cannot be created (see :mod:`core.outputs`)."""
-    from core.outputs import check_output_path
+def integer(minimum: int, maximum: int | None = None, why: str = ""):
+    """An argparse ``type`` for a count or seed: an integer in [``minimum``, ``maximum``]; ``why`` gives
+    the reason of the maximum (:mod:`calib.limits`). Out of range is argparse's one-line usage error."""
+    import argparse
 
-    if path is not None:
-        check_output_path(path, element, kind)
-    return path
+    def parse(text):
+        value = int(text)   # not an integer: argparse's "invalid int value"
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"must be <= {maximum} ({why}), got {value:.4g}" if value > 1e15
+                                             else f"must be <= {maximum} ({why}), got {value}")
+        return value
+    parse.__name__ = "int"
+    return parse
 
 
-def positive_quantity(text, unit: str, element: str) -> float:
+def seed_option():
+    """argparse ``type`` of a ``--seed``: 0 .. 2**32 - 1."""
+    from calib.limits import MAX_SEED, MAX_SEED_WHY
+
+    return integer(0, MAX_SEED, MAX_SEED_WHY)
+
+
+def add_output(parser, flag: str, *, kind: str = "folder", suffix: str | None = None, **kwargs):
+    """``parser.add_argument(flag, **kwargs)`` for an option that names a file or folder to write,
+    declared as a :class:`core.outputs.OutputOption`: :func:`check_outputs` (called by the CLI before
+    any command runs) refuses a path that cannot be written, so no command can forget the check."""
+    from core.outputs import OutputOption
+
+    action = parser.add_argument(flag, **kwargs)
+    declared = tuple(parser.get_default("outputs") or ())
+    parser.set_defaults(outputs=declared + (OutputOption(action.dest, flag, kind, suffix),))
+    return action
+
+
+def check_outputs(args) -> None:
+    """Check every output option the command declared (:func:`add_output`), before any work."""
+    for option in getattr(args, "outputs", ()):
+        option.check(getattr(args, option.dest, None))
+
+
+def positive_quantity(text, unit: str, element: str, si: bool | None = None) -> float:
     """:func:`quantity` that must be > 0 (checked before the unit is suggested, so the fix is valid)."""
-    try:
-        bare = float(text)
-    except (TypeError, ValueError):
-        bare = None
-    if bare is not None and not bare > 0:
-        raise InputError(element, f"must be > 0 {unit}", text, f'give a positive value, e.g. "1 {unit}"')
-    value = quantity(text, unit, element)
-    if not value > 0:
-        raise InputError(element, f"must be > 0 {unit}", text, f'give a positive value, e.g. "1 {unit}"')
-    return value
+    return option_quantity(text, unit, element, si=si, positive=True)

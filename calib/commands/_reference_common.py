@@ -6,7 +6,7 @@ from dataclasses import fields
 
 from calib.reference_run import LAWS, MODELS, UNITS
 from core.errors import InputError
-from core.units import to_si
+from calib.quantity_options import option_quantity
 from model.reference import ThreeDofParameters
 from model.reference.models import ALIASES
 
@@ -23,7 +23,7 @@ def canonical(model: str, name: str) -> str:
 
 def quantity(model: str, name: str, text: str) -> float:
     key = canonical(model, name)
-    return to_si(text, UNITS[key], element=f"parameter '{name}'")
+    return option_quantity(text, UNITS[key], f"parameter '{name}'")
 
 
 def parse_overrides(model: str, items: list[str]) -> dict[str, float]:

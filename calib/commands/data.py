@@ -1,7 +1,8 @@
 """``calib data show|spectrum|frf|generate|import|targets``, ``calib ods``, ``calib wire-id``: rig measurements.
 
-Values given on the command line carry their unit (``--pressure "8 bar"``, ``--speed 4mm/s``);
-a bare number means the SI unit named in the option's help. Every command takes ``--json``.
+Values given on the command line carry their unit (``--pressure "8 bar"``, ``--speed 4mm/s``); a
+bare number only where it cannot be misread: Hz and s (``--freq 25``), see :mod:`calib.quantity_options`.
+Every command takes ``--json``.
 """
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import argparse
 
 from calib.cli import emit
 from calib.progress import stderr_progress
-from calib.commands._options import add_rig_value_options, echo_applied, output_path, positive_quantity, quantity, rig_overrides
+from calib.commands._options import add_output, add_rig_value_options, echo_applied, positive_quantity, quantity, rig_overrides, seed_option
 from core.errors import InputError
 
 
@@ -43,7 +44,7 @@ def _common(p, dataset=True):
         p.add_argument("--partial", action="store_true",
                        help="accept a dataset without all 30 channels of Table 3.1 (e.g. an Appendix C import)")
     p.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
-    p.add_argument("--plot", metavar="DIR", help="write PNG plots to DIR")
+    add_output(p, "--plot", metavar="DIR", help="write PNG plots to DIR")
 
 
 def register(subparsers) -> None:
@@ -67,9 +68,9 @@ def register(subparsers) -> None:
     gen = sub.add_parser("generate", help="write a synthetic dataset (or, later, a rig simulation)")
     gen.add_argument("rig", nargs="?", help="rig TOML path or packaged rig name: simulate it (model.rig.sim.simulate)")
     gen.add_argument("--synthetic", action="store_true", help="modal synthesis with two thesis-like modes")
-    gen.add_argument("--pressure", help="brake pressure (Pa); default: the rig file's chamber pressure (RIG), 8 bar "
+    gen.add_argument("--pressure", help="brake pressure, with its unit (\"8 bar\"); default: the rig file's chamber pressure (RIG), 8 bar "
                      "(--synthetic); the chamber force is pressure * pi * r_p^2 with the rig file's piston radius")
-    gen.add_argument("--speed", default="4 mm/s", help="ramp speed (m/s), default 4 mm/s")
+    gen.add_argument("--speed", default="4 mm/s", help="ramp speed, with its unit (default 4 mm/s)")
     gen.add_argument("--stick-slip", default="3.49 Hz", help="stick-slip frequency (Hz), synthetic only")
     gen.add_argument("--duration", default="6 s", help="record length (s)")
     gen.add_argument("--friction", default="adams", choices=("adams", "regularized", "switch"), help="friction law (RIG only)")
@@ -80,8 +81,8 @@ def register(subparsers) -> None:
     gen.add_argument("--effects", dest="effects_file", metavar="FILE",
                      help="TOML file of [[effect]] tables (kind, name, fields with units), RIG only")
     gen.add_argument("--cutoff", default="400 Hz", help="modal truncation (Hz), RIG only")
-    gen.add_argument("--seed", type=int, default=0, help="noise and jitter seed")
-    gen.add_argument("--out", required=True, help="output dataset directory")
+    gen.add_argument("--seed", type=seed_option(), default=0, help="noise and jitter seed")
+    add_output(gen, "--out", required=True, help="output dataset directory")
     gen.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
     gen.set_defaults(func=run_generate)
 
@@ -95,7 +96,7 @@ def register(subparsers) -> None:
     imp.add_argument("--pressure", default="8 bar", help="brake pressure of the run (default 8 bar)")
     imp.add_argument("--speed", default="4 mm/s", help="ramp speed of the run (default 4 mm/s)")
     imp.add_argument("--sample-rate", help="sample rate when the files have no time column (e.g. '12.5 kHz')")
-    imp.add_argument("--out", required=True, help="dataset directory to write")
+    add_output(imp, "--out", required=True, help="dataset directory to write")
     imp.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
     imp.set_defaults(func=run_import)
 
@@ -106,13 +107,13 @@ def register(subparsers) -> None:
     frf.add_argument("--t-end", help="window end (s)")
     frf.add_argument("--segment", default="2.6 s", help="Welch segment (resolution 1/segment), default 2.6 s")
     frf.add_argument("--f-max", default="200 Hz", help="upper end of the resonance search (Hz)")
-    frf.add_argument("--targets", metavar="FILE", help="write a target set (modes A/B, stick-slip, mu_s) to FILE")
+    add_output(frf, "--targets", kind="file", suffix=".toml", metavar="FILE", help="write a target set (modes A/B, stick-slip, mu_s) to FILE")
     frf.add_argument("--name", default="measured", help="name of the target set written (default measured)")
     frf.set_defaults(func=run_frf)
 
     tg = sub.add_parser("targets", help="a target set of every feature of measured datasets, with condition and sensor")
     tg.add_argument("datasets", nargs="+", metavar="DATASET", help="dataset directories, one operating condition each")
-    tg.add_argument("--out", required=True, help="target file to write (.toml)")
+    add_output(tg, "--out", kind="file", suffix=".toml", required=True, help="target file to write (.toml)")
     tg.add_argument("--name", default="measured", help="name of the target set written (default measured)")
     tg.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
     tg.set_defaults(func=run_targets)
@@ -132,10 +133,10 @@ def register(subparsers) -> None:
     wire.add_argument("--f0", "--f-b", dest="f_b", default="39.4 Hz", help="resonance of take B (Hz)")
     wire.add_argument("--f1", default="38.5 Hz", help="lower half-power point of take B (Hz)")
     wire.add_argument("--f2", default="40.7 Hz", help="upper half-power point of take B (Hz)")
-    wire.add_argument("--mass", default="10 kg", help="suspended mass (kg)")
-    wire.add_argument("--length-b", default="0.33 m", help="wire length of take B (m)")
-    wire.add_argument("--length-a", help="wire length of take A (m), if known: fits a series compliance")
-    wire.add_argument("--length", default="0.57 m", help="rig wire length to evaluate (m)")
+    wire.add_argument("--mass", default="10 kg", help="suspended mass, with its unit (default 10 kg)")
+    wire.add_argument("--length-b", default="0.33 m", help="wire length of take B, with its unit (default 0.33 m)")
+    wire.add_argument("--length-a", help="wire length of take A, with its unit, if known: fits a series compliance")
+    wire.add_argument("--length", default="0.57 m", help="rig wire length to evaluate, with its unit (default 0.57 m)")
     wire.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
     wire.set_defaults(func=run_wire)
 
@@ -143,7 +144,6 @@ def register(subparsers) -> None:
 def _load(args):
     from calib.data.dataset import load_dataset
 
-    output_path(getattr(args, "plot", None), "--plot")
     return load_dataset(args.dataset, require_all_channels=not args.partial)
 
 
@@ -157,7 +157,8 @@ def run_import(args) -> int:
     from calib.data.dataset import OperatingCondition, save_dataset
     from calib.data.lab_import import import_lab_files
 
-    condition = OperatingCondition(quantity(args.pressure, "Pa", "--pressure"), quantity(args.speed, "m/s", "--speed"))
+    condition = OperatingCondition(positive_quantity(args.pressure, "Pa", "--pressure"),
+                                   positive_quantity(args.speed, "m/s", "--speed"))
     rate = None if args.sample_rate is None else quantity(args.sample_rate, "Hz", "--sample-rate")
     made = import_lab_files(args.files, condition=condition, mapping=args.map, coordinates=args.coordinates,
                             sample_rate=rate)
@@ -292,7 +293,6 @@ def run_generate(args) -> int:
     from calib.data.dataset import OperatingCondition
     from calib.data.synthetic import write_synthetic_dataset
 
-    output_path(args.out, "--out")
     if args.rig is not None and args.synthetic:
         raise InputError("calib data generate", "takes either a RIG file or --synthetic", args.rig,
                          "drop one of them")
@@ -303,8 +303,8 @@ def run_generate(args) -> int:
     if args.effects or args.effects_file:
         raise InputError("--effect/--effects", "act on a simulated RIG, not on --synthetic data",
                          args.effects or args.effects_file, "give a RIG file instead of --synthetic")
-    condition = OperatingCondition(positive_quantity(args.pressure or "8 bar", "Pa", "--pressure"),
-                                   positive_quantity(args.speed, "m/s", "--speed"))
+    condition = OperatingCondition(positive_quantity(args.pressure or "8 bar", "Pa", "--pressure", args.si),
+                                   positive_quantity(args.speed, "m/s", "--speed", args.si))
     made = write_synthetic_dataset(args.out, stick_slip_frequency=positive_quantity(args.stick_slip, "Hz", "--stick-slip"),
                                    duration=positive_quantity(args.duration, "s", "--duration"), condition=condition,
                                    seed=args.seed)
@@ -332,8 +332,8 @@ def _generate_rig(args) -> int:
                              'give --pressure "8 bar"')
         pressure = reading
     else:
-        pressure = positive_quantity(args.pressure, "Pa", "--pressure")
-    condition = OperatingCondition(pressure, positive_quantity(args.speed, "m/s", "--speed"))
+        pressure = positive_quantity(args.pressure, "Pa", "--pressure", args.si)
+    condition = OperatingCondition(pressure, positive_quantity(args.speed, "m/s", "--speed", args.si))
     duration = positive_quantity(args.duration, "s", "--duration")
     sim = simulate_rig_dataset(args.rig, condition, bushings=args.bushings, duration=duration, friction=args.friction,
                                overrides=rig_overrides(args.overrides), cutoff_hz=quantity(args.cutoff, "Hz", "--cutoff"),

@@ -2,7 +2,8 @@
 from __future__ import annotations
 
 from calib.cli import emit
-from calib.commands._options import add_rig_value_options, rig_overrides
+from calib.commands._options import add_output, add_rig_value_options, integer, rig_overrides
+from calib.limits import MAX_WORKERS, MAX_WORKERS_WHY
 
 
 def register(subparsers) -> None:
@@ -18,9 +19,9 @@ def register(subparsers) -> None:
                    help="friction law of the model's runs (default switch: the exact closed-form path)")
     p.add_argument("--holdout", nargs="+", default=[], metavar="DATASET", help="held-out datasets (not fitted)")
     p.add_argument("--candidates", nargs="+", metavar="NAME", help="candidate effects (default: all of the rig's)")
-    p.add_argument("--workers", type=int, help="simulation processes (default 2 on >= 2 cores)")
+    p.add_argument("--workers", type=integer(1, MAX_WORKERS, MAX_WORKERS_WHY), help="simulation processes (default 2 on >= 2 cores)")
     p.add_argument("--replicates", type=int, default=3, help="runs per condition for the model's spread (>= 2)")
-    p.add_argument("--report", metavar="DIR", help="write the HTML report with its PNG figures to DIR")
+    add_output(p, "--report", metavar="DIR", help="write the HTML report with its PNG figures to DIR")
     p.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
     p.set_defaults(func=run)

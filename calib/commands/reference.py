@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import argparse
 
+from calib.commands._options import add_output, positive_quantity
 from calib.commands._reference_common import add_model_arguments, parse_overrides
-from core.units import to_si
 
 DEFAULT_DURATION = {"sdof": "2 s", "3dof": "1 s"}
 
@@ -24,7 +24,7 @@ def register(subparsers) -> None:
     p.add_argument("--stick-tolerance", default="1 mm/s",
                    help="|v_rel| below which a smooth law counts as stick (default 1 mm/s, as ssmetrics.m)")
     p.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
-    p.add_argument("--plot", metavar="DIR", help="write PNG plots to DIR")
+    add_output(p, "--plot", metavar="DIR", help="write PNG plots to DIR")
     p.set_defaults(func=run)
 
 
@@ -32,13 +32,9 @@ def run(args: argparse.Namespace) -> int:
     from calib.cli import emit
     from calib.reference_run import run_reference
 
-    from calib.commands._options import output_path
-
     overrides = parse_overrides(args.model, args.set)
-    duration = to_si(args.duration or DEFAULT_DURATION[args.model], "s", element="--duration", positive=True)
-    tolerance = None if args.friction == "switch" else to_si(args.stick_tolerance, "m/s", element="--stick-tolerance",
-                                                             positive=True)
-    output_path(args.plot, "--plot")
+    duration = positive_quantity(args.duration or DEFAULT_DURATION[args.model], "s", "--duration")
+    tolerance = None if args.friction == "switch" else positive_quantity(args.stick_tolerance, "m/s", "--stick-tolerance")
     ref = run_reference(args.model, args.friction, overrides, duration, tolerance, plot_dir=args.plot)
     trajectory, result = ref.trajectory, ref.stick_slip
     lines = [f"{args.model} with {type(ref.law).__name__}: {duration:g} s by {trajectory.solver} in "

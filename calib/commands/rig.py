@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 
 from calib.progress import stderr_progress
-from calib.commands._options import add_rig_value_options, echo_applied, output_path, rig_overrides
+from calib.commands._options import add_output, add_rig_value_options, echo_applied, rig_overrides
 from core.errors import InputError
 
 EXAMPLES = """examples:
@@ -27,7 +27,7 @@ def register(subparsers) -> None:
     add_rig_value_options(p, "nominal")
     p.add_argument("--state", default="stick", choices=("stick", "slip", "free"), help="linearisation (default stick)")
     p.add_argument("--max-frequency", type=float, default=200.0, metavar="HZ", help="list modes up to this frequency")
-    p.add_argument("--plot", metavar="PNG", help="write the mode A/B shapes (side view) to this PNG file")
+    add_output(p, "--plot", kind="file", metavar="PNG", help="write the mode A/B shapes (side view) to this PNG file")
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.set_defaults(func=run_modes)
 
@@ -38,7 +38,6 @@ def run_modes(args: argparse.Namespace) -> int:
 
     if not args.max_frequency > 0:
         raise InputError("--max-frequency", "must be > 0 Hz", args.max_frequency, "give e.g. --max-frequency 200")
-    output_path(args.plot, "--plot", kind="file")
     table = rig_mode_table(args.rig, args.bushings, rig_overrides(args.overrides), args.state, args.max_frequency,
                            plot=args.plot, parameters=args.parameters, si=args.si, storage=args.storage,
                            progress=stderr_progress())

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 
 from calib.progress import stderr_progress
-from calib.commands._options import add_rig_value_options, echo_applied, output_path, positive_quantity, rig_overrides
+from calib.commands._options import add_output, add_rig_value_options, echo_applied, positive_quantity, rig_overrides, seed_option
 from model.rig.friction import FRICTION_KINDS as FRICTION
 
 EXAMPLES = """examples:
@@ -31,8 +31,8 @@ def register(subparsers) -> None:
     p.add_argument("--cutoff", default="400 Hz", help="modal truncation of the free state (Hz), default 400 Hz")
     p.add_argument("--pads", default="separate", choices=("separate", "combined"),
                    help="pad contacts: separate (default) or one equivalent contact (equal sharing, eq. 4.10)")
-    p.add_argument("--seed", type=int, default=0, help="sensor noise seed")
-    p.add_argument("--out", help="output directory (dataset/, summary.json, PNG plots)")
+    p.add_argument("--seed", type=seed_option(), default=0, help="sensor noise seed")
+    add_output(p, "--out", help="output directory (dataset/, summary.json, PNG plots)")
     p.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
     p.set_defaults(func=run_simulate)
 
@@ -41,9 +41,8 @@ def run_simulate(args: argparse.Namespace) -> int:
     from calib.cli import emit
     from calib.simulation import run_rig_simulation
 
-    duration = positive_quantity(args.duration, "s", "--duration")
-    cutoff = positive_quantity(args.cutoff, "Hz", "--cutoff")
-    output_path(args.out, "--out")
+    duration = positive_quantity(args.duration, "s", "--duration", args.si)
+    cutoff = positive_quantity(args.cutoff, "Hz", "--cutoff", args.si)
     sim = run_rig_simulation(args.rig, args.bushings, duration, args.friction, rig_overrides(args.overrides), cutoff,
                              args.out, seed=args.seed, pads=args.pads, parameters=args.parameters, si=args.si,
                              storage=args.storage, progress=stderr_progress())

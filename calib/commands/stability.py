@@ -12,9 +12,11 @@ import argparse
 
 import numpy as np
 
+from calib.commands._options import add_output, integer
+from calib.limits import MAX_SWEEP_POINTS, MAX_SWEEP_POINTS_WHY
+from calib.commands._options import quantity as option
 from calib.commands._reference_common import add_model_arguments, canonical, parse_overrides, quantity
 from core.errors import InputError
-from core.units import to_si
 
 
 def register(subparsers) -> None:
@@ -26,13 +28,13 @@ def register(subparsers) -> None:
     p.add_argument("--sweep", metavar="NAME", help="parameter to sweep for the bifurcation map")
     p.add_argument("--from", dest="sweep_from", metavar="VALUE", help="first value of the sweep, with unit")
     p.add_argument("--to", dest="sweep_to", metavar="VALUE", help="last value of the sweep, with unit")
-    p.add_argument("--n", type=int, default=60, help="number of sweep values (default 60)")
+    p.add_argument("--n", type=integer(2, MAX_SWEEP_POINTS, MAX_SWEEP_POINTS_WHY), default=60, help="number of sweep values (default 60)")
     p.add_argument("--spacing", choices=("log", "linear"), default="log")
     p.add_argument("--study", metavar="NAME", help="parameter of the Fig. 2.7 study (k2, c2, ...)")
     p.add_argument("--factors", type=float, nargs="+", default=[1.0, 2.0, 4.0])
     p.add_argument("--t-end", default="1 s", help="duration of each study run (default 1 s)")
     p.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
-    p.add_argument("--plot", metavar="DIR", help="write PNG plots to DIR")
+    add_output(p, "--plot", metavar="DIR", help="write PNG plots to DIR")
     p.set_defaults(func=run)
 
 
@@ -40,13 +42,10 @@ def run(args: argparse.Namespace) -> int:
     from calib.cli import emit
     from calib.reference_stability import FactorStudy, stability_of_reference
 
-    from calib.commands._options import output_path
-
     overrides = parse_overrides(args.model, args.set)
-    v_rel0 = to_si(args.v_rel0, "m/s", element="--v-rel0")
-    output_path(args.plot, "--plot")
+    v_rel0 = option(args.v_rel0, "m/s", "--v-rel0")
     sweep = _sweep(args) if args.sweep else None
-    study = (FactorStudy(args.study, tuple(args.factors), to_si(args.t_end, "s", element="--t-end"))
+    study = (FactorStudy(args.study, tuple(args.factors), option(args.t_end, "s", "--t-end"))
              if args.study else None)
     rep = stability_of_reference(args.model, args.friction, overrides, v_rel0, sweep=sweep, study=study,
                                  plot_dir=args.plot)

@@ -8,6 +8,12 @@ import numpy as np
 import warnings
 
 from calib.cli import emit
+from calib.commands._options import add_output, integer, seed_option
+from calib.limits import (MAX_EVALUATIONS, MAX_EVALUATIONS_WHY, MAX_SAMPLES, MAX_SAMPLES_WHY, MAX_WORKERS,
+                          MAX_WORKERS_WHY)
+
+_N_TRIALS = integer(1, MAX_EVALUATIONS, MAX_EVALUATIONS_WHY)
+_WORKERS = integer(1, MAX_WORKERS, MAX_WORKERS_WHY)
 
 
 def _quiet_optuna() -> None:
@@ -30,8 +36,8 @@ def register(subparsers) -> None:
 
     run = ssub.add_parser("run", help="validate STUDY.toml and run it to its budget")
     run.add_argument("study_file")
-    run.add_argument("--n-trials", type=int, help="budget (total evaluations), overrides the file")
-    run.add_argument("--workers", type=int, default=1,
+    run.add_argument("--n-trials", type=_N_TRIALS, help="budget (total evaluations), overrides the file")
+    run.add_argument("--workers", type=_WORKERS, default=1,
                      help="processes evaluating in parallel (population methods: optuna-*); the same seed and "
                           "worker count give the same trials")
     run.add_argument("--no-progress", action="store_true")
@@ -40,8 +46,8 @@ def register(subparsers) -> None:
 
     res = ssub.add_parser("resume", help="continue a stored study to its (or a new total) budget")
     res.add_argument("name")
-    res.add_argument("--n-trials", type=int, help="new total budget")
-    res.add_argument("--workers", type=int, default=1, help="processes evaluating in parallel (optuna-* methods)")
+    res.add_argument("--n-trials", type=_N_TRIALS, help="new total budget")
+    res.add_argument("--workers", type=_WORKERS, default=1, help="processes evaluating in parallel (optuna-* methods)")
     res.add_argument("--no-progress", action="store_true")
     _common(res)
     res.set_defaults(func=_resume)
@@ -51,7 +57,7 @@ def register(subparsers) -> None:
                                      "Any number of workers on any machines can share one study on PostgreSQL; "
                                      "a sequential method (least_squares, casadi, gp) takes one driver at a time.")
     wk.add_argument("name")
-    wk.add_argument("--workers", type=int, default=1, help="processes evaluating in parallel on this machine")
+    wk.add_argument("--workers", type=_WORKERS, default=1, help="processes evaluating in parallel on this machine")
     wk.add_argument("--no-progress", action="store_true")
     _common(wk)
     wk.set_defaults(func=_worker)
@@ -63,7 +69,7 @@ def register(subparsers) -> None:
 
     ex = ssub.add_parser("export", help="write the best trial of a study as a parameter-set file (with units)")
     ex.add_argument("name")
-    ex.add_argument("--out", required=True, help="parameter-set TOML file to write")
+    add_output(ex, "--out", kind="file", suffix=".toml", required=True, help="parameter-set TOML file to write")
     _common(ex)
     ex.set_defaults(func=_export)
 
@@ -83,9 +89,10 @@ def register(subparsers) -> None:
     sen = subparsers.add_parser("sensitivity", help="sensitivity and identifiability of a study's problem")
     sen.add_argument("study_file")
     sen.add_argument("--method", choices=("local", "morris", "sobol"), default="local")
-    sen.add_argument("--samples", type=int, help="morris trajectories / sobol base samples")
-    sen.add_argument("--seed", type=int, default=0)
-    sen.add_argument("--workers", type=int, default=2,
+    sen.add_argument("--samples", type=integer(1, MAX_SAMPLES, MAX_SAMPLES_WHY),
+                     help="morris trajectories / sobol base samples")
+    sen.add_argument("--seed", type=seed_option(), default=0)
+    sen.add_argument("--workers", type=_WORKERS, default=2,
                      help="morris / sobol: processes evaluating the samples (default 2, the machine's two cores)")
     sen.add_argument("--at", default="nominal", help="local method: 'nominal' or the name of a stored study "
                                                     "(its best trial)")
@@ -96,17 +103,10 @@ def register(subparsers) -> None:
 
     rep = subparsers.add_parser("report", help="HTML + Markdown report of a stored study")
     rep.add_argument("name")
-    rep.add_argument("--out", default="out/reports")
+    add_output(rep, "--out", default="out/reports", help="folder of the report's files (default out/reports)")
     rep.add_argument("--measured", metavar="DATASET", help="a measured dataset whose spectra are drawn with the model's")
     _common(rep)
     rep.set_defaults(func=_report)
-
-
-def _check_positive(value, name):
-    from core.errors import InputError
-
-    if value is not None and value < 1:
-        raise InputError(name, "must be >= 1", value, f"give {name} 1 or more")
 
 
 def _result_doc(study, result) -> dict:
@@ -147,8 +147,6 @@ def _run(args) -> int:
     from calib.runner import run_study
     from calib.study_spec import read_study_file
 
-    _check_positive(args.n_trials, "--n-trials")
-    _check_positive(args.workers, "--workers")
     spec = read_study_file(args.study_file, n_trials=args.n_trials, storage=args.storage)
     _quiet_optuna()
     study, result = run_study(spec, workers=args.workers, progress=not args.no_progress)
@@ -159,8 +157,6 @@ def _run(args) -> int:
 def _resume(args) -> int:
     from calib.runner import resume_study
 
-    _check_positive(args.n_trials, "--n-trials")
-    _check_positive(args.workers, "--workers")
     _quiet_optuna()
     study, result = resume_study(args.name, args.storage, args.n_trials, args.workers, progress=not args.no_progress)
     units = {}
@@ -198,7 +194,6 @@ def _study_line(d: dict) -> str:
 def _worker(args) -> int:
     from calib.runner import join_study
 
-    _check_positive(args.workers, "--workers")
     _quiet_optuna()
     study, result = join_study(args.name, args.storage, args.workers, progress=not args.no_progress)
     emit(args, _result_doc(study, result), _result_text(study, result, {}))
@@ -291,8 +286,6 @@ def _sensitivity(args) -> int:
     from calib.sensitivity.study import study_sensitivity
     from calib.study_spec import read_study_file
 
-    _check_positive(args.samples, "--samples")
-    _check_positive(args.workers, "--workers")
     spec = read_study_file(args.study_file)
     if args.method == "local" and (args.at != "nominal" or args.parameters):
         _quiet_optuna()
@@ -358,10 +351,8 @@ def sensitivity_text(spec, sens, display) -> str:
 
 
 def _report(args) -> int:
-    from calib.commands._options import output_path
     from calib.stored import write_stored_report
 
-    output_path(args.out, "--out")
     _quiet_optuna()
     from calib.progress import stderr_progress
 

@@ -45,7 +45,7 @@ def read_matrix(path: str | Path) -> np.ndarray:
     if not path.is_file():
         raise InputError("acceleration matrix", "file not found", str(path), "give the path of Acceleration.txt")
     rows, width = [], None
-    with path.open() as fh:
+    with path.open(encoding="utf-8-sig", errors="replace") as fh:   # utf-8-sig: a leading BOM is dropped
         for lineno, line in enumerate(fh, 1):
             parts = line.split()
             if not parts:
@@ -171,7 +171,7 @@ def import_csv(path: str | Path, *, condition: OperatingCondition, sample_rate: 
     path = Path(path)
     if not path.is_file():
         raise InputError("csv", "file not found", str(path), "give the path of the CSV export")
-    with path.open(newline="") as fh:
+    with path.open(newline="", encoding="utf-8-sig", errors="replace") as fh:   # a leading BOM is dropped
         reader = csv.reader(fh)
         try:
             header = next(reader)

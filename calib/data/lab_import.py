@@ -200,6 +200,23 @@ def _coordinates(path: Path, present: list[str]) -> tuple[dict, dict]:
     return pos, dirs
 
 
+def _check_every_sensor_placed(present: list[str], positions: dict, coordinates: Path) -> None:
+    """Refuse a coordinates file that leaves accelerometers of the files without a position.
+
+    The illustrative default layout would otherwise fill them in, silently, under provenance that
+    says "from <file>"; the ODS (its rotation ratio and pivot, hence the mode A/B label of a
+    resonance and the targets written from it) depends on every position."""
+    sensors = list(dict.fromkeys(sensor_of(c) for c in present if c in ACCELERATION_CHANNELS))
+    missing = [s for s in sensors if s not in positions]
+    if missing:
+        channels = [c for c in present if c in ACCELERATION_CHANNELS and sensor_of(c) in missing]
+        raise InputError("--coordinates", f"must place every accelerometer the files have ({', '.join(sensors)})",
+                         f"no position for {', '.join(missing)}",
+                         f"add a row per missing sensor to {coordinates.name}, or drop its columns "
+                         f"({', '.join(channels[:3])}{', ...' if len(channels) > 3 else ''}) with --map \"HEADER=-\"",
+                         str(coordinates))
+
+
 def import_lab_files(files, *, condition: OperatingCondition, mapping=None, coordinates=None,
                      sample_rate: float | None = None) -> LabImport:
     """Read lab ``files`` (see the module docstring) into a dataset.
@@ -216,6 +233,9 @@ def import_lab_files(files, *, condition: OperatingCondition, mapping=None, coor
     for p in paths:
         if not p.is_file():
             raise InputError("calib data import", "file not found", str(p), "give the path of the lab file")
+    if coordinates is not None and not Path(coordinates).is_file():
+        raise InputError("--coordinates", "must name an existing file", str(coordinates),
+                         "give the sensor table ('sensor, x [mm], y [mm], z [mm]') or the Appendix C coordinates sheet")
     if len(paths) == 1 and paths[0].suffix.lower() not in _SPREADSHEETS and _headerless(paths[0]):
         if coordinates is None:
             raise InputError(f"file '{paths[0].name}'", "is a headerless matrix (Appendix C); it needs the coordinates sheet",
@@ -267,6 +287,8 @@ def import_lab_files(files, *, condition: OperatingCondition, mapping=None, coor
         raise InputError("calib data import", "needs a time column or --sample-rate", [c.header for c in columns],
                          'add a time column ("t [s]") or --sample-rate "12.5 kHz"')
     positions, directions = ({}, {}) if coordinates is None else _coordinates(Path(coordinates), present)
+    if coordinates is not None:
+        _check_every_sensor_placed(present, positions, Path(coordinates))
     chans = tuple(c for c in default_channels(positions, directions) if c.name in present)
     names = ", ".join(p.name for p in paths)
     prov = {"source": f"calib data import of {names}",
@@ -278,7 +300,7 @@ def import_lab_files(files, *, condition: OperatingCondition, mapping=None, coor
 
 
 def _headerless(path: Path) -> bool:
-    with path.open(errors="replace") as fh:
+    with path.open(encoding="utf-8-sig", errors="replace") as fh:
         for line in fh:
             if line.strip():
                 return all(_is_number(c) for c in line.replace(",", " ").split())

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import optuna
 
+from calib.limits import MAX_EVALUATIONS, MAX_EVALUATIONS_WHY
 from calib.objective import Evaluation, Problem
 from core.errors import InputError
 
@@ -128,6 +129,9 @@ def check_settings(method: str, settings: dict, problem: Problem) -> None:
         if key in {"multi_start", "n_startup_trials", "popsize", "population_size", "max_iter", "n_candidates"} and (
                 not isinstance(value, int) or value < 1 and key != "n_startup_trials" or value < 0):
             raise InputError(f"optimizer.settings.{key}", "must be a positive integer", value, f"write {key} = 4")
+        if isinstance(value, int) and value > MAX_EVALUATIONS:
+            raise InputError(f"optimizer.settings.{key}", f"must be <= {MAX_EVALUATIONS} ({MAX_EVALUATIONS_WHY})",
+                             value if value < 1e15 else f"{value:.4g}", f"write e.g. {key} = 4")
     if is_pareto(method) and len(problem.targets.group_names) < 2:
         raise InputError(f"method {method}", "needs targets in at least two groups (one objective each)",
                          list(problem.targets.group_names), 'give targets group = "modes" / "stick_slip" ...')

@@ -129,6 +129,50 @@ def _argv(*argv):
     return lambda tmp: list(argv)
 
 
+LAB_MAP = ["--map", "Rod force (N)=F", "--map", "Pressure (bar)=p", "--map", "Temp (C)=-"]
+
+
+def _lab(tmp, sensors=None, duration=1.0):
+    """A small lab export (tools/make_lab_csv.py's layout: DAQ headers, a sensor table)."""
+    from calib.data.synthetic import generate_synthetic
+    from tests.calib.data.test_lab_import import write_lab_csv
+
+    write_lab_csv(generate_synthetic(seed=2, duration=duration)[0], tmp / "lab.csv")
+    rows = ["sensor,x [mm],y [mm],z [mm]"] + [f"a{i},{1500 + 10 * i},700,{500 + 20 * i}" for i in range(1, 9)
+                                             if sensors is None or f"a{i}" in sensors]
+    (tmp / "sensors.csv").write_text("\n".join(rows) + "\n")
+    return ["data", "import", "lab.csv", *LAB_MAP]
+
+
+def _import(*extra, sensors=None, afile=False):
+    def setup(tmp):
+        if afile:
+            (tmp / "afile").write_text("a file, not a folder")
+        return _lab(tmp, sensors) + list(extra)
+    return setup
+
+
+def _dataset_and(*extra, afile=False, folder=None):
+    def setup(tmp):
+        if afile:
+            (tmp / "afile").write_text("a file, not a folder")
+        if folder:
+            (tmp / folder).mkdir()
+        _dataset()(tmp)
+        return list(extra)
+    return setup
+
+
+def _export(out, afile=False, folder=None):
+    def setup(tmp):
+        if afile:
+            (tmp / "afile").write_text("a file, not a folder")
+        if folder:
+            (tmp / folder).mkdir()
+        return ["study", "export", "anything", "--out", out]
+    return setup
+
+
 # name -> (setup(tmp) -> argv, fragment the message must contain)
 CASES = {
     # -- study files ---------------------------------------------------------------------------------
@@ -211,7 +255,8 @@ CASES = {
     "max_frequency_negative": (_argv("modes", "thesis", "--max-frequency", "-5"), "--max-frequency: must be > 0 Hz, got -5.0"),
     "max_frequency_zero": (_argv("modes", "thesis", "--max-frequency", "0"), "--max-frequency: must be > 0 Hz"),
     "set_bare_number_with_unit_path": (_argv("modes", "thesis", "--set", "bushing.B1.k.z=1e-3"),
-                                       "--set bushing.B1.k.z: needs a unit (it is a quantity in N/m; the rig file writes N/mm), got 0.001"),
+                                       "--set bushing.B1.k.z: needs a unit (it is a quantity in N/m: a bare number is read as 0.001 N/m, "
+                                       "not N/mm), got 0.001"),
     "set_negative_stiffness": (_argv("modes", "thesis", "--set", "bushing.B1.k.z=-5 N/mm"), "must be >= 0 N/m"),
     "set_friction_above_two": (_argv("modes", "thesis", "--set", "friction.mu_s=3"), "must be [0, 2]"),
     "set_unknown_path": (_argv("modes", "thesis", "--set", "bushing.B9.k.z=5 N/mm"), "parameter path"),
@@ -226,7 +271,11 @@ CASES = {
                                 "--duration: must fit the resource limits: 1e+07 s of the sdof model implies"),
     "reference_duration_negative": (_argv("reference", "sdof", "--duration", "-1"), "--duration: must be > 0 s, got '-1'"),
     "reference_duration_nan": (_argv("reference", "sdof", "--duration", "nan s"), "must be a finite quantity"),
-    "reference_duration_no_unit": (_argv("reference", "sdof", "--duration", "5"), 'needs a unit compatible with s, got \'5\'; write it as "5 s"'),
+    "reference_tolerance_no_unit": (_argv("reference", "sdof", "--stick-tolerance", "1"),
+                                    "--stick-tolerance: needs a unit (it is a quantity in m/s: a bare number is read as 1 m/s, not "
+                                    "mm/s), got '1'; write --stick-tolerance \"1 mm/s\""),
+    "reference_duration_wrong_unit": (_argv("reference", "sdof", "--duration", "5 mm"), "unit must be compatible with s"),
+    "stability_speed_no_unit": (_argv("stability", "sdof", "--v-rel0", "0.001"), "--v-rel0: needs a unit"),
     "reference_set_not_a_quantity": (_argv("reference", "sdof", "--set", "k=abc"), "parameter 'k'"),
     "stability_plot_in_a_file": (_afile(["stability", "sdof", "--plot", "afile/p"]), "--plot: must be a path whose folders"),
     "simulate_duration_huge": (_argv("simulate", "thesis", "--duration", "1e6 s"),
@@ -241,6 +290,56 @@ CASES = {
     "generate_out_in_a_file": (_afile(["data", "generate", "--synthetic", "--out", "afile/d"]), "--out: must be a path"),
     "generate_pressure_negative": (_argv("data", "generate", "--synthetic", "--pressure", "-8 bar", "--out", "d"),
                                    "--pressure: must be > 0 Pa"),
+    # bare numbers of quantities whose engineer's unit is not SI (issue 20: 8 Pa, 4 m/s taken silently)
+    "generate_pressure_bare": (_argv("data", "generate", "--synthetic", "--pressure", "10", "--out", "d"),
+                               "--pressure: needs a unit (it is a quantity in Pa: a bare number is read as 10 Pa, not bar), "
+                               "got '10'; write --pressure \"10 bar\", or add --si if 10 is in Pa"),
+    "generate_rig_pressure_bare": (_argv("data", "generate", "thesis", "--pressure", "8", "--out", "d"),
+                                   "--pressure: needs a unit"),
+    "generate_speed_bare": (_argv("data", "generate", "thesis", "--speed", "4", "--out", "d"),
+                            "--speed: needs a unit (it is a quantity in m/s: a bare number is read as 4 m/s, not mm/s), "
+                            "got '4'; write --speed \"4 mm/s\", or add --si if 4 is in m/s"),
+    "import_pressure_bare": (_import("--pressure", "8", "--out", "run"),
+                             "--pressure: needs a unit (it is a quantity in Pa: a bare number is read as 8 Pa, not bar), "
+                             "got '8'; write --pressure \"8 bar\""),
+    "import_speed_bare": (_import("--speed", "4", "--out", "run"), "--speed: needs a unit"),
+    "wire_length_bare": (_argv("wire-id", "--length", "570"), "--length: needs a unit (it is a quantity in m: "
+                                                             "a bare number is read as 570 m, not mm)"),
+    "generate_seed_negative": (_argv("data", "generate", "--synthetic", "--seed", "-1", "--out", "d"),
+                               "argument --seed: must be >= 0, got -1"),
+    "sensitivity_samples_huge": (_argv("sensitivity", "studies/x.toml", "--method", "morris", "--samples", "10" * 7),
+                                 "argument --samples: must be <= 100000 (a Morris or Sobol design"),
+    "n_trials_beyond_64_bits": (lambda t: _study(t, GOOD_STUDY.replace("n_trials = ", "n_trials = 99999999999999999999 #")),
+                                "optimizer.n_trials (study.toml:"),
+    "n_trials_option_huge": (lambda t: _study(t) + ["--n-trials", str(2 ** 70)], "argument --n-trials: must be <= 1000000"),
+    "seed_beyond_32_bits": (lambda t: _study(t, GOOD_STUDY.replace("seed = 1", f"seed = {2 ** 40}")),
+                            "study.seed (study.toml:3): must be <= 4294967295 (numpy's RandomState"),
+    "workers_huge": (lambda t: _study(t) + ["--workers", "100000"], "argument --workers: must be <= 64"),
+    # -- outputs, checked before any work (issue 20: tracebacks of export, import and frf) ------------------
+    "export_out_in_a_file": (_export("afile/c.toml", afile=True),
+                             "--out: must be a path whose folders can be created, got 'afile/c.toml'"),
+    "export_out_is_a_folder": (_export("sets.toml", folder="sets.toml"),
+                               "--out: must be a file path, got 'sets.toml'; it is a folder: add a file name"),
+    "export_out_not_toml": (_export("calibrated.txt"), "--out: must be a .toml file, got 'calibrated.txt'; "
+                                                       "write e.g. --out calibrated.toml"),
+    "import_out_is_a_file": (_import("--out", "afile", afile=True),
+                             "--out: must be a folder (or a path where one can be made), got 'afile'"),
+    "import_out_in_a_file": (_import("--out", "afile/run", afile=True), "--out: must be a path whose folders"),
+    "import_coordinates_missing": (_import("--coordinates", "nope.csv", "--out", "run"),
+                                   "--coordinates: must name an existing file, got 'nope.csv'"),
+    "import_coordinates_lack_sensors": (_import("--coordinates", "sensors.csv", "--out", "run",
+                                                sensors=("a1", "a2", "a4", "a5", "a6", "a8")),
+                                        "--coordinates (sensors.csv): must place every accelerometer the files have "
+                                        "(a1, a2, a3, a4, a5, a6, a7, a8), got 'no position for a3, a7'; add a row per "
+                                        "missing sensor to sensors.csv, or drop its columns (a3x, a3y, a3z, ...) with "
+                                        "--map \"HEADER=-\""),
+    "frf_targets_in_a_file": (_dataset_and("data", "frf", "ds", "--partial", "--targets", "afile/t.toml", afile=True),
+                              "--targets: must be a path whose folders can be created"),
+    "frf_targets_is_a_folder": (_dataset_and("data", "frf", "ds", "--targets", "t.toml", folder="t.toml"),
+                                "--targets: must be a file path, got 't.toml'"),
+    "frf_targets_not_toml": (_dataset_and("data", "frf", "ds", "--targets", "t.csv"), "--targets: must be a .toml file"),
+    "data_targets_out_in_a_file": (_dataset_and("data", "targets", "ds", "--out", "afile/t.toml", afile=True),
+                                   "--out: must be a path whose folders can be created"),
     "report_out_in_a_file": (_afile(["report", "anything", "--out", "afile/r"]), "--out: must be a path whose folders"),
     "worker_unknown_study": (lambda t: _study(t) and ["study", "worker", "nope", "--storage", "sqlite:///nope.db"],
                              "no such database file"),
@@ -301,3 +400,77 @@ def test_a_read_only_folder_is_refused_before_any_work(tmp_path, cli, monkeypatc
     assert code == 2 and f"--plot: must be in a folder you can write to, got '{folder / 'p'}'; '{folder}' is not " \
                          "writable" in err
     assert os.listdir(folder) == []
+
+
+@pytest.mark.parametrize("case", ["export", "import", "frf"])
+def test_every_output_in_a_read_only_folder_is_refused_before_any_work(case, tmp_path, cli, monkeypatch):
+    """issue 20: study export --out, data import --out and data frf --targets wrote without the check the
+    other commands make (PermissionError tracebacks); now every declared output is checked by the CLI."""
+    import core.outputs
+
+    monkeypatch.chdir(tmp_path)
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    real = os.access
+    monkeypatch.setattr(core.outputs.os, "access", lambda p, mode: False if Path(p) == folder else real(p, mode))
+    if case == "export":
+        argv, flag, out = ["study", "export", "anything", "--out", "ro/c.toml"], "--out", "ro/c.toml"
+    elif case == "import":
+        argv, flag, out = _lab(tmp_path) + ["--out", "ro/run"], "--out", "ro/run"
+    else:
+        _dataset()(tmp_path)
+        argv, flag, out = ["data", "frf", "ds", "--targets", "ro/t.toml"], "--targets", "ro/t.toml"
+    code, _, err = cli(*argv)
+    assert code == 2 and err == (f"calib: error: {flag}: must be in a folder you can write to, got '{out}'; '{folder}' is "
+                                 "not writable: choose another path or fix its permissions\n")
+    assert os.listdir(folder) == []
+
+
+def test_every_command_that_writes_declares_its_outputs():
+    """The one mechanism: each option naming a file or folder to write is an OutputOption of its parser, so
+    the CLI checks it before the command starts (a new output option without it fails here)."""
+    import argparse
+
+    from calib.cli import build_parser
+
+    writes = {"--out", "--plot", "--report", "--targets"}
+    unchecked = []
+
+    def walk(parser, path):
+        declared = {o.flag for o in (parser.get_default("outputs") or ())}
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, child in action.choices.items():
+                    walk(child, f"{path} {name}")
+            elif set(action.option_strings) & writes and not set(action.option_strings) & declared:
+                unchecked.append(f"{path} {action.option_strings[0]}")
+
+    walk(build_parser(), "calib")
+    # diagnose --targets names a file it READS (published numbers), not one it writes
+    assert unchecked == ["calib diagnose --targets"], unchecked
+
+
+def test_a_byte_order_mark_is_accepted(tmp_path, cli, monkeypatch):
+    """issue 20: a UTF-8 BOM (Windows editors, Excel's "CSV UTF-8") at the start of a study, target, rig or
+    parameter-set file or a lab CSV gave "Invalid statement"; it is dropped. The study also runs from its
+    stored text on a worker (which parses the study text it stored, BOM and all)."""
+    bom = b"\xef\xbb\xbf"
+    monkeypatch.chdir(tmp_path)
+    argv = _study(tmp_path)
+    for name in ("study.toml", "targets.toml"):
+        (tmp_path / name).write_bytes(bom + (tmp_path / name).read_bytes())
+    code, out, err = cli(*argv, "--storage", "sqlite:///s.db")
+    assert code == 0, err
+    code, out, err = cli("study", "worker", "bad", "--storage", "sqlite:///s.db", "--no-progress")
+    assert code == 0 and out.startswith("study bad: "), err
+    (tmp_path / "rig.toml").write_bytes(bom + RIG.encode())
+    code, out, err = cli("modes", "rig.toml", "--max-frequency", "45")
+    assert code == 0 and "A (translational)" in out, err
+    (tmp_path / "set.toml").write_bytes(bom + b'[parameter_set]\nname = "s"\n[parameters]\n"bushing.B4.k.y" = "600 N/mm"\n')
+    code, out, err = cli("modes", "thesis", "--parameters", "set.toml", "--max-frequency", "45")
+    assert code == 0 and "bushing.B4.k.y = 600 N/mm" in out, err
+    argv = _lab(tmp_path)
+    (tmp_path / "lab.csv").write_bytes(bom + (tmp_path / "lab.csv").read_bytes())
+    (tmp_path / "sensors.csv").write_bytes(bom + (tmp_path / "sensors.csv").read_bytes())
+    code, out, err = cli(*argv, "--coordinates", "sensors.csv", "--out", "run")
+    assert code == 0 and "positions from sensors.csv" in out, err

@@ -103,8 +103,9 @@ def test_compare_takes_a_study_and_marks_placeholders(rig_storage, cli, tmp_path
 def test_set_needs_a_unit_for_a_dimensional_path(cli):
     code, _, err = cli("modes", "thesis", "--set", "bushing.B4.k.y=600")
     assert code == 2
-    assert err.strip() == ("calib: error: --set bushing.B4.k.y: needs a unit (it is a quantity in N/m; the rig file "
-                           "writes N/mm), got 600.0; write --set bushing.B4.k.y=\"600 N/mm\", or add --si if 600 is in N/m")
+    assert err.strip() == ("calib: error: --set bushing.B4.k.y: needs a unit (it is a quantity in N/m: a bare number "
+                           "is read as 600 N/m, not N/mm), got 600.0; write --set bushing.B4.k.y=\"600 N/mm\", or add "
+                           "--si if 600 is in N/m")
 
 
 def test_set_is_echoed_and_si_accepts_bare_numbers(cli):

@@ -26,7 +26,7 @@ def test_three_dof_says_there_is_no_stick_slip_and_plots(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv,message", [
-    (["reference", "3dof", "--set", "k3=3000"], "calib: error: parameter 'k3': needs a unit compatible with N/m, got '3000'"),
+    (["reference", "3dof", "--set", "k3=3000"], "calib: error: parameter 'k3': needs a unit (it is a quantity in N/m: a bare number is read as 3000 N/m"),
     (["reference", "3dof", "--set", "k9=3 N/m"], "calib: error: parameter 'k9': must be one of"),
     (["reference", "3dof", "--set", "k3=-3 N/m"], "calib: error: parameter 'k3': must be a finite value > 0, got -3.0"),
     (["reference", "sdof", "--duration", "2 kg"], "calib: error: --duration: unit must be compatible with s"),

@@ -43,7 +43,8 @@ def test_sdof_json_has_eigenvalues_and_the_criterion_in_si(capsys):
 def test_value_without_unit_is_one_clear_error(capsys):
     code, out, err = run(["stability", "sdof", "--set", "k=20"], capsys)
     assert code == 2 and out == ""
-    assert err == "calib: error: parameter 'k': needs a unit compatible with N/m, got '20'; write it as \"20 N/m\"\n"
+    assert err == ("calib: error: parameter 'k': needs a unit (it is a quantity in N/m: a bare number is read as "
+                   "20 N/m, not N/mm), got '20'; write it as \"20 N/mm\"\n")
 
 
 def test_three_dof_sweep_reports_the_crossing_and_writes_plots(tmp_path, capsys):
