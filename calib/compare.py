@@ -29,7 +29,11 @@ class Comparison:
     targets: list
 
     def to_dict(self) -> dict:
-        return {"sets": list(self.labels), "parameters": self.parameters, "targets": self.targets}
+        """JSON (SI): the rows with their SI unit under ``unit_si`` (the one JSON convention, README)."""
+        def row(r):
+            return {("unit_si" if k == "unit" else k): v for k, v in r.items()}
+        return {"sets": list(self.labels), "parameters": [row(r) for r in self.parameters],
+                "targets": [row(r) for r in self.targets]}
 
 
 def model_unit(model):

@@ -74,6 +74,7 @@ class ReferenceRun:
         return {"model": self.model, "friction_law": type(self.law).__name__,
                 "friction_parameters": {f.name: getattr(self.law, f.name) for f in fields(self.law)},
                 "parameters_si": {f.name: getattr(self.parameters, f.name) for f in fields(self.parameters)},
+                "units_si": {f.name: UNITS.get(f.name, "") for f in fields(self.parameters)},
                 "duration_s": self.duration_s, "solver": tr.solver, "wall_time_s": tr.wall_time_s,
                 "rhs_evaluations": tr.n_rhs, "stick_tolerance_m_per_s": self.stick_tolerance_m_per_s,
                 "transitions": [{"time_s": t, "kind": kind} for t, kind in tr.events],

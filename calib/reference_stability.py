@@ -65,6 +65,7 @@ class StabilityReport:
         crit, bmap = self.criterion, self.sweep
         return {"model": self.model, "friction_law": type(self.law).__name__, "v_rel0_m_per_s": self.v_rel0,
                 "parameters_si": {f.name: getattr(self.parameters, f.name) for f in fields(self.parameters)},
+                "units_si": {f.name: UNITS.get(f.name, "") for f in fields(self.parameters)},
                 "eigenvalues": self.eigenvalue_rows(), "max_real_part_per_s": self.modes.max_real_part,
                 "n_unstable": self.modes.n_unstable,
                 "negative_damping_criterion": None if crit is None else {

@@ -17,7 +17,8 @@ from core.errors import InputError
 @dataclass(frozen=True)
 class RigInputs:
     """``spec``: the loaded rig (its bushing set chosen); ``values`` {path: SI} to compile with;
-    ``applied``: one JSON-ready row per applied value {path, origin, value_si, unit_si, was_si, value, was};
+    ``applied``: one JSON-ready row per applied value {path, origin, value_si, unit_si, was_si, value_text,
+    was_text} (the texts in the engineer's units);
     ``parameter_set``: the name of the set applied, or None."""
 
     spec: object
@@ -27,7 +28,7 @@ class RigInputs:
 
     def echo(self) -> list[str]:
         """One line per applied value: ``--set bushing.B4.k.y = 600 N/mm (rig file: 1080 N/mm)``."""
-        return [f"{r['origin']}: {r['path']} = {r['value']} (rig file: {r['was']})" for r in self.applied]
+        return [f"{r['origin']}: {r['path']} = {r['value_text']} (rig file: {r['was_text']})" for r in self.applied]
 
 
 def rig_inputs(rig, bushings: str | None, parameters: str | None = None, overrides: dict | None = None, *,
@@ -67,7 +68,7 @@ def rig_inputs(rig, bushings: str | None, parameters: str | None = None, overrid
         was, unit = get_parameter(spec, path)
         values[path] = value_si
         rows.append({"path": path, "origin": origin, "value_si": value_si, "unit_si": unit, "was_si": was,
-                     "value": display.text(value_si, unit, 6), "was": display.text(was, unit, 6)})
+                     "value_text": display.text(value_si, unit, 6), "was_text": display.text(was, unit, 6)})
 
     if pset is not None:
         for path, v in pset.values.items():

@@ -1,7 +1,7 @@
 """The mode table of a rig (``calib modes RIG``): complex modes in one state with mode A/B labels."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 
 @dataclass(frozen=True)
@@ -18,6 +18,7 @@ class RigModeTable:
     plot: str | None = None
     applied: tuple = ()
     parameter_set: str | None = None
+    units: dict = field(default_factory=dict)   # {path of overrides: SI unit}
 
     def rows(self) -> list[dict]:
         """One JSON-ready row per mode (SI; ``pivot_m`` None where undefined)."""
@@ -29,7 +30,8 @@ class RigModeTable:
     def to_dict(self) -> dict:
         """The ``calib modes --json`` document; ``plot`` only when a plot was written."""
         r = self.result
-        doc = {"rig": self.rig, "bushings": self.bushings, "state": r.state, "overrides": self.overrides,
+        doc = {"rig": self.rig, "bushings": self.bushings, "state": r.state, "values_si": self.overrides,
+               "units_si": self.units,
                "parameter_set": self.parameter_set, "applied": list(self.applied),
                "n_overdamped_filtered": r.n_overdamped, "n_rigid_filtered": r.n_rigid, "modes": self.rows()}
         if self.plot is not None:
@@ -48,6 +50,7 @@ def rig_mode_table(rig, bushings: str | None, overrides: dict, state: str = "sti
     from calib.rig_inputs import rig_inputs
     from model.rig.compile import compile_rig
     from model.rig.modes import modes
+    from model.rig.spec.params import get_parameter
 
     from calib.progress import quiet
 
@@ -63,4 +66,4 @@ def rig_mode_table(rig, bushings: str | None, overrides: dict, state: str = "sti
         from model.rig.plots.modes import plot_mode_shapes
         written = str(plot_mode_shapes(model, result, plot))
     return RigModeTable(spec.path, spec.name, spec.bushing_set, inputs.values, f_max_hz, result, written,
-                        inputs.applied, inputs.parameter_set)
+                        inputs.applied, inputs.parameter_set, {p: get_parameter(spec, p)[1] for p in inputs.values})

@@ -9,7 +9,7 @@ record's :meth:`RigSimulation.to_dict`).
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from calib.jsonout import to_json_ready
@@ -64,11 +64,12 @@ class RigSimulation:
     applied: tuple = ()
     parameter_set: str | None = None
     effects: tuple = ()
+    units: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         """The summary document (``summary.json``, ``calib simulate --json``), SI values; the
         dataset's stick-slip key is present only when a dataset was written."""
-        doc = {"rig": self.rig, "bushings": self.bushings, "overrides": self.overrides,
+        doc = {"rig": self.rig, "bushings": self.bushings, "values_si": self.overrides, "units_si": self.units,
                "parameter_set": self.parameter_set, "applied": list(self.applied), "friction": self.friction,
                "law": self.law, "pads": self.pads, "duration_s": self.duration_s, "cutoff_hz": self.cutoff_hz,
                "reduced_coordinates": self.reduced_coordinates, "solver": self.solver,
@@ -121,6 +122,7 @@ def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str
     from model.rig.friction import rig_friction_law
     from model.rig.sim.analysis import caliper_spectrum, stick_slip
     from model.rig.sim.simulate import simulate_rig
+    from model.rig.spec.params import get_parameter
     from calib.progress import quiet
     from calib.rig_inputs import rig_inputs
 
@@ -182,7 +184,8 @@ def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str
                             "window_s": spectrum.window,
                             "peaks": [{"frequency_hz": a, "amplitude_m_per_s2": b} for a, b in spectrum.peaks]},
         files=files, dataset_stick_slip_frequency_rod_force_hz=dataset_frequency, applied=inputs.applied,
-        parameter_set=inputs.parameter_set, effects=tuple(model.effects))
+        parameter_set=inputs.parameter_set, effects=tuple(model.effects),
+        units={p: get_parameter(spec, p)[1] for p in values})
     if out:
         Path(files["summary"]).write_text(json.dumps(to_json_ready(result.to_dict()), indent=2))
     progress.close()

@@ -209,6 +209,7 @@ def create_study(storage, spec, problem: Problem, pareto: bool) -> optuna.Study:
     study.set_user_attr("n_trials", spec.n_trials)
     study.set_user_attr("seed", spec.seed)
     study.set_user_attr("parameter_paths", list(problem.space.paths))
+    study.set_user_attr("parameter_units", {p.path: p.unit for p in problem.space.parameters})
     study.set_user_attr("target_names", list(problem.targets.names))
     study.set_user_attr("groups", list(problem.targets.group_names))
     study.set_user_attr("pareto", pareto)
@@ -276,6 +277,7 @@ def summary(study: optuna.Study) -> dict:
             "n_interrupted": sum(1 for t in trials if is_interrupted(t)),
             "n_running": sum(1 for t in trials if t.state == TrialState.RUNNING),
             "best_cost": float(np.sum(best.values)) if best else None,
-            "best_params_si": dict(best.params) if best else None,
+            "best_values_si": dict(best.params) if best else None,
+            "units_si": study.user_attrs.get("parameter_units"),   # None for a study stored before it was kept
             "spec_path": study.user_attrs.get("spec_path"),
             "reproducible": reproducible, "reproducibility": why, "drivers": drivers(study)}

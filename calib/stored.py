@@ -178,7 +178,7 @@ def resolve_parameter_set(ref: str, unit_of: Callable[[str], str], url: str | No
 @dataclass(frozen=True)
 class ExportedSet:
     """What ``calib study export`` wrote: the file ``path`` and the ``parameter_set``; ``rows``: one
-    JSON-ready row per parameter {path, unit_si, value_si, nominal_si, free, value}."""
+    JSON-ready row per parameter {path, unit_si, value_si, nominal_si, free, value_text (engineer's units)}."""
 
     path: str
     parameter_set: ParameterSet
@@ -211,10 +211,14 @@ def export_study(name: str, url: str | None, out) -> ExportedSet:
     out = Path(out)
     if out.suffix.lower() != ".toml":
         raise InputError("--out", "must be a .toml file", str(out), "write e.g. --out calibrated.toml")
+    own = {Path(p).resolve() for p in (opt.study.user_attrs.get("spec_path"), opt.study.user_attrs.get("targets_path")) if p}
+    if out.resolve() in own:
+        raise InputError("--out", "must not be the study's own study or target file", str(out),
+                         f"write e.g. --out {out.stem}_calibrated.toml")
     out.parent.mkdir(parents=True, exist_ok=True)
     display = display_units()
     out.write_text(parameter_set_text(pset, units, nominal=nominal, free=free, display=display, header=header),
                    encoding="utf-8")
     rows = [{"path": p, "unit_si": units[p], "value_si": v, "nominal_si": nominal.get(p), "free": p in free,
-             "value": display.text(v, units[p], 6)} for p, v in pset.values.items()]
+             "value_text": display.text(v, units[p], 6)} for p, v in pset.values.items()]
     return ExportedSet(str(out), pset, rows)

@@ -54,7 +54,7 @@ def echo_applied(applied) -> list[str]:
         if r["origin"] != origin:
             origin = r["origin"]
             lines.append(f"applied {origin}:")
-        lines.append(f"  {r['path']} = {r['value']} (rig file {r['was']})")
+        lines.append(f"  {r['path']} = {r['value_text']} (rig file {r['was_text']})")
     return lines
 
 

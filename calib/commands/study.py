@@ -109,38 +109,44 @@ def register(subparsers) -> None:
     rep.set_defaults(func=_report)
 
 
-def _result_doc(study, result) -> dict:
-    from dataclasses import asdict
+def _result_doc(study, result, summary) -> dict:
+    from calib.run_summary import result_document
+    from calib.storage import summary as stored_summary
 
-    from calib.storage import summary
-
-    doc = asdict(result)
-    doc["study"] = summary(study)
-    return doc
+    return result_document(stored_summary(study), result, summary)
 
 
-def _result_text(study, result, units: dict) -> str:
-    """The result of a run in words; ``units`` {path: SI unit} for the display units of the values."""
+def storage_hint(url: str | None) -> str:
+    """`` --storage URL`` for the commands a hint suggests, when ``url`` is not the storage they find by
+    themselves ($CALIB_STORAGE or the default); else ""."""
+    from calib.study_spec import storage_url
+
+    return "" if url is None or url == storage_url(None) else f" --storage {url}"
+
+
+def _result_text(study, result, problem, url: str | None) -> str:
+    """The result of a run in words (:mod:`calib.run_summary`): targets, parameter changes, then the
+    optimizer's account; the next commands carry ``--storage`` when the study is not in the default storage."""
     from calib.display import display_units
+    from calib.run_summary import run_summary, run_text
     from calib.storage import reproducibility
 
-    display = display_units()
-    lines = [f"study {study.study_name}: {result.status} ({result.method}) - {result.message}",
-             f"evaluations: {result.n_evaluations_run} this run, {result.n_evaluations_total} in total, "
-             f"{result.n_failed_total} failed", f"best chi-square cost: {result.best_cost:.6g}",
-             f"regularization: {result.regularization}",
-             f"reproducibility: {reproducibility(study)[1]}",
-             f"stored in {study._storage._backend.url if hasattr(study._storage, '_backend') else 'the storage'}"
-             f" as study '{study.study_name}'"]
-    lines += [f"  {k} = {display.text(v, units.get(k, 'dimensionless'), 6)}" for k, v in result.best_values.items()]
-    lines.append(f"next: calib study export {study.study_name} --out {study.study_name}.toml ; "
-                 f"calib report {study.study_name}")
-    return "\n".join(lines)
+    name = study.study_name
+    details = [f"best chi-square cost: {result.best_cost:.6g}; optimizer: {result.message}",
+               f"regularization: {result.regularization}",
+               f"reproducibility: {reproducibility(study)[1]}",
+               f"stored in {url or 'the default storage'} as study '{name}'"]
+    flag = storage_hint(url)
+    # not NAME.toml: next to the study file that name is the study file itself
+    steps = [f"calib report {name}{flag}", f"calib study export {name}{flag} --out {name}_calibrated.toml"]
+    return run_text(name, result, run_summary(problem, result), display_units(), details=details, next_steps=steps)
 
 
-def _units(problem) -> dict:
-    catalog = problem.model.parameters
-    return {p: catalog[p].unit for p in problem.space.all_paths}
+def _present(args, study, result, problem, url) -> int:
+    from calib.run_summary import run_summary
+
+    emit(args, _result_doc(study, result, run_summary(problem, result)), _result_text(study, result, problem, url))
+    return 130 if result.status == "interrupted" else 0
 
 
 def _run(args) -> int:
@@ -150,22 +156,17 @@ def _run(args) -> int:
     spec = read_study_file(args.study_file, n_trials=args.n_trials, storage=args.storage)
     _quiet_optuna()
     study, result = run_study(spec, workers=args.workers, progress=not args.no_progress)
-    emit(args, _result_doc(study, result), _result_text(study, result, _units(spec.problem)))
-    return 130 if result.status == "interrupted" else 0
+    return _present(args, study, result, spec.problem, spec.storage)
 
 
 def _resume(args) -> int:
     from calib.runner import resume_study
+    from calib.study_spec import read_study_file, storage_url
 
     _quiet_optuna()
     study, result = resume_study(args.name, args.storage, args.n_trials, args.workers, progress=not args.no_progress)
-    units = {}
-    if not args.json:
-        from calib.study_spec import read_study_file
-
-        units = _units(read_study_file(study.user_attrs["spec_path"]).problem)
-    emit(args, _result_doc(study, result), _result_text(study, result, units))
-    return 130 if result.status == "interrupted" else 0
+    problem = read_study_file(study.user_attrs["spec_path"]).problem
+    return _present(args, study, result, problem, storage_url(args.storage))
 
 
 def _export(args) -> int:
@@ -175,9 +176,9 @@ def _export(args) -> int:
     exported = export_study(args.name, args.storage, args.out)
     lines = [f"wrote {exported.path}: {len(exported.rows)} parameters of study '{args.name}' "
              f"(best trial {exported.parameter_set.info['best_trial']})"]
-    lines += [f"  {r['path']} = {r['value']}" + ("" if r["free"] else " (tied)") for r in exported.rows]
+    lines += [f"  {r['path']} = {r['value_text']}" + ("" if r["free"] else " (tied)") for r in exported.rows]
     lines.append(f"use it with: calib modes thesis --parameters {exported.path}")
-    emit(args, exported, "\n".join(lines))
+    emit(args, exported.to_dict(), "\n".join(lines))
     return 0
 
 
@@ -192,12 +193,18 @@ def _study_line(d: dict) -> str:
 
 
 def _worker(args) -> int:
-    from calib.runner import join_study
+    import tempfile
+    from pathlib import Path
+
+    from calib.runner import join_study, stored_spec
+    from calib.study_spec import storage_url
 
     _quiet_optuna()
-    study, result = join_study(args.name, args.storage, args.workers, progress=not args.no_progress)
-    emit(args, _result_doc(study, result), _result_text(study, result, {}))
-    return 130 if result.status == "interrupted" else 0
+    url = storage_url(args.storage)
+    study, result = join_study(args.name, url, args.workers, progress=not args.no_progress)
+    with tempfile.TemporaryDirectory(prefix="calib-worker-") as tmp:   # the study as stored, for its units
+        problem = stored_spec(study, url, Path(tmp)).problem
+    return _present(args, study, result, problem, url)
 
 
 def _status(args) -> int:

@@ -58,7 +58,8 @@ class FRFReport:
                 "resonances": [vars(x) for x in self.resonances],
                 "mode_a_hz": None if self.mode_a is None else self.mode_a.frequency_hz,
                 "mode_b_hz": None if self.mode_b is None else self.mode_b.frequency_hz,
-                "targets": list(self.targets), "target_file": self.target_file, "plots": list(self.plots),
+                "targets": [target_json(t) for t in self.targets], "target_file": self.target_file,
+                "plots": list(self.plots),
                 "notes": list(self.notes)}
 
 
@@ -111,7 +112,7 @@ def _targets(dataset, frf, mode_a, mode_b) -> tuple[list, list]:
             notes.append(f"no {kind} resonance found: no {label} target")
             continue
         out.append({"name": label, "feature": feature, "value": f"{mode.frequency_hz:.4g} Hz",
-                    "uncertainty": f"{res:.3g} Hz", "group": "modes",
+                    "uncertainty": f"{res:.3g} Hz", "unit_si": "Hz", "group": "modes",
                     "source": f"FRF resonance, ODS {kind} (rotation ratio {mode.rotation_ratio:.2f}), coherence "
                               f"{mode.coherence:.2f}",
                     "justification": f"FRF frequency resolution {res:.3g} Hz (Welch segment {1 / res:.3g} s)"})
@@ -120,7 +121,8 @@ def _targets(dataset, frf, mode_a, mode_b) -> tuple[list, list]:
         spread = (ss.period_spread or 0.0) * ss.frequency_hz / math.sqrt(max(ss.n_cycles, 1))
         sigma = max(spread, 0.01 * ss.frequency_hz)
         out.append({"name": "stick_slip_frequency", "feature": "stick_slip_frequency",
-                    "value": f"{ss.frequency_hz:.4g} Hz", "uncertainty": f"{sigma:.2g} Hz", "group": "stick_slip",
+                    "value": f"{ss.frequency_hz:.4g} Hz", "uncertainty": f"{sigma:.2g} Hz", "unit_si": "Hz",
+                    "group": "stick_slip",
                     "source": f"rod force sawtooth, {ss.n_cycles} cycles",
                     "justification": "standard error of the mean cycle frequency (period spread "
                                      f"{ss.period_spread or 0:.3f}), at least 1 %"})
@@ -135,12 +137,40 @@ def _targets(dataset, frf, mode_a, mode_b) -> tuple[list, list]:
                 per_cycle = [static_friction_from_torque(float(f), pressure=sf.pressure) for f in sf.peak_forces]
                 sigma = max(float(np.std(per_cycle, ddof=1)) if len(per_cycle) > 1 else 0.0, 0.01)
                 out.append({"name": "static_friction", "feature": "static_friction_coefficient",
-                            "value": f"{sf.mu_s_mean_peak:.4g}", "uncertainty": f"{sigma:.2g}", "group": "friction",
+                            "value": f"{sf.mu_s_mean_peak:.4g}", "uncertainty": f"{sigma:.2g}", "unit_si": "",
+                            "group": "friction",
                             "source": "eq. (4.10) at the mean rod-force peak",
                             "justification": "spread of eq. (4.10) over the cycle peaks, at least 0.01"})
     else:
         notes.append(f"no stick-slip in the rod force ({ss.reason}): no stick-slip or friction target")
     return out, notes
+
+
+_QUANTITY_KEYS = ("value", "uncertainty", "near")
+
+
+def target_json(row: dict) -> dict:
+    """A target row (as written to the file: quantities as "25.19 Hz" text) for JSON: each quantity as an SI
+    number (``value_si``, ``uncertainty_si``, ``near_hz``; ``unit_si`` says the unit, "" dimensionless), the
+    condition as ``brake_pressure_pa`` / ``ramp_speed_m_per_s``, the file's text under ``*_text``."""
+    from core.units import to_si
+
+    unit = row.get("unit_si", "")
+    parse = unit if unit and not unit.startswith("dB") else "dimensionless"
+    out = {}
+    for k, v in row.items():
+        if k in ("value", "uncertainty"):
+            out[f"{k}_si"] = to_si(v, parse, element=k)
+            out[f"{k}_text"] = v
+        elif k == "near":
+            out["near_hz"] = to_si(v, "Hz", element=k)
+            out["near_text"] = v
+        elif k == "condition":
+            out["brake_pressure_pa"] = to_si(v["brake_pressure"], "Pa", element=k)
+            out["ramp_speed_m_per_s"] = to_si(v["ramp_speed"], "m/s", element=k)
+        else:
+            out[k] = v
+    return out
 
 
 def _toml_value(v) -> str:
@@ -162,7 +192,8 @@ def write_target_set(path, targets, *, name: str, source: str) -> Path:
     lines = [f"# Targets derived from a measurement by {tool} (edit the uncertainties if you know better).",
              "[target_set]", f"name = {toml_string(name)}", f"source = {toml_string(source)}", ""]
     for t in targets:
-        lines += ["[[targets]]"] + [f"{k} = {_toml_value(v)}" for k, v in t.items() if k not in ("value", "uncertainty")]
+        lines += ["[[targets]]"] + [f"{k} = {_toml_value(v)}" for k, v in t.items()
+                                    if k not in ("value", "uncertainty", "unit_si")]
         value, sigma = t["value"], t["uncertainty"]
         lines += [f"value = {toml_string(value) if ' ' in value else value}", f"uncertainty = {toml_string(sigma) if ' ' in sigma else sigma}",
                   "weight = 1.0", ""]
@@ -180,7 +211,7 @@ class DatasetTargets:
 
     def to_dict(self) -> dict:
         return {"out": self.out, "datasets": list(self.datasets), "n_targets": len(self.targets),
-                "targets": list(self.targets)}
+                "targets": [target_json(t) for t in self.targets]}
 
 
 def _tag(x: float) -> str:
@@ -222,7 +253,7 @@ def dataset_feature_targets(paths, out, *, name: str = "measured", settings=None
             unit = "" if f.unit in ("dimensionless",) or f.unit.startswith("dB") else f" {f.unit}"
             row = {"name": label, "feature": f.name, "sensor": f.sensor,
                    "condition": {"brake_pressure": f"{c.brake_pressure!r} Pa", "ramp_speed": f"{c.ramp_speed!r} m/s"},
-                   "value": f"{f.value!r}{unit}", "uncertainty": f"{sigma!r}{unit}"}
+                   "value": f"{f.value!r}{unit}", "uncertainty": f"{sigma!r}{unit}", "unit_si": unit.strip() or ("" if f.unit == "dimensionless" else f.unit)}
             if near is not None:
                 row["near"] = f"{near!r} Hz"
             row.update({"group": family(f.name), "source": str(p),

@@ -11,6 +11,7 @@ import numpy as np
 from optuna.trial import TrialState
 
 from calib.compare import Comparison, compare
+from calib.run_summary import at_bounds as at_bounds_of
 from calib.sensitivity import local
 from calib.sensitivity.statements import check_claims, unmet_targets
 from calib.storage import best_trial, summary
@@ -150,7 +151,7 @@ def report_data(study, spec, *, progress=None, measured=None) -> ReportData:
                (" (see 'Why targets are not met')." if unmet else "."))
     checked = [check_claims(problem, values) for _, values in points]
     claims = tuple({"at": at, **claim} for pair in zip(*checked) for (at, _), claim in zip(points, pair))
-    at_bounds = _at_bounds(problem, calibrated)
+    at_bounds = at_bounds_of(problem, calibrated)
     intervals = _intervals(problem, optimum, at_bounds)
     card = _card(comparison, unmet)
     progress_info = summary(study)
@@ -171,18 +172,6 @@ NOT_DETERMINED = "not determined"
 NOT_DETERMINED_TEXT = ("Not determined: the fitted targets do not change when the parameter moves (alone or together "
                        "with others, along a null direction of the weighted Jacobian), so the linearized 95 % interval is "
                        "unbounded and no interval is given. Fix such a parameter or add a target that moves it.")
-
-
-def _at_bounds(problem, values, tol: float = 1e-3) -> dict:
-    """{free path: "lower" | "upper"} of the parameters within ``tol`` of the range (internal units) of a bound."""
-    out = {}
-    for p in problem.space.parameters:
-        u, lo, hi = p.to_internal(values[p.path]), p.to_internal(p.lower), p.to_internal(p.upper)
-        if u <= lo + tol * (hi - lo):
-            out[p.path] = "lower"
-        elif u >= hi - tol * (hi - lo):
-            out[p.path] = "upper"
-    return out
 
 
 def _intervals(problem, optimum, at_bounds) -> dict:

@@ -21,7 +21,7 @@ def stored(tmp_path, cli):
 def test_run_json_reports_the_recovered_values(stored):
     _, doc, _ = stored
     # synthetic truth of targets/three_dof_synthetic.toml: k1 x1.5 of the thesis's 1.5006e6 N/m
-    assert doc["best_values"]["k1"] == pytest.approx(2250900.360144057, rel=1e-6)
+    assert doc["best_values_si"]["k1"] == pytest.approx(2250900.360144057, rel=1e-6)
     assert doc["study"]["n_evaluations"] == doc["n_evaluations_total"]
 
 
@@ -145,3 +145,49 @@ def test_state_of_a_study_a_crash_left_running(tmp_path):
     assert study_row(study, now)["state"] == "running"
     later = now + datetime.timedelta(seconds=STALE_RUNNING_S + 1)
     assert study_row(study, later)["state"] == "interrupted"
+
+
+def test_run_text_leads_with_the_targets_and_the_parameter_changes_and_worker_says_the_same(tmp_path, cli):
+    """issue 20: the terminal output led with the chi-square cost and bare values; now it leads, as the
+    report does, with the targets (met?, model, target, sd distance) and nominal -> calibrated with the ratio,
+    in the engineer's units; 'study worker' printed SI where 'run' printed N/mm: one presenter for both."""
+    url = f"sqlite:///{tmp_path / 'text.db'}"
+    path = small_study(tmp_path, name="text_study", n_trials=60, parameters=("k1", "k3", "m3"), use=MODES)
+    code, out, err = cli("study", "run", str(path), "--storage", url, "--no-progress")
+    assert code == 0, err
+    lines = out.splitlines()
+    assert lines[0].startswith("study text_study: 4 of 4 fitted targets met within 1 sd (converged, least_squares; ")
+    assert lines[1].split() == ["target", "model", "target", "1", "sd", "distance", "met?"]
+    rows = {line.split()[0]: line.split() for line in lines[2:6]}
+    assert set(rows) == set(MODES) and all(r[-1] == "yes" and r[2] == "Hz" for r in rows.values())
+    assert lines[6] == "parameters (nominal -> calibrated):"
+    params = {line.split()[0]: line.split() for line in lines[8:11]}
+    # synthetic truth (targets/three_dof_synthetic.toml): k1 x1.5 of 1500.6 N/mm, k3 x0.7 of 3000 N/mm, m3 x1.2
+    assert params["k1"] == ["k1", "1500.6", "N/mm", "->", "2250.9", "N/mm", "x1.500"]
+    assert params["k3"] == ["k3", "3000", "N/mm", "->", "2100", "N/mm", "x0.700"]
+    assert params["m3"][-1] == "x1.200"
+    assert lines[-1] == (f"next: calib report text_study --storage {url} ; calib study export text_study --storage {url} "
+                         "--out text_study.toml")
+    code, worker, err = cli("study", "worker", "text_study", "--storage", url, "--no-progress")
+    assert code == 0, err
+    assert worker.splitlines()[8:11] == lines[8:11]      # the same presenter: N/mm, not SI
+
+
+def test_run_json_has_the_targets_and_parameters_in_si_with_their_units(stored):
+    _, doc, _ = stored
+    rows = {r["name"]: r for r in doc["targets"]}
+    assert set(rows) == set(MODES) and all(r["unit_si"] == "Hz" and r["met"] for r in rows.values())
+    k3 = next(r for r in doc["parameters"] if r["path"] == "k3")
+    assert k3["unit_si"] == "N/m" and k3["nominal_si"] == 3.0e6 and k3["ratio"] == pytest.approx(0.7, rel=1e-6)
+    assert doc["units_si"]["k3"] == "N/m" and doc["n_targets_met"] == doc["n_targets_fitted"] == 4
+
+
+def test_export_refuses_to_overwrite_the_studys_own_file(stored, cli):
+    """The hint used to suggest '--out NAME.toml', which next to the study file is the study file itself."""
+    url, _, tmp = stored
+    own = tmp / "cli_study.toml"
+    before = own.read_text()
+    code, _, err = cli("study", "export", "cli_study", "--storage", url, "--out", str(own))
+    assert code == 2 and err == (f"calib: error: --out: must not be the study's own study or target file, got '{own}'; "
+                                 "write e.g. --out cli_study_calibrated.toml\n")
+    assert own.read_text() == before

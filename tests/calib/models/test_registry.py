@@ -32,4 +32,4 @@ def test_a_registered_model_runs_a_study_from_toml(tmp_path, cli, monkeypatch):
                          "--no-progress", "--json")
     assert code == 0, err
     # closed form: k = m (2 pi f)^2 = 1 kg * (2 pi 25 Hz)^2 = 24674.0 N/m
-    assert json.loads(out)["best_values"]["k"] == pytest.approx((2 * math.pi * 25) ** 2, rel=1e-8)
+    assert json.loads(out)["best_values_si"]["k"] == pytest.approx((2 * math.pi * 25) ** 2, rel=1e-8)
