@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 
 from calib.cli import emit
+from calib.display import display_units
 from calib.progress import stderr_progress
 from calib.commands._options import add_output, add_rig_value_options, echo_applied, positive_quantity, quantity, rig_overrides, seed_option
 from core.errors import InputError
@@ -259,13 +260,31 @@ def run_ods(args) -> int:
     text = [f"ODS at {res.frequency_hz:.4g} Hz (asked {res.requested_frequency_hz:g}, resolution "
             f"{res.resolution_hz:.3g} Hz): {m.kind} in {''.join(m.plane)}, rotation ratio {m.rotation_ratio:.3g}, "
             f"rigid fraction {m.rigid_fraction:.3f}, complexity {res.complexity:.3g}"]
-    if m.pivot is not None:
-        text.append(f"pivot ({m.plane[0]}, {m.plane[1]}) = ({m.pivot[0]:.4f}, {m.pivot[1]:.4f}) m")
-    for s, u in zip(res.sensors, res.displacement):
-        text.append(f"  {s}: |u| = " + ", ".join(f"{abs(v):.3e}" for v in u) + " m")
+    text += ods_displacement_lines(res, display_units())
     text += [f"plot: {p}" for p in rep.plots]
     emit(args, rep.to_dict(), "\n".join(text))
     return 0
+
+
+def ods_displacement_lines(res, display) -> list[str]:
+    """The pivot and the displacement amplitude per sensor and axis (x, y, z labelled; "-" for an axis
+    the dataset does not have), in the engineer's length unit (mm; ``--json`` stays in m)."""
+    from calib.data.ods import AXES
+
+    m = res.motion
+    unit = display.unit("m")
+    lines = []
+    if m.pivot is not None:
+        lines.append(f"pivot ({m.plane[0]}, {m.plane[1]}) = ({display.text(m.pivot[0], 'm', 5)}, "
+                     f"{display.text(m.pivot[1], 'm', 5)})")
+    lines.append(f"displacement amplitude |u| per sensor, {unit}:")
+    width = 10
+    lines.append("  sensor " + "".join(f"{a:>{width}s}" for a in AXES))
+    for i, (s, u) in enumerate(zip(res.sensors, res.displacement)):
+        seen = [True] * len(AXES) if res.observed is None else res.observed[i]
+        cells = [f"{display.value(abs(v), 'm'):{width}.3g}" if ok else f"{'-':>{width}s}" for v, ok in zip(u, seen)]
+        lines.append(f"  {s:6s} " + "".join(cells))
+    return lines
 
 
 def run_wire(args) -> int:

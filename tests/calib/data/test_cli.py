@@ -56,6 +56,23 @@ def test_generate_show_spectrum_ods_json(tmp_path, capsys):
     assert any(p.endswith(".png") for p in ods["plots"]) and any(p.endswith(".gif") for p in ods["plots"])
 
 
+def test_ods_text_labels_the_axes_and_speaks_mm(tmp_path, capsys):
+    """issue 20: '|u| = 9.118e-05, 4.119e-09, 9.075e-07 m' (SI, unlabelled); now a table per sensor with the
+    axes named, in the engineer's mm, the same numbers as the JSON's metres (x 1000)."""
+    out = tmp_path / "syn"
+    assert _run(capsys, "data", "generate", "--synthetic", "--duration", "3 s", "--out", str(out))[0] == 0
+    code, text, _ = _run(capsys, "ods", str(out), "--freq", "41")
+    assert code == 0
+    lines = text.splitlines()
+    assert lines[1].startswith("pivot (x, z) = (") and lines[1].endswith(" mm)")
+    assert lines[2] == "displacement amplitude |u| per sensor, mm:"
+    assert lines[3].split() == ["sensor", "x", "y", "z"]
+    doc = json.loads(_run(capsys, "ods", str(out), "--freq", "41", "--json")[1])
+    a1 = lines[4].split()
+    assert a1[0] == "a1" and [float(v) for v in a1[1:]] == pytest.approx(
+        [1e3 * u for u in doc["displacement_amplitude_m"][0]], rel=5e-3)    # 3 significant digits shown
+
+
 def test_wire_id_json_carries_printed_and_corrected_values(capsys):
     code, text, _ = _run(capsys, "wire-id", "--json")
     doc = json.loads(text)
