@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import tempfile
 import time
@@ -47,6 +48,7 @@ def main(argv=None) -> int:
     from calib.study_spec import read_study_file
 
     optuna.logging.set_verbosity(optuna.logging.ERROR)
+    load0 = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         url = f"sqlite:///{Path(tmp) / 'bench.db'}"
         t0, c0 = time.perf_counter(), time.process_time()
@@ -66,6 +68,8 @@ def main(argv=None) -> int:
           f"(wall / CPU {total / cpu:.2f}: the rest waited for a core)")
     print(f"  load + validate (builds the model, reference modes): {t_load:6.2f} s; study: {t_study:6.2f} s "
           f"({t_study / n * 1e3:.0f} ms per stored evaluation)")
+    print(f"  machine: {os.cpu_count()} cores, load average (1 min) {load0:.1f} before the study, "
+          f"{os.getloadavg()[0]:.1f} after")
     t = spec.problem.targets
     feats = result.best_features
     met = 0

@@ -90,6 +90,12 @@ def storage_url(url: str | None, element: str = "storage", source: str | None = 
     return url
 
 
+def storage_option(url: str | None) -> str:
+    """`` --storage URL`` for a command suggested to the user (a ``next:`` hint, the report's next steps),
+    when ``url`` is not the storage that command finds by itself ($CALIB_STORAGE or the default); else ""."""
+    return "" if url is None or url == storage_url(None) else f" --storage {url}"
+
+
 def _int(value, element, source, minimum, maximum: int, why: str):
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         raise InputError(element, f"must be an integer >= {minimum}", value, f"write e.g. {element.split('.')[-1]} = {max(minimum, 1)}", source)

@@ -116,27 +116,20 @@ def _result_doc(study, result, summary) -> dict:
     return result_document(stored_summary(study), result, summary)
 
 
-def storage_hint(url: str | None) -> str:
-    """`` --storage URL`` for the commands a hint suggests, when ``url`` is not the storage they find by
-    themselves ($CALIB_STORAGE or the default); else ""."""
-    from calib.study_spec import storage_url
-
-    return "" if url is None or url == storage_url(None) else f" --storage {url}"
-
-
 def _result_text(study, result, problem, url: str | None) -> str:
     """The result of a run in words (:mod:`calib.run_summary`): targets, parameter changes, then the
     optimizer's account; the next commands carry ``--storage`` when the study is not in the default storage."""
     from calib.display import display_units
     from calib.run_summary import run_summary, run_text
     from calib.storage import reproducibility
+    from calib.study_spec import storage_option
 
     name = study.study_name
     details = [f"best chi-square cost: {result.best_cost:.6g}; optimizer: {result.message}",
                f"regularization: {result.regularization}",
                f"reproducibility: {reproducibility(study)[1]}",
                f"stored in {url or 'the default storage'} as study '{name}'"]
-    flag = storage_hint(url)
+    flag = storage_option(url)
     # not NAME.toml: next to the study file that name is the study file itself
     steps = [f"calib report {name}{flag}", f"calib study export {name}{flag} --out {name}_calibrated.toml"]
     return run_text(name, result, run_summary(problem, result), display_units(), details=details, next_steps=steps)

@@ -9,7 +9,7 @@ A model is anything with named parameters that computes named features:
   keep their nominal value), raising :class:`~core.errors.EvaluationFailure` when it cannot;
 - optionally ``symbolic_features(values) -> {feature_name: casadi expression}`` for the features it
   can express symbolically (used by the casadi/IPOPT optimizer for exact derivatives), and
-  ``mode_shapes(values) -> {state: (frequencies Hz, shapes (n_dof, n_modes), dof names)}`` (plotted
+  ``mode_shapes(values) -> {state: (frequencies Hz, shapes (n_dof, n_modes), dof names[, mode labels])}`` (plotted
   before/after in reports), ``spectra(values) -> {channel: (frequency Hz, amplitude)}`` (spectra
   before/after in reports), ``at_nominal(values) -> model`` (the same model with its reference
   state, e.g. the mode shapes it tracks, at a study's nominal values) and ``claims()`` (claims

@@ -405,7 +405,7 @@ class RigCalibrationModel:
 
     def mode_shapes(self, values: dict) -> dict:
         """Stick-state modes A and B at the corner/arm sensors: ``{"stick": (freqs (2,) Hz, shapes
-        (n_channels, 2) real part after phase alignment, channel names)}`` (plotted in reports)."""
+        (n_channels, 2) real part after phase alignment, channel names, mode labels)}`` (plotted in reports)."""
         found = self.tracked_modes(values)
         cols = []
         for k in ("A", "B"):
@@ -414,7 +414,8 @@ class RigCalibrationModel:
             cols.append((y * (c / abs(c) if abs(c) > 0 else 1.0)).real)
         shapes = np.column_stack(cols)
         freqs = np.array([found[k].mode.frequency_hz for k in ("A", "B")])
-        return {"stick modes A, B": (freqs, shapes / np.max(np.abs(shapes), axis=0), self._channels())}
+        return {"stick": (freqs, shapes / np.max(np.abs(shapes), axis=0), self._channels(),
+                          ("A (translational)", "B (rotational)"))}
 
     def _channels(self):
         return tuple(f"{s}.{a}" for s in self.spec.sensors for a in ("x", "y", "z"))

@@ -155,7 +155,7 @@ def report_data(study, spec, *, progress=None, measured=None) -> ReportData:
     intervals = _intervals(problem, optimum, at_bounds)
     card = _card(comparison, unmet)
     progress_info = summary(study)
-    steps = _next_steps(study.study_name, problem, optimum, unmet, at_bounds, progress_info, card)
+    steps = _next_steps(study.study_name, problem, optimum, unmet, at_bounds, progress_info, card, spec.storage)
     lines = {r["name"]: r["target"] for r in comparison.targets if r["unit"] == "Hz" and "mode" in r["feature"]}
     measured_spectra = None
     if measured is not None and spectra:
@@ -228,15 +228,24 @@ def _card(comparison, unmet) -> tuple:
     return tuple(rows)
 
 
-def _next_steps(name, problem, optimum, unmet, at_bounds, info, card) -> tuple:
-    """What to try next, in words, most useful first."""
+def _next_steps(name, problem, optimum, unmet, at_bounds, info, card, storage=None) -> tuple:
+    """What to try next, in words, most useful first; the commands carry ``--storage`` unless ``storage``
+    is the default."""
+    from calib.study_spec import storage_option
+
     steps = []
     n_fit = sum(1 for w in problem.targets.weights if w > 0)
     n_free = len(problem.space)
     if optimum is not None and optimum.rank < n_free:
+        fitted = {f for f, w in zip(problem.targets.features, problem.targets.weights) if w > 0}
+        own = set((getattr(problem.model, "feature_uncertainties", {}) or {}).values())   # not measurable targets
+        more = [f for f in getattr(problem.model, "features", ()) if f not in fitted and f not in own][:3]
+        add = (f"add targets for features the model computes and the study does not fit yet ({', '.join(more)}; "
+               "a measurement at another condition counts too)" if more else
+               "add measured targets (other operating conditions or sensors: 'calib data targets')")
         steps.append(f"{n_fit} fitted targets cannot determine {n_free} free parameters (the targets fix {optimum.rank} "
-                     f"combinations): add targets (a measured mode, the stick-slip frequency) or fix the parameters "
-                     f"that are not determined ({len(optimum.undetermined)} listed below).")
+                     f"combinations): {add}, or fix the parameters that are not determined "
+                     f"({len(optimum.undetermined)} listed below).")
     for u in unmet:
         blocked = [b["path"] for b in u.blocked[:3]]
         if blocked:
@@ -251,8 +260,9 @@ def _next_steps(name, problem, optimum, unmet, at_bounds, info, card) -> tuple:
                      "(calib study status shows the count).")
     if all(r["met"] is not False for r in card):
         steps.append("Every fitted target is met: check the undetermined parameters before reading meaning into them.")
-    steps.append(f"Use the calibrated set: calib study export {name} --out {name}.toml, then "
-                 f"calib modes thesis --parameters {name}.toml / calib simulate thesis --parameters {name}.toml.")
+    out = f"{name}_calibrated.toml"
+    steps.append(f"Use the calibrated set: calib study export {name}{storage_option(storage)} --out {out}, then "
+                 f"calib modes thesis --parameters {out} / calib simulate thesis --parameters {out}.")
     return tuple(steps)
 
 

@@ -89,28 +89,33 @@ def residuals_figure(comparison) -> bytes:
 
 
 def sensitivity_figure(results) -> bytes:
-    """One heatmap per local result: parameters (rows, most influential first) by targets (columns),
-    the normalized sensitivity p/f df/dp. The colour scale is set by the second-largest |value| so one
-    dominant cell (mu_s on static friction, exactly 1) does not wash out the others; cells are written
-    where they are not 0.00."""
-    fig, axes = plt.subplots(1, len(results), figsize=(4.2 * len(results) + 2.5, 0.32 * len(results[0].paths) + 2.2),
+    """One heatmap per local result: parameters (rows, most influential first) by targets (columns).
+
+    The cells write the normalized sensitivity S = p/f df/dp; the colour is S divided by the largest |S|
+    of its target (column), so each target shows which parameters move it most: the friction
+    coefficients move the stick-slip frequency 100x more than any bushing does, and on one colour scale
+    for all cells they left the bushing cells of the mode targets white. The figure says so."""
+    fig, axes = plt.subplots(1, len(results), figsize=(4.2 * len(results) + 2.5, 0.32 * len(results[0].paths) + 2.4),
                              layout="constrained", squeeze=False)
     for ax, res in zip(axes[0], results):
         order = [res.paths.index(p) for p, _ in res.ranking()]
         S = np.nan_to_num(res.sensitivity)[:, order].T          # (n_p, n_t)
-        mags = np.sort(np.abs(S).ravel())
-        lim = max(1e-12, float(mags[-2] if mags.size > 1 else mags[-1]))
-        im = ax.imshow(S, cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="auto")
+        scale = np.max(np.abs(S), axis=0)                        # (n_t,) the largest |S| of each target
+        R = S / np.where(scale > 0, scale, 1.0)
+        im = ax.imshow(R, cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
         ax.set_yticks(range(len(order)), [res.paths[j] for j in order], fontsize=8)
-        ax.set_xticks(range(len(res.targets)), res.targets, rotation=20, ha="right", fontsize=8)
+        ax.set_xticks(range(len(res.targets)), [f"{t}\n(max |S| {m:.2g})" for t, m in zip(res.targets, scale)],
+                      rotation=20, ha="right", fontsize=7.5)
         for i in range(S.shape[0]):
             for j in range(S.shape[1]):
                 if abs(S[i, j]) >= 0.005:
                     ax.text(j, i, f"{S[i, j]:.2f}", ha="center", va="center", fontsize=7.5,
-                            color="w" if abs(S[i, j]) > 0.6 * lim else "k")
+                            color="w" if abs(R[i, j]) > 0.6 else "k")
         ax.set_title(f"at {res.at}", fontsize=10)
-        fig.colorbar(im, ax=ax, shrink=0.8, extend="both", label="% change of target per % change of parameter")
-    fig.suptitle("Which parameter moves which target (normalized sensitivity, most influential first)", fontsize=10)
+        fig.colorbar(im, ax=ax, shrink=0.8, label="S / largest |S| of the target (column)")
+    fig.suptitle("Which parameter moves which target: numbers are S = % change of the target per % change of the "
+                 "parameter;\ncolour is S relative to the largest |S| of each target (column), so every target's "
+                 "strongest parameters stand out", fontsize=9.5)
     return _png(fig)
 
 
@@ -137,28 +142,51 @@ def mode_shapes_figure(shapes: dict) -> bytes:
     for r, state in enumerate(states):
         for c in range(n_cols):
             ax = axes[r, c]
-            freqs0, _, dofs = shapes[next(iter(shapes))][state]
+            freqs0, _, dofs, *named = shapes[next(iter(shapes))][state]
             if c >= len(freqs0):
                 ax.axis("off")
                 continue
             width = 0.8 / len(shapes)
             for k, (label, sh) in enumerate(shapes.items()):
-                f, phi, dofs = sh[state]
+                f, phi, dofs = sh[state][:3]
                 ax.bar(np.arange(len(dofs)) + (k - (len(shapes) - 1) / 2) * width, phi[:, c], width,
                        label=f"{label}: {f[c]:.2f} Hz")
             ax.set_xticks(range(len(dofs)), dofs, fontsize=7, rotation=90)
             ax.axhline(0, color="k", lw=0.5)
             ax.set_ylabel("shape (normalized) [-]", fontsize=8)
             ax.set_xlabel("sensor channel", fontsize=8)
-            ax.set_title(f"{state}: mode {c + 1} of {len(freqs0)}", fontsize=9)
+            # a model that names its modes (the rig: A translational, B rotational) is titled by name
+            ax.set_title(f"{state} state: mode {named[0][c]}" if named else f"{state}: mode {c + 1} of {len(freqs0)}",
+                         fontsize=9)
             ax.legend(fontsize=7)
             ax.grid(axis="y", alpha=0.3)
     return _png(fig)
 
 
+LEVEL_BAND_HZ = (20.0, 200.0)   # the band of the spectra figure (above the band-pass corner)
+
+
+def level_ratio(model: tuple, measured: tuple, band=LEVEL_BAND_HZ) -> float | None:
+    """Median amplitude of the model's spectrum over the measured one's in ``band`` (Hz): how far apart
+    the two levels sit (a peak-free, robust measure); None when either is empty there."""
+    parts = []
+    for f, amp in (model, measured):
+        f, amp = np.asarray(f), np.asarray(amp)
+        keep = (f > band[0]) & (f <= band[1])
+        parts.append(float(np.median(amp[keep])) if keep.any() else 0.0)
+    return parts[0] / parts[1] if parts[0] > 0 and parts[1] > 0 else None
+
+
 def spectra_figure(spectra: dict, target_lines: dict | None = None, measured: dict | None = None) -> bytes:
     """Spectra of a driven run per channel (rows), one line per parameter set, the measured spectrum
-    when given, and the mode targets marked, up to 200 Hz."""
+    when given, and the mode targets marked, up to 200 Hz.
+
+    When the measured level sits more than 10x from the model's (:func:`level_ratio`), the panel says
+    so and why that is not a failed calibration: the study fits frequencies (and mu_s), not levels,
+    which follow the excitation (how abrupt the slip is), the modal participation and the sensor
+    mounting. (The README walkthrough's "measured" run is the synthetic generator's smooth sawtooth,
+    calib/data/synthetic.py: no slip impact, a made-up participation; the model's slip impacts reach
+    ~190 m/s^2 on a1z, and its median level over 20-200 Hz is ~340x the stand-in's, measured.)"""
     channels = list(next(iter(spectra.values())))
     fig, axes = plt.subplots(len(channels), 1, figsize=(8.5, 3.4 * len(channels)), squeeze=False, layout="constrained")
     for ax, channel in zip(axes[:, 0], channels):
@@ -175,6 +203,14 @@ def spectra_figure(spectra: dict, target_lines: dict | None = None, measured: di
             ax.annotate(f"{name} {hz:.4g} Hz", (hz, 0.98 - 0.07 * k), xycoords=("data", "axes fraction"),
                         xytext=(3, 0), textcoords="offset points", va="top", fontsize=7.5, color="tab:red",
                         bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8})
+        ratio = level_ratio(list(spectra.values())[-1][channel], measured[channel]) \
+            if measured and channel in measured else None
+        if ratio is not None and not 0.1 <= ratio <= 10:
+            ax.annotate(f"levels: the model sits {ratio:.3g}x {'above' if ratio > 1 else 'below'} the measurement "
+                        f"(median, {LEVEL_BAND_HZ[0]:g}-{LEVEL_BAND_HZ[1]:g} Hz). Compare peak frequencies: the study\n"
+                        "fits frequencies, not levels, which follow the excitation (how abrupt the slip is), modal "
+                        "participation and mounting", (0.01, 0.02), xycoords="axes fraction", fontsize=7.5,
+                        va="bottom", bbox={"boxstyle": "round,pad=0.25", "fc": "lightyellow", "ec": "0.6"})
         ax.set_xlim(0, 200)
         ax.set_xlabel("frequency [Hz]")
         ax.set_ylabel(f"{channel} amplitude [m/s^2]")

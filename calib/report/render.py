@@ -26,12 +26,16 @@ FIGURE_TEXT = {
                   "and after the calibration; inside the green band the target is met."),
     "convergence": ("Convergence", "Chi-square cost of every evaluation and the best so far; red lines mark failed "
                     "or interrupted evaluations."),
-    "sensitivity": ("Sensitivity", "How many percent each target moves for one percent of each parameter, at nominal "
-                    "and at the optimum; parameters sorted by influence, blank cells are below 0.005."),
+    "sensitivity": ("Sensitivity", "How many percent each target moves for one percent of each parameter (the "
+                    "numbers), at nominal and at the optimum; parameters sorted by influence, blank cells are below "
+                    "0.005. The colour is scaled per target (column) to its largest value, so a target that only the "
+                    "friction coefficients move strongly does not wash out the bushing cells of the others."),
     "mode_shapes": ("Mode shapes", "Modes A and B at the sensor channels, nominal and calibrated (the labels carry "
                     "the frequencies)."),
     "spectra": ("Spectra", "Spectrum of a driven stick-slip run of the model, nominal and calibrated, with the mode "
-                "targets marked (and the measured spectrum when the report was given one)."),
+                "targets marked (and the measured spectrum when the report was given one). The study fits "
+                "frequencies, not levels: a measured level far from the model's (the panel says by how much) "
+                "follows the excitation, modal participation and mounting, which no target constrains."),
     "pareto_front": ("Pareto front", "Every evaluation and the front in the plane of the first two group costs."),
 }
 

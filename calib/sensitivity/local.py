@@ -25,6 +25,8 @@ from calib.objective import Problem, evaluate_point
 from core.errors import EvaluationFailure
 
 Z95 = 1.959963984540054
+RANK_TOL = 1e-6      # singular values below RANK_TOL * the largest span the null space
+NEGLIGIBLE_SD = 0.1   # a parameter that moves no fitted target by this much over its whole range changes none
 
 
 @dataclass(frozen=True)
@@ -32,7 +34,8 @@ class LocalResult:
     """paths (n_p,), targets (n_t,); sensitivity (n_t, n_p) -; weighted_jacobian (n_fit, n_p) per
     internal unit; singular_values (min(n_fit, n_p),); null_directions: list of {path: loading};
     ci_low/ci_high (n_p,) SI; collinearity: list of (paths, gamma) sorted high to low; methods: {target:
-    how its derivatives were obtained (the model's hook, or central differences)}."""
+    how its derivatives were obtained (the model's hook, or central differences)}; scales (n_p,) "lin" |
+    "log" and internal_ranges (n_p,): upper - lower bound in internal units (ln p on a log scale)."""
 
     at: str
     paths: tuple
@@ -50,6 +53,8 @@ class LocalResult:
     ci_low: np.ndarray
     ci_high: np.ndarray
     methods: dict = field(default_factory=dict)
+    scales: tuple = ()
+    internal_ranges: tuple = ()
 
     def to_dict(self) -> dict:
         return {"method": "local", "at": self.at, "parameters": list(self.paths), "values_si": self.values,
@@ -68,19 +73,61 @@ class LocalResult:
         influence = np.linalg.norm(self.weighted_jacobian, axis=0)
         return sorted(zip(self.paths, influence.tolist()), key=lambda kv: -kv[1])
 
-    def null_statements(self, digits: int = 2) -> list[str]:
-        """Each null direction in words: which parameters can move together without changing a target."""
-        out = []
-        for d in self.null_directions:
-            big = sorted(d.items(), key=lambda kv: -abs(kv[1]))
-            big = [(p, v) for p, v in big if abs(v) >= 0.1] or big[:1]
+    def reach_sd(self) -> dict:
+        """{path: how far the fitted targets move (norm of the normalized residuals, in standard deviations)
+        when the parameter alone crosses its whole range}, to first order: |J column| * range."""
+        col = np.linalg.norm(self.weighted_jacobian, axis=0) if self.weighted_jacobian.size else np.zeros(len(self.paths))
+        ranges = self.internal_ranges or (1.0,) * len(self.paths)
+        return {p: float(c * r) for p, c, r in zip(self.paths, col, ranges)}
+
+    def null_statements(self, negligible_sd: float = NEGLIGIBLE_SD, lead_percent: float = 10.0) -> list[str]:
+        """Each null direction in words, in percent changes of the parameters (to first order): which
+        parameters can move together without changing a fitted target.
+
+        A direction that loads one parameter alone says it "does not change any fitted target" only when
+        that parameter moves the targets by less than ``negligible_sd`` over its whole range
+        (:meth:`reach_sd`); otherwise the parameter does move them, and the statement names the small
+        changes of the others that undo it (so it never contradicts a list of parameters that would help
+        a target). The largest change is scaled to ``lead_percent``."""
+        reach = self.reach_sd()
+        idle = [p for p in self.paths if reach[p] < negligible_sd]
+        out = [f"{p} does not change any fitted target (less than {negligible_sd:g} sd over its whole range): the "
+               "targets cannot determine it." for p in idle]
+        # the null directions among the parameters that do move the targets (the idle ones would mix into
+        # any basis of the null space and hide what trades against what)
+        keep = [j for j, p in enumerate(self.paths) if p not in idle]
+        J = self.weighted_jacobian[:, keep]
+        if not keep or not J.size:
+            return out
+        _, sv, Vt = np.linalg.svd(J, full_matrices=True)
+        smax = float(np.linalg.svd(self.weighted_jacobian, compute_uv=False)[0]) if self.weighted_jacobian.size else 0.0
+        rank = int(np.sum(sv > RANK_TOL * smax)) if smax > 0 else 0
+        for row in Vt[rank:]:
+            d = {self.paths[j]: float(v) for j, v in zip(keep, row) if abs(v) > 1e-3}
+            ranked = sorted(d.items(), key=lambda kv: -abs(kv[1]))
+            big = [(p, v) for p, v in ranked if abs(v) >= 0.1] or ranked[:1]
+            lead = big[0][0]
+            moves = self._percent_moves(ranked if len(big) == 1 else big, lead_percent)
             if len(big) == 1:
-                out.append(f"{big[0][0]} does not change any fitted target: the targets cannot determine it.")
-                continue
-            moves = ", ".join(f"{p} {'up' if v > 0 else 'down'} by {abs(v):.{digits}f}" for p, v in big)
-            out.append(f"Moving {moves} (internal units, ln p on log scales) together changes no fitted target: "
-                       "the targets cannot tell these apart.")
+                head, *rest = moves
+                out.append(f"{lead} moves the fitted targets (up to {reach[lead]:.2g} sd over its range), but small "
+                           f"changes of others undo it: {head} with {', '.join(rest)} changes no fitted target (to first "
+                           "order): the targets cannot determine it.")
+            else:
+                out.append(f"{', '.join(moves[:-1])} and {moves[-1]} together change no fitted target (to first "
+                           "order): the targets cannot tell these apart.")
         return out
+
+    def _percent_moves(self, loads, lead_percent: float, smallest: float = 0.05) -> list[str]:
+        """``["bushing.B3.k.y +10 %", "bushing.B1.k.y -0.44 %", ...]``: a null direction (path, loading) as
+        first-order percent changes, the largest ``lead_percent``; changes below ``smallest`` % are left out."""
+        scales = dict(zip(self.paths, self.scales or ("log",) * len(self.paths)))
+        def percent(p, v):   # per unit loading: ln p moves by v (log), p moves by v (lin)
+            return 100.0 * v if scales[p] == "log" else 100.0 * v / abs(self.values[p]) if self.values[p] else 0.0
+        raw = [(p, percent(p, v)) for p, v in loads]
+        top = max(abs(x) for _, x in raw) or 1.0
+        shown = [(p, lead_percent * x / top) for p, x in raw]
+        return [f"{p} {x:+.2g} %" for p, x in shown if abs(x) >= smallest]
 
 
 def _features(problem: Problem, x, progress=None) -> np.ndarray:
@@ -92,7 +139,7 @@ def _features(problem: Problem, x, progress=None) -> np.ndarray:
     return np.array([ev.features[f] for f in problem.targets.features])
 
 
-def analyze(problem: Problem, x=None, step: float = 1e-5, rank_tol: float = 1e-6, at: str = "nominal",
+def analyze(problem: Problem, x=None, step: float = 1e-5, rank_tol: float = RANK_TOL, at: str = "nominal",
             null_loading: float = 0.3, progress=None) -> LocalResult:
     """Local analysis at internal ``x`` (n_free,) (default: nominal); ``progress``: a
     :class:`calib.progress.Progress` told of each evaluation.
@@ -142,8 +189,10 @@ def analyze(problem: Problem, x=None, step: float = 1e-5, rank_tol: float = 1e-6
             lo[j], hi[j] = v * math.exp(-Z95 * std[j]), v * math.exp(Z95 * std[j]) if math.isfinite(std[j]) else math.inf
         else:
             lo[j], hi[j] = v - Z95 * std[j], v + Z95 * std[j]
+    bounds_lo, bounds_hi = space.bounds()
     return LocalResult(at, space.paths, values, t.names, dict(zip(t.names, f0.tolist())), S, J, sv, cond, rank,
-                       null_dirs, undetermined, collinearity(S[fit], space.paths), lo, hi, methods)
+                       null_dirs, undetermined, collinearity(S[fit], space.paths), lo, hi, methods,
+                       tuple(p.scale for p in space.parameters), tuple((bounds_hi - bounds_lo).tolist()))
 
 
 def _hook_derivatives(problem: Problem, x) -> tuple[np.ndarray, dict]:

@@ -93,7 +93,10 @@ def check_claim(model, values: dict, path: str, moves: tuple, still: tuple, clai
              + f" ({'moves' if mv[f] else 'does not move'}; threshold {thr[f]:.4f}, "
              f"claim: {'moves' if expected[f] else 'does not move'})" for f in checked]
     verdict = {True: "confirms", False: "does not confirm", None: "cannot check"}[confirmed]
-    text = f"This model {verdict} the claim '{claim}' at {path} = {p0:.6g}: " + "; ".join(parts)
+    from calib.display import display_units
+
+    unit = model.parameters[path].unit if path in model.parameters.paths else ""
+    text = f"This model {verdict} the claim '{claim}' at {path} = {display_units().text(p0, unit, 6)}: " + "; ".join(parts)
     if unavailable:
         text += ". Not checked: " + "; ".join(f"{f} ({r})" for f, r in unavailable.items())
     return ClaimCheck(claim, path, p0, reference_change, sens, thr, mv, expected, unavailable, confirmed, text + ".")
@@ -103,7 +106,8 @@ def check_claim(model, values: dict, path: str, moves: tuple, still: tuple, clai
 class UnmetTarget:
     """A target missed by more than one uncertainty at the optimum. residual_sigma: (f - y)/sigma;
     blocked: [{path, bound, d_residual_per_ln}] parameters at a bound that would help;
-    free_gradient_norm: |d residual/du| over the parameters not at a bound (0: nothing left to move);
+    free_gradient_norm: how far the parameters not at a bound still move the residual, in sd per 10 % change of
+    each (the norm over them; 0: nothing left to move);
     corner_value: the target's feature with every free parameter at the bound that helps this target
     (direction from the local gradient), other targets and the prior ignored: how far the box reaches."""
 
@@ -120,7 +124,7 @@ class UnmetTarget:
     def to_dict(self) -> dict:
         return {"target": self.name, "value_si": self.value, "target_si": self.target,
                 "residual_sigma": self.residual_sigma, "blocked_by_bounds": self.blocked,
-                "free_gradient_norm": self.free_gradient_norm, "helpful_corner_value_si": self.corner_value,
+                "free_gradient_sd_per_10_percent": self.free_gradient_norm, "helpful_corner_value_si": self.corner_value,
                 "helpful_corner_failure": self.corner_reason, "statement": self.statement}
 
 
@@ -140,7 +144,13 @@ def check_claims(problem, values: dict) -> list[dict]:
 
 
 def unmet_targets(problem, local_result, tol: float = 1e-3) -> list[UnmetTarget]:
-    """Targets with |residual| > 1 at ``local_result``'s point (a :class:`~calib.sensitivity.local.LocalResult`)."""
+    """Targets with |residual| > 1 at ``local_result``'s point (a :class:`~calib.sensitivity.local.LocalResult`).
+
+    A parameter at a bound is named as one that would help only when it moves the target by at least
+    :data:`~calib.sensitivity.local.NEGLIGIBLE_SD` over its range (the rule by which the identifiability
+    statements say a parameter "does not change any fitted target"), so the two never contradict."""
+    from calib.sensitivity.local import NEGLIGIBLE_SD
+
     space, t = problem.space, problem.targets
     x = space.as_vector(local_result.values)
     lo, hi = space.bounds()
@@ -160,26 +170,31 @@ def unmet_targets(problem, local_result, tol: float = 1e-3) -> list[UnmetTarget]
         blocked, free_grad = [], []
         for j, p in enumerate(space.parameters):
             helpful_up = g[j] * r < 0
-            if g[j] != 0 and ((helpful_up and at_hi[j]) or (not helpful_up and at_lo[j])):
+            per_10_percent = g[j] * (math.log(1.1) if p.scale == "log" else 0.1 * abs(x[j]))
+            if (abs(g[j]) * (hi[j] - lo[j]) >= NEGLIGIBLE_SD
+                    and ((helpful_up and at_hi[j]) or (not helpful_up and at_lo[j]))):
                 blocked.append({"path": p.path, "bound": "upper" if helpful_up else "lower",
                                 "d_residual_per_internal_unit": float(g[j])})
             elif not (at_lo[j] or at_hi[j]):
-                free_grad.append(g[j])
+                free_grad.append(per_10_percent)
         fg = float(np.linalg.norm(free_grad)) if free_grad else 0.0
         blocked.sort(key=lambda b: -abs(b["d_residual_per_internal_unit"]))
         names = ", ".join(f"{b['path']} ({b['bound']})" for b in blocked[:6]) or "none"
-        text = (f"{name}: model {f:.5g} vs target {t.values[i]:.5g} ({r:+.2f} sigma). Parameters that would "
-                f"reduce the miss but sit at a bound: {names}. Gradient of this residual over the parameters "
-                f"inside their bounds: {fg:.3g} per internal unit"
-                + (" - the remaining free parameters trade this target against the others and the prior."
-                   if fg > 1e-6 else "."))
+        unit = "" if t.units[i] in ("", "-", "dimensionless") else t.units[i]
+        from calib.display import display_units
+
+        shown = display_units()
+        text = (f"{name}: model {shown.text(f, unit)} vs target {shown.text(t.values[i], unit)} ({r:+.2f} sd). "
+                f"Parameters that would reduce the miss but sit at a bound: {names}. The free parameters inside "
+                f"their bounds still move this residual by {fg:.2g} sd per 10 % change (all together)"
+                + (": they trade this target against the others and the prior." if fg > 1e-6 else "."))
         corner = np.where(g * r < 0, hi, np.where(g * r > 0, lo, x))
         ev = evaluate_point(problem, corner)
         cv = ev.features.get(t.features[i]) if ev.ok else None
         if cv is not None:
             reach = (cv - t.values[i]) / t.sigmas[i]
             text += (f" With every free parameter at the bound that helps this target (the other targets ignored) "
-                     f"the model gives {cv:.5g} ({reach:+.2f} sigma): "
+                     f"the model gives {shown.text(cv, unit)} ({reach:+.2f} sd): "
                      + ("the bounds cannot meet it." if abs(reach) > 1 else "the box reaches it; the other targets "
                         "and the prior hold it back."))
         else:

@@ -115,6 +115,8 @@ def test_bushing_3_claim_is_computed_and_not_confirmed(rig):
     assert res.thresholds["mode_b_frequency"] == pytest.approx(0.63 / 41 / THESIS_B3_CHANGE)
     assert res.thresholds["mode_a_frequency"] == pytest.approx(0.63 / 25 / THESIS_B3_CHANGE)
     assert res.statement.startswith("This model does not confirm")
+    # in the rig file's units (issue 20: "at bushing.B3.k.z = 1.5e+06"): Table 5.4's 1500 N/mm
+    assert "at bushing.B3.k.z = 1500 N/mm: " in res.statement
 
 
 def test_lost_mode_is_a_failure_with_its_reason(rig):

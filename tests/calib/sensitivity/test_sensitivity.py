@@ -1,5 +1,6 @@
 """Sensitivity and identifiability against closed forms of the 3-DOF."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -113,11 +114,29 @@ def test_sobol_names_the_reason_of_what_it_left_out():
 
 
 def test_null_direction_in_words():
+    """In percent changes of the parameters (issue 20: "internal units, ln p" meant nothing to an engineer):
+    the null vector is (1,1,1,1,1)/sqrt(5) in ln p (see the test above), so every parameter moves by the
+    same percentage, the largest scaled to 10 %."""
     res = local.analyze(problem(("k1", "k3", "m1", "m2", "m3"), MODES, spread=2.0))
     (text,) = res.null_statements()
-    # the null vector is (1,1,1,1,1)/sqrt(5) = 0.45 each (see the test above)
-    assert text.startswith("Moving ") and text.count("by 0.45") == 5 and "cannot tell these apart" in text
-    assert [p for p, _ in res.ranking()][:1] and len(res.ranking()) == 5
+    moves = re.findall(r"(k1|k3|m1|m2|m3) ([+-])10 %", text)
+    assert sorted(p for p, _ in moves) == ["k1", "k3", "m1", "m2", "m3"] and len({sign for _, sign in moves}) == 1
+    assert text.endswith("together change no fitted target (to first order): the targets cannot tell these apart.")
+    assert "internal units" not in text and [p for p, _ in res.ranking()][:1] and len(res.ranking()) == 5
+
+
+def test_a_parameter_is_said_to_change_no_target_only_when_it_does_not():
+    """issue 20: B3.k.y was said to "not change any fitted target" and listed as one that would help mode A.
+    k1 does not enter slip_brake_frequency = sqrt(k3/m3)/2pi (exact 0): fitted alone, k1 changes no target
+    over its whole range; k3 and m3 do move it and only their ratio is fixed (a two-parameter statement)."""
+    res = local.analyze(problem(("k1", "k3", "m3"), ["slip_brake_frequency"]))
+    texts = res.null_statements()
+    assert texts[0] == ("k1 does not change any fitted target (less than 0.1 sd over its whole range): the targets "
+                        "cannot determine it.")
+    assert res.reach_sd()["k1"] < 1e-6 and res.reach_sd()["k3"] > 1
+    # k3 and m3 up (or down) by the same 10 %: k3/m3, hence the frequency, stays
+    m = re.match(r"^(k3|m3) ([+-])10 % and (k3|m3) ([+-])10 % together change no fitted target", texts[1])
+    assert len(texts) == 2 and m and {m[1], m[3]} == {"k3", "m3"} and m[2] == m[4]
 
 
 def test_sobol_workers_and_the_nested_half_sample():
