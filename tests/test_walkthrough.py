@@ -1,6 +1,7 @@
 """The README's walkthrough, run as written on a clean clone: lab CSV with DAQ headers -> import ->
 ODS and FRF -> target set -> calibration study -> export -> modes and simulate with the exported set
--> compare -> report (issue 13 acceptance). About 90 s on 2 cores: marked slow, run by .ci/run."""
+-> compare -> report (issue 13 acceptance). About 65 s of CPU (bench/bench_walkthrough.py): marked slow,
+run by .ci/run."""
 from __future__ import annotations
 
 import json
@@ -35,7 +36,7 @@ def _clone(tmp: Path) -> Path:
     return dest
 
 
-@pytest.mark.slow   # ~90 s end to end; .ci/run runs it after the default suite
+@pytest.mark.slow   # ~65 s of CPU end to end; .ci/run runs it after the default suite
 def test_readme_walkthrough_end_to_end(tmp_path):
     clone = _clone(tmp_path)
     (clone / ".venv").symlink_to(Path(sys.prefix))      # the walkthrough calls .venv/bin/...
@@ -63,6 +64,16 @@ def test_readme_walkthrough_end_to_end(tmp_path):
     assert "applied parameters out/walk/calibrated.toml:" in modes and "A (translational)" in modes
     summary = json.loads((walk / "sim" / "summary.json").read_text())
     assert summary["parameter_set"] == "walkthrough_rig" and len(summary["applied"]) == 8
+
+    # what the README says the walkthrough ends with: the run leads with the targets, mode A is not met
+    # (its helping bushings at their lower bounds), the next commands carry the storage, and the simulated
+    # stick-slip (not a target of this study) sits ~+47 % above the rig's 3.49 Hz
+    run = next(out for line, out in outputs if " study run " in line).splitlines()
+    assert run[0].startswith("study walkthrough_rig: 2 of 3 fitted targets met within 1 sd")
+    mode_a = next(r.split() for r in run if r.split()[:1] == ["ods_mode_a"])
+    assert mode_a[-1] == "NO" and 2.0 < float(mode_a[-3]) < 4.0, mode_a     # README: about +3 sd
+    assert run[-1].startswith("next: calib report walkthrough_rig --storage sqlite:///out/walk/studies.db ; ")
+    assert 0.35 < summary["deviation_from_rig"] < 0.6, summary["deviation_from_rig"]   # README: +47 %
 
     compare = next(out for line, out in outputs if " compare " in line)
     assert "thesis_table_6_2/nominal" in compare and "met?" in compare
