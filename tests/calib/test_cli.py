@@ -167,7 +167,7 @@ def test_run_text_leads_with_the_targets_and_the_parameter_changes_and_worker_sa
     assert params["k3"] == ["k3", "3000", "N/mm", "->", "2100", "N/mm", "x0.700"]
     assert params["m3"][-1] == "x1.200"
     assert lines[-1] == (f"next: calib report text_study --storage {url} ; calib study export text_study --storage {url} "
-                         "--out text_study.toml")
+                         "--out text_study_calibrated.toml")
     code, worker, err = cli("study", "worker", "text_study", "--storage", url, "--no-progress")
     assert code == 0, err
     assert worker.splitlines()[8:11] == lines[8:11]      # the same presenter: N/mm, not SI
