@@ -17,7 +17,8 @@ from core.errors import InputError
 @dataclass(frozen=True)
 class RigInputs:
     """``spec``: the loaded rig (its bushing set chosen); ``values`` {path: SI} to compile with;
-    ``applied``: one JSON-ready row per applied value {path, origin, value_si, unit_si, was_si, value, was};
+    ``applied``: one JSON-ready row per applied value {path, origin, value_si, unit_si, was_si, value_text,
+    was_text} (the texts in the engineer's units);
     ``parameter_set``: the name of the set applied, or None."""
 
     spec: object
@@ -27,7 +28,7 @@ class RigInputs:
 
     def echo(self) -> list[str]:
         """One line per applied value: ``--set bushing.B4.k.y = 600 N/mm (rig file: 1080 N/mm)``."""
-        return [f"{r['origin']}: {r['path']} = {r['value']} (rig file: {r['was']})" for r in self.applied]
+        return [f"{r['origin']}: {r['path']} = {r['value_text']} (rig file: {r['was_text']})" for r in self.applied]
 
 
 def rig_inputs(rig, bushings: str | None, parameters: str | None = None, overrides: dict | None = None, *,
@@ -67,7 +68,7 @@ def rig_inputs(rig, bushings: str | None, parameters: str | None = None, overrid
         was, unit = get_parameter(spec, path)
         values[path] = value_si
         rows.append({"path": path, "origin": origin, "value_si": value_si, "unit_si": unit, "was_si": was,
-                     "value": display.text(value_si, unit, 6), "was": display.text(was, unit, 6)})
+                     "value_text": display.text(value_si, unit, 6), "was_text": display.text(was, unit, 6)})
 
     if pset is not None:
         for path, v in pset.values.items():
@@ -83,15 +84,8 @@ def rig_inputs(rig, bushings: str | None, parameters: str | None = None, overrid
 
 def override_si(path: str, raw, unit: str, si: bool) -> float:
     """The SI value of one ``--set`` item (``raw``: a float or a quantity string) for a path in SI ``unit``."""
-    from core.units import registry, to_si
+    from calib.quantity_options import option_quantity
 
-    if isinstance(raw, str):
-        if path == "contact_law.tangential_stiffness" and raw == "rigid":
-            return float("inf")
-        return to_si(raw, unit or "dimensionless", element=f"--set {path}")
-    dimensionless = not unit or registry().parse_units(unit).dimensionless
-    if not dimensionless and not si:
-        shown = display_units().unit(unit)
-        raise InputError(f"--set {path}", f"needs a unit (it is a quantity in {unit}; the rig file writes {shown})",
-                         raw, f'write --set {path}="{raw:g} {shown}", or add --si if {raw:g} is in {unit}')
-    return float(raw)
+    if path == "contact_law.tangential_stiffness" and raw == "rigid":
+        return float("inf")
+    return option_quantity(raw, unit or "dimensionless", f"--set {path}", si=si)
