@@ -5,6 +5,16 @@ features: f_ss exact by the implicit function theorem, the modes by central diff
 model) gives it through :func:`calib.objective.residual_jacobian`; one stored evaluation per accepted
 step then. Otherwise scipy's forward differences (``diff_step``), every one a stored evaluation.
 The result's ``jacobian`` record says which it was and, per target, how its rows were obtained.
+
+Trust-region subproblems: ``tr_solver="lsmr"`` (with scipy's default ``regularize``), not the dense
+"exact" solver. A parameter the targets do not see has a zero column (exactly, see ZERO_COLUMN), so
+the bounded problem's augmented Jacobian is rank-deficient, and then scipy's exact solver never takes
+the Gauss-Newton step: it returns a Levenberg-Marquardt step stretched to the trust radius, whose
+damping leaves out the weakly identified direction. Measured: a noise-free rig recovery (two
+stiffnesses seen, a damping not; tests/calib/test_rig_study.py) crept at ~1e-6 cost per step and
+stopped on xtol at |r| 0.02 sigma, where exactly depending on the BLAS kernel's round-off; on the
+same problem linearized, the exact solver was still at |r| 0.04 after 300 evaluations. The 2-D
+subspace solver (gradient and the lsmr Gauss-Newton direction) reaches 7e-6 sigma in 12.
 """
 from __future__ import annotations
 
@@ -90,7 +100,7 @@ def run(problem, recorder, settings, seed):
         x0 = np.clip(x0, lo + 1e-12 * (hi - lo), hi - 1e-12 * (hi - lo))
         try:
             sol = least_squares(lambda x: residual_vector(recorder.evaluate(x), problem), x0, bounds=(lo, hi),
-                                method="trf", x_scale="jac", max_nfev=max(1, recorder.remaining), **opts)
+                                method="trf", x_scale="jac", tr_solver="lsmr", max_nfev=max(1, recorder.remaining), **opts)
         except BudgetExhausted:
             messages.append(f"start {i}: budget exhausted")
             status = "budget_exhausted"

@@ -53,8 +53,14 @@ bounds = ["1e-7 N*m*s/rad", "1e-5 N*m*s/rad"]
 [optimizer]
 method = "least_squares"
 n_trials = 80
-settings = { diff_step = 1e-4 }
+settings = { diff_step = 1e-4, ftol = 1e-8, xtol = 1e-8, gtol = 1e-8 }
 """
+
+# Round-off of the mode frequencies, relative: 2x the largest measured (1.1e-7: spread of the features
+# under 1e-13 relative changes of the parameters, and their differences between the OpenBLAS kernels
+# Prescott, Nehalem, Sandybridge and Haswell, at the nominal and at TRUTH; the eigen-solve of the
+# stick state's matrix, whose entries reach 2e14 1/s^2, docs/notes/kernels.md)
+MODE_ROUNDOFF = 2e-7
 
 
 def _targets(values: dict) -> str:
@@ -75,21 +81,31 @@ def test_recovery_within_identifiable_subspace(rig, tmp_path):
     spec = read_study_file(tmp_path / "study.toml", storage=f"sqlite:///{tmp_path / 'db.sqlite'}")
     _, result = run_study(spec)
     assert result.n_failed_total == 0
-    # the synthetic targets are reproduced (noise-free data: the fit must be exact to well below sigma)
-    assert all(abs(r) < 0.01 for r in result.best_residuals), result.best_residuals
     # the report's identifiable subspace at the truth: rank 2, the rotational damping undetermined
     problem = spec.problem
     x_true = problem.space.as_vector(truth)
     sens = local.analyze(problem, x_true, at="truth")
     assert sens.rank == 2
     assert sens.undetermined == ("bushing.B4.c.rx",)
-    # inside that subspace the truth is recovered: linearized, |du| <= |r| / s_min (ln units); x2 for
-    # the curvature over the distance travelled (factors 0.7 / 0.8 from a start at 1), plus a floor of
-    # 1e-5 (0.001 %) for where least_squares stops (ftol/xtol 1e-8; measured error 2.4e-6)
+    # the synthetic targets are reproduced as far as the optimizer's stopping rules and the features'
+    # round-off let any machine: noise-free data, so trf stops either on xtol after a Gauss-Newton
+    # step dx = -J^+ r, which leaves |r| <= s_max |dx| < s_max xtol (xtol + |x|) (1.8e-5 here), or
+    # where no step lowers the cost any more: the fit's and the targets' own round-off, 2 MODE_ROUNDOFF
+    # f / sigma (2.6e-4 and 4.1e-4). Measured 7e-6. (A trust-region stall, as with scipy's dense
+    # subproblem solver on this rank-deficient problem, stopped on xtol at |r| 0.02: it fails here.)
+    f_over_sigma = np.array([made["mode_a_frequency"], made["mode_b_frequency"]]) / 0.05
+    floor = 2 * MODE_ROUNDOFF * f_over_sigma
+    xtol_term = sens.singular_values[0] * 1e-8 * (1e-8 + np.linalg.norm(result.best_x))
+    r = np.asarray(result.best_residuals)
+    assert np.all(np.abs(r) <= floor + xtol_term), (r, floor + xtol_term)
+    # inside that subspace (the damping's column is exactly 0: the first two coordinates) the truth is
+    # recovered to what those residuals and the round-off allow: J (x - x_true) = r - (round-off of the
+    # fit's features - that of the targets), so |x - x_true| <= (|r| + |floor|) / s_min (ln units,
+    # linearized: the second-order term, ~14 sigma per ln^2 times |x - x_true|^2, is below 1e-8)
     err = np.asarray(result.best_x) - x_true
-    bound = 2 * np.linalg.norm(result.best_residuals) / sens.singular_values[1] + 1e-5
-    assert np.all(np.abs(err[:2]) <= bound), (err, bound)
-    assert abs(err[0]) < 0.01 and abs(err[1]) < 0.01   # better than 1 % on both stiffnesses
+    bound = (np.linalg.norm(r) + np.linalg.norm(floor)) / sens.singular_values[1]
+    assert np.linalg.norm(err[:2]) <= bound, (err, bound)
+    assert bound < 1e-3        # better than 0.1 % on both stiffnesses
 
 
 def test_bushing_3_claim_is_computed_and_not_confirmed(rig):
