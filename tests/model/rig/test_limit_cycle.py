@@ -98,8 +98,21 @@ def test_stable_orbit_of_the_separate_pads(stable_orbit):
 
 
 def test_poincare_map_jacobian_equals_finite_differences(stable_spec, basis, stable_orbit):
-    # truth: central differences of the map itself (closed forms, events to ~1e-14 s) along random
-    # directions, step 1e-7 of each block's scale; 1e-5 relative (truncation of the differences)
+    # truth: central differences of the map itself, fd(h) = (P(Y + dy) - P(Y - dy)) / 2 with
+    # dy = h |Y|_2 e (e a random unit vector of the free coordinates), each compared with DP dy within
+    # a bound made of its own two errors (docs/notes/kernels.md):
+    # * truncation: fd(h) = DP dy + a h^3 + O(h^5), so the same difference at 2h estimates it,
+    #   a h^3 ~ (fd(2h) - 2 fd(h)) / 6 (measured: the estimate is within 30 % of the actual error
+    #   at h = 1e-7, where truncation dominates); x2 for the O(h^5) rest and the estimate's own round-off.
+    # * round-off: one evaluation of the map (closed-form transitions, event times solved to round-off)
+    #   errs like one rounding of its input carried through the map, delta <= eps |DP|_2 |Y|_2
+    #   (2.1e-14 here; measured 2e-16..5e-16 from steps h <= 1e-8, where it dominates); fd takes two
+    #   evaluations, halved: delta. For T the same with |dT|_2, plus one rounding of T itself.
+    # h = 3e-8 balances the two: truncation measured <= 4.4e7 h^2 relative to |DP dy| (4 directions,
+    #   Haswell and Prescott kernels) against delta / |DP dy| <= 5e-15 / h: h* = (5e-15 / 8.8e7)^(1/3).
+    # The bound is checked to resolve 1e-5 of DP dy (measured ~4e-7), so a wrong DP term still fails.
+    # (The former fixed 1e-5 at dy = 1e-7 max|Y| per coordinate sat at the truncation error itself:
+    # 1.0e-5 .. 1.6e-5 depending on which modal basis, i.e. which BLAS kernel, the eigen-solve returned.)
     from model.rig.orbit.sensitivity import rig_point
 
     rig = reduce_on_basis(compile_rig(stable_spec), basis, 400.0)
@@ -108,17 +121,29 @@ def test_poincare_map_jacobian_equals_finite_differences(stable_spec, basis, sta
     Y = lc.state
     free = free_indices(point.system)
     _, T, _, DP, dT, _ = return_map(point, Y, lc.section, 1)
-    scale = np.abs(Y[free]).max() * np.ones(free.size)
-    rng = np.random.default_rng(4)
-    for _ in range(2):
-        dy = rng.normal(size=free.size) * scale * 1e-7
+    eps, size = np.finfo(float).eps, np.linalg.norm(Y[free])
+    delta = eps * np.linalg.norm(DP, 2) * size
+    delta_T = eps * np.linalg.norm(dT) * size + eps * T
+    h = 3e-8
+
+    def differences(dy):
         Yp, Ym = Y.copy(), Y.copy()
         Yp[free] += dy
         Ym[free] -= dy
         a, b = return_map(point, Yp, lc.section, 1), return_map(point, Ym, lc.section, 1)
-        fd = (a[0][free] - b[0][free]) / 2
-        assert np.max(np.abs(fd - DP @ dy)) <= 1e-5 * np.max(np.abs(DP @ dy))
-        assert (a[1] - b[1]) / 2 == pytest.approx(dT @ dy, rel=1e-5)
+        return (a[0][free] - b[0][free]) / 2, (a[1] - b[1]) / 2
+
+    rng = np.random.default_rng(4)
+    for _ in range(2):
+        e = rng.normal(size=free.size)
+        dy = h * size * e / np.linalg.norm(e)
+        (fd, fd_T), (fd2, fd2_T) = differences(dy), differences(2 * dy)
+        ref, ref_T = DP @ dy, dT @ dy
+        bound = 2 * np.max(np.abs(fd2 - 2 * fd)) / 6 + 2 * delta
+        bound_T = 2 * abs(fd2_T - 2 * fd_T) / 6 + 2 * delta_T
+        assert bound <= 1e-5 * np.max(np.abs(ref)) and bound_T <= 1e-5 * np.linalg.norm(dT) * np.linalg.norm(dy)
+        assert np.max(np.abs(fd - ref)) <= bound, (np.max(np.abs(fd - ref)), bound)
+        assert abs(fd_T - ref_T) <= bound_T, (fd_T - ref_T, bound_T)
 
 
 def test_frequency_derivatives_agree_with_finite_differences_of_the_orbit(stable_spec, basis, stable_orbit):
