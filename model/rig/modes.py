@@ -1,24 +1,32 @@
-"""Complex modal analysis of a compiled rig, mode A/B labels by shape, and MAC tracking.
+"""Complex modal analysis of a compiled rig, mode A/B labels, and MAC tracking.
 
 Frequencies are undamped natural frequencies |lambda|/(2 pi) and damping ratios -Re(lambda)/|lambda|,
 the two columns ADAMS prints in Table 6.1. Filtered out, as the thesis does for its rows 1-15:
 overdamped (real) eigenvalues and near-rigid modes below ``f_min_hz``.
 
-Labels (Table 4.1, sec. 4.3.1): the shape at the corner sensors (caliper a1/a2, carrier a3/a4, knuckle
-a5/a6) is fitted by an in-plane rigid motion (u_x, u_z, rotation about the axle y). Mode A
-("translational") is the mode whose fitted motion is mostly a translation along the wire (x); mode
-B ("rotational, with a pivot") the mode whose fitted motion is mostly a rotation about a pivot near
-the corner. The scores are the fraction of the corner motion explained by that part of the fit.
+Shares (Table 4.1, sec. 4.3.1): the shape at the corner sensors (caliper a1/a2, carrier a3/a4, knuckle
+a5/a6) is fitted by an in-plane rigid motion (u_x, u_z, rotation about the axle y); the translation
+score is the fraction of the corner motion explained by the translation along the wire (x), the
+rotation score the fraction explained by the rotation about a pivot. Kinetic energy: each mode's
+fraction per body (rigid group or flexible body) of the full coordinates, exact because the full
+mass matrix is block-diagonal by body.
+
+Labels (:mod:`model.rig.mode_labels`): by MAC against a :class:`~model.rig.mode_labels.ModeReference`
+(the unmodified rig's labelled modes, ``reference=``) or, without one, by the shares; a mode whose
+kinetic energy sits mostly in bodies the reference does not have never takes a label.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Mapping
 
 import numpy as np
 import scipy.linalg as sla
 
 from core.errors import EvaluationFailure, InputError
 from core.threads import one_blas_thread
+from model.rig.mode_labels import LABEL_MAC_MIN, LabelDecision, ModeReference, known_bodies, label_modes
 
 CORNER_SENSORS = ("a1", "a2", "a3", "a4", "a5", "a6")
 
@@ -26,7 +34,10 @@ CORNER_SENSORS = ("a1", "a2", "a3", "a4", "a5", "a6")
 @dataclass(frozen=True, eq=False)
 class Mode:
     """One oscillatory mode. shape : (n_channels,) complex sensor displacement, unit norm, largest
-    entry real; pivot : (3,) m, the point the fitted in-plane rotation turns about (nan if none)."""
+    entry real; pivot : (3,) m, the point the fitted in-plane rotation turns about (nan if none);
+    kinetic_energy : {body: fraction} of the mode's kinetic energy per rigid group / flexible body
+    (sums to 1, largest first); foreign_energy : the fraction in bodies the labels' reference does not
+    know (:func:`model.rig.mode_labels.known_bodies`)."""
     number: int
     frequency_hz: float
     damped_frequency_hz: float
@@ -37,12 +48,15 @@ class Mode:
     rotation_score: float
     pivot: np.ndarray
     label: str
+    kinetic_energy: Mapping[str, float] = field(default_factory=dict)
+    foreign_energy: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
 class ModalResult:
     """Modes of one state, ascending frequency; mode_a / mode_b index into ``modes`` (None: not found).
-    n_overdamped, n_rigid count the filtered eigenvalue pairs/roots."""
+    n_overdamped, n_rigid count the filtered eigenvalue pairs/roots; labels : {"A"|"B": LabelDecision}
+    how each label was given; reference : what the labels were given against."""
     state: str
     modes: tuple[Mode, ...]
     channels: tuple[str, ...]
@@ -50,12 +64,25 @@ class ModalResult:
     n_rigid: int
     mode_a: int | None
     mode_b: int | None
+    labels: Mapping[str, LabelDecision] = field(default_factory=dict)
+    reference: str = ""
 
     def labelled(self, label: str) -> Mode:
+        """The mode labelled ``label`` (ambiguous or not); EvaluationFailure when no mode has it."""
         idx = {"A": self.mode_a, "B": self.mode_b}[label]
         if idx is None:
-            raise EvaluationFailure(f"no mode {label} found in the {self.state} state")
+            note = self.labels[label].note if label in self.labels else ""
+            raise EvaluationFailure(f"no mode {label} found in the {self.state} state" + (f": {note}" if note else ""))
         return self.modes[idx]
+
+    def unambiguous(self, label: str) -> Mode:
+        """The mode labelled ``label``; EvaluationFailure with the reason when none has it or the label is
+        ambiguous (what a calibration that fits the label's frequency needs)."""
+        mode = self.labelled(label)
+        decision = self.labels.get(label)
+        if decision is not None and decision.ambiguous:
+            raise EvaluationFailure(f"mode {label} is ambiguous in the {self.state} state: {decision.note}")
+        return mode
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,10 +141,20 @@ def _planar_fit(shape: np.ndarray, channels, sensor_points: dict) -> tuple[float
 
 @one_blas_thread
 def modes(model, state: str = "stick", f_min_hz: float = 1.0, f_max_hz: float | None = None,
-          label_band_hz: tuple[float, float] = (10.0, 150.0)) -> ModalResult:
-    """Complex modes of ``model``'s ``state`` ('stick', 'slip' or 'free'), filtered and labelled."""
+          label_band_hz: tuple[float, float] = (10.0, 150.0), reference: ModeReference | None = None,
+          min_mac: float = LABEL_MAC_MIN) -> ModalResult:
+    """Complex modes of ``model``'s ``state`` ('stick', 'slip' or 'free'), filtered and labelled.
+
+    ``reference``: the labels are given by MAC (at least ``min_mac``) against its shapes, else by the
+    corner shares; in both cases only to modes in ``label_band_hz`` whose kinetic energy is not mostly
+    in bodies the reference does not know (:func:`model.rig.mode_labels.label_modes`).
+    """
     if state not in ("stick", "slip", "free"):
         raise InputError("modes state", "must be 'stick', 'slip' or 'free'", state, "choose one of them")
+    if reference is not None and tuple(reference.channels) != tuple(model.sensor_channels):
+        raise InputError("mode reference", f"must have the rig's sensor channels {len(model.sensor_channels)}",
+                         len(reference.channels), f"build the reference from a rig with the same sensors "
+                         f"({reference.source} has others)")
     st = getattr(model, state)
     lam, X = complex_modes(st)
     f = np.abs(lam) / (2 * np.pi)
@@ -130,6 +167,8 @@ def modes(model, state: str = "stick", f_min_hz: float = 1.0, f_max_hz: float | 
         keep &= f <= f_max_hz
     order = np.flatnonzero(keep)[np.argsort(f[keep])]
     points = {s.name: np.array(s.at) for s in model.spec.sensors.values()}
+    energies = body_energies(model, st, X[:, order])
+    known = known_bodies(model, reference)
     out = []
     Y = st.sensors @ X[:, order]
     for k, i in enumerate(order):
@@ -139,22 +178,46 @@ def modes(model, state: str = "stick", f_min_hz: float = 1.0, f_max_hz: float | 
         j = int(np.argmax(np.abs(y)))
         y = y * np.exp(-1j * np.angle(y[j])) if nrm > 0 else y
         tr, rot, piv = _planar_fit(y, model.sensor_channels, points)
+        e = energies[k]
         out.append(Mode(k + 1, float(f[i]), float(abs(lam[i].imag) / (2 * np.pi)), float(zeta[i]), complex(lam[i]), y,
-                        tr, rot, piv, ""))
+                        tr, rot, piv, "", e, float(sum(v for b, v in e.items() if b not in known))))
     band = [k for k, m in enumerate(out) if label_band_hz[0] <= m.frequency_hz <= label_band_hz[1]]
-    a = max(band, key=lambda k: out[k].translation_score, default=None)
-    b = max((k for k in band if k != a), key=lambda k: out[k].rotation_score, default=None)
-    if a is not None and out[a].translation_score < 0.5:
-        a = None
-    if b is not None and out[b].rotation_score < 0.5:
-        b = None
-    lab = list(out)
-    for k, name in ((a, "A"), (b, "B")):
-        if k is not None:
-            m = lab[k]
-            lab[k] = Mode(m.number, m.frequency_hz, m.damped_frequency_hz, m.damping_ratio, m.eigenvalue, m.shape,
-                          m.translation_score, m.rotation_score, m.pivot, name)
-    return ModalResult(state, tuple(lab), tuple(model.sensor_channels), n_over, n_rigid, a, b)
+    decisions = label_modes(out, band, reference, known, min_mac)
+    for name, d in decisions.items():
+        if d.index is not None:
+            m = out[d.index]
+            out[d.index] = Mode(m.number, m.frequency_hz, m.damped_frequency_hz, m.damping_ratio, m.eigenvalue, m.shape,
+                                m.translation_score, m.rotation_score, m.pivot, name, m.kinetic_energy, m.foreign_energy)
+    index = {lab: d.index for lab, d in decisions.items()}
+    source = reference.source if reference is not None else "the corner shares (no reference rig)"
+    return ModalResult(state, tuple(out), tuple(model.sensor_channels), n_over, n_rigid, index.get("A"), index.get("B"),
+                       MappingProxyType(decisions), source)
+
+
+def body_energies(model, state, vectors: np.ndarray) -> list[dict]:
+    """Kinetic energy fractions per body of the modes ``vectors`` (n_state, n_modes) complex of ``state``.
+
+    Returns one {body: fraction} per mode, largest first; a body is a rigid group or a flexible body
+    (the prefix of ``model.full_names``). The fraction is ``Re(q_b^H M_bb q_b) / Re(q^H M q)`` with ``q =
+    state.T @ x`` the full coordinates and M the full mass (``model.mass_full``, block-diagonal by body).
+    """
+    if model.mass_full is None:
+        raise InputError("compiled rig", "must carry its full mass matrix (mass_full)", None,
+                         "compile it with model.rig.compile.compile_rig")
+    bodies = [n.partition(".")[0] for n in model.full_names]
+    names = list(dict.fromkeys(bodies))
+    member = np.zeros((len(names), len(bodies)))
+    member[[names.index(b) for b in bodies], np.arange(len(bodies))] = 1.0
+    Q = state.T @ vectors
+    per_coordinate = np.real(np.conj(Q) * (model.mass_full @ Q))
+    per_body = member @ per_coordinate
+    total = per_body.sum(axis=0)
+    out = []
+    for k in range(Q.shape[1]):
+        frac = per_body[:, k] / total[k] if total[k] > 0 else np.zeros(len(names))
+        ranked = np.argsort(-frac)
+        out.append(MappingProxyType({names[i]: float(frac[i]) for i in ranked}))
+    return out
 
 
 def track(result: ModalResult, reference_shape: np.ndarray, threshold: float = 0.8) -> TrackResult:

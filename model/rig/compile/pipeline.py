@@ -123,7 +123,10 @@ class RigModel:
     ``rigid_groups`` maps each merged rigid group (named after its heaviest member) to its members;
     ``cb`` holds the Craig-Bampton bodies (their FE models and reduction bases); ``spec`` is the rig
     with the ``effects`` applied (:mod:`model.rig.effects`); ``friction_law`` the eq. 5.2 law of
-    :func:`model.rig.friction.rig_friction_law` with the effects."""
+    :func:`model.rig.friction.rig_friction_law` with the effects; ``mass_full`` (n_full, n_full) kg the
+    mass matrix of the full coordinates, block-diagonal by body (a rigid group's 6 coordinates, a
+    flexible body's Craig-Bampton ones; an effect's added mass lies in its body's block), the body of a
+    coordinate being the part of its ``full_names`` entry before the first dot."""
     spec: S.RigSpec
     full_names: tuple[str, ...]
     free: LinearState
@@ -141,6 +144,7 @@ class RigModel:
     rigid_groups: dict
     truncated_hz: float | None = None
     effects: tuple = ()
+    mass_full: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -174,7 +178,8 @@ class Structure:
     :func:`finish` in the same order so a compiled model is bitwise the same however it is made;
     contact_geometry : per contact, :class:`ContactGeometry`; lock : (2 n_contacts, n_free) tangential pad
     rows; Ts : (n_free, n_stick) stick coordinates; f : (n_free,) N chamber force + wire preload;
-    g_wire : (n_free,), e_w : (3,) wire direction; sensors_full : (n_channels, n_full).
+    g_wire : (n_free,), e_w : (3,) wire direction; sensors_full : (n_channels, n_full); M_full :
+    (n_full, n_full) kg the mass before the constraints (:class:`RigModel` ``mass_full``).
     """
     spec: S.RigSpec
     effects: tuple
@@ -194,6 +199,7 @@ class Structure:
     sensors_full: np.ndarray
     cb: dict
     rigid_groups: dict
+    M_full: np.ndarray
 
 
 def structure_paths() -> tuple[str, ...]:
@@ -305,7 +311,7 @@ def compile_structure(spec: S.RigSpec, effects=(), modes: int | str | None = Non
     f = _chamber_force(spec, L) @ T + spec.wire.preload * g_wire_f
     return Structure(spec, effects, tuple(L.names), T, Mf, K_pre, C_pre, bushing_B, tuple(after),
                      tuple(cgeo), lock, Ts, f, g_wire_f, e_w, _sensor_rows(spec, L), cb,
-                     {k: v.members for k, v in groups.items()})
+                     {k: v.members for k, v in groups.items()}, M)
 
 
 @one_blas_thread
@@ -383,7 +389,7 @@ def finish(st: Structure, spec: S.RigSpec, truncate_hz: float | None = None) -> 
     drive = DriveDescriptor(np.array(spec.wire.a_at), e_w, g_wire_f, spec.wire.k, spec.wire.c, spec.drive.speed, float(s0),
                             spec.wire.preload)
     return RigModel(spec, st.full_names, free, stick, slip, Ts, lock, tuple(contacts), drive, static,
-                    np.eye(nf)[0], channels, law, st.cb, st.rigid_groups, truncate_hz, st.effects)
+                    np.eye(nf)[0], channels, law, st.cb, st.rigid_groups, truncate_hz, st.effects, st.M_full)
 
 
 def _chamber_force(spec: S.RigSpec, L: Layout) -> np.ndarray:
