@@ -91,17 +91,18 @@ def _model(spec, friction, effects=()):
 
 
 def _modes(base_model, spec, effect):
-    """{mode_a_frequency, mode_b_frequency} of ``spec`` with ``effect`` tracked by MAC against the baseline's shapes,
-    and the tracked shapes."""
+    """{mode_a_frequency, mode_b_frequency} of ``spec`` with ``effect``, labelled against the baseline's modes
+    (never on a mode local to a body the effect adds; EvaluationFailure when a label is lost or ambiguous),
+    and the labelled shapes."""
     from model.rig.compile import compile_rig
-    from model.rig.modes import modes, track
+    from model.rig.modes import modes
 
     m = compile_rig(spec, effects=() if effect is None else (effect,))
-    r = modes(m, "stick")
+    r = modes(m, "stick", reference=base_model.reference, min_mac=base_model.mac_threshold)
     out, shapes = {}, {}
     for label, key in (("A", "mode_a_frequency"), ("B", "mode_b_frequency")):
-        t = track(r, base_model.reference_shapes[label], base_model.mac_threshold)
-        out[key], shapes[label] = t.mode.frequency_hz, t.mode.shape
+        mode = r.unambiguous(label)
+        out[key], shapes[label] = mode.frequency_hz, mode.shape
     return out, shapes
 
 

@@ -12,7 +12,9 @@ A model is anything with named parameters that computes named features:
   ``mode_shapes(values) -> {state: (frequencies Hz, shapes (n_dof, n_modes), dof names)}`` (plotted
   before/after in reports), ``spectra(values) -> {channel: (frequency Hz, amplitude)}`` (spectra
   before/after in reports), ``at_nominal(values) -> model`` (the same model with its reference
-  state, e.g. the mode shapes it tracks, at a study's nominal values) and ``claims()`` (claims
+  state, e.g. the mode shapes it tracks, at a study's nominal values), ``mode_labels(values) ->
+  {"reference": str, "labels": {label: decision}}`` (how its tracked modes were named, ambiguities
+  included; reports state it, see :mod:`model.rig.mode_labels`) and ``claims()`` (claims
   about its parameters that reports check, see :mod:`calib.sensitivity.statements`);
 - optionally ``feature_jacobian(values, directions, features) ->``
   :class:`~calib.models.base.FeatureJacobian`: derivatives of features along parameter directions

@@ -17,11 +17,14 @@ Features (all of the stick state, pads locked to the disc, as ADAMS's Table 6.1)
 
 - ``mode_a_frequency``, ``mode_b_frequency`` Hz and ``mode_a_damping_ratio``,
   ``mode_b_damping_ratio`` -: undamped natural frequency |lambda|/(2 pi) and damping ratio of the
-  modes found by MAC against mode A / mode B *at nominal* (the shapes of :func:`model.rig.modes.modes`'s
-  labels at the parameter set's values, corner and arm sensors). A mode whose best MAC is below
-  ``mac_threshold`` (default 0.7), or A and B landing on the same mode, is an
-  :class:`~core.errors.EvaluationFailure` with the reason: a calibration never silently follows
-  another mode.
+  modes labelled A and B by MAC against mode A / mode B *at nominal* (:mod:`model.rig.mode_labels`:
+  the labels of the rig at the parameter set's values, corner and arm sensors). With effects the
+  nominal labels themselves follow the rig's modes: they are given against the rig without its
+  effects, and no label goes to a mode whose kinetic energy sits mostly in a body an effect added.
+  A mode whose best MAC is below ``mac_threshold`` (default 0.7), an ambiguous label (two candidates
+  within :data:`model.rig.mode_labels.AMBIGUITY_MARGIN`, or the best match local to an added body) or
+  A and B landing on the same mode is an :class:`~core.errors.EvaluationFailure` with the reason: a
+  calibration never silently follows another mode.
 - ``static_friction_coefficient`` -: the peak of the friction law, ``law.peak()`` (eq. 5.2: mu_s).
 - with ``options = { dataset_features = true }``: the features of a rig dataset (:mod:`calib.data.features`)
   for targets measured at an operating condition, one simulated dataset per condition
@@ -66,7 +69,8 @@ from calib.parameters import Parameter, ParameterSpace, Physical
 from core.errors import EvaluationFailure, InputError
 from model.rig import effects as E
 from model.rig.compile import Structure, compile_rig, compile_structure, finish, structure_paths
-from model.rig.modes import mac, modes, track
+from model.rig.mode_labels import ModeReference, reference_from
+from model.rig.modes import TrackResult, mac, modes
 from model.rig.spec import types as S
 from model.rig.spec.load import load_rig
 from model.rig.spec.params import get_parameter, physical_range, with_values
@@ -131,7 +135,8 @@ class RigCalibrationModel:
     """Adapter of :func:`model.rig.compile.compile_rig` + :func:`model.rig.modes.modes` to
     :class:`calib.models.CalibrationModel` (see the module docstring).
 
-    reference_shapes : {"A"|"B": (n_channels,) complex} stick-state sensor shapes at nominal;
+    reference : the stick-state modes A and B at nominal (:class:`~model.rig.mode_labels.ModeReference`:
+    their sensor shapes and frequencies, and the bodies of the rig without its effects);
     structure : the compiled structure at nominal (reused while only bushing, contact-law and friction
     values change); space : every parameter path (:func:`default_space`); effects : the unmodelled
     effects added to the rig (:mod:`model.rig.effects`), their parameters ``effect.<name>.<param>``.
@@ -139,8 +144,7 @@ class RigCalibrationModel:
 
     spec: S.RigSpec
     parameter_set: str
-    reference_shapes: dict
-    reference_frequencies_hz: dict
+    reference: ModeReference
     structure: Structure
     space: ParameterSpace
     effects: tuple = ()
@@ -203,24 +207,37 @@ class RigCalibrationModel:
 
     @classmethod
     def from_spec(cls, spec: S.RigSpec, effects=(), **kw) -> "RigCalibrationModel":
-        """The adapter for a loaded spec (and ``effects``); reference shapes A/B from its own (nominal) values."""
+        """The adapter for a loaded spec (and ``effects``); modes A/B at its own (nominal) values, labelled
+        against the rig without the effects when there are any (the rig's modes, not an effect's body's)."""
         truncate = kw.get("truncate_hz")
         with threadpool_limits(1):
             structure = compile_structure(spec, effects)
-            r = modes(finish(structure, spec, truncate_hz=truncate))
-        refs, freqs = {}, {}
-        for label in ("A", "B"):
-            try:
-                m = r.labelled(label)
-            except EvaluationFailure as exc:
-                raise InputError(f"rig '{spec.name}'", f"needs a mode {label} at its nominal values to track",
-                                 exc.reason, "check the rig file (bushings, masses)", spec.path) from None
-            refs[label], freqs[label] = m.shape, m.frequency_hz
-        return cls(spec, spec.bushing_set, refs, freqs, structure, default_space(spec, structure.effects),
+            nominal = finish(structure, spec, truncate_hz=truncate)
+            base_reference = None
+            if structure.effects:
+                base = finish(compile_structure(spec), spec, truncate_hz=truncate)
+                base_reference = reference_from(_certain(modes(base), f"rig '{spec.name}'", spec.path), base,
+                                                f"rig '{spec.name}' without its effects")
+            r = modes(nominal, reference=base_reference)
+        _certain(r, f"rig '{spec.name}'" + (" with its effects" if structure.effects else ""), spec.path)
+        reference = reference_from(r, nominal, f"the nominal of rig '{spec.name}'")
+        if base_reference is not None:   # an effect's bodies stay foreign to the labels at every evaluation
+            reference = dataclasses.replace(reference, bodies=base_reference.bodies)
+        return cls(spec, spec.bushing_set, reference, structure, default_space(spec, structure.effects),
                    structure.effects, **kw)
 
+    @property
+    def reference_shapes(self) -> dict:
+        """{"A"|"B": (n_channels,) complex} the nominal stick-state sensor shapes."""
+        return dict(self.reference.shapes)
+
+    @property
+    def reference_frequencies_hz(self) -> dict:
+        return dict(self.reference.frequencies_hz)
+
     def at_nominal(self, values: dict) -> "RigCalibrationModel":
-        """The same model tracking the A/B shapes of ``values`` ({path: SI}) instead of the spec's own.
+        """The same model tracking modes A/B at ``values`` ({path: SI}) instead of the spec's own
+        (labelled against the spec's own, so a study starting elsewhere keeps the rig's modes).
 
         A study whose nominal differs from the rig file (e.g. the anchor study starting from the
         estimates) follows the modes it starts from.
@@ -229,16 +246,12 @@ class RigCalibrationModel:
         if not changed:
             return self
         with threadpool_limits(1):
-            r = modes(self.compiled(changed), "stick")
-        refs, freqs = {}, {}
-        for label in ("A", "B"):
-            try:
-                m = r.labelled(label)
-            except EvaluationFailure as exc:
-                raise InputError(f"rig study nominal {changed}", f"needs a mode {label} to track", exc.reason,
-                                 "choose nominal values where modes A and B exist") from None
-            refs[label], freqs[label] = m.shape, m.frequency_hz
-        return dataclasses.replace(self, reference_shapes=refs, reference_frequencies_hz=freqs)
+            compiled = self.compiled(changed)
+            r = modes(compiled, "stick", reference=self.reference, min_mac=self.mac_threshold)
+        _certain(r, f"rig study nominal {changed}", None)
+        reference = dataclasses.replace(reference_from(r, compiled, f"the study nominal of rig '{self.spec.name}'"),
+                                        bodies=self.reference.bodies)
+        return dataclasses.replace(self, reference=reference)
 
     # -- protocol --------------------------------------------------------------------------------
     @property
@@ -297,20 +310,17 @@ class RigCalibrationModel:
 
     def tracked_modes(self, values: dict, compiled=None) -> dict:
         """{"A"|"B": TrackResult} of the stick state at ``values`` (or of ``compiled``, the compiled
-        model at those values), by MAC against the nominal shapes."""
+        model at those values): the modes labelled A and B against the nominal ones
+        (:mod:`model.rig.mode_labels`, MAC at least ``mac_threshold``). A lost or ambiguous label is an
+        EvaluationFailure with the reason (recorded; the study goes on)."""
         with threadpool_limits(1):
-            result = modes(self.compiled(values) if compiled is None else compiled, "stick")
+            result = modes(self.compiled(values) if compiled is None else compiled, "stick", reference=self.reference,
+                           min_mac=self.mac_threshold)
         found = {}
-        for label, ref in self.reference_shapes.items():
-            try:
-                found[label] = track(result, ref, self.mac_threshold)
-            except EvaluationFailure as exc:
-                raise EvaluationFailure(f"mode {label} (nominal {self.reference_frequencies_hz[label]:.2f} Hz): "
-                                        f"{exc.reason}") from None
-        if found["A"].index == found["B"].index:
-            m = found["A"].mode
-            raise EvaluationFailure(f"modes A and B both track to the mode at {m.frequency_hz:.2f} Hz "
-                                    f"(MAC {found['A'].mac:.3f} / {found['B'].mac:.3f}); the two shapes merged")
+        for label in ("A", "B"):
+            mode = result.unambiguous(label)   # the reason names the reference and the candidates
+            d = result.labels[label]
+            found[label] = TrackResult(mode, d.index, d.score, d.rival_score if d.rival is not None else 0.0)
         return found
 
     def evaluate(self, values: dict[str, float]) -> dict[str, float]:
@@ -416,6 +426,16 @@ class RigCalibrationModel:
         freqs = np.array([found[k].mode.frequency_hz for k in ("A", "B")])
         return {"stick modes A, B": (freqs, shapes / np.max(np.abs(shapes), axis=0), self._channels())}
 
+    def mode_labels(self, values: dict) -> dict:
+        """How modes A and B are labelled at ``values`` ({path: SI}), JSON-ready: ``{"reference": what
+        the labels are given against, "labels": {"A"|"B": LabelDecision.to_dict}}``. A lost or ambiguous
+        label is described, not raised (the report says it); EvaluationFailure only where the rig itself
+        cannot be compiled."""
+        with threadpool_limits(1):
+            result = modes(self.compiled(values), "stick", reference=self.reference, min_mac=self.mac_threshold)
+        return {"reference": result.reference,
+                "labels": {lab: d.to_dict(result.modes) for lab, d in result.labels.items()}}
+
     def _channels(self):
         return tuple(f"{s}.{a}" for s in self.spec.sensors for a in ("x", "y", "z"))
 
@@ -424,6 +444,20 @@ class RigCalibrationModel:
         found = self.tracked_modes(values)
         return {k: mac(self.reference_shapes[k], found[k].mode.shape) for k in found}
 
+
+
+def _certain(result, element: str, source) -> dict:
+    """{"A"|"B": Mode} of ``result``; InputError naming the reason when a label is missing or ambiguous
+    at nominal (a calibration cannot start from a mode it cannot name)."""
+    found = {}
+    for label in ("A", "B"):
+        try:
+            found[label] = result.unambiguous(label)
+        except EvaluationFailure as exc:
+            raise InputError(element, f"needs one clear mode {label} at its nominal values to track", exc.reason,
+                             "check the rig file (bushings, masses), or start the study where the modes are clear",
+                             source) from None
+    return found
 
 
 def _orbit_options(kw: dict, options: dict) -> dict:

@@ -56,7 +56,9 @@ class ReportData:
     high, note)} SI, the note explaining an unbounded or bound-limited interval in words;
     at_bounds : {free path: "lower" | "upper"} at the optimum; measured_spectra : {channel:
     (frequency Hz, amplitude m/s^2)} of a measured dataset to overlay, or None; target_lines :
-    {label: Hz} of the mode targets, marked on the spectra; bounds : {free path: (lower, upper)} SI.
+    {label: Hz} of the mode targets, marked on the spectra; bounds : {free path: (lower, upper)} SI;
+    mode_labels : {"nominal" | "calibrated": the model's ``mode_labels(values)``, or {"failure": reason}}
+    (models with that hook), None otherwise.
     """
 
     study: str
@@ -85,6 +87,7 @@ class ReportData:
     measured_spectra: dict | None = None
     target_lines: dict | None = None
     bounds: dict | None = None
+    mode_labels: dict | None = None
 
     def to_dict(self) -> dict:
         """The report's JSON document (``<study>.json``)."""
@@ -93,7 +96,8 @@ class ReportData:
                 "intervals_si": {p: {"low": lo, "high": hi, "note": note}
                                  for p, (lo, hi, note) in (self.intervals or {}).items()},
                 "at_bounds": self.at_bounds or {},
-                "claims": list(self.claims), "sensitivity": [r.to_dict() for r in self.sensitivity],
+                "claims": list(self.claims), "mode_labels": self.mode_labels,
+                "sensitivity": [r.to_dict() for r in self.sensitivity],
                 "comparison": self.comparison.to_dict()}
 
 
@@ -134,6 +138,7 @@ def report_data(study, spec, *, progress=None, measured=None) -> ReportData:
     if hasattr(problem.model, "mode_shapes"):
         progress.stage("mode shapes, nominal and calibrated")
     shapes = model_mode_shapes(problem.model, sets)
+    labels = model_mode_labels(problem.model, sets)
     if hasattr(problem.model, "spectra"):
         progress.stage("spectra of a driven run, nominal and calibrated (the longest step)")
     spectra, spectra_note = model_spectra(problem.model, sets)
@@ -164,7 +169,7 @@ def report_data(study, spec, *, progress=None, measured=None) -> ReportData:
                       study.user_attrs.get("last_result", {}), calibrated, comparison, computed, failures, optimum,
                       unmet, unmet_names, verdict, claims, _convergence(study), shapes, spectra, spectra_note,
                       _pareto(study), card, steps, intervals, at_bounds, measured_spectra, lines,
-                      {p.path: (p.lower, p.upper) for p in problem.space.parameters})
+                      {p.path: (p.lower, p.upper) for p in problem.space.parameters}, labels)
 
 
 NOT_DETERMINED = "not determined"
@@ -285,10 +290,31 @@ def _measured_spectra(dataset, model_spectra: dict) -> dict | None:
 
 def model_mode_shapes(model, sets: dict) -> dict | None:
     """Mode shapes per state for each parameter set ({label: {path: SI}}), if the model offers
-    ``mode_shapes(values)``; else None."""
+    ``mode_shapes(values)``; else None. A set whose modes cannot be named (a lost or ambiguous label,
+    said by :func:`model_mode_labels`) is left out; None when no set has them."""
     if not hasattr(model, "mode_shapes"):
         return None
-    return {label: model.mode_shapes(values) for label, values in sets.items()}
+    out = {}
+    for label, values in sets.items():
+        try:
+            out[label] = model.mode_shapes(values)
+        except EvaluationFailure:
+            continue
+    return out or None
+
+
+def model_mode_labels(model, sets: dict) -> dict | None:
+    """How each parameter set's modes were labelled (models with ``mode_labels(values)``), or
+    {"failure": reason} for a set whose rig cannot be compiled; None for other models."""
+    if not hasattr(model, "mode_labels"):
+        return None
+    out = {}
+    for label, values in sets.items():
+        try:
+            out[label] = model.mode_labels(values)
+        except (EvaluationFailure, CalibError) as exc:
+            out[label] = {"failure": str(exc)}
+    return out
 
 
 def model_spectra(model, sets: dict) -> tuple[dict | None, str | None]:

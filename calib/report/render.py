@@ -16,6 +16,7 @@ import jinja2
 
 from calib.display import DisplayUnits, display_units
 from calib.report.data import NOT_DETERMINED, NOT_DETERMINED_TEXT, ReportData
+from model.rig.mode_labels import AMBIGUITY_MARGIN, LOCAL_ENERGY_LIMIT
 
 _ENV = jinja2.Environment(loader=jinja2.PackageLoader("calib.report", "templates"),
                           autoescape=jinja2.select_autoescape(["html.j2"]), trim_blocks=False,
@@ -94,7 +95,9 @@ def report_view(data: ReportData, display: DisplayUnits | None = None) -> dict:
             "verdict": data.verdict, "all_met": not data.unmet_names, "card": card,
             "next_steps": list(data.next_steps), "free": free, "tied": tied, "fixed": fixed,
             "not_determined": NOT_DETERMINED_TEXT if any(r["interval"].startswith(NOT_DETERMINED) for r in free) else "",
-            "identifiability": _identifiability(data), "why": [u.statement for u in data.unmet],
+            "identifiability": _identifiability(data), "mode_labels": mode_label_statements(data.mode_labels),
+            "mode_labels_rule": _MODE_LABEL_RULE,
+            "why": [u.statement for u in data.unmet],
             "claims": list(data.claims),
             "run": [f"Status: {last.get('status', '?')} ({last.get('message', '')}).",
                     f"Regularization: {last.get('regularization', '')}.",
@@ -116,6 +119,36 @@ def _identifiability(data: ReportData) -> list[str]:
         out.append(f"Sensitivity at nominal could not be computed: {failures['nominal']}")
     if data.spectra_note:
         out.append(data.spectra_note.capitalize())
+    return out
+
+
+_MODE_LABEL_RULE = (f"Which stick mode carries label A and which B, by MAC against the nominal modes A and B. A mode "
+                    f"with more than {LOCAL_ENERGY_LIMIT:g} of its kinetic energy in bodies the rig (without its "
+                    f"effects) does not have never takes a label; two candidates within {AMBIGUITY_MARGIN:g} of each "
+                    f"other make a label ambiguous, and an evaluation with a lost or ambiguous label fails with that "
+                    f"reason.")
+
+
+def mode_label_statements(labels: dict | None) -> list[str]:
+    """One sentence per parameter set: which mode carries each label, against what, and every lost or
+    ambiguous label with its reason (:mod:`model.rig.mode_labels`)."""
+    out = []
+    for at, doc in (labels or {}).items():
+        if "failure" in doc:
+            out.append(f"{at}: the modes could not be labelled: {doc['failure']}")
+            continue
+        parts, problems = [], []
+        for lab, d in doc["labels"].items():
+            if d["mode"] is None:
+                problems.append(f"no mode {lab}: {d['note']}")
+                continue
+            what = "MAC" if d["criterion"] == "mac" else "share"
+            parts.append(f"{lab} = mode {d['mode']} at {d['frequency_hz']:.2f} Hz ({what} {d['score']:.2f}"
+                         + (", AMBIGUOUS" if d["ambiguous"] else "") + ")")
+            if d["ambiguous"]:
+                problems.append(f"mode {lab} is ambiguous: {d['note']}")
+        out.append(f"{at}: " + ("; ".join(parts) or "no labelled mode") + f", against {doc['reference']}."
+                   + "".join(f" {p[0].upper()}{p[1:]}." for p in problems))
     return out
 
 
