@@ -22,7 +22,13 @@ with a pivot"), Table 4.1. Two things decide it, in this order:
 label ambiguous. With a reference the one nearer the reference's frequency (in |ln f / f_ref|) takes
 it; without one the larger share does; either way the decision says so (:attr:`LabelDecision.note`)
 and callers that fit the label's frequency refuse it (:meth:`model.rig.modes.ModalResult.unambiguous`).
-A label whose best match is the other label's mode is ambiguous too (the two reference shapes merged).
+A label whose best match is the other label's mode is ambiguous too (the two reference shapes merged),
+and so is one where shape and frequency disagree: another mode holding about half of the reference
+shape (MAC at least :data:`PLAUSIBLE_MAC`, the majority less the margin) lies nearer the reference's
+frequency than the best match (a reference mode spread over several modes by a large change, e.g. a
+console mount 1e6 N/m soft, where the mode that continues B keeps MAC 0.40 and another mode at 67 Hz
+resembles B's sensor shape more, MAC 0.66). Candidates that lie within the margin of being local
+count as rivals, and a label whose mode is itself within the margin of the energy limit is ambiguous.
 
 Why these numbers: if a reference mode mixes with one neighbour by an angle theta, the two
 continuations have MAC cos^2 theta and sin^2 theta with it; MAC 0.5 is the half-way point, above which
@@ -46,6 +52,7 @@ LOCAL_ENERGY_LIMIT = 0.5   # a mode with more of its kinetic energy in unknown b
 LABEL_MAC_MIN = 0.5        # a continuation holds the majority of the reference shape
 SHARE_MIN = 0.5            # without a reference: A translates, B rotates, by more than half of the corner motion
 AMBIGUITY_MARGIN = 0.1     # two candidates closer than this (MAC or share) split the reference 55:45 or closer
+PLAUSIBLE_MAC = LABEL_MAC_MIN - AMBIGUITY_MARGIN   # a mode holding about half of the reference shape
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,12 +104,15 @@ class LabelDecision:
     note: str = ""
 
     def to_dict(self, modes) -> dict:
-        """JSON-ready (``mode`` and ``rival_mode`` are mode numbers, 1-based as in the table)."""
+        """JSON-ready, SI (``mode`` and ``rival_mode`` are mode numbers, 1-based as in the table; None
+        where there is none)."""
         number = lambda i: None if i is None else modes[i].number  # noqa: E731
+        hz = lambda i: None if i is None else modes[i].frequency_hz  # noqa: E731
         nan = lambda x: None if x != x else x  # noqa: E731
-        return {"label": self.label, "mode": number(self.index), "criterion": self.criterion, "score": nan(self.score),
-                "rival_mode": number(self.rival), "rival_score": nan(self.rival_score), "ambiguous": self.ambiguous,
-                "note": self.note}
+        return {"label": self.label, "mode": number(self.index), "frequency_hz": hz(self.index),
+                "criterion": self.criterion, "score": nan(self.score), "rival_mode": number(self.rival),
+                "rival_frequency_hz": hz(self.rival), "rival_score": nan(self.rival_score),
+                "ambiguous": self.ambiguous, "note": self.note}
 
 
 def reference_from(result, model, source: str | None = None) -> ModeReference:
@@ -193,9 +203,9 @@ def _decide(modes, band, c: _Criterion, taken: dict, margin: float, known, sourc
     near = [k for k in band if modes[k].foreign_energy <= LOCAL_ENERGY_LIMIT + margin]
     free = sorted((k for k in eligible if k not in taken), key=lambda k: -c.score(k))
     if not free or c.score(free[0]) < c.minimum:
-        shown = f"the best, {_describe(modes, free[0], c.score(free[0]), c.what)}," if free else "no eligible mode"
-        against = f" against {source}'s {c.f_ref:.2f} Hz" if c.f_ref is not None else ""
-        note = f"no mode {c.label}: {shown} is below {c.minimum:g}{against}"
+        shown = f"the best, {_describe(modes, free[0], c.score(free[0]), c.what)}, is" if free else "no eligible mode is"
+        against = f" (reference: {source}, {c.label} at {c.f_ref:.2f} Hz)" if c.f_ref is not None else ""
+        note = f"{shown} below the threshold {c.minimum:g}{against}"
         left = [k for k in band if k not in eligible and (not free or c.score(k) > c.score(free[0]))]
         if left:
             k = max(left, key=c.score)
@@ -208,9 +218,19 @@ def _decide(modes, band, c: _Criterion, taken: dict, margin: float, known, sourc
     notes = []
     if len(close) > 1:
         pair = " and ".join(_describe(modes, k, c.score(k), c.what) for k in close[:2])
-        rule = (f"the one nearer the reference's {c.f_ref:.2f} Hz is taken" if c.f_ref is not None
-                else "with no reference shape to compare, the larger share is taken")
+        passing = [k for k in close if c.score(k) >= c.minimum]
+        rule = ("with no reference shape to compare, the larger share is taken" if c.f_ref is None else
+                f"the one nearer the reference's {c.f_ref:.2f} Hz is taken" if len(passing) > 1 else
+                f"the larger is taken, the other being below the threshold {c.minimum:g}")
         notes.append(f"{pair} are within the margin {margin:g}; {rule}")
+    if c.f_ref is not None:
+        gap = abs(np.log(modes[chosen].frequency_hz / c.f_ref))
+        nearer = [k for k in free if k != chosen and k not in close and c.score(k) >= PLAUSIBLE_MAC
+                  and abs(np.log(modes[k].frequency_hz / c.f_ref)) < gap]
+        for k in nearer[:1]:
+            notes.append(f"shape and frequency disagree: {_describe(modes, k, c.score(k), c.what)} also holds about "
+                         f"half of the reference shape (MAC >= {PLAUSIBLE_MAC:g}) and is nearer the reference's "
+                         f"{c.f_ref:.2f} Hz than the mode taken, {_describe(modes, chosen, c.score(chosen), c.what)}")
     rivals = [k for k in near if k not in eligible and k not in taken and c.score(k) >= c.score(chosen) - margin]
     for k in rivals[:1]:
         notes.append(f"{_describe(modes, k, c.score(k), c.what)} holds mode {c.label}'s shape as well but has "
@@ -230,4 +250,4 @@ def _decide(modes, band, c: _Criterion, taken: dict, margin: float, known, sourc
 
 
 __all__ = ["AMBIGUITY_MARGIN", "LABELS", "LABEL_MAC_MIN", "LOCAL_ENERGY_LIMIT", "LabelDecision", "ModeReference",
-           "SHARE_MIN", "known_bodies", "label_modes", "reference_from"]
+           "PLAUSIBLE_MAC", "SHARE_MIN", "known_bodies", "label_modes", "reference_from"]
