@@ -220,9 +220,10 @@ class RigCalibrationModel:
                                                 f"rig '{spec.name}' without its effects")
             r = modes(nominal, reference=base_reference)
         _certain(r, f"rig '{spec.name}'" + (" with its effects" if structure.effects else ""), spec.path)
-        reference = reference_from(r, nominal, f"the nominal of rig '{spec.name}'")
-        if base_reference is not None:   # an effect's bodies stay foreign to the labels at every evaluation
-            reference = dataclasses.replace(reference, bodies=base_reference.bodies)
+        # the bodies the labels know at every evaluation: with effects the rig's own (an effect's bodies stay
+        # foreign), without the bodies carrying a sensor (a rig file with a body of its own has no base)
+        reference = dataclasses.replace(reference_from(r, nominal, f"the nominal of rig '{spec.name}'"),
+                                        bodies=None if base_reference is None else base_reference.bodies)
         return cls(spec, spec.bushing_set, reference, structure, default_space(spec, structure.effects),
                    structure.effects, **kw)
 

@@ -22,13 +22,11 @@ with a pivot"), Table 4.1. Two things decide it, in this order:
 label ambiguous. With a reference the one nearer the reference's frequency (in |ln f / f_ref|) takes
 it; without one the larger share does; either way the decision says so (:attr:`LabelDecision.note`)
 and callers that fit the label's frequency refuse it (:meth:`model.rig.modes.ModalResult.unambiguous`).
-A label whose best match is the other label's mode is ambiguous too (the two reference shapes merged),
-and so is one where shape and frequency disagree: another mode holding about half of the reference
-shape (MAC at least :data:`PLAUSIBLE_MAC`, the majority less the margin) lies nearer the reference's
-frequency than the best match (a reference mode spread over several modes by a large change, e.g. a
-console mount 1e6 N/m soft, where the mode that continues B keeps MAC 0.40 and another mode at 67 Hz
-resembles B's sensor shape more, MAC 0.66). Candidates that lie within the margin of being local
-count as rivals, and a label whose mode is itself within the margin of the energy limit is ambiguous.
+A label whose best match is the other label's mode is ambiguous too (the two reference shapes merged);
+candidates within the margin of being local count as rivals, and a label whose mode is itself within
+the margin of the energy limit is ambiguous. Frequency only breaks ties: a large change legitimately
+moves a mode far (a disc twice as heavy takes B from 48.9 to 43.4 Hz, MAC 0.74, while a 50.4 Hz mode
+holds 0.45 of its shape).
 
 Why these numbers: if a reference mode mixes with one neighbour by an angle theta, the two
 continuations have MAC cos^2 theta and sin^2 theta with it; MAC 0.5 is the half-way point, above which
@@ -52,7 +50,6 @@ LOCAL_ENERGY_LIMIT = 0.5   # a mode with more of its kinetic energy in unknown b
 LABEL_MAC_MIN = 0.5        # a continuation holds the majority of the reference shape
 SHARE_MIN = 0.5            # without a reference: A translates, B rotates, by more than half of the corner motion
 AMBIGUITY_MARGIN = 0.1     # two candidates closer than this (MAC or share) split the reference 55:45 or closer
-PLAUSIBLE_MAC = LABEL_MAC_MIN - AMBIGUITY_MARGIN   # a mode holding about half of the reference shape
 
 
 @dataclass(frozen=True, eq=False)
@@ -223,14 +220,6 @@ def _decide(modes, band, c: _Criterion, taken: dict, margin: float, known, sourc
                 f"the one nearer the reference's {c.f_ref:.2f} Hz is taken" if len(passing) > 1 else
                 f"the larger is taken, the other being below the threshold {c.minimum:g}")
         notes.append(f"{pair} are within the margin {margin:g}; {rule}")
-    if c.f_ref is not None:
-        gap = abs(np.log(modes[chosen].frequency_hz / c.f_ref))
-        nearer = [k for k in free if k != chosen and k not in close and c.score(k) >= PLAUSIBLE_MAC
-                  and abs(np.log(modes[k].frequency_hz / c.f_ref)) < gap]
-        for k in nearer[:1]:
-            notes.append(f"shape and frequency disagree: {_describe(modes, k, c.score(k), c.what)} also holds about "
-                         f"half of the reference shape (MAC >= {PLAUSIBLE_MAC:g}) and is nearer the reference's "
-                         f"{c.f_ref:.2f} Hz than the mode taken, {_describe(modes, chosen, c.score(chosen), c.what)}")
     rivals = [k for k in near if k not in eligible and k not in taken and c.score(k) >= c.score(chosen) - margin]
     for k in rivals[:1]:
         notes.append(f"{_describe(modes, k, c.score(k), c.what)} holds mode {c.label}'s shape as well but has "
@@ -250,4 +239,4 @@ def _decide(modes, band, c: _Criterion, taken: dict, margin: float, known, sourc
 
 
 __all__ = ["AMBIGUITY_MARGIN", "LABELS", "LABEL_MAC_MIN", "LOCAL_ENERGY_LIMIT", "LabelDecision", "ModeReference",
-           "PLAUSIBLE_MAC", "SHARE_MIN", "known_bodies", "label_modes", "reference_from"]
+           "SHARE_MIN", "known_bodies", "label_modes", "reference_from"]

@@ -72,7 +72,7 @@ class ModalResult:
         idx = {"A": self.mode_a, "B": self.mode_b}[label]
         if idx is None:
             note = self.labels[label].note if label in self.labels else ""
-            raise EvaluationFailure(f"no mode {label} found in the {self.state} state" + (f": {note}" if note else ""))
+            raise EvaluationFailure(f"no mode {label} in the {self.state} state" + (f": {note}" if note else ""))
         return self.modes[idx]
 
     def unambiguous(self, label: str) -> Mode:

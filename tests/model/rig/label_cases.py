@@ -27,7 +27,7 @@ def _bearing(m):
 # kind -> (effect at amount, start, end); every kind of EFFECTS and TWINS appears (the tests check)
 PATHS = {
     "added_mass": (lambda m: L.AddedMass("mass@knuckle.hub", "knuckle.hub", m), 1e-3, 3.0),
-    "compliant_mount": (lambda k: L.CompliantMount("mount@JOINT_9", "JOINT_9", k, k * 0.01), 1e12, 1e6),
+    "compliant_mount": (lambda k: L.CompliantMount("mount@JOINT_9", "JOINT_9", k, k * 0.01), 1e12, 2e6),
     "framed_mount": (_framed, 1e11, 1e6),
     "structural_stiffness": (lambda s: L.StructuralStiffness("stiffness@knuckle", "knuckle", s), 1.0, 0.5),
     "friction_levels": (lambda s: L.FrictionLevels("friction_levels", s, 0.5), 1.0, 1.5),

@@ -86,19 +86,19 @@ def test_shape_decides_over_frequency_when_the_rival_holds_less_than_about_half(
     assert not d.ambiguous and d.index == 1 and d.rival == 2
 
 
-def test_a_rival_near_the_energy_limit_or_nearer_in_frequency_makes_it_ambiguous():
+def test_a_rival_near_the_energy_limit_makes_it_ambiguous_frequency_only_breaks_ties():
     ref = _reference([1, 0, 0], [0, 1, 0])
     s1, s2 = _mixed(np.radians(20))          # MAC 0.88 and 0.12
     # the better match has 0.55 of its energy in the bracket (left out, but within the margin of 0.5)
     ms = [_mode(1, 31.0, [1, 0, 0]), _mode(2, 45.0, s1, foreign=LOCAL_ENERGY_LIMIT + 0.05), _mode(3, 52.0, s1)]
     d = label_modes(ms, range(3), ref, frozenset({"rig"}))["B"]
     assert d.index == 2 and d.ambiguous and "within 0.1 of the limit 0.5" in d.note
-    # shape and frequency disagree: MAC 0.66 at 67 Hz, 0.45 at 50 Hz (the console-mount case)
-    a66, a45 = np.arccos(np.sqrt(0.66)), np.arccos(np.sqrt(0.45))
-    ms = [_mode(1, 31.0, [1, 0, 0]), _mode(2, 50.0, [0, np.cos(a45), np.sin(a45)]),
-          _mode(3, 67.0, [0, np.cos(a66), -np.sin(a66)])]
+    # frequency only breaks ties: the disc twice as heavy moves B to 43.4 Hz (MAC 0.74) while a 50.4 Hz mode
+    # holds 0.45 of B's shape (measured on the thesis rig); the shape decides
+    shapes = {mac_: [0, np.sqrt(mac_), np.sqrt(1 - mac_)] for mac_ in (0.45, 0.74)}
+    ms = [_mode(1, 31.0, [1, 0, 0]), _mode(2, 43.4, shapes[0.74]), _mode(3, 50.4, shapes[0.45])]
     d = label_modes(ms, range(3), ref, frozenset({"rig"}))["B"]
-    assert d.index == 2 and d.ambiguous and d.note.startswith("shape and frequency disagree")
+    assert d.index == 1 and not d.ambiguous
 
 
 def test_without_a_reference_the_shares_decide_and_a_lost_label_says_why():
@@ -303,14 +303,12 @@ def test_under_each_effect_the_labels_continue_a_and_b(spec_calibrated, unmodifi
     r = result_at(end)
     for label, (_, k) in truth.items():
         d = r.labels[label]
-        if d.ambiguous:
-            # measured: only the console mount at 1e6 N/m, where B's continuation keeps MAC 0.40 with the
-            # unmodified B and a 67 Hz mode resembles it more (0.66): said, and the evaluation refuses it
-            assert kind == "compliant_mount" and label == "B", d
-            assert mac(r.modes[k].shape, base.labelled("B").shape) < 0.5
-            continue
         assert d.index == k, (label, d)
         assert r.modes[k].foreign_energy <= LOCAL_ENERGY_LIMIT
+        # measured: the one ambiguous label is B under the steering console on 2e6 N/m: its continuation
+        # (45.44 Hz) keeps MAC 0.55 with the unmodified B, a 66.75 Hz mode 0.63; within 0.1, the nearer
+        # frequency takes it, said
+        assert d.ambiguous == (kind == "compliant_mount" and label == "B"), d
 
 
 def test_labels_against_a_reference_with_other_sensors_are_an_input_error(spec_calibrated, unmodified):
