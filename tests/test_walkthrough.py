@@ -71,4 +71,8 @@ def test_readme_walkthrough_end_to_end(tmp_path):
     assert report.index('class="card"') < report.index("Free parameters") < report.index("Figures")
     doc = json.loads((walk / "report" / "walkthrough_rig.json").read_text())
     assert {r["name"] for r in doc["summary"]} == {"ods_mode_a", "ods_mode_b", "static_friction"}
+    # which modes carry A and B, nominal and calibrated (issue 22), stated in the report
+    assert "<h2>Mode labels</h2>" in report
+    assert all(doc["mode_labels"][at]["labels"][lab]["mode"] is not None
+               for at in ("nominal", "calibrated") for lab in ("A", "B"))
     assert text  # every command ran

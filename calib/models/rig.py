@@ -216,8 +216,9 @@ class RigCalibrationModel:
             base_reference = None
             if structure.effects:
                 base = finish(compile_structure(spec), spec, truncate_hz=truncate)
-                base_reference = reference_from(_certain(modes(base), f"rig '{spec.name}'", spec.path), base,
-                                                f"rig '{spec.name}' without its effects")
+                own = modes(base)
+                _certain(own, f"rig '{spec.name}'", spec.path)
+                base_reference = reference_from(own, base, f"rig '{spec.name}' without its effects")
             r = modes(nominal, reference=base_reference)
         _certain(r, f"rig '{spec.name}'" + (" with its effects" if structure.effects else ""), spec.path)
         # the bodies the labels know at every evaluation: with effects the rig's own (an effect's bodies stay

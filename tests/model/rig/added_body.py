@@ -27,19 +27,52 @@ STEP_MAC = 0.9        # consecutive shapes of one mode agree at least this well,
 MIN_STEP = 1e-3       # in ln(mass): finer than this the continuation gives up (a true crossing)
 F_MAX_HZ = 200.0
 
+# issue 22 as a user writes it: a copy of the rig file with a 0.9 kg hose bracket 110 mm behind the caliper
+# on a 500 N/mm bushing (its own modes at 112-130 Hz)
+ISSUE_BODY = """
+[rigid.bracket]
+mass = "0.9 kg"
+com = "(-276, -25, -24) mm"
+inertia = "(460, 460, 460, 0, 0, 0) kg*mm^2"
 
-def with_body(spec, host: str, mass: float, local_hz: float | None, offset=(0.0, 0.0, 0.0), name: str = "bracket"):
+[bushing.Bbr]
+name = "BRACKET_MOUNT"
+a = "caliper"
+b = "bracket"
+at = "(-276, -25, -24) mm"
+z_axis = "(0, 0, 1)"
+x_axis = "(1, 0, 0)"
+k = "(500, 500, 500) N/mm"
+kr = "(4067, 4067, 4067) N*mm/deg"
+c = "(0, 0, 0) N*s/mm"
+cr = "(0, 0, 0) N*mm*s/deg"
+"""
+
+
+def issue_rig_file(folder):
+    """Write the issue's rig file (the packaged thesis rig + :data:`ISSUE_BODY`) into ``folder``; its path."""
+    from model.rig.spec.load import packaged_rig
+
+    path = folder / "bracket_rig.toml"
+    path.write_text(packaged_rig("thesis").read_text() + ISSUE_BODY)
+    return path
+
+
+def with_body(spec, host: str, mass: float, local_hz: float | None, offset=(0.0, 0.0, 0.0), name: str = "bracket",
+              damping_ratio: float = 0.0):
     """``spec`` with a rigid body ``name`` of ``mass`` kg on a bushing to ``host`` (a rigid body or
     ``"<flex>.<node>"``) at the host's point + ``offset`` (3,) m, tuned to ``local_hz`` (module
-    docstring); ``local_hz`` None: fixed to the host by a fixed joint instead (a stiff body)."""
+    docstring) and damped at ``damping_ratio`` of the body alone on its bushing; ``local_hz`` None: fixed
+    to the host by a fixed joint instead (a stiff body)."""
     at = tuple(np.asarray(_edit.endpoint_point(spec, host), float) + np.asarray(offset, float))
     inertia = tuple((mass * RADIUS ** 2 * np.eye(3)).ravel())
     spec = _edit.with_rigid(spec, S.RigidBody(name, mass, at, inertia, "test"))
     if local_hz is None:
         return _edit.with_joints(spec, add=(S.Joint(f"{name}.fix", "fixed", host, name, at, None, "test"),))
     k = mass * (2 * np.pi * local_hz) ** 2
+    c = 2 * damping_ratio * np.sqrt(k * mass)
     return _edit.with_bushing(spec, name, f"mount of {name}", host, name, at, (k,) * 3 + (k * RADIUS ** 2,) * 3,
-                              (0.0,) * 6, "test")
+                              (c,) * 3 + (c * RADIUS ** 2,) * 3, "test")
 
 
 def _best(result, shape, f_hz):

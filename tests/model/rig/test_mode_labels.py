@@ -14,7 +14,7 @@ from model.rig.effects.twins import TWINS
 from model.rig.mode_labels import (AMBIGUITY_MARGIN, LOCAL_ENERGY_LIMIT, ModeReference, label_modes,
                                    reference_from)
 from model.rig.modes import Mode, body_energies, mac, modes
-from tests.model.rig.added_body import F_MAX_HZ, body_result, continued, with_body
+from tests.model.rig.added_body import F_MAX_HZ, body_result, continued, issue_rig_file, with_body
 from tests.model.rig.label_cases import PATHS
 
 
@@ -134,35 +134,9 @@ def test_the_full_mass_is_block_diagonal_by_body_so_the_split_is_exact(spec_cali
 
 # -- the thesis rig with one more body -------------------------------------------------------------
 
-ISSUE_BODY = """
-[rigid.bracket]
-mass = "0.9 kg"
-com = "(-276, -25, -24) mm"
-inertia = "(460, 460, 460, 0, 0, 0) kg*mm^2"
-
-[bushing.Bbr]
-name = "BRACKET_MOUNT"
-a = "caliper"
-b = "bracket"
-at = "(-276, -25, -24) mm"
-z_axis = "(0, 0, 1)"
-x_axis = "(1, 0, 0)"
-k = "(500, 500, 500) N/mm"
-kr = "(4067, 4067, 4067) N*mm/deg"
-c = "(0, 0, 0) N*s/mm"
-cr = "(0, 0, 0) N*mm*s/deg"
-"""
-
-
 @pytest.fixture(scope="module")
 def issue_rig(tmp_path_factory):
-    """The issue's case as a user writes it: a copy of the rig file with a 0.9 kg bracket 110 mm behind the
-    caliper on a 500 N/mm bushing (its own modes 112-130 Hz)."""
-    from model.rig.spec.load import packaged_rig
-
-    path = tmp_path_factory.mktemp("rig") / "bracket_rig.toml"
-    path.write_text(packaged_rig("thesis").read_text() + ISSUE_BODY)
-    return path
+    return issue_rig_file(tmp_path_factory.mktemp("rig"))
 
 
 def test_the_issue_case_labels_the_rigs_modes_with_and_without_a_reference(issue_rig, unmodified):
