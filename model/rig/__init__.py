@@ -6,6 +6,8 @@ Pipeline (spec -> compiled model -> pure analyses)::
     model = compile_rig(spec, {"bushing.B3.k.z": "900 N/mm"},       # model.rig.compile (frozen RigModel)
                         effects=(AddedMass("bearing", "disc", 0.5),))   # model.rig.effects
     result = modes(model)                                           # model.rig.modes (ModalResult)
+    changed = modes(compile_rig(spec, effects=...), reference=reference_from(result, model))
+                                                                    # labels follow the rig's modes
     track(result, reference_shape)                                  # MAC tracking, fails loudly
     run = simulate_rig(model, 3.0, rig_friction_law(model.spec, "switch", model.effects))   # model.rig.sim
 
