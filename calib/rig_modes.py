@@ -3,8 +3,9 @@
 Labels (:mod:`model.rig.mode_labels`): with ``reference`` (a base rig: a path or a packaged name) by MAC
 against that rig's own labelled modes, computed with the same bushing set and the values of the
 parameter set and ``--set`` that it has; without one by the corner shares. Either way a mode whose
-kinetic energy sits mostly in bodies the reference does not have (no reference rig: bodies without a
-sensor) never takes a label, and an ambiguous label is said with its reason.
+kinetic energy sits mostly in bodies the reference does not have (no reference rig: the bodies that
+hang on the rig, :func:`model.rig.mode_labels.appendages`) never takes a label, and an ambiguous label
+is said with its reason.
 """
 from __future__ import annotations
 
@@ -102,7 +103,10 @@ def _reference(reference: str, spec, values: dict, state: str, f_max_hz: float):
     from model.rig.spec.load import load_rig
     from model.rig.spec.params import get_parameter
 
-    base = load_rig(reference, spec.bushing_set)
+    try:
+        base = load_rig(reference, spec.bushing_set)
+    except InputError as exc:   # say which option named it
+        raise InputError(f"--reference {reference}", exc.rule, exc.value, exc.fix, exc.source) from None
     own = {}
     for path, v in values.items():
         try:

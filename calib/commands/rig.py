@@ -9,8 +9,8 @@ Labels: mode A (translational) and B (rotational) are the rig's modes. With --re
 file RIG was made from, e.g. thesis) they go to the modes whose sensor shapes match BASE's own A and B
 best (MAC); without it to the largest translation / rotation share at the corner sensors. A mode with
 most of its kinetic energy in bodies the reference does not have (column 'outside': the share in the
-bodies BASE lacks; without --reference, in the bodies no sensor is on) never takes a label: it is a local resonance of those
-bodies. Two candidates within 0.1 (MAC or share) make a label ambiguous: the table says so and why.
+bodies BASE lacks; without --reference, in the bodies that hang on the rig: a body on one other body,
+carrying no sensor, contact or load) never takes a label: it is a local resonance of those bodies. Two candidates within 0.1 (MAC or share) make a label ambiguous: the table says so and why.
 """
 from __future__ import annotations
 
@@ -67,7 +67,7 @@ def run_modes(args: argparse.Namespace) -> int:
         lines.append(f"{r['mode']:>4} {r['frequency_hz']:9.2f} {r['damping_ratio']:8.4f} {r['translation_score']:6.2f} "
                      f"{r['rotation_score']:6.2f} {r['foreign_energy']:7.2f}  {body[:11]:<11} {share:4.2f}  {label}")
     lines.append("outside: kinetic energy share in bodies the reference does not have ("
-                 + ("bodies the base rig lacks" if table.reference_rig else "no reference rig: bodies without a sensor")
+                 + ("bodies the base rig lacks" if table.reference_rig else "no reference rig: bodies hanging on one other body")
                  + "); above 0.5 a mode never takes a label")
     for lab, d in result.labels.items():
         if d.index is None:

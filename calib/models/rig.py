@@ -207,24 +207,13 @@ class RigCalibrationModel:
 
     @classmethod
     def from_spec(cls, spec: S.RigSpec, effects=(), **kw) -> "RigCalibrationModel":
-        """The adapter for a loaded spec (and ``effects``); modes A/B at its own (nominal) values, labelled
-        against the rig without the effects when there are any (the rig's modes, not an effect's body's)."""
+        """The adapter for a loaded spec (and ``effects``); modes A/B at its own (nominal) values
+        (:func:`_nominal_reference`)."""
         truncate = kw.get("truncate_hz")
         with threadpool_limits(1):
             structure = compile_structure(spec, effects)
-            nominal = finish(structure, spec, truncate_hz=truncate)
-            base_reference = None
-            if structure.effects:
-                base = finish(compile_structure(spec), spec, truncate_hz=truncate)
-                own = modes(base)
-                _certain(own, f"rig '{spec.name}'", spec.path)
-                base_reference = reference_from(own, base, f"rig '{spec.name}' without its effects")
-            r = modes(nominal, reference=base_reference)
-        _certain(r, f"rig '{spec.name}'" + (" with its effects" if structure.effects else ""), spec.path)
-        # the bodies the labels know at every evaluation: with effects the rig's own (an effect's bodies stay
-        # foreign), without the bodies carrying a sensor (a rig file with a body of its own has no base)
-        reference = dataclasses.replace(reference_from(r, nominal, f"the nominal of rig '{spec.name}'"),
-                                        bodies=None if base_reference is None else base_reference.bodies)
+            reference = _nominal_reference(spec, structure.effects, finish(structure, spec, truncate_hz=truncate),
+                                           truncate, f"rig '{spec.name}'", spec.path)
         return cls(spec, spec.bushing_set, reference, structure, default_space(spec, structure.effects),
                    structure.effects, **kw)
 
@@ -238,8 +227,10 @@ class RigCalibrationModel:
         return dict(self.reference.frequencies_hz)
 
     def at_nominal(self, values: dict) -> "RigCalibrationModel":
-        """The same model tracking modes A/B at ``values`` ({path: SI}) instead of the spec's own
-        (labelled against the spec's own, so a study starting elsewhere keeps the rig's modes).
+        """The same model tracking modes A/B at ``values`` ({path: SI}) instead of the spec's own: the
+        modes there that carry the spec's own labels (by MAC against them, at least ``mac_threshold``;
+        the estimates of the anchor study hold B's shape at 0.64 and 0.49 in two modes whose rotation
+        shares, 0.64 and 0.56, would not tell them apart).
 
         A study whose nominal differs from the rig file (e.g. the anchor study starting from the
         estimates) follows the modes it starts from.
@@ -446,6 +437,24 @@ class RigCalibrationModel:
         found = self.tracked_modes(values)
         return {k: mac(self.reference_shapes[k], found[k].mode.shape) for k in found}
 
+
+
+def _nominal_reference(spec: S.RigSpec, effects: tuple, model, truncate_hz, element: str, source) -> ModeReference:
+    """Modes A and B of ``model`` (``spec`` with ``effects``, compiled at the nominal) as the adapter's
+    reference. With effects they are labelled against the rig without them (``spec`` alone, labelled by its
+    own rule) and the bodies the labels know at every evaluation are the rig's own (an effect's bodies stay
+    foreign); without effects by the rule for a rig file on its own (:mod:`model.rig.mode_labels`).
+    InputError when a label is lost or ambiguous there."""
+    base_reference = None
+    if effects:
+        base = finish(compile_structure(spec), spec, truncate_hz=truncate_hz)
+        own = modes(base)
+        _certain(own, element, source)
+        base_reference = reference_from(own, base, f"rig '{spec.name}' without its effects")
+    result = modes(model, reference=base_reference)
+    _certain(result, element + (" with its effects" if effects else ""), source)
+    return dataclasses.replace(reference_from(result, model, f"the nominal of rig '{spec.name}'"),
+                               bodies=None if base_reference is None else base_reference.bodies)
 
 
 def _certain(result, element: str, source) -> dict:

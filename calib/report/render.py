@@ -124,7 +124,7 @@ def _identifiability(data: ReportData) -> list[str]:
 
 _MODE_LABEL_RULE = (f"Which stick mode carries label A and which B, by MAC against the nominal modes A and B. A mode "
                     f"with more than {LOCAL_ENERGY_LIMIT:g} of its kinetic energy in bodies the labels do not know (a "
-                    f"body an effect added; without effects, a body no sensor is on) never takes a label; two "
+                    f"body an effect added; without effects, a body hanging on one other body) never takes a label; two "
                     f"candidates within {AMBIGUITY_MARGIN:g} of each other make a label ambiguous, and an evaluation "
                     f"with a lost or ambiguous label fails with that reason (docs/mode_labels.md).")
 

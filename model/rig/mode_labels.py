@@ -8,9 +8,9 @@ with a pivot"), Table 4.1. Two things decide it, in this order:
    :data:`LOCAL_ENERGY_LIMIT`) in bodies the reference does not know never takes a label: it is a
    local resonance of those bodies (a bracket on a soft bushing, a frame under the consoles), however
    much it moves the sensors. The bodies the reference knows are the reference rig's bodies; without
-   a reference rig (a rig file on its own, or ODS shapes measured at the sensors) they are the bodies
-   that carry a sensor (the ODS sees the rig through them: modes A and B of the thesis rig hold 0.92
-   and 0.82 of their kinetic energy there, its suspension-fork modes 0.27 and 0.19).
+   a reference rig (a rig file on its own, or ODS shapes measured at the sensors) they are the rig's
+   bodies less its :func:`appendages`, the bodies that hang on one other body and carry no sensor,
+   contact or load (a bracket added to a copy of the rig file is one; the thesis rig has none).
 2. **Which shape it has.** With a reference (:class:`ModeReference`: the labelled modes of the
    unmodified rig, or measured ODS shapes), each label goes to the eligible mode whose sensor shape
    has the largest MAC with the reference's shape, at least ``min_mac`` (default
@@ -37,7 +37,7 @@ so the same margin applies. "Mostly" in the energy rule is the same majority.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Mapping
 
@@ -59,7 +59,7 @@ class ModeReference:
     shapes : {label: (n_channels,) complex} sensor shapes of the reference modes (one per label it has);
     frequencies_hz : {label: Hz} their frequencies (the tie-breaker); channels : the sensor channels of
     the shapes (``"a1.x"``, ...); bodies : the reference rig's body names (rigid and flexible), or None
-    when the reference is not a rig (measured ODS shapes): then the bodies carrying a sensor stand in;
+    when the reference is not a rig (measured ODS shapes): then the rig's bodies less its appendages;
     source : what the reference is, for tables and messages.
     """
 
@@ -86,9 +86,9 @@ class LabelDecision:
 
     index : the labelled mode's position in :attr:`model.rig.modes.ModalResult.modes` (None: no mode
     takes the label); score : its MAC with the reference shape (criterion ``"mac"``) or its share
-    (``"share"``); rival, rival_score : the runner-up among the eligible modes (None, nan if none);
-    ambiguous : the runner-up is within :data:`AMBIGUITY_MARGIN` (or the best match is the other
-    label's); note : why it is ambiguous or why no mode takes the label, "" when the label is clear.
+    (``"share"``); rival, rival_score : the runner-up (None, nan if none); ambiguous : a rival within
+    :data:`AMBIGUITY_MARGIN`, or another cause of the module docstring's "Ambiguity"; note : why it
+    is ambiguous or why no mode takes the label, "" when the label is clear.
     """
 
     label: str
@@ -123,14 +123,44 @@ def reference_from(result, model, source: str | None = None) -> ModeReference:
                          source or f"rig '{spec.name}' ({spec.bushing_set} bushings, {result.state} state)")
 
 
+def mac(a: np.ndarray, b: np.ndarray) -> float:
+    """Modal assurance criterion |a^H b|^2 / (|a|^2 |b|^2) of two complex shapes."""
+    return float(abs(np.vdot(a, b)) ** 2 / (np.vdot(a, a).real * np.vdot(b, b).real))
+
+
+def appendages(spec) -> frozenset:
+    """The bodies of ``spec`` that hang on the rig rather than belong to it: a body connected to exactly
+    one other body (or to ground alone), by any number of joints, bushings or springs, that carries no
+    sensor, pad contact, wire, chamber or drive, removed again and again (a bracket on the caliper, a
+    bracket on that bracket). The thesis rig has none."""
+    body = lambda endpoint: endpoint.partition(".")[0]  # noqa: E731
+    links = [(j.a, j.b) for j in spec.joints.values()] + [(b.a, b.b) for b in spec.bushings.values()]
+    links += [(s.a, s.b) for s in spec.springs.values()]
+    links = [(body(a), body(b)) for a, b in links if body(a) != body(b)]
+    anchored = {body(s.body) for s in spec.sensors.values()} | {body(c.pad) for c in spec.contacts.values()}
+    anchored |= {body(c.disc) for c in spec.contacts.values()} | {body(e) for e in (
+        spec.wire.a, spec.wire.b, spec.chamber.a, spec.chamber.b)}
+    drive = spec.joints[spec.drive.joint]
+    anchored |= {body(drive.a), body(drive.b)}
+    remaining = set(spec.rigid) | set(spec.flex)
+    pruned: set = set()
+    while True:
+        leaves = [n for n in remaining - anchored
+                  if len({b if a == n else a for a, b in links if n in (a, b)} - pruned) <= 1]
+        if not leaves:
+            return frozenset(pruned)
+        pruned |= set(leaves)
+        remaining -= set(leaves)
+
+
 def known_bodies(model, reference: ModeReference | None) -> frozenset:
     """The coordinate bodies of ``model`` (rigid groups, flexible bodies: the prefixes of
     ``model.full_names``) that the reference knows: those with a member among ``reference.bodies``, or,
-    without a reference rig, those carrying a sensor."""
+    without a reference rig, among the rig's bodies less its :func:`appendages`."""
     if reference is not None and reference.bodies is not None:
         members = reference.bodies
     else:
-        members = frozenset(s.body.partition(".")[0] for s in model.spec.sensors.values())
+        members = (frozenset(model.spec.rigid) | frozenset(model.spec.flex)) - appendages(model.spec)
     groups = {g: set(m) for g, m in model.rigid_groups.items()}
     known = {g for g, m in groups.items() if m & members}
     return frozenset(known | (set(model.spec.flex) & members))
@@ -171,8 +201,6 @@ def label_modes(modes, band, reference: ModeReference | None, known: frozenset, 
 
     Returns {label: LabelDecision} for every label (with a reference: the labels it has), A first.
     """
-    from model.rig.modes import mac
-
     if reference is None:
         criteria = [_Criterion("A", "share", "translation share", lambda k: modes[k].translation_score, SHARE_MIN, None),
                     _Criterion("B", "share", "rotation share", lambda k: modes[k].rotation_score, SHARE_MIN, None)]
@@ -228,8 +256,8 @@ def _decide(modes, band, c: _Criterion, taken: dict, margin: float, known, sourc
         notes.append(f"the mode taken has {_foreign(modes[chosen], known)}, within {margin:g} of the limit "
                      f"{LOCAL_ENERGY_LIMIT:g}")
     merged = [k for k in taken if k in band and c.score(k) > c.score(chosen)]
-    if c.f_ref is not None and merged and c.score(merged[0]) >= c.minimum:
-        k = merged[0]
+    if c.f_ref is not None and merged and max(c.score(k) for k in merged) >= c.minimum:
+        k = max(merged, key=c.score)
         notes.append(f"its best match, {_describe(modes, k, c.score(k), c.what)}, is mode {taken[k]}'s: the "
                      f"reference shapes of {taken[k]} and {c.label} merged")
     others = [k for k in free if k != chosen] + rivals
@@ -239,4 +267,4 @@ def _decide(modes, band, c: _Criterion, taken: dict, margin: float, known, sourc
 
 
 __all__ = ["AMBIGUITY_MARGIN", "LABELS", "LABEL_MAC_MIN", "LOCAL_ENERGY_LIMIT", "LabelDecision", "ModeReference",
-           "SHARE_MIN", "known_bodies", "label_modes", "reference_from"]
+           "SHARE_MIN", "appendages", "known_bodies", "label_modes", "mac", "reference_from"]

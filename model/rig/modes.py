@@ -13,7 +13,8 @@ mass matrix is block-diagonal by body.
 
 Labels (:mod:`model.rig.mode_labels`): by MAC against a :class:`~model.rig.mode_labels.ModeReference`
 (the unmodified rig's labelled modes, ``reference=``) or, without one, by the shares; a mode whose
-kinetic energy sits mostly in bodies the reference does not have never takes a label.
+kinetic energy sits mostly in bodies the reference does not have never takes a label. (``mac`` lives
+there and is imported here, where its callers have always found it.)
 """
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ import scipy.linalg as sla
 
 from core.errors import EvaluationFailure, InputError
 from core.threads import one_blas_thread
-from model.rig.mode_labels import LABEL_MAC_MIN, LabelDecision, ModeReference, known_bodies, label_modes
+from model.rig.mode_labels import LABEL_MAC_MIN, LabelDecision, ModeReference, known_bodies, label_modes, mac
 
 CORNER_SENSORS = ("a1", "a2", "a3", "a4", "a5", "a6")
 
@@ -91,11 +92,6 @@ class TrackResult:
     index: int
     mac: float
     second_mac: float
-
-
-def mac(a: np.ndarray, b: np.ndarray) -> float:
-    """Modal assurance criterion |a^H b|^2 / (|a|^2 |b|^2) of two complex shapes."""
-    return float(abs(np.vdot(a, b)) ** 2 / (np.vdot(a, a).real * np.vdot(b, b).real))
 
 
 def complex_modes(state) -> tuple[np.ndarray, np.ndarray]:

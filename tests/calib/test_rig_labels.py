@@ -43,34 +43,32 @@ def spec_calibrated():
     return load_rig("thesis", "thesis-calibrated")
 
 
-def test_a_label_on_the_bodys_mode_fails_the_evaluation_with_its_reason(bracket_model):
+def test_an_ambiguous_label_fails_the_evaluation_with_its_reason(bracket_model):
     clear = bracket_model.evaluate({})
     assert clear["mode_b_frequency"] == pytest.approx(bracket_model.reference.frequencies_hz["B"])
-    # 0.9 kg: B's continuation (45.09 Hz, MAC 0.91 with the nominal B) holds 0.55 of its energy in the
-    # bracket (0.63 with the other bodies no sensor is on): refused, and no other mode reaches MAC 0.7
-    with pytest.raises(EvaluationFailure, match=r"no mode B in the stick state: the best, .* is below the threshold "
-                                                r"0.7 .*mode 4 \(45.09 Hz, MAC 0.91\) is left out: .*'bracket' 0.55"):
+    # 0.9 kg (its modes at 48.9 Hz): B's continuation (45.09 Hz, MAC 0.91 with the nominal B) holds 0.55 of
+    # its energy in the bracket, within 0.1 of the limit: it may not take B, and the mode that does is flagged
+    with pytest.raises(EvaluationFailure, match=r"mode B is ambiguous in the stick state: mode 4 \(45.09 Hz, MAC "
+                                                r"0.91\) holds mode B's shape as well but has 0.55 .*'bracket' 0.55"):
         bracket_model.evaluate({"body.bracket.mass": 0.9})
-    # 0.8 kg (its modes at 51.9 Hz): B holds 0.47 of its energy in bodies without a sensor (the bracket 0.36),
-    # within the margin 0.1 of the limit: the label is ambiguous and the evaluation fails with that reason
-    with pytest.raises(EvaluationFailure, match=r"mode B is ambiguous in the stick state: the mode taken has 0.47 .*"
-                                                r"\('bracket' 0.36\), within 0.1 of the limit 0.5"):
-        bracket_model.evaluate({"body.bracket.mass": 0.8})
+    # 0.85 kg (50.3 Hz): the mode B continues into holds 0.45 of its energy in the bracket
+    with pytest.raises(EvaluationFailure, match=r"mode B is ambiguous in the stick state: the mode taken has 0.45 .*"
+                                                r"\('bracket' 0.45\), within 0.1 of the limit 0.5"):
+        bracket_model.evaluate({"body.bracket.mass": 0.85})
 
 
 def test_the_report_states_each_sets_labels_and_leaves_out_shapes_it_cannot_name(bracket_model):
     sets = {"nominal": {}, "calibrated": {"body.bracket.mass": 0.9}}
     labels = model_mode_labels(bracket_model, sets)
-    assert labels["nominal"]["labels"]["B"]["mode"] == 4 and labels["calibrated"]["labels"]["B"]["mode"] is None
+    assert not labels["nominal"]["labels"]["B"]["ambiguous"] and labels["calibrated"]["labels"]["B"]["ambiguous"]
     lines = mode_label_statements(labels)
     assert lines[0].startswith("nominal: A = mode 3 at ") and "AMBIGUOUS" not in lines[0]
-    assert lines[1].startswith("calibrated: A = mode 3 at ") and " No mode B: the best, " in lines[1]
+    assert "AMBIGUOUS" in lines[1] and " Mode B is ambiguous: mode 4 (45.09 Hz, MAC 0.91) holds" in lines[1]
     assert set(model_mode_shapes(bracket_model, sets)) == {"nominal"}
     assert json.loads(json.dumps(labels)) == labels          # JSON-ready as the report's file needs
-    ambiguous = {"reference": "the nominal", "labels": {"B": {
-        "mode": 5, "frequency_hz": 50.0, "criterion": "mac", "score": 0.52, "ambiguous": True, "note": "two within"}}}
-    assert mode_label_statements({"optimum": ambiguous}) == [
-        "optimum: B = mode 5 at 50.00 Hz (MAC 0.52, AMBIGUOUS), against the nominal. Mode B is ambiguous: two within."]
+    lost = {"reference": "the nominal", "labels": {"B": {"mode": None, "note": "the best, mode 8, is below 0.7"}}}
+    assert mode_label_statements({"optimum": lost}) == [
+        "optimum: no labelled mode, against the nominal. No mode B: the best, mode 8, is below 0.7."]
 
 
 def test_with_an_effect_that_adds_a_body_the_labels_stay_on_the_rigs_modes(spec_calibrated):

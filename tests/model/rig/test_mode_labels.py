@@ -172,7 +172,7 @@ BODIES = [
     ("caliper", 0.9, 6.0, (0.0, 0.0, 0.0)),            # below the band
     ("caliper", 0.9, 300.0, (0.0, 0.0, 0.0)),          # above the band
     ("caliper", 0.9, 5000.0, (0.0, 0.0, 0.0)),         # a stiff bushing
-    ("lca.b5", 1.0, 30.0, (0.0, 0.0, 0.0)),            # on a body without a sensor, at A's frequency
+    ("lca.b5", 1.0, 30.0, (0.0, 0.0, 0.0)),            # on the LCA (no sensor), at A's frequency
     ("disc", 0.5, 90.0, (0.0, 0.0, 0.1)),              # on the disc
 ]
 FAST = {0, 1, 4, 6}   # the default suite; every case runs with -m slow
