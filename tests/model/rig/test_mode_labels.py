@@ -132,6 +132,20 @@ def test_the_full_mass_is_block_diagonal_by_body_so_the_split_is_exact(spec_cali
     assert all(abs(sum(m.kinetic_energy.values()) - 1.0) < 1e-12 for m in r.modes)
 
 
+def test_appendages_are_the_bodies_hanging_on_one_other_body(spec_calibrated):
+    from model.rig.effects import _edit
+    from model.rig.mode_labels import appendages
+
+    assert appendages(spec_calibrated) == frozenset()           # every body of the thesis rig is on a load path
+    one = with_body(spec_calibrated, "caliper", 0.9, 118.0)
+    assert appendages(one) == {"bracket"}
+    chain = with_body(one, "bracket", 0.2, 200.0, name="clip")  # a clip on the bracket: both hang
+    assert appendages(chain) == {"bracket", "clip"}
+    brace = _edit.with_bushing(one, "brace", "brace to the knuckle", "bracket", "knuckle.pin_top",
+                               spec_calibrated.rigid["caliper"].com, (1e6,) * 6, (0.0,) * 6, "test")
+    assert appendages(brace) == frozenset()                     # between two bodies: the rig's own
+
+
 # -- the thesis rig with one more body -------------------------------------------------------------
 
 @pytest.fixture(scope="module")
