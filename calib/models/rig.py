@@ -42,7 +42,7 @@ perturbation, ``stick_slip_frequency`` of a stable orbit by the implicit functio
 shooting equations, ``static_friction_coefficient`` by a central difference; the other stick-slip
 features not (the caller differences them).
 
-Evaluations run with BLAS limited to one thread (``threadpoolctl``): the matrices are ~160 x 160,
+Evaluations run with BLAS limited to one thread (:func:`core.threads.blas_single`): the matrices are ~160 x 160,
 where OpenBLAS's threads cost more than they give (measured on 2 loaded cores: compile 1.9 s ->
 0.05 s, complex modes 1.5 s -> 0.04 s). Compiled structure is reused between evaluations that only
 change bushing, contact-law and friction values (:mod:`model.rig.compile` ``compile_structure`` /
@@ -57,13 +57,13 @@ from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from calib.models.base import FeatureJacobian
 from calib.models.rig_orbit import PADS, Orbit, OrbitSearch, find_orbit, orbit_features
 from calib.models.rig_time import TIME_LAWS, time_law
 from calib.parameters import Parameter, ParameterSpace, Physical
 from core.errors import EvaluationFailure, InputError
+from core.threads import blas_single
 from model.rig import effects as E
 from model.rig.compile import Structure, compile_rig, compile_structure, finish, structure_paths
 from model.rig.modes import mac, modes, track
@@ -205,7 +205,7 @@ class RigCalibrationModel:
     def from_spec(cls, spec: S.RigSpec, effects=(), **kw) -> "RigCalibrationModel":
         """The adapter for a loaded spec (and ``effects``); reference shapes A/B from its own (nominal) values."""
         truncate = kw.get("truncate_hz")
-        with threadpool_limits(1):
+        with blas_single():
             structure = compile_structure(spec, effects)
             r = modes(finish(structure, spec, truncate_hz=truncate))
         refs, freqs = {}, {}
@@ -228,7 +228,7 @@ class RigCalibrationModel:
         changed = {k: v for k, v in values.items() if v != self.parameters.nominal()[k]}
         if not changed:
             return self
-        with threadpool_limits(1):
+        with blas_single():
             r = modes(self.compiled(changed), "stick")
         refs, freqs = {}, {}
         for label in ("A", "B"):
@@ -298,7 +298,7 @@ class RigCalibrationModel:
     def tracked_modes(self, values: dict, compiled=None) -> dict:
         """{"A"|"B": TrackResult} of the stick state at ``values`` (or of ``compiled``, the compiled
         model at those values), by MAC against the nominal shapes."""
-        with threadpool_limits(1):
+        with blas_single():
             result = modes(self.compiled(values) if compiled is None else compiled, "stick")
         found = {}
         for label, ref in self.reference_shapes.items():
@@ -314,7 +314,7 @@ class RigCalibrationModel:
         return found
 
     def evaluate(self, values: dict[str, float]) -> dict[str, float]:
-        with threadpool_limits(1):
+        with blas_single():
             compiled = self.compiled(values)
         found = self.tracked_modes(values, compiled)
         out = {"mode_a_frequency": found["A"].mode.frequency_hz, "mode_b_frequency": found["B"].mode.frequency_hz,
@@ -325,7 +325,7 @@ class RigCalibrationModel:
             from calib.models.rig_dataset import dataset_feature_values
 
             rig_values, effect_values = E.split_values({k: float(v) for k, v in values.items()})
-            with threadpool_limits(1):
+            with blas_single():
                 out.update(dataset_feature_values(with_values(self.spec, rig_values),
                                                   E.with_effect_values(self.effects, effect_values), self.requests,
                                                   self.friction, self.duration))
@@ -334,7 +334,7 @@ class RigCalibrationModel:
         elif self.time_domain:
             from calib.models.rig_time import time_domain_features
 
-            with threadpool_limits(1):
+            with blas_single():
                 out.update(time_domain_features(compiled, self.duration, self.transient, self.friction, self.pads))
         return out
 
@@ -355,7 +355,7 @@ class RigCalibrationModel:
             if key in self._memo:
                 self._memo.move_to_end(key)
                 return self._memo[key]
-        with threadpool_limits(1):
+        with blas_single():
             compiled = self.compiled(values) if compiled is None else compiled
             found = find_orbit(compiled, self.law(compiled, "switch"), self.orbit_search)
         with self._memo_lock:
@@ -373,7 +373,7 @@ class RigCalibrationModel:
         fail (a lost mode)."""
         from calib.models.rig_jacobian import rig_feature_jacobian
 
-        with threadpool_limits(1):
+        with blas_single():
             return rig_feature_jacobian(self, values, directions, features)
 
     def spectra(self, values: dict) -> dict:
@@ -382,7 +382,7 @@ class RigCalibrationModel:
         simulation needs the untruncated model; with ``truncate_hz`` set it is recompiled without."""
         from calib.models.rig_time import caliper_spectrum_at
 
-        with threadpool_limits(1):
+        with blas_single():
             compiled = self.compiled(values)
             if self.truncate_hz is not None:
                 rig_values, effect_values = E.split_values(dict(values))
