@@ -20,7 +20,7 @@ condition) into the quantities a rig measurement gives, each with its uncertaint
   modes of Table 6.1.
 
 Uncertainties. The cycle features, stick modes and band levels come from the same moving-block
-bootstrap over the counted cycles (:func:`signals.bootstrap.block_bootstrap`; band levels over fixed 0.25 s blocks
+bootstrap over the counted cycles (:func:`signals.bootstrap.block_bootstrap_counts`; band levels over fixed 0.25 s blocks
 when the force shows no cycles), so their covariance is known (``covariance``). The resonances
 carry the jackknife over Welch segments and the bin-interpolation floor
 (:func:`signals.frf.resonance_uncertainty`).
@@ -40,7 +40,9 @@ from scipy import signal
 from calib.data.channels import ACCELEROMETERS, AXES, ODS_SENSORS
 from calib.data.dataset import OperatingCondition, RigDataset
 from core.errors import InputError
-from signals.bootstrap import block_bootstrap
+from core.threads import one_blas_thread
+from signals.bootstrap import block_bootstrap_counts
+from signals.filters import butter_sos, decimate
 from signals.frf import FRF, Resonance, h1_frf, peaks_between, resonance_uncertainties, resonances
 from signals.sawtooth import DEFAULT_LOWPASS_HZ, SawtoothCycles, sawtooth_cycles
 
@@ -61,7 +63,8 @@ class FeatureSettings:
     bands : ((lo, hi), ...) Hz of the band levels; frf_band : (lo, hi) Hz of the resonance search;
     frf_segments : record length / segment length; max_resonances; n_boot; seed (bootstrap);
     modal_band : (lo, hi) Hz of the stick modes; modal_rate : Hz the ERA works at (decimated);
-    era_order, era_rows : realisation order and Hankel block rows; stick_margin_s : trimmed from both
+    era_order, era_rows : realisation order and Hankel block rows; era_method : "gram" or "svd"
+    (:func:`signals.era.free_decay_poles`; the same poles to 2e-8 relative); stick_margin_s : trimmed from both
     ends of a stick phase."""
 
     transient_s: float | None = None
@@ -76,6 +79,7 @@ class FeatureSettings:
     modal_rate: float = 1250.0
     era_order: int = 30
     era_rows: int = 15
+    era_method: str = "gram"
     stick_margin_s: float = 0.01
 
 
@@ -140,15 +144,14 @@ def _band_energy(dataset: RigDataset, bands, start: int, bounds: np.ndarray) -> 
     top = max(hi for _, hi in bands)
     q = max(int(fs // (5.0 * top)), 1)    # decimate to >= 5x the highest band edge (polyphase FIR)
     if q > 1:
-        acc = signal.resample_poly(acc, 1, q, axis=0)
+        acc = decimate(acc, q)
         fs = fs / q
         bounds = bounds // q
     cols = []
     for lo, hi in bands:
         if not 0 < lo < hi < 0.5 * fs:
             raise InputError("band", f"must satisfy 0 < lo < hi < {0.5 * fs:g} Hz", (lo, hi), "choose a band below Nyquist")
-        sos = signal.butter(4, [lo, hi], btype="bandpass", fs=fs, output="sos")
-        y = signal.sosfiltfilt(sos, acc, axis=0)
+        y = signal.sosfiltfilt(butter_sos(4, (lo, hi), "bandpass", fs), acc, axis=0)
         mag2 = (y ** 2).reshape(y.shape[0], len(SENSORS), 3).sum(axis=2)
         c = np.cumsum(np.vstack([np.zeros((1, len(SENSORS))), mag2]), axis=0)
         cols.append(c[bounds[1:]] - c[bounds[:-1]])
@@ -162,8 +165,10 @@ def _frf(dataset: RigDataset, settings: FeatureSettings) -> FRF:
                   dataset.sample_rate, nper, f_max=1.5 * settings.frf_band[1])
 
 
+@one_blas_thread
 def extract_features(dataset: RigDataset, settings: FeatureSettings = FeatureSettings()) -> DatasetFeatures:
-    """Features of ``dataset`` with uncertainties (module docstring)."""
+    """Features of ``dataset`` with uncertainties (module docstring); one BLAS thread
+    (:func:`core.threads.one_blas_thread`), in whichever process it runs."""
     missing = [c for c in ("F",) + tuple(f"{s}{a}" for s in SENSORS for a in AXES) if c not in dataset.channel_names]
     if missing:
         raise InputError("dataset", "must have the rod force F and the accelerometers a1..a9 (Table 3.1)", missing,
@@ -191,18 +196,26 @@ def extract_features(dataset: RigDataset, settings: FeatureSettings = FeatureSet
     mode_f = np.array([m.frequencies for m in modes]).T if modes else np.zeros((n_blocks, 0))
     mode_z = np.array([m.dampings for m in modes]).T if modes else np.zeros((n_blocks, 0))
 
-    def statistic(idx):
+    if has:     # per cycle: the sums the statistics are ratios of (block_bootstrap_counts)
+        per_cycle = np.column_stack([cycles.period_s, cycles.fall_s, cycles.peak_n, cycles.trough_n])
+        mode_ok = np.isfinite(np.hstack([mode_f, mode_z]))
+        mode_v = np.where(mode_ok, np.hstack([mode_f, mode_z]), 0.0)
+
+    def statistic(W):
+        """(r, k) features of the resamples with cycle counts W (r, n_blocks)."""
         out = []
         if has:
-            period, fall = cycles.period_s[idx], cycles.fall_s[idx]
-            out += [idx.size / period.sum(), (period.sum() - fall.sum()) / fall.sum(), cycles.peak_n[idx].mean(),
-                    cycles.trough_n[idx].mean()]
-            out += list(_nanmean(mode_f[idx])) + list(_nanmean(mode_z[idx]))
-        e = energy[idx].sum(axis=0) / counts[idx].sum()
-        out += list(10.0 * np.log10(np.maximum(e, 1e-300)))
-        return np.array(out)
+            period, fall, peak, trough = (W @ per_cycle).T
+            n = W.sum(axis=1)
+            out += [n / period, (period - fall) / fall, peak / n, trough / n]
+            hits = W @ mode_ok
+            with np.errstate(invalid="ignore", divide="ignore"):
+                out += list((np.where(hits > 0, (W @ mode_v) / np.maximum(hits, 1), np.nan)).T)
+        e = (W @ energy) / (W @ counts)[:, None]
+        out += list((10.0 * np.log10(np.maximum(e, 1e-300))).T)
+        return np.column_stack(out) if out else np.zeros((W.shape[0], 0))
 
-    boot = block_bootstrap(n_blocks, statistic, n_boot=settings.n_boot, seed=settings.seed)
+    boot = block_bootstrap_counts(n_blocks, statistic, n_boot=settings.n_boot, seed=settings.seed)
     features = []
     k = 0
     if has:
@@ -238,13 +251,6 @@ def extract_features(dataset: RigDataset, settings: FeatureSettings = FeatureSet
                            tuple(clusters))
 
 
-def _nanmean(x: np.ndarray) -> np.ndarray:
-    """Column means over the finite entries of ``x`` (n, k); nan for a column without any."""
-    ok = np.isfinite(x)
-    n = ok.sum(axis=0)
-    return np.where(n > 0, np.where(ok, x, 0.0).sum(axis=0) / np.maximum(n, 1), np.nan)
-
-
 def _stick_modes(dataset: RigDataset, cycles: SawtoothCycles, settings: FeatureSettings) -> list:
     """Mode clusters of the free vibration in the stick phases (module docstring); one window per cycle."""
     from signals.era import cluster_modes, free_decay_poles
@@ -252,12 +258,10 @@ def _stick_modes(dataset: RigDataset, cycles: SawtoothCycles, settings: FeatureS
     fs = dataset.sample_rate
     q = max(int(round(fs / settings.modal_rate)), 1)
     acc = dataset.signals[:, [dataset.index(c) for c in FRF_CHANNELS]]
-    if q > 1:
-        acc = signal.resample_poly(acc, 1, q, axis=0)
+    acc = decimate(acc, q)
     fsd = fs / q
     lo, hi = settings.modal_band
-    sos = signal.butter(4, [lo * 0.8, min(hi * 1.2, 0.45 * fsd)], btype="bandpass", fs=fsd, output="sos")
-    acc = signal.sosfiltfilt(sos, acc, axis=0)
+    acc = signal.sosfiltfilt(butter_sos(4, (lo * 0.8, min(hi * 1.2, 0.45 * fsd)), "bandpass", fsd), acc, axis=0)
     t0 = dataset.start_time
     windows = []
     need = settings.era_rows + settings.era_order + 10
@@ -267,7 +271,8 @@ def _stick_modes(dataset: RigDataset, cycles: SawtoothCycles, settings: FeatureS
         if i1 - i0 < need:
             windows.append((np.zeros(0, complex), np.zeros((acc.shape[1], 0), complex)))
             continue
-        windows.append(free_decay_poles(acc[i0:i1], 1.0 / fsd, settings.era_order, settings.era_rows))
+        windows.append(free_decay_poles(acc[i0:i1], 1.0 / fsd, settings.era_order, settings.era_rows,
+                                        settings.era_method))
     return cluster_modes(windows, f_min=lo, f_max=hi, min_fraction=0.25)
 
 

@@ -25,6 +25,7 @@ from calib.data.build import build_dataset, default_channels
 from calib.data.channels import ACCELERATION_CHANNELS
 from calib.data.dataset import OperatingCondition, RigDataset
 from core.errors import InputError
+from signals.filters import butter_sos
 
 
 @dataclass(frozen=True)
@@ -84,16 +85,16 @@ def apply_sensor_chain(t, accelerations, rod_force, rod_position, pressure, *, c
         scalars.append(arr)
     channels = channels or default_channels()
     # project rig-frame vectors on each accelerometer channel's sensing direction
-    sensed = np.empty_like(acc)
+    raw = np.empty((n, 30))
     by_name = {c.name: c for c in channels}
     for j, name in enumerate(ACCELERATION_CHANNELS):
         s = 3 * (j // 3)
-        sensed[:, j] = acc[:, s:s + 3] @ by_name[name].direction
-    raw = np.column_stack([sensed] + scalars)
+        raw[:, j] = acc[:, s:s + 3] @ by_name[name].direction
+    raw[:, 27:] = np.column_stack(scalars)
     # 1. anti-alias and resample
     cutoff = chain.anti_alias_fraction * fs
     if cutoff < 0.5 * fs_in:
-        sos = signal.butter(8, cutoff, btype="lowpass", fs=fs_in, output="sos")
+        sos = butter_sos(8, cutoff, "lowpass", fs_in)
         zi = signal.sosfilt_zi(sos)[:, :, None] * raw[0][None, None, :]  # start settled
         raw, _ = signal.sosfilt(sos, raw, axis=0, zi=zi)
     t = np.asarray(t, dtype=float)
@@ -102,7 +103,7 @@ def apply_sensor_chain(t, accelerations, rod_force, rod_position, pressure, *, c
     if abs(fs_in - fs) > 1e-9 * fs:
         raw = np.column_stack([np.interp(t_out, t, raw[:, j]) for j in range(raw.shape[1])])
     # 2. AC coupling of the accelerometers (causal, as the charge amplifier)
-    sos_hp = signal.butter(chain.ac_order, chain.ac_corner_hz, btype="highpass", fs=fs, output="sos")
+    sos_hp = butter_sos(chain.ac_order, chain.ac_corner_hz, "highpass", fs)
     raw[:, :27] = signal.sosfilt(sos_hp, raw[:, :27], axis=0)
     # 3. noise
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)

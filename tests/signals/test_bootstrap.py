@@ -24,3 +24,26 @@ def test_correlated_statistics_share_a_covariance():
     # the second statistic is twice the first: correlation 1 and sd ratio 2 exactly
     assert r.covariance[0, 1] / np.sqrt(r.covariance[0, 0] * r.covariance[1, 1]) == pytest.approx(1.0, abs=1e-9)
     assert r.sigma[1] / r.sigma[0] == pytest.approx(2.0, rel=1e-9)
+
+
+def test_the_counts_form_draws_the_same_resamples_as_the_index_form():
+    from signals.bootstrap import block_bootstrap_counts
+
+    rng = np.random.default_rng(5)
+    a, b = rng.normal(3.0, 1.0, size=47), rng.uniform(1.0, 2.0, size=47)
+    a[[4, 30]] = np.nan     # a cycle without the quantity: means over the finite ones
+    ok = np.isfinite(a)
+
+    def by_index(i):
+        return np.array([np.nanmean(a[i]), b[i].sum() / a[i][np.isfinite(a[i])].size, i.size / b[i].sum()])
+
+    def by_counts(W):
+        hits = W @ ok
+        return np.column_stack([(W @ np.where(ok, a, 0.0)) / hits, (W @ b) / hits, W.sum(axis=1) / (W @ b)])
+
+    r1 = block_bootstrap(a.size, by_index, n_boot=300, seed=9)
+    r2 = block_bootstrap_counts(a.size, by_counts, n_boot=300, seed=9)
+    # the same draws: equal to rounding (sums taken in another order), not merely in distribution
+    assert r2.estimate == pytest.approx(r1.estimate, rel=1e-12)
+    assert r2.covariance == pytest.approx(r1.covariance, rel=1e-9)
+    assert (r2.n_boot, r2.block) == (r1.n_boot, r1.block)

@@ -62,3 +62,45 @@ def test_the_thesis_rig_simulated_shows_its_stick_modes():
     keys = fe.by_key()
     assert {"stick_slip_frequency@F", "peak_rod_force@F", "band_level_10_80hz@a1"} <= set(keys)
     assert all(np.isfinite(f.sigma) and f.sigma >= 0 for f in fe.features)
+
+
+def _stick_windows(monkeypatch, dataset) -> list:
+    """The stick windows extract_features hands to ERA (and the features it found)."""
+    import signals.era as era
+
+    seen, real = [], era.free_decay_poles
+
+    def record(y, dt, order, rows, method="gram"):
+        seen.append((np.array(y), dt, order, rows))
+        return real(y, dt, order, rows, method)
+
+    monkeypatch.setattr(era, "free_decay_poles", record)
+    features = extract_features(dataset)
+    monkeypatch.setattr(era, "free_decay_poles", real)
+    return seen, features
+
+
+def test_era_poles_of_the_gram_path_match_the_full_svd_on_the_test_datasets(monkeypatch, synthetic):
+    """Issue 19's acceptance: on the stick windows of the synthetic run and of a simulated thesis rig run,
+    every ERA pole of the Gram path within 1e-6 relative of the full SVD (the algorithm before, kept as
+    the reference in tests/signals/test_era.py); the stick-mode features then agree to rounding."""
+    from calib.data.rig_sim import trajectory_dataset
+    from model.rig.compile import compile_rig
+    from model.rig.friction import rig_friction_law
+    from model.rig.sim.simulate import simulate_rig
+    from model.rig.spec.load import load_rig
+    from tests.signals.test_era import assert_same_poles
+
+    m = compile_rig(load_rig("thesis", "thesis-calibrated"))
+    rig = trajectory_dataset(simulate_rig(m, 3.0, rig_friction_law(m.spec, "switch")), m.spec, seed=4)
+    for ds in (synthetic[0], rig):
+        windows, new = _stick_windows(monkeypatch, ds)
+        assert len(windows) >= 5
+        for y, dt, order, rows in windows:
+            assert_same_poles(y, dt, order, rows)
+        old = extract_features(ds, FeatureSettings(era_method="svd"))
+        # the same poles -> the same clusters and bootstrap: stick-mode features equal to 1e-9 relative
+        a = {f.key: f.value for f in old.features if f.sensor == "ERA"}
+        b = {f.key: f.value for f in new.features if f.sensor == "ERA"}
+        assert a.keys() == b.keys() and a
+        assert [b[k] for k in a] == pytest.approx(list(a.values()), rel=1e-9)
