@@ -25,7 +25,10 @@ category accuracy on the in-library cases, null accuracy, the rate of out-of-lib
 winners, and the wall times (the diagnoses share one run cache: the baseline and screening runs of a
 bushing set are simulated once).
 
-Run: ``python bench/gap_suite.py [--out out/gap_suite] [--cases NAME ...] [--no-adams] [--workers 2]``
+Run: ``python bench/gap_suite.py [--out out/gap_suite] [--cases NAME ...] [--no-adams] [--workers 2]
+[--scheduler ADDRESS]`` (``--scheduler`` or ``$CALIB_SCHEDULER``: the datasets and the simulations on a dask
+cluster, :mod:`calib.executor`; the workers need this checkout importable, e.g. ``pip install -e .``,
+and ``bench/`` on their path for the suite's own twins: start them from the repository root).
 """
 from __future__ import annotations
 
@@ -35,7 +38,6 @@ import json
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
@@ -216,7 +218,7 @@ def _simulate_case(case, p, v, seed, path):
     save_dataset(trajectory_dataset(traj, model.spec, seed=seed, provenance={"friction": case.friction}), path)
 
 
-def generate(chosen, out: Path, workers: int) -> dict:
+def generate(chosen, out: Path, workers: int, scheduler: str | None = None) -> dict:
     """Write every dataset of ``chosen`` (cached on disk) and the labels; {case: (train, holdout) paths}."""
     jobs, paths = [], {}
     index = {c.name: i for i, c in enumerate(cases())}   # a case's seeds do not depend on which cases are run
@@ -232,8 +234,10 @@ def generate(chosen, out: Path, workers: int) -> dict:
     failed = {}
     if jobs:
         t0 = time.perf_counter()
-        with ProcessPoolExecutor(workers) as ex:
-            for job, err in zip(jobs, ex.map(_generate, jobs)):
+        from calib.executor import Engine
+
+        with Engine(workers, scheduler) as engine:
+            for job, err in zip(jobs, engine.map(_generate, jobs)):
                 if err:
                     failed[job[0].name] = err
         print(f"generated {len(jobs)} datasets in {time.perf_counter() - t0:.0f} s", flush=True)
@@ -252,7 +256,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="out/gap_suite")
     ap.add_argument("--cases", nargs="+", help="run only these cases")
     ap.add_argument("--no-adams", action="store_true", help="skip the ADAMS-law cases (stribeck)")
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=2, help="local processes")
+    ap.add_argument("--scheduler", metavar="ADDRESS", help="a dask scheduler (default $CALIB_SCHEDULER, else local)")
     ap.add_argument("--all-candidates", action="store_true", help="every candidate of the rig (default: SUITE_CANDIDATES)")
     args = ap.parse_args(argv)
     from calib.gap.diagnose import diagnose
@@ -262,11 +267,11 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     chosen = [c for c in cases() if (not args.cases or c.name in args.cases) and not (args.no_adams and c.friction == "adams")]
     t0 = time.perf_counter()
-    paths = generate(chosen, out, args.workers)
+    paths = generate(chosen, out, args.workers, args.scheduler)
     t_gen = time.perf_counter() - t0
     results = json.loads((out / "results.json").read_text()) if (out / "results.json").exists() else {}
     cache: dict = {}
-    with Runner(args.workers, progress=False, cache=cache) as runner:
+    with Runner(args.workers, progress=False, cache=cache, scheduler=args.scheduler) as runner:
         for case in chosen:
             if case.name not in paths:
                 continue

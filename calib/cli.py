@@ -89,6 +89,17 @@ def _version() -> str:
         return "unknown (not installed)"
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: the installed version, looked up only when asked (importlib.metadata is ~50 ms)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"calib {_version()}")
+        parser.exit()
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with its usage errors as one line (argparse prints the usage block first)."""
 
@@ -99,7 +110,7 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="calib", description=__doc__.splitlines()[0],
                                      epilog="Run 'calib COMMAND --help' for a command's options and examples.")
-    parser.add_argument("--version", action="version", version=f"calib {_version()}")
+    parser.add_argument("--version", action=_VersionAction, help="show the installed version and exit")
     sub = parser.add_subparsers(dest="command", required=True)
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
@@ -126,6 +137,9 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse already printed its one-line usage error
         return 2 if exc.code else 0
+    from core.threads import limit_this_process
+
+    limit_this_process()    # one BLAS thread in this process and in those it starts (core/threads.py)
     try:
         return int(args.func(args) or 0)
     except CalibError as exc:

@@ -12,14 +12,14 @@ import contextlib
 import json
 import tempfile
 from dataclasses import asdict
-from pathlib import Path, PurePosixPath
+from pathlib import Path
 
 import optuna
 
 from calib.leases import driver_lease
 from calib.optimize import CalibrationResult, calibrate, check_workers, is_pareto, is_sequential
 from calib.storage import create_study, open_storage, open_stored_study, record_driver
-from calib.study_spec import StudySpec, read_study_file, storage_url
+from calib.study_spec import StudySpec, StudyTexts, read_study_file, storage_url
 from core.errors import CalibError
 
 
@@ -71,20 +71,10 @@ def resume_study(name: str, url: str | None = None, n_trials: int | None = None,
 def stored_spec(study: optuna.Study, url: str, folder: Path) -> StudySpec:
     """The study's definition rebuilt from the texts stored with it (not from files on this machine,
     which another machine may not have or may have changed): the study file and its target file are
-    written under ``folder`` at the same relative place to each other."""
-    import tomllib
-
-    text, ttext = study.user_attrs["spec_text"], study.user_attrs["targets_text"]
-    relative = PurePosixPath(tomllib.loads(text)["targets"]["file"])
-    depth = sum(1 for part in relative.parts if part == "..")
-    home = folder.joinpath(*[f"d{i}" for i in range(depth + 1)])
-    home.mkdir(parents=True)
-    spec_file = home / Path(study.user_attrs["spec_path"]).name
-    spec_file.write_text(text, encoding="utf-8")
-    target_file = (home / relative).resolve()
-    target_file.parent.mkdir(parents=True, exist_ok=True)
-    target_file.write_text(ttext, encoding="utf-8")
-    return read_study_file(spec_file, n_trials=study.user_attrs.get("n_trials"), storage=url, text=text)
+    written under ``folder`` at the same relative place to each other (:class:`calib.study_spec.StudyTexts`)."""
+    texts = StudyTexts(Path(study.user_attrs["spec_path"]).name, study.user_attrs["spec_text"],
+                       study.user_attrs["targets_text"])
+    return texts.spec(folder, n_trials=study.user_attrs.get("n_trials"), storage=url)
 
 
 def join_study(name: str, url: str | None = None, workers: int = 1,

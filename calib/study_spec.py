@@ -37,11 +37,13 @@
 """
 from __future__ import annotations
 
+import functools
 import math
 import os
 import re
+import tempfile
 from dataclasses import dataclass, field
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 from calib.models import build_model
 from calib.objective import Prior, Problem
@@ -73,6 +75,45 @@ class StudySpec:
     problem: Problem
     targets_path: str
     objective_groups: tuple = field(default_factory=tuple)
+
+
+@dataclass(frozen=True)
+class StudyTexts:
+    """A study as texts, to rebuild it in another process or on another machine from these texts, not
+    from files there (which may be missing or changed): the study file's name and text, its target
+    file's text. The rig file the study names must be there (a packaged rig always is)."""
+
+    file_name: str
+    text: str
+    targets_text: str
+
+    def spec(self, folder: Path, n_trials: int | None = None, storage: str | None = None) -> "StudySpec":
+        """The study read from its texts, written under ``folder`` (which must not exist yet) with the
+        target file at the same place relative to the study file as in ``[targets] file``."""
+        import tomllib
+
+        relative = PurePosixPath(tomllib.loads(self.text)["targets"]["file"])
+        depth = sum(1 for part in relative.parts if part == "..")
+        home = Path(folder).joinpath(*[f"d{i}" for i in range(depth + 1)])
+        home.mkdir(parents=True)
+        spec_file = home / Path(self.file_name).name
+        spec_file.write_text(self.text, encoding="utf-8")
+        target_file = (home / relative).resolve()
+        target_file.parent.mkdir(parents=True, exist_ok=True)
+        target_file.write_text(self.targets_text, encoding="utf-8")
+        return read_study_file(spec_file, n_trials=n_trials, storage=storage, text=self.text)
+
+
+def study_texts(spec: "StudySpec") -> StudyTexts:
+    """The texts ``spec`` was read from (its target file as it reads now)."""
+    return StudyTexts(Path(spec.path).name, spec.text, Path(spec.targets_path).read_text(encoding="utf-8"))
+
+
+@functools.lru_cache(maxsize=4)
+def problem_from_texts(texts: StudyTexts) -> Problem:
+    """The problem of a study given as texts, built once per process (a dask worker's jobs share it)."""
+    with tempfile.TemporaryDirectory(prefix="calib-study-") as tmp:
+        return texts.spec(Path(tmp) / "study").problem
 
 
 def storage_url(url: str | None, element: str = "storage", source: str | None = None) -> str:

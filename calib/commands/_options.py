@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from core.errors import InputError
-from core.units import to_si
 
 
 def quantity(text, unit: str, element: str) -> float:
@@ -11,6 +10,8 @@ def quantity(text, unit: str, element: str) -> float:
     try:
         return float(text)
     except (TypeError, ValueError):
+        from core.units import to_si
+
         return to_si(text, unit, element=element)
 
 
@@ -79,3 +80,11 @@ def positive_quantity(text, unit: str, element: str) -> float:
     if not value > 0:
         raise InputError(element, f"must be > 0 {unit}", text, f'give a positive value, e.g. "1 {unit}"')
     return value
+
+
+def add_scheduler_option(parser, what: str) -> None:
+    """``--scheduler ADDRESS``: run ``what`` on a dask.distributed cluster (:mod:`calib.executor`)."""
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help=f"run {what} on the workers of this dask scheduler (e.g. tcp://10.0.0.5:8786; default "
+                             f"$CALIB_SCHEDULER, else local processes; 'local' forces local; README: 'Many machines, "
+                             f"independent jobs'); the result is the same")

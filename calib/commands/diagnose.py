@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from calib.cli import emit
-from calib.commands._options import add_rig_value_options, rig_overrides
+from calib.commands._options import add_rig_value_options, add_scheduler_option, rig_overrides
 
 
 def register(subparsers) -> None:
@@ -18,7 +18,8 @@ def register(subparsers) -> None:
                    help="friction law of the model's runs (default switch: the exact closed-form path)")
     p.add_argument("--holdout", nargs="+", default=[], metavar="DATASET", help="held-out datasets (not fitted)")
     p.add_argument("--candidates", nargs="+", metavar="NAME", help="candidate effects (default: all of the rig's)")
-    p.add_argument("--workers", type=int, help="simulation processes (default 2 on >= 2 cores)")
+    p.add_argument("--workers", type=int, help="local simulation processes (default 2 on >= 2 cores)")
+    add_scheduler_option(p, "the simulations")
     p.add_argument("--replicates", type=int, default=3, help="runs per condition for the model's spread (>= 2)")
     p.add_argument("--report", metavar="DIR", help="write the HTML report with its PNG figures to DIR")
     p.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
@@ -56,6 +57,7 @@ def run(args) -> int:
     result = diagnose(args.datasets, rig=args.rig, bushings=args.bushings, parameters=args.parameters,
                       friction=args.friction, holdout=args.holdout, candidates=args.candidates, workers=args.workers,
                       progress=not args.no_progress, settings=DiagnosisSettings(replicates=args.replicates),
-                      report=args.report, storage=args.storage, overrides=rig_overrides(args.overrides), si=args.si)
+                      report=args.report, storage=args.storage, overrides=rig_overrides(args.overrides), si=args.si,
+                      scheduler=args.scheduler)
     emit(args, result.to_dict(), summary_text(result))
     return 0

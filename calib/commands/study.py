@@ -3,11 +3,10 @@ from __future__ import annotations
 
 import argparse
 import math
-
-import numpy as np
 import warnings
 
 from calib.cli import emit
+from calib.commands._options import add_scheduler_option
 
 
 def _quiet_optuna() -> None:
@@ -86,7 +85,8 @@ def register(subparsers) -> None:
     sen.add_argument("--samples", type=int, help="morris trajectories / sobol base samples")
     sen.add_argument("--seed", type=int, default=0)
     sen.add_argument("--workers", type=int, default=2,
-                     help="morris / sobol: processes evaluating the samples (default 2, the machine's two cores)")
+                     help="morris / sobol: local processes evaluating the samples (default 2, the machine's two cores)")
+    add_scheduler_option(sen, "the morris / sobol samples")
     sen.add_argument("--at", default="nominal", help="local method: 'nominal' or the name of a stored study "
                                                     "(its best trial)")
     sen.add_argument("--parameters", metavar="FILE|STUDY",
@@ -298,7 +298,8 @@ def _sensitivity(args) -> int:
         _quiet_optuna()
     progress = stderr_progress()
     sens = study_sensitivity(spec, args.method, samples=args.samples, seed=args.seed, at=args.at, storage=args.storage,
-                             parameters=args.parameters, progress=progress, workers=args.workers)
+                             parameters=args.parameters, progress=progress, workers=args.workers,
+                             scheduler=args.scheduler)
     progress.close()
     emit(args, sens.to_dict(), sensitivity_text(spec, sens, display_units()))
     return 0
@@ -334,6 +335,8 @@ def sensitivity_text(spec, sens, display) -> str:
             lines.append(f"Most collinear parameter groups (above 20: practically not identifiable): {worst}.")
         lines += [c["statement"] for c in sens.claims]
         return "\n".join(lines)
+    import numpy as np
+
     name = "Morris mu* (mean |elementary effect| per e-fold, feature units)" if sens.method == "morris" else \
         f"Sobol total indices ST (share of the variance; {res.n_base} base samples, {res.wall_s:.0f} s)"
     matrix = res.mu_star if sens.method == "morris" else res.ST

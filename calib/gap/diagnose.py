@@ -227,7 +227,7 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
              friction: str = "switch", holdout=(), candidates=None, workers: int | None = None,
              progress: bool = True, settings: DiagnosisSettings = DiagnosisSettings(), report: str | None = None,
              runner: Runner | None = None, storage: str | None = None, overrides: dict | None = None,
-             si: bool = False) -> Diagnosis:
+             si: bool = False, scheduler: str | None = None) -> Diagnosis:
     """Diagnose the gap between ``datasets`` and the baseline (module docstring).
 
     Parameters
@@ -240,7 +240,9 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
     workers : simulation processes (default 2 on >= 2 cores)
     report : directory for the HTML report and its figures (:mod:`calib.gap.report`)
     runner : a :class:`~calib.gap.jobs.Runner` to use (and its cache, e.g. across a benchmark's
-        diagnoses); default a new one with ``workers`` and ``progress``, closed on return
+        diagnoses); default a new one with ``workers``, ``scheduler`` and ``progress``, closed on return
+    scheduler : a dask scheduler address for the simulations (None: ``$CALIB_SCHEDULER``, else
+        ``workers`` local processes; :mod:`calib.executor`); the result does not depend on it
 
     Raises
     ------
@@ -269,7 +271,7 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
     notes = [f"{m.label}: {n}" for m in everything for n in mfeat[m.label].notes]
     R = max(settings.replicates, 2)
     own = runner is None
-    runner = Runner(workers, progress) if own else runner
+    runner = Runner(workers, progress, scheduler=scheduler) if own else runner
     jobs0, simulated0, wall0 = runner.n_jobs, runner.n_simulated, runner.wall_s
     try:
         def run(pairs, desc):

@@ -11,24 +11,26 @@ same feature extraction (:func:`calib.data.features.extract_features`) as the me
 irregular stick-slip of the thesis rig onto another cycle sequence. The spread of a few replicates
 is the model's own cycle-to-cycle (regime) variability, the ``sigma_sim`` of the diagnosis.
 
-:class:`Runner` maps jobs over ``workers`` processes (spawned once, reused) with a tqdm bar on
-stderr; a job that fails (integrator, no stick-slip, an effect that does not fit the rig) returns
-its reason instead of features.
+:class:`Runner` maps jobs over a :class:`calib.executor.Engine` (``workers`` local processes,
+spawned once and reused, or the workers of a dask scheduler) with a tqdm bar on stderr; a job that
+fails (integrator, no stick-slip, an effect that does not fit the rig) returns its reason instead
+of features. A job is deterministic in its fields (the sensor noise has its seed), so the engine
+does not change a result.
 """
 from __future__ import annotations
 
 import dataclasses
 import functools
-import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from calib.data.features import DatasetFeatures, FeatureSettings
+from calib.executor import Engine, default_workers
 from core.errors import CalibError
+from core.threads import one_blas_thread
 
 PERTURBATION = 1e-4      # relative change of the wire preload per replicate step (0.1 N of 1000 N)
 
@@ -73,13 +75,12 @@ def _spec(rig: str, bushings: str):
     return load_rig(rig, bushings)
 
 
+@one_blas_thread
 def run_job(job: SimJob) -> SimResult:
     """Simulate, pass through the sensor chain, extract features (module docstring)."""
     from calib.data.features import extract_features
     from calib.data.rig_sim import operating_overrides, trajectory_dataset
     from calib.data.sensors import SensorChain
-    from threadpoolctl import threadpool_limits
-
     from model.rig.compile import compile_rig
     from model.rig.friction import rig_friction_law
     from model.rig.sim.simulate import simulate_rig
@@ -91,13 +92,12 @@ def run_job(job: SimJob) -> SimResult:
         overrides.update(operating_overrides(spec, job.pressure, job.speed))
         if job.replicate:
             overrides["wire.preload"] = overrides.get("wire.preload", spec.wire.preload) * (1 + PERTURBATION * job.replicate)
-        with threadpool_limits(1, user_api="blas"):
-            model = compile_rig(spec, overrides, effects=job.effects)
-            law = rig_friction_law(model.spec, job.friction, model.effects)
-            traj = simulate_rig(model, job.duration, law, sample_rate=job.sample_rate, cutoff_hz=job.cutoff_hz)
-            chain = SensorChain(sample_rate=job.sample_rate)
-            ds = trajectory_dataset(traj, model.spec, chain=chain, seed=job.seed, directions=dict(job.directions) or None)
-            features = extract_features(ds, job.settings)
+        model = compile_rig(spec, overrides, effects=job.effects)
+        law = rig_friction_law(model.spec, job.friction, model.effects)
+        traj = simulate_rig(model, job.duration, law, sample_rate=job.sample_rate, cutoff_hz=job.cutoff_hz)
+        chain = SensorChain(sample_rate=job.sample_rate)
+        ds = trajectory_dataset(traj, model.spec, chain=chain, seed=job.seed, directions=dict(job.directions) or None)
+        features = extract_features(ds, job.settings)
         # a simulated run is matched by its peaks, never re-estimated: drop the FRF (~2 MB) it carries
         return SimResult(job, dataclasses.replace(features, frf=None), None, time.perf_counter() - start)
     except CalibError as exc:
@@ -106,22 +106,20 @@ def run_job(job: SimJob) -> SimResult:
         return SimResult(job, None, f"{type(exc).__name__}: {exc}", time.perf_counter() - start)
 
 
-def default_workers() -> int:
-    """Processes to use: 2 on a machine with 2 or more cores (the benchmark measured that 2 pay), else 1."""
-    return 2 if (os.cpu_count() or 1) >= 2 else 1
-
-
 class Runner:
-    """Runs jobs in ``workers`` processes (1: in this process) with a progress bar on stderr.
+    """Runs jobs on an :class:`~calib.executor.Engine` (``workers`` local processes, 1: in this process;
+    or the dask ``scheduler``'s workers, default ``$CALIB_SCHEDULER``) with a progress bar on stderr.
 
     ``cache`` (a dict, e.g. shared by the diagnoses of a benchmark) keeps every result by its job:
     a run is deterministic in its job (the sensor noise has its seed), so the same job is never
     simulated twice. ``n_jobs`` counts the jobs asked for, ``n_simulated`` those actually run."""
 
-    def __init__(self, workers: int | None = None, progress: bool = True, cache: dict | None = None):
+    def __init__(self, workers: int | None = None, progress: bool = True, cache: dict | None = None,
+                 scheduler: str | None = None):
         self.workers = default_workers() if workers is None else max(int(workers), 1)
         self.progress = progress
-        self._pool = None
+        self.scheduler = scheduler
+        self._engine = None
         self.cache = cache
         self.n_jobs = 0
         self.n_simulated = 0
@@ -134,18 +132,16 @@ class Runner:
         self.close()
 
     def close(self):
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+        if self._engine is not None:
+            self._engine.close()
+            self._engine = None
 
-    def _executor(self):
-        if self._pool is None:
-            import multiprocessing as mp
-
-            env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-            os.environ.update({k: os.environ.get(k, v) for k, v in env.items()})
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("spawn"))
-        return self._pool
+    @property
+    def engine(self) -> Engine:
+        """The engine the jobs run on (started on first use)."""
+        if self._engine is None:
+            self._engine = Engine(self.workers, self.scheduler)
+        return self._engine
 
     def run(self, jobs: list[SimJob], desc: str) -> list[SimResult]:
         """Results of ``jobs`` in order."""
@@ -160,14 +156,12 @@ class Runner:
         bar = tqdm(total=len(todo), desc=desc, disable=not self.progress or not todo, file=sys.stderr, leave=True,
                    dynamic_ncols=True)
         try:
-            if self.workers == 1 or len(todo) == 1:
-                for j in todo:
-                    cache[j] = run_job(j)
-                    bar.update(1)
+            if len(todo) == 1 and self.engine.kind == "processes":   # not worth a trip to a worker
+                cache[todo[0]] = run_job(todo[0])
+                bar.update(1)
             else:
-                for j, r in zip(todo, self._executor().map(run_job, todo)):
+                for j, r in zip(todo, self.engine.map(run_job, todo, on_result=lambda i, r: bar.update(1))):
                     cache[j] = r
-                    bar.update(1)
         finally:
             bar.close()
         self.n_jobs += len(jobs)

@@ -40,10 +40,13 @@ class MorrisResult:
 
 
 def analyze(problem, n_trajectories: int = 20, num_levels: int = 4, seed: int = 0, progress=None,
-            workers: int = 1) -> MorrisResult:
+            workers: int = 1, scheduler: str | None = None, source=None) -> MorrisResult:
+    """Morris elementary effects (module docstring); the samples on ``workers`` local processes or a dask
+    ``scheduler`` (``source``: the study's texts, :func:`calib.sensitivity._sampling.feature_matrix`)."""
     sp = salib_problem(problem)
     X = morris_sample.sample(sp, n_trajectories, num_levels=num_levels, seed=seed)
-    Y, failures = feature_matrix(problem, X, progress, f"Morris, {n_trajectories} trajectories", workers)
+    Y, failures = feature_matrix(problem, X, progress, f"Morris, {n_trajectories} trajectories", workers,
+                                 scheduler, source)
     size = sp["num_vars"] + 1
     rows = np.isnan(Y).any(axis=1).reshape(-1, size)
     keep = np.repeat(~rows.any(axis=1), size)

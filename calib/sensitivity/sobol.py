@@ -95,13 +95,15 @@ def indices(sp: dict, Y: np.ndarray, seed: int) -> tuple[np.ndarray, ...]:
     return tuple(np.array(o) for o in out)
 
 
-def analyze(problem, n_base: int = DEFAULT_N_BASE, seed: int = 0, workers: int = 1, progress=None) -> SobolResult:
-    """Sobol indices with ``n_base`` base samples (module docstring); ``workers`` processes evaluate,
+def analyze(problem, n_base: int = DEFAULT_N_BASE, seed: int = 0, workers: int = 1, progress=None,
+            scheduler: str | None = None, source=None) -> SobolResult:
+    """Sobol indices with ``n_base`` base samples (module docstring); ``workers`` local processes or a
+    dask ``scheduler`` evaluate (``source``: the study's texts, :func:`calib.sensitivity._sampling.feature_matrix`),
     ``progress`` (:class:`calib.progress.Progress`) is told of every evaluation."""
     start = time.perf_counter()
     sp = salib_problem(problem)
     X = sobol_sample.sample(sp, n_base, calc_second_order=False, seed=seed)
-    Y, failures = feature_matrix(problem, X, progress, f"Sobol, {n_base} base samples", workers)
+    Y, failures = feature_matrix(problem, X, progress, f"Sobol, {n_base} base samples", workers, scheduler, source)
     S1, ST, S1c, STc = indices(sp, Y, seed)
     half = indices(sp, Y[: len(Y) // 2], seed)[1] if n_base >= 4 else None
     used = len(complete_blocks(Y, len(problem.space))) // (len(problem.space) + 2)

@@ -35,7 +35,7 @@ class StudySensitivity:
 
 def study_sensitivity(spec, method: str = "local", *, samples: int | None = None, seed: int = 0,
                       at: str = "nominal", storage: str | None = None, parameters: str | None = None,
-                      progress=None, workers: int = 1) -> StudySensitivity:
+                      progress=None, workers: int = 1, scheduler: str | None = None) -> StudySensitivity:
     """Sensitivity of ``spec.problem`` (a :class:`~calib.study_spec.StudySpec`) by ``method``.
 
     Parameters
@@ -50,7 +50,10 @@ def study_sensitivity(spec, method: str = "local", *, samples: int | None = None
     parameters : local method: a parameter-set file or stored study to evaluate at instead (free paths
         it lacks stay nominal; it may not change a fixed parameter)
     progress : a :class:`calib.progress.Progress` told of every evaluation
-    workers : processes evaluating the Morris / Sobol samples
+    workers : local processes evaluating the Morris / Sobol samples
+    scheduler : a dask scheduler address to evaluate them on instead (None: ``$CALIB_SCHEDULER``, else
+        local; :mod:`calib.executor`): its workers rebuild the problem from the study's texts
+        (:class:`calib.study_spec.StudyTexts`); the result does not depend on where it ran
     """
     if method == "local":
         x, where = None, "nominal"
@@ -69,11 +72,15 @@ def study_sensitivity(spec, method: str = "local", *, samples: int | None = None
     if parameters is not None:
         raise InputError("--parameters", "applies to the local method (Morris and Sobol sample the whole box)",
                          parameters, "drop --parameters or use --method local")
+    from calib.executor import scheduler_address
+    from calib.study_spec import study_texts
+
+    remote = {"scheduler": scheduler, "source": study_texts(spec) if scheduler_address(scheduler) else None}
     if method == "morris":
         return StudySensitivity(spec.path, method, morris.analyze(spec.problem, samples or 20, seed=seed,
-                                                                  progress=progress, workers=workers))
+                                                                  progress=progress, workers=workers, **remote))
     return StudySensitivity(spec.path, method, sobol.analyze(spec.problem, samples or sobol.DEFAULT_N_BASE, seed=seed,
-                                                             progress=progress, workers=workers))
+                                                             progress=progress, workers=workers, **remote))
 
 
 def _point(spec, ref: str, storage):

@@ -100,3 +100,17 @@ def postgres_url(postgres_base_url, request):
 
     name = "t_" + re.sub(r"[^a-z0-9_]", "_", request.node.name.lower())[:50]
     return create_database(postgres_base_url, name)
+
+
+@pytest.fixture(scope="session")
+def dask_scheduler():
+    """Address of a dask LocalCluster for the session: 2 worker processes, one thread each, started with
+    OPENBLAS_NUM_THREADS=2 in their environment (the engine must still give them one BLAS thread)."""
+    import distributed    # a test dependency (pyproject [test]): CI runs these tests, never skips them
+
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
+                                       env={"OPENBLAS_NUM_THREADS": "2"})
+    try:
+        yield cluster.scheduler_address
+    finally:
+        cluster.close()
