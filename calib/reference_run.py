@@ -23,13 +23,10 @@ from model.reference import (
 )
 from model.solve import simulate_regularized, simulate_switch
 from signals.stickslip import analyze_relative_velocity
+from calib.reference_names import LAWS, MODEL_NAMES, UNITS  # noqa: F401  (LAWS, UNITS: re-exported)
 from core.errors import InputError
 
-MODELS = {"sdof": (SdofParameters, sdof_system), "3dof": (ThreeDofParameters, three_dof_system)}
-LAWS = ("regularized", "switch", "stribeck", "adams")
-# SI unit of each reference-model parameter
-UNITS = {"v": "m/s", "m": "kg", "m1": "kg", "m2": "kg", "m3": "kg", "k": "N/m", "k1": "N/m", "k3": "N/m",
-         "c1": "N*s/m", "c3": "N*s/m", "N": "N", "F_e": "N", "ramp_time": "s", "ramp_period": "s"}
+MODELS = dict(zip(MODEL_NAMES, ((SdofParameters, sdof_system), (ThreeDofParameters, three_dof_system))))
 # dof whose displacement is the phase plot's abscissa: the slider (SDOF), the brake m3 (3-DOF, Fig. 2.7)
 PHASE_DOF = {"sdof": 0, "3dof": 2}
 SWITCH_STICK_TOLERANCE = 1e-9   # m/s: the switch model's stick is exact (v_rel = 0); any tiny band finds it

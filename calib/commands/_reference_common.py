@@ -2,16 +2,17 @@
 ``--set NAME=VALUE`` parsing (values with units) for the reference models of :mod:`calib.reference_run`."""
 from __future__ import annotations
 
-from dataclasses import fields
-
-from calib.reference_run import LAWS, MODELS, UNITS
+from calib.reference_names import LAWS, MODEL_NAMES, UNITS
 from core.errors import InputError
-from core.units import to_si
-from model.reference import ThreeDofParameters
-from model.reference.models import ALIASES
 
 
 def canonical(model: str, name: str) -> str:
+    from dataclasses import fields
+
+    from calib.reference_run import MODELS
+    from model.reference import ThreeDofParameters
+    from model.reference.models import ALIASES
+
     params_type = MODELS[model][0]
     key = ALIASES.get(name, name) if params_type is ThreeDofParameters else name
     known = {f.name for f in fields(params_type)}
@@ -22,6 +23,8 @@ def canonical(model: str, name: str) -> str:
 
 
 def quantity(model: str, name: str, text: str) -> float:
+    from core.units import to_si
+
     key = canonical(model, name)
     return to_si(text, UNITS[key], element=f"parameter '{name}'")
 
@@ -38,7 +41,7 @@ def parse_overrides(model: str, items: list[str]) -> dict[str, float]:
 
 def add_model_arguments(parser) -> None:
     """The positional model and the ``--friction`` / ``--set`` options both reference commands take."""
-    parser.add_argument("model", choices=sorted(MODELS))
+    parser.add_argument("model", choices=sorted(MODEL_NAMES))
     parser.add_argument("--friction", choices=LAWS, default="regularized",
                         help="regularized (default: the thesis's law for that model), switch (event-driven), "
                              "stribeck, adams")

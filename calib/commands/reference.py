@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 
 from calib.commands._reference_common import add_model_arguments, parse_overrides
-from core.units import to_si
 
 DEFAULT_DURATION = {"sdof": "2 s", "3dof": "1 s"}
 
@@ -30,9 +29,9 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from calib.cli import emit
-    from calib.reference_run import run_reference
-
     from calib.commands._options import output_path
+    from calib.reference_run import run_reference
+    from core.units import to_si
 
     overrides = parse_overrides(args.model, args.set)
     duration = to_si(args.duration or DEFAULT_DURATION[args.model], "s", element="--duration", positive=True)

@@ -13,7 +13,10 @@ import argparse
 
 from calib.progress import stderr_progress
 from calib.commands._options import add_rig_value_options, echo_applied, output_path, positive_quantity, rig_overrides
-from model.rig.friction import FRICTION_KINDS as FRICTION
+
+# the friction laws of model.rig.friction.FRICTION_KINDS, written out so that registering the command
+# imports no model (tests/calib/test_startup.py checks they are the same)
+FRICTION = ("adams", "regularized", "switch")
 
 EXAMPLES = """examples:
   calib simulate thesis --duration "3 s" --out out/sim

@@ -10,11 +10,8 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from calib.commands._reference_common import add_model_arguments, canonical, parse_overrides, quantity
 from core.errors import InputError
-from core.units import to_si
 
 
 def register(subparsers) -> None:
@@ -38,9 +35,9 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from calib.cli import emit
-    from calib.reference_stability import FactorStudy, stability_of_reference
-
     from calib.commands._options import output_path
+    from calib.reference_stability import FactorStudy, stability_of_reference
+    from core.units import to_si
 
     overrides = parse_overrides(args.model, args.set)
     v_rel0 = to_si(args.v_rel0, "m/s", element="--v-rel0")
@@ -82,6 +79,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _sweep(args):
     """The ``--sweep NAME --from V --to V --n N --spacing`` options as a :class:`~calib.reference_stability.Sweep`."""
+    import numpy as np
+
     from calib.reference_stability import Sweep
 
     if args.sweep_from is None or args.sweep_to is None:
