@@ -128,12 +128,13 @@ class Runner:
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc):
-        self.close()
+    def __exit__(self, exc_type, *exc):
+        self.close(abort=exc_type is not None)
 
-    def close(self):
+    def close(self, abort: bool = False):
+        """Stop the engine's workers (``abort``: without waiting for the jobs they run, e.g. after Ctrl-C)."""
         if self._engine is not None:
-            self._engine.close()
+            self._engine.close(abort)
             self._engine = None
 
     @property
