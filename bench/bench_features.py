@@ -16,9 +16,10 @@ alternately (baseline, current, baseline, ...) so that a drifting machine load h
 * ``measured``: extract_features of a dataset called in the bare main process, as ``diagnose`` does
   for the measured datasets (the baseline then runs BLAS with the machine's threads).
 
-Printed: per tree the median per-job seconds of each step over the jobs of every repeat, and the
-ratios features / simulation and measured / simulation (each from the same process), then
-current / baseline. Run: ``nice python bench/bench_features.py [--repeats 3] [--baseline REV]``; say
+Printed: per tree the median per-job seconds of each step over the jobs of every repeat (wall, and
+the process's CPU seconds, steadier on a loaded machine; the baseline's measured step spends CPU on
+more than one thread), and the ratios features / simulation and measured / simulation (each from
+the same process), then current / baseline. Run: ``nice python bench/bench_features.py [--repeats 3] [--baseline REV]``; say
 what it printed and the load (``uptime``, printed before and after).
 """
 from __future__ import annotations
@@ -54,20 +55,26 @@ def worker() -> None:
     rows = []
     for k, (p, v) in enumerate(CONDITIONS):
         row = {}
+        clock = []
+
+        def tick():
+            clock.append((time.perf_counter(), time.process_time()))
+
         with threadpool_limits(1, user_api="blas"):      # what run_job holds around a job, in both trees
-            t0 = time.perf_counter()
+            tick()
             model = compile_rig(spec, operating_overrides(spec, p, v))
             traj = simulate_rig(model, DURATION, rig_friction_law(model.spec, "switch", model.effects),
                                 sample_rate=12_500.0, cutoff_hz=400.0)
-            t1 = time.perf_counter()
+            tick()
             ds = trajectory_dataset(traj, model.spec, chain=SensorChain(), seed=k + 1)
-            t2 = time.perf_counter()
+            tick()
             extract_features(ds)
-            t3 = time.perf_counter()
-        row.update(simulation=t1 - t0, chain=t2 - t1, features=t3 - t2)
-        t4 = time.perf_counter()
+            tick()
         extract_features(ds)                             # as diagnose extracts a measured dataset's features
-        row["measured"] = time.perf_counter() - t4
+        tick()
+        for i, name in enumerate(("simulation", "chain", "features", "measured")):
+            row[name] = clock[i + 1][0] - clock[i][0]
+            row[name + "_cpu"] = clock[i + 1][1] - clock[i][1]
         rows.append(row)
     print(json.dumps(rows))
 
@@ -108,16 +115,19 @@ def main(argv=None) -> int:
                 rows[name] += _run(tree)
                 print(f"repeat {r + 1}: {name} done (load {os.getloadavg()[0]:.1f})", flush=True)
     med = {name: {k: statistics.median(row[k] for row in rs) for k in rs[0]} for name, rs in rows.items()}
-    ratio = {name: {"features/simulation": statistics.median(row["features"] / row["simulation"] for row in rs),
-                    "measured/simulation": statistics.median(row["measured"] / row["simulation"] for row in rs)}
-             for name, rs in rows.items()}
+    ratio = {name: {f"{a}/simulation{c}": statistics.median(row[a + c] / row["simulation" + c] for row in rs)
+                    for a in ("features", "measured") for c in ("", "_cpu")} for name, rs in rows.items()}
     print(f"\nper job, median of {len(rows['current'])} jobs (6 s of the thesis rig, switch law, 12.5 kHz):")
     print(f"{'':10s} {'simulation':>11s} {'chain':>7s} {'features':>9s} {'measured':>9s} {'features/sim':>13s} "
-          f"{'measured/sim':>13s}")
+          f"{'measured/sim':>13s}   (wall; CPU seconds of this process in brackets)")
     for name in trees:
         m, q = med[name], ratio[name]
         print(f"{name:10s} {m['simulation']:10.3f}s {m['chain']:6.3f}s {m['features']:8.3f}s {m['measured']:8.3f}s "
               f"{q['features/simulation']:13.2f} {q['measured/simulation']:13.2f}")
+        print(f"{'':10s} {'[' + format(m['simulation_cpu'], '.3f') + ']':>11s} {'[' + format(m['chain_cpu'], '.3f') + ']':>7s} "
+              f"{'[' + format(m['features_cpu'], '.3f') + ']':>9s} {'[' + format(m['measured_cpu'], '.3f') + ']':>9s} "
+              f"{'[' + format(q['features/simulation_cpu'], '.2f') + ']':>13s} "
+              f"{'[' + format(q['measured/simulation_cpu'], '.2f') + ']':>13s}")
     print(f"current / baseline: features {med['current']['features'] / med['baseline']['features']:.2f}, "
           f"measured {med['current']['measured'] / med['baseline']['measured']:.2f}, chain "
           f"{med['current']['chain'] / med['baseline']['chain']:.2f}, simulation "
