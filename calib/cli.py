@@ -81,6 +81,19 @@ def _finish_help(parser: argparse.ArgumentParser, path: str = "") -> None:
 
 
 def _version() -> str:
+    """The installed version: the name of the package's ``.dist-info`` directory on sys.path (the
+    wheel format fixes it as NAME-VERSION.dist-info), without importing importlib.metadata (~50 ms)."""
+    import os
+
+    prefix = "creepgroan_calib-"
+    for entry in sys.path:
+        try:
+            names = os.listdir(entry or ".")
+        except OSError:
+            continue
+        for name in names:
+            if name.startswith(prefix) and name.endswith(".dist-info"):
+                return name[len(prefix):-len(".dist-info")]
     from importlib.metadata import PackageNotFoundError, version
 
     try:
