@@ -23,7 +23,9 @@ population optimizer (:mod:`calib.optimize.pool`) and the suite benchmark (``ben
   machine with this package installed: README). ``shared`` is sent to every worker once (it must
   pickle). A worker lost in the middle costs its jobs, not the run: the scheduler gives them to
   the other workers (dask's ``distributed.scheduler.allowed-failures``, 3 per job). Every worker is
-  given one BLAS thread (a worker plugin), whatever its shell says.
+  given one BLAS thread and its own session (a worker plugin, :mod:`calib._dask_plugin`), whatever
+  its shell says: ``dask worker --nworkers 2`` starts both in one session, where autogroup
+  scheduling would give the two the CPU share of one on a busy machine.
 """
 from __future__ import annotations
 
@@ -58,6 +60,20 @@ def scheduler_address(option: str | None = None) -> str | None:
     return address
 
 
+def own_session(die_with_parent: bool = True) -> None:
+    """Put this worker process in its own session (its own autogroup: a CPU share like a process started
+    from its own shell) and, ``die_with_parent``, have it killed when its parent dies
+    (``PR_SET_PDEATHSIG``; a dask worker has its own watch of its nanny)."""
+    with contextlib.suppress(OSError):
+        os.setsid()
+    if not die_with_parent:
+        return
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG
+    if os.getppid() == 1:   # the parent died before the line above
+        os._exit(1)
+
+
 def _worker_start(initializer, initargs, shared) -> None:
     """Initializer of a local pool worker (module docstring)."""
     global _SHARED
@@ -65,12 +81,7 @@ def _worker_start(initializer, initargs, shared) -> None:
 
     limit_this_process()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    with contextlib.suppress(OSError):
-        os.setsid()
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG
-    if os.getppid() == 1:   # the caller died before the line above
-        os._exit(1)
+    own_session()
     _SHARED = shared
     if initializer is not None:
         initializer(*initargs)

@@ -39,6 +39,10 @@ def plus(shared, x):
     return shared["offset"] + x
 
 
+def session(_):
+    return os.getsid(0)
+
+
 def test_this_process_and_a_local_pool_give_the_results_in_order():
     seen = []
     with Engine(1) as inproc, Engine(2) as pool:
@@ -47,6 +51,8 @@ def test_this_process_and_a_local_pool_give_the_results_in_order():
         assert (inproc.kind, pool.kind) == ("in-process", "processes")
     assert a == b == [x * x for x in range(6)]
     assert sorted(seen) == list(range(6))
+    with Engine(2) as pool:
+        assert os.getsid(0) not in pool.map(session, range(4))
 
 
 def test_shared_objects_reach_every_job_inherited_or_pickled():
@@ -95,6 +101,8 @@ def test_dask_gives_the_same_results_and_one_blas_thread_in_its_workers(dask_sch
         assert engine.map(plus, range(7), chunksize=3) == [5 + x for x in range(7)]
     with Engine(scheduler=dask_scheduler) as engine:
         ((failure, seen),) = engine.map(probed_job, [small_job()])
+        # each worker in its own session (autogroup: a CPU share of its own, as the local workers)
+        assert os.getsid(0) not in engine.map(session, range(4))
     # the workers were started with OPENBLAS_NUM_THREADS=2: the engine's plugin gave them one thread
     assert failure is None and seen and all(n == 1 for _, n in seen), seen
 
