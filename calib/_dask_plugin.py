@@ -6,14 +6,14 @@ from distributed.diagnostics.plugin import WorkerPlugin
 
 class OneBlasThread(WorkerPlugin):
     """Every worker process with one BLAS thread for its life (:func:`core.threads.limit_this_process`)
-    and in its own session (:func:`calib.executor.own_session`: Linux's autogroup scheduler shares the
+    and in its own session (:func:`calib._session.own_session`: Linux's autogroup scheduler shares the
     CPU per session, and a nanny starts its workers in its own), registered by the client on connect,
     so workers that join or restart later get it too."""
 
     name = "calib-one-blas-thread"
 
     def setup(self, worker) -> None:
-        from calib.executor import own_session
+        from calib._session import own_session
         from core.threads import limit_this_process
 
         limit_this_process()

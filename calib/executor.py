@@ -23,19 +23,19 @@ population optimizer (:mod:`calib.optimize.pool`) and the suite benchmark (``ben
   machine with this package installed: README). ``shared`` is sent to every worker once (it must
   pickle). A worker lost in the middle costs its jobs, not the run: the scheduler gives them to
   the other workers (dask's ``distributed.scheduler.allowed-failures``, 3 per job). Every worker is
-  given one BLAS thread and its own session (a worker plugin, :mod:`calib._dask_plugin`), whatever
+  given one BLAS thread and its own session (a worker plugin, :mod:`calib._dask_plugin`; :mod:`calib._session`), whatever
   its shell says: ``dask worker --nworkers 2`` starts both in one session, where autogroup
   scheduling would give the two the CPU share of one on a busy machine.
 """
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import os
 import signal
 from concurrent.futures import FIRST_COMPLETED, wait
 from typing import Callable, Sequence
 
+from calib._session import own_session
 from core.errors import EvaluationFailure, InputError
 
 SCHEDULER_VARIABLE = "CALIB_SCHEDULER"
@@ -58,20 +58,6 @@ def scheduler_address(option: str | None = None) -> str | None:
         raise InputError("--scheduler" if option is not None else f"${SCHEDULER_VARIABLE}",
                          "must be a dask scheduler address", address, "give e.g. tcp://10.0.0.5:8786 or 'local'")
     return address
-
-
-def own_session(die_with_parent: bool = True) -> None:
-    """Put this worker process in its own session (its own autogroup: a CPU share like a process started
-    from its own shell) and, ``die_with_parent``, have it killed when its parent dies
-    (``PR_SET_PDEATHSIG``; a dask worker has its own watch of its nanny)."""
-    with contextlib.suppress(OSError):
-        os.setsid()
-    if not die_with_parent:
-        return
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG
-    if os.getppid() == 1:   # the parent died before the line above
-        os._exit(1)
 
 
 def _worker_start(initializer, initargs, shared) -> None:
