@@ -81,12 +81,36 @@ def _finish_help(parser: argparse.ArgumentParser, path: str = "") -> None:
 
 
 def _version() -> str:
+    """The installed version: the name of the package's ``.dist-info`` directory on sys.path (the
+    wheel format fixes it as NAME-VERSION.dist-info), without importing importlib.metadata (~50 ms)."""
+    import os
+
+    prefix = "creepgroan_calib-"
+    for entry in sys.path:
+        try:
+            names = os.listdir(entry or ".")
+        except OSError:
+            continue
+        for name in names:
+            if name.startswith(prefix) and name.endswith(".dist-info"):
+                return name[len(prefix):-len(".dist-info")]
     from importlib.metadata import PackageNotFoundError, version
 
     try:
         return version("creepgroan-calib")
     except PackageNotFoundError:
         return "unknown (not installed)"
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: the installed version, looked up only when asked (importlib.metadata is ~50 ms)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"calib {_version()}")
+        parser.exit()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -99,7 +123,7 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="calib", description=__doc__.splitlines()[0],
                                      epilog="Run 'calib COMMAND --help' for a command's options and examples.")
-    parser.add_argument("--version", action="version", version=f"calib {_version()}")
+    parser.add_argument("--version", action=_VersionAction, help="show the installed version and exit")
     sub = parser.add_subparsers(dest="command", required=True)
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
@@ -126,6 +150,9 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse already printed its one-line usage error
         return 2 if exc.code else 0
+    from core.threads import limit_this_process
+
+    limit_this_process()    # one BLAS thread in this process and in those it starts (core/threads.py)
     try:
         from calib.commands._options import check_outputs
 

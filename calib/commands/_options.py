@@ -103,3 +103,11 @@ def check_outputs(args) -> None:
 def positive_quantity(text, unit: str, element: str, si: bool | None = None) -> float:
     """:func:`quantity` that must be > 0 (checked before the unit is suggested, so the fix is valid)."""
     return option_quantity(text, unit, element, si=si, positive=True)
+
+
+def add_scheduler_option(parser, what: str) -> None:
+    """``--scheduler ADDRESS``: run ``what`` on a dask.distributed cluster (:mod:`calib.executor`)."""
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help=f"run {what} on the workers of this dask scheduler (e.g. tcp://10.0.0.5:8786; default "
+                             f"$CALIB_SCHEDULER, else local processes; 'local' forces local; README: 'Many machines, "
+                             f"independent jobs'); the result is the same")

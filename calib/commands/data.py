@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 
 from calib.cli import emit
-from calib.display import display_units
 from calib.progress import stderr_progress
 from calib.commands._options import add_output, add_rig_value_options, echo_applied, positive_quantity, quantity, rig_overrides, seed_option
 from core.errors import InputError
@@ -249,6 +248,7 @@ def run_spectrum(args) -> int:
 
 def run_ods(args) -> int:
     from calib.data.ods import ods_report
+    from calib.display import display_units
 
     ds = _load(args)
     frequency = quantity(args.freq, "Hz", "--freq")

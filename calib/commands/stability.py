@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from calib.commands._options import add_output, integer
 from calib.limits import MAX_SWEEP_POINTS, MAX_SWEEP_POINTS_WHY
 from calib.commands._options import quantity as option
@@ -81,6 +79,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _sweep(args):
     """The ``--sweep NAME --from V --to V --n N --spacing`` options as a :class:`~calib.reference_stability.Sweep`."""
+    import numpy as np
+
     from calib.reference_stability import Sweep
 
     if args.sweep_from is None or args.sweep_to is None:

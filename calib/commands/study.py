@@ -3,12 +3,10 @@ from __future__ import annotations
 
 import argparse
 import math
-
-import numpy as np
 import warnings
 
 from calib.cli import emit
-from calib.commands._options import add_output, integer, seed_option
+from calib.commands._options import add_output, add_scheduler_option, integer, seed_option
 from calib.limits import (MAX_EVALUATIONS, MAX_EVALUATIONS_WHY, MAX_SAMPLES, MAX_SAMPLES_WHY, MAX_WORKERS,
                           MAX_WORKERS_WHY)
 
@@ -94,6 +92,7 @@ def register(subparsers) -> None:
     sen.add_argument("--seed", type=seed_option(), default=0)
     sen.add_argument("--workers", type=_WORKERS, default=2,
                      help="morris / sobol: processes evaluating the samples (default 2, the machine's two cores)")
+    add_scheduler_option(sen, "the morris / sobol samples")
     sen.add_argument("--at", default="nominal", help="local method: 'nominal' or the name of a stored study "
                                                     "(its best trial)")
     sen.add_argument("--parameters", metavar="FILE|STUDY",
@@ -291,7 +290,8 @@ def _sensitivity(args) -> int:
         _quiet_optuna()
     progress = stderr_progress()
     sens = study_sensitivity(spec, args.method, samples=args.samples, seed=args.seed, at=args.at, storage=args.storage,
-                             parameters=args.parameters, progress=progress, workers=args.workers)
+                             parameters=args.parameters, progress=progress, workers=args.workers,
+                             scheduler=args.scheduler)
     progress.close()
     emit(args, sens.to_dict(), sensitivity_text(spec, sens, display_units()))
     return 0
@@ -327,6 +327,8 @@ def sensitivity_text(spec, sens, display) -> str:
             lines.append(f"Most collinear parameter groups (above 20: practically not identifiable): {worst}.")
         lines += [c["statement"] for c in sens.claims]
         return "\n".join(lines)
+    import numpy as np
+
     name = "Morris mu* (mean |elementary effect| per e-fold, feature units)" if sens.method == "morris" else \
         f"Sobol total indices ST (share of the variance; {res.n_base} base samples, {res.wall_s:.0f} s)"
     matrix = res.mu_star if sens.method == "morris" else res.ST

@@ -45,7 +45,7 @@ perturbation, ``stick_slip_frequency`` of a stable orbit by the implicit functio
 shooting equations, ``static_friction_coefficient`` by a central difference; the other stick-slip
 features not (the caller differences them).
 
-Evaluations run with BLAS limited to one thread (``threadpoolctl``): the matrices are ~160 x 160,
+Evaluations run with BLAS limited to one thread (:func:`core.threads.blas_single`): the matrices are ~160 x 160,
 where OpenBLAS's threads cost more than they give (measured on 2 loaded cores: compile 1.9 s ->
 0.05 s, complex modes 1.5 s -> 0.04 s). Compiled structure is reused between evaluations that only
 change bushing, contact-law and friction values (:mod:`model.rig.compile` ``compile_structure`` /
@@ -60,13 +60,13 @@ from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from calib.models.base import FeatureJacobian
 from calib.models.rig_orbit import PADS, Orbit, OrbitSearch, find_orbit, orbit_features
 from calib.models.rig_time import TIME_LAWS, time_law
 from calib.parameters import Parameter, ParameterSpace, Physical
 from core.errors import EvaluationFailure, InputError
+from core.threads import blas_single
 from model.rig import effects as E
 from model.rig.compile import Structure, compile_rig, compile_structure, finish, structure_paths
 from model.rig.mode_labels import ModeReference, reference_from
@@ -126,7 +126,7 @@ def default_space(spec: S.RigSpec, effects=()) -> ParameterSpace:
         add(f"flex.{name}.stiffness_scale", 0.5, 2.0)
     for path, p in E.effect_parameters(effects).items():   # an effect's bounds are its physical range
         params.append(Parameter(path, _unit_label(p.unit), p.value, p.lower, p.upper, p.scale,
-                                Physical(p.lower, p.upper, False, f"within the effect's physical bounds")))
+                                Physical(p.lower, p.upper, False, "within the effect's physical bounds")))
     return ParameterSpace(tuple(params))
 
 
@@ -210,7 +210,7 @@ class RigCalibrationModel:
         """The adapter for a loaded spec (and ``effects``); modes A/B at its own (nominal) values
         (:func:`_nominal_reference`)."""
         truncate = kw.get("truncate_hz")
-        with threadpool_limits(1):
+        with blas_single():
             structure = compile_structure(spec, effects)
             reference = _nominal_reference(spec, structure.effects, finish(structure, spec, truncate_hz=truncate),
                                            truncate, f"rig '{spec.name}'", spec.path)
@@ -238,7 +238,7 @@ class RigCalibrationModel:
         changed = {k: v for k, v in values.items() if v != self.parameters.nominal()[k]}
         if not changed:
             return self
-        with threadpool_limits(1):
+        with blas_single():
             compiled = self.compiled(changed)
             r = modes(compiled, "stick", reference=self.reference, min_mac=self.mac_threshold)
         _certain(r, f"rig study nominal {changed}", None)
@@ -306,7 +306,7 @@ class RigCalibrationModel:
         model at those values): the modes labelled A and B against the nominal ones
         (:mod:`model.rig.mode_labels`, MAC at least ``mac_threshold``). A lost or ambiguous label is an
         EvaluationFailure with the reason (recorded; the study goes on)."""
-        with threadpool_limits(1):
+        with blas_single():
             result = modes(self.compiled(values) if compiled is None else compiled, "stick", reference=self.reference,
                            min_mac=self.mac_threshold)
         found = {}
@@ -317,7 +317,7 @@ class RigCalibrationModel:
         return found
 
     def evaluate(self, values: dict[str, float]) -> dict[str, float]:
-        with threadpool_limits(1):
+        with blas_single():
             compiled = self.compiled(values)
         found = self.tracked_modes(values, compiled)
         out = {"mode_a_frequency": found["A"].mode.frequency_hz, "mode_b_frequency": found["B"].mode.frequency_hz,
@@ -328,7 +328,7 @@ class RigCalibrationModel:
             from calib.models.rig_dataset import dataset_feature_values
 
             rig_values, effect_values = E.split_values({k: float(v) for k, v in values.items()})
-            with threadpool_limits(1):
+            with blas_single():
                 out.update(dataset_feature_values(with_values(self.spec, rig_values),
                                                   E.with_effect_values(self.effects, effect_values), self.requests,
                                                   self.friction, self.duration))
@@ -337,7 +337,7 @@ class RigCalibrationModel:
         elif self.time_domain:
             from calib.models.rig_time import time_domain_features
 
-            with threadpool_limits(1):
+            with blas_single():
                 out.update(time_domain_features(compiled, self.duration, self.transient, self.friction, self.pads))
         return out
 
@@ -358,7 +358,7 @@ class RigCalibrationModel:
             if key in self._memo:
                 self._memo.move_to_end(key)
                 return self._memo[key]
-        with threadpool_limits(1):
+        with blas_single():
             compiled = self.compiled(values) if compiled is None else compiled
             found = find_orbit(compiled, self.law(compiled, "switch"), self.orbit_search)
         with self._memo_lock:
@@ -376,7 +376,7 @@ class RigCalibrationModel:
         fail (a lost mode)."""
         from calib.models.rig_jacobian import rig_feature_jacobian
 
-        with threadpool_limits(1):
+        with blas_single():
             return rig_feature_jacobian(self, values, directions, features)
 
     def spectra(self, values: dict) -> dict:
@@ -385,7 +385,7 @@ class RigCalibrationModel:
         simulation needs the untruncated model; with ``truncate_hz`` set it is recompiled without."""
         from calib.models.rig_time import caliper_spectrum_at
 
-        with threadpool_limits(1):
+        with blas_single():
             compiled = self.compiled(values)
             if self.truncate_hz is not None:
                 rig_values, effect_values = E.split_values(dict(values))
@@ -425,7 +425,7 @@ class RigCalibrationModel:
         the labels are given against, "labels": {"A"|"B": LabelDecision.to_dict}}``. A lost or ambiguous
         label is described, not raised (the report says it); EvaluationFailure only where the rig itself
         cannot be compiled."""
-        with threadpool_limits(1):
+        with blas_single():
             result = modes(self.compiled(values), "stick", reference=self.reference, min_mac=self.mac_threshold)
         return {"reference": result.reference,
                 "labels": {lab: d.to_dict(result.modes) for lab, d in result.labels.items()}}

@@ -27,7 +27,6 @@ def test_numpy_nan_and_dataclasses_become_plain_json():
 # ---- the one convention of every command's JSON (README, "--json") -----------------------------------
 import re  # noqa: E402
 
-import pytest  # noqa: E402
 
 from tests.calib.conftest import small_study  # noqa: E402
 

@@ -4,7 +4,6 @@ a value that moves the modes (and, for the effects that add a body, at a fixed l
 body, so the path crosses no mode: see :func:`tests.model.rig.added_body.continued`)."""
 from __future__ import annotations
 
-import math
 
 from model.friction import SwitchLaw
 from model.rig.effects import library as L
