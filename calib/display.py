@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 
 from core.errors import InputError
-from core.units import registry
+from core.units import conversion_factor
 
 # SI unit (as the models name it) -> display unit
 ENGINEERING = MappingProxyType({
@@ -31,7 +31,7 @@ ENV = "CALIB_DISPLAY_UNITS"
 
 @functools.cache
 def _factor(si: str, shown: str) -> float:
-    return float(registry().Quantity(1.0, si).to(shown).magnitude)
+    return conversion_factor(si, shown)
 
 
 @dataclass(frozen=True)

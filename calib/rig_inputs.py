@@ -83,13 +83,13 @@ def rig_inputs(rig, bushings: str | None, parameters: str | None = None, overrid
 
 def override_si(path: str, raw, unit: str, si: bool) -> float:
     """The SI value of one ``--set`` item (``raw``: a float or a quantity string) for a path in SI ``unit``."""
-    from core.units import registry, to_si
+    from core.units import is_dimensionless, to_si
 
     if isinstance(raw, str):
         if path == "contact_law.tangential_stiffness" and raw == "rigid":
             return float("inf")
         return to_si(raw, unit or "dimensionless", element=f"--set {path}")
-    dimensionless = not unit or registry().parse_units(unit).dimensionless
+    dimensionless = not unit or is_dimensionless(unit)
     if not dimensionless and not si:
         shown = display_units().unit(unit)
         raise InputError(f"--set {path}", f"needs a unit (it is a quantity in {unit}; the rig file writes {shown})",

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from core.errors import InputError
-from core.units import registry
+from core.units import parse_quantity
 
 _HEADER = re.compile(r"^\s*(\[\[?)\s*([^\]]+?)\s*\]\]?\s*(#.*)?$")
 _KEY = re.compile(r'^\s*("[^"]+"|[A-Za-z0-9_\-]+(?:\s*\.\s*[A-Za-z0-9_\-"]+)*)\s*=')
@@ -222,17 +222,12 @@ def check_keys(table: dict, allowed: set, required: set, element: str, source: s
 
 
 def quantity(text, element: str, source: str):
-    """A pint quantity from a ``"<number> <unit>"`` string (a bare number is dimensionless)."""
-    ureg = registry()
+    """A pint quantity from a ``"<number> <unit>"`` string (a bare number is dimensionless), read by
+    the grammar of :mod:`core.units` (never evaluated)."""
     if isinstance(text, bool) or not isinstance(text, (str, int, float)):
         raise InputError(element, "must be a quantity string", text, 'write it as "<number> <unit>"', source)
-    if isinstance(text, (int, float)):
-        return ureg.Quantity(float(text), "dimensionless")
     try:
-        q = ureg.Quantity(text.strip())
-    except Exception:
+        return parse_quantity(text.strip() if isinstance(text, str) else text, element, source)
+    except InputError:
         raise InputError(element, "must be a quantity string", text, 'write it as "<number> <unit>"',
                          source) from None
-    if not hasattr(q, "magnitude"):
-        q = ureg.Quantity(q)
-    return q

@@ -18,12 +18,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pint
 
 from calib.data.channels import CHANNEL_NAMES, DC_CHANNELS, SI_UNITS, sensor_of
 from core.errors import InputError, UnitError
 from core.tomlsource import SourceMap, toml_string
-from core.units import registry, to_si
+from core.units import parse_unit, to_si
 
 FORMAT = "creepgroan-rig-dataset"
 FORMAT_VERSION = 1
@@ -139,13 +138,7 @@ def save_dataset(ds: RigDataset, directory: str | Path) -> Path:
 
 # ----------------------------------------------------------------------------- loading
 def _quantity(text, unit, element, src: SourceMap, *keys):
-    try:
-        return to_si(text, unit, element=element, source=src.where(*keys))
-    except UnitError:
-        raise
-    except Exception:  # pint parse failures that to_si does not catch
-        raise UnitError(element, f"must be a quantity in {unit}", text,
-                        f'write it as "<number> {unit}"', src.where(*keys)) from None
+    return to_si(text, unit, element=element, source=src.where(*keys))
 
 
 def _require(table: dict, key: str, element: str, src: SourceMap, *keys, kind=None):
@@ -167,8 +160,8 @@ def _unit_factor(name: str, quantity: str, unit, src: SourceMap) -> float:
         raise UnitError(f"channel '{name}'", "unit must be a non-empty string", unit,
                         f'write unit = "{si}"', where)
     try:
-        registry().parse_units(unit)
-    except (pint.errors.UndefinedUnitError, Exception):
+        parse_unit(unit)
+    except UnitError:
         raise UnitError(f"channel '{name}'", f"unit must be a known unit of {quantity}", unit,
                         f'use e.g. "{si}" (standard gravity is "g0", not "g")', where) from None
     try:
