@@ -1,7 +1,9 @@
 """The ``calib`` command line: one front door, one sub-command module per job.
 
 Each module in :data:`COMMAND_MODULES` exposes ``register(subparsers)``; the parser it adds sets
-``func(args) -> int``. A :class:`~core.errors.CalibError` becomes one line on stderr and exit 2.
+``func(args) -> int``. A :class:`~core.errors.CalibError` becomes one line on stderr and exit 2, and
+so does a database error (classified by :mod:`calib.storage_faults`: corrupt, full, locked, read-only,
+gone, unreachable).
 """
 from __future__ import annotations
 
@@ -48,6 +50,7 @@ EXAMPLES = {
     "study export": ["calib study export rig_4mms_8bar --out calibrated.toml"],
     "study worker": ["calib study worker three_dof_pareto --storage postgresql://calib@dbhost/studies --workers 2"],
     "study list": ["calib study list --storage sqlite:///out/studies.db"],
+    "study delete": ["calib study delete three_dof_recovery", "calib study delete old_run --storage sqlite:///out/old.db"],
     "compare": ["calib compare rig_4mms_8bar",
                 "calib compare rig_4mms_8bar --parameters studies/parameter_sets/thesis_table_6_2.toml"],
     "sensitivity": ["calib sensitivity studies/rig_4mms_8bar.toml",
@@ -120,6 +123,15 @@ def emit(args: argparse.Namespace, document, text: str) -> None:
         print(text)
 
 
+def _storage_of(args) -> str:
+    from calib.study_spec import storage_url
+
+    try:
+        return storage_url(getattr(args, "storage", None))
+    except CalibError:
+        return str(getattr(args, "storage", None))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     try:
@@ -130,6 +142,13 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except CalibError as exc:
         print(f"calib: error: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:   # a database error outside a driver (read commands, reports): named in one line
+        from calib.storage_faults import classify, is_storage_error
+
+        if not is_storage_error(exc):
+            raise
+        print(f"calib: error: {classify(exc, _storage_of(args))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("calib: interrupted", file=sys.stderr)

@@ -7,8 +7,9 @@ and a crash never leaves the study locked:
 
 - PostgreSQL: a session advisory lock ``pg_try_advisory_lock(NAMESPACE, study_id)`` on a connection
   held for the run (the server drops it when the connection closes, including on SIGKILL);
-- SQLite: ``flock`` on ``<database file>.study-<study_id>.lock`` next to the database (the kernel
-  drops it when the process exits); an in-memory database needs none (one process).
+- SQLite: ``flock`` on ``<database file>.study-<study_id>.lock`` next to the database file, named
+  after the file's real path (:func:`lock_file`; the kernel drops it when the process exits); an
+  in-memory database needs none (one process).
 """
 from __future__ import annotations
 
@@ -38,9 +39,33 @@ def _refused(study, method: str) -> InputError:
                       f"wait for it (calib study status {study.study_name}) or stop it; {POPULATION_HINT}")
 
 
+class LeaseHeld(Exception):
+    """Another process holds the study's lease."""
+
+
 @contextlib.contextmanager
 def driver_lease(study, method: str):
     """Hold the study's driver lock for the block; :class:`InputError` if another process holds it."""
+    try:
+        with study_lease(study):
+            yield
+    except LeaseHeld:
+        raise _refused(study, method) from None
+
+
+def lock_file(database: str, study_id: int) -> Path:
+    """The lock file of study ``study_id`` in the SQLite file ``database``: named after the file itself
+    (its real path, symbolic links and relative paths resolved), so every path that reaches the same
+    file reaches the same lock (a symlinked path once bypassed it). Two hard links of one file in
+    different folders would still be two locks: do not hard-link study databases."""
+    real = Path(os.path.realpath(database))
+    return real.with_name(f"{real.name}.study-{study_id}.lock")
+
+
+@contextlib.contextmanager
+def study_lease(study):
+    """Hold the study's lease (module docstring) for the block; :class:`LeaseHeld` if another process
+    holds it. Sequential drivers hold it while they run; ``calib study delete`` while it deletes."""
     backend = rdb_backend(study)
     if backend is None or backend.engine.url.database in (None, "", ":memory:"):
         yield
@@ -52,20 +77,19 @@ def driver_lease(study, method: str):
                                {"a": NAMESPACE, "b": study._study_id}).scalar()
             conn.commit()
             if not got:
-                raise _refused(study, method)
+                raise LeaseHeld()
             try:
                 yield
             finally:
                 conn.execute(sa.text("SELECT pg_advisory_unlock(:a, :b)"), {"a": NAMESPACE, "b": study._study_id})
                 conn.commit()
         return
-    path = Path(f"{engine.url.database}.study-{study._study_id}.lock")
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    fd = os.open(lock_file(engine.url.database, study._study_id), os.O_RDWR | os.O_CREAT, 0o644)
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            raise _refused(study, method) from None
+            raise LeaseHeld() from None
         yield
     finally:
         os.close(fd)   # closing the descriptor releases the lock

@@ -10,16 +10,14 @@ from __future__ import annotations
 
 import contextlib
 import json
-import tempfile
 from dataclasses import asdict
-from pathlib import Path, PurePosixPath
 
 import optuna
 
 from calib.leases import driver_lease
 from calib.optimize import CalibrationResult, calibrate, check_workers, is_pareto, is_sequential
-from calib.storage import create_study, open_storage, open_stored_study, record_driver
-from calib.study_spec import StudySpec, read_study_file, storage_url
+from calib.storage import create_study, half_created, open_storage, open_stored_study, record_driver
+from calib.study_spec import StudySpec, parse_study, read_study_file, storage_url
 from core.errors import CalibError
 
 
@@ -28,7 +26,7 @@ def run_study(spec: StudySpec, workers: int = 1, progress: bool = False) -> tupl
     check_workers(spec.method, workers)
     storage = open_storage(spec.storage, create=True)
     study = create_study(storage, spec, spec.problem, is_pareto(spec.method))
-    return study, _calibrate(spec, study, workers, progress, "run")
+    return study, _calibrate(spec, study, workers, progress, "run", None)
 
 
 def resume_spec(name: str, url: str | None = None, n_trials: int | None = None) -> tuple[optuna.Study, StudySpec]:
@@ -60,31 +58,26 @@ def resume_spec(name: str, url: str | None = None, n_trials: int | None = None) 
 
 def resume_study(name: str, url: str | None = None, n_trials: int | None = None, workers: int = 1,
                  progress: bool = False) -> tuple[optuna.Study, CalibrationResult]:
-    """Continue ``name``: completed trials kept, interrupted ones retried, the budget total across runs."""
+    """Continue ``name``: completed trials kept, interrupted ones retried, the budget total across runs.
+    A new budget ``n_trials`` is stored only once this driver holds the study's lease (sequential
+    methods), so a refused resume changes nothing."""
     study, spec = resume_spec(name, url, n_trials)
     check_workers(spec.method, workers)
-    if n_trials is not None:
-        study.set_user_attr("n_trials", spec.n_trials)
-    return study, _calibrate(spec, study, workers, progress, "resume")
+    return study, _calibrate(spec, study, workers, progress, "resume", n_trials)
 
 
-def stored_spec(study: optuna.Study, url: str, folder: Path) -> StudySpec:
-    """The study's definition rebuilt from the texts stored with it (not from files on this machine,
-    which another machine may not have or may have changed): the study file and its target file are
-    written under ``folder`` at the same relative place to each other."""
-    import tomllib
-
-    text, ttext = study.user_attrs["spec_text"], study.user_attrs["targets_text"]
-    relative = PurePosixPath(tomllib.loads(text)["targets"]["file"])
-    depth = sum(1 for part in relative.parts if part == "..")
-    home = folder.joinpath(*[f"d{i}" for i in range(depth + 1)])
-    home.mkdir(parents=True)
-    spec_file = home / Path(study.user_attrs["spec_path"]).name
-    spec_file.write_text(text, encoding="utf-8")
-    target_file = (home / relative).resolve()
-    target_file.parent.mkdir(parents=True, exist_ok=True)
-    target_file.write_text(ttext, encoding="utf-8")
-    return read_study_file(spec_file, n_trials=study.user_attrs.get("n_trials"), storage=url, text=text)
+def stored_spec(study: optuna.Study, url: str) -> StudySpec:
+    """The study's definition rebuilt from the texts stored with it, not from files on this machine
+    (which another machine may not have or may have changed). Stored texts are data from a database
+    others may write to: nothing is written, and the paths they name are only names in messages
+    (:func:`calib.study_spec.parse_study`)."""
+    attrs = study.user_attrs
+    text, ttext = attrs.get("spec_text"), attrs.get("targets_text")
+    if not isinstance(text, str) or not isinstance(ttext, str):
+        raise half_created(study, url)
+    return parse_study(text, ttext, path=f"stored study '{study.study_name}'",
+                       targets_path=f"stored targets of '{study.study_name}'", n_trials=attrs.get("n_trials"),
+                       storage=url)
 
 
 def join_study(name: str, url: str | None = None, workers: int = 1,
@@ -94,16 +87,17 @@ def join_study(name: str, url: str | None = None, workers: int = 1,
     url = storage_url(url)
     study = open_stored_study(open_storage(url, create=False), name, url)
     check_workers(study.user_attrs.get("method", ""), workers)
-    with tempfile.TemporaryDirectory(prefix="calib-worker-") as tmp:
-        spec = stored_spec(study, url, Path(tmp))
-    return study, _calibrate(spec, study, workers, progress, "worker")
+    spec = stored_spec(study, url)
+    return study, _calibrate(spec, study, workers, progress, "worker", None)
 
 
-def _calibrate(spec: StudySpec, study, workers: int, progress: bool, kind: str) -> CalibrationResult:
+def _calibrate(spec: StudySpec, study, workers: int, progress: bool, kind: str, budget: int | None) -> CalibrationResult:
+    """Drive ``study``; ``budget``: a new total to store (under the lease), None: the stored one, read
+    when needed (a driver never writes back a budget it read earlier over one changed meanwhile)."""
     lease = driver_lease(study, spec.method) if is_sequential(spec.method) else contextlib.nullcontext()
     with lease:
         record_driver(study, kind, workers, spec.method)
-        result = calibrate(spec.problem, spec.method, study=study, budget=spec.n_trials, seed=spec.seed,
+        result = calibrate(spec.problem, spec.method, study=study, budget=budget, seed=spec.seed,
                            settings=spec.settings, workers=workers, progress=progress)
     record = asdict(result)
     record["pareto_front"] = record["pareto_front"][:200]

@@ -13,6 +13,7 @@ follow from the seed and the worker count alone.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from pathlib import Path
@@ -56,24 +57,22 @@ def storage_engine_url(url: str) -> str:
     return parsed.set(drivername=f"postgresql+{wanted}").render_as_string(hide_password=False)
 
 
-def _one_line(exc: BaseException) -> str:
-    """The first lines of a database error, joined: drivers print multi-line messages with hints."""
-    orig = getattr(exc, "orig", None) or exc
-    text = " ".join(line.strip() for line in str(orig).splitlines() if line.strip() and not line.startswith("("))
-    return text[:300] or type(exc).__name__
-
-
 def open_storage(url: str, create: bool = True):
-    """An Optuna RDB storage for ``url``; for a SQLite file, its folder is created only if ``create``.
+    """An Optuna RDB storage for ``url``. ``create``: a new SQLite file (and its folder) may be made and
+    a new database's tables created; without it (every command that only reads or continues a study)
+    the SQLite file must exist and be a study database, and nothing is created.
 
     Every way this can fail for the user (no driver, a folder that cannot be made, a server that
-    refuses, an unknown database) is a :class:`~core.errors.CalibError` of one line."""
+    refuses, a damaged file) is a :class:`~core.errors.CalibError` of one line
+    (:mod:`calib.storage_faults`)."""
+    from calib.storage_faults import classify
+
     engine_url = storage_engine_url(url)
     if url.startswith("sqlite:///") and url != "sqlite:///:memory:":
         path = Path(url[len("sqlite:///"):])
-        if not path.exists() and not create:
-            raise CalibError(f"storage '{url}': no such database file; run a study first or pass --storage")
-        if create:
+        if not create:
+            _check_study_file(path, url)
+        else:
             from core.outputs import ensure_folder
 
             ensure_folder(path.parent, f"storage '{url}'")
@@ -87,14 +86,34 @@ def open_storage(url: str, create: bool = True):
             if attempt < 4 and any(w in text for w in ("already exists", "unique constraint", "duplicate key")):
                 time.sleep(0.2 * (attempt + 1))   # two processes made a new database's schema at once
                 continue
-            raise CalibError(f"storage '{url}': cannot open ({_one_line(exc)}); check that the server runs and the "
-                             "database exists (PostgreSQL: createdb NAME), or pass another --storage") from None
+            raise classify(exc, url) from None
     if url.startswith("sqlite"):
         # WAL with synchronous=NORMAL: 4x fewer fsyncs per trial (measured 50 -> 12 ms per trial here) and
         # still durable when the process is killed (only a power cut can lose the last commits).
         sqlalchemy.event.listen(storage.engine, "connect", _sqlite_pragmas)
         storage.engine.dispose()
     return storage
+
+
+def _check_study_file(path: Path, url: str) -> None:
+    """The SQLite file ``path`` exists and holds Optuna's tables (read only: an empty or foreign file is
+    refused, never initialised as a new storage)."""
+    import sqlite3
+    from urllib.parse import quote
+
+    from calib.storage_faults import StorageFault, classify
+
+    if not path.is_file():
+        raise CalibError(f"storage '{url}': no such database file; run a study first or pass --storage")
+    try:
+        with contextlib.closing(sqlite3.connect(f"file:{quote(str(path))}?mode=ro", uri=True, timeout=30)) as db:
+            tables = {row[0] for row in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    except sqlite3.Error as exc:
+        raise classify(exc, url) from None
+    if "studies" not in tables:
+        raise StorageFault("corrupt", url, "an empty file" if path.stat().st_size == 0 else "no study tables in it",
+                           fix="it holds no studies: pass the --storage of your studies, or 'calib study run' a study "
+                               "file to start a new database")
 
 
 def _sqlite_pragmas(dbapi_connection, _record) -> None:
@@ -195,34 +214,56 @@ def reproducibility(study: optuna.Study) -> tuple[bool, str]:
 
 
 def create_study(storage, spec, problem: Problem, pareto: bool) -> optuna.Study:
-    """Create the Optuna study for ``spec`` (an existing one of that name is an error: use resume)."""
-    names = {s.study_name for s in optuna.get_all_study_summaries(storage, include_best_trial=False)}
-    if spec.name in names:
-        raise InputError(f"study '{spec.name}'", "already exists in the storage", spec.storage,
-                         f"run 'calib study resume {spec.name}' or rename the study")
-    study = optuna.create_study(storage=storage, study_name=spec.name, directions=directions(problem, pareto))
-    study.set_user_attr("spec_path", spec.path)
-    study.set_user_attr("spec_text", spec.text)
-    study.set_user_attr("targets_path", spec.targets_path)
-    study.set_user_attr("targets_text", Path(spec.targets_path).read_text(encoding="utf-8"))
-    study.set_user_attr("method", spec.method)
-    study.set_user_attr("n_trials", spec.n_trials)
-    study.set_user_attr("seed", spec.seed)
-    study.set_user_attr("parameter_paths", list(problem.space.paths))
-    study.set_user_attr("target_names", list(problem.targets.names))
-    study.set_user_attr("groups", list(problem.targets.group_names))
-    study.set_user_attr("pareto", pareto)
-    study.set_user_attr("regularization_weight", problem.prior.weight)
-    return study
+    """Create the Optuna study for ``spec`` with its definition, in one transaction (an existing one of
+    that name is an error: use resume, or delete it)."""
+    from calib.trial_store import create_study_rows
 
-
-def open_stored_study(storage, name: str, url: str) -> optuna.Study:
-    """The Optuna study ``name`` stored in ``storage`` (opened from ``url``, named in the error)."""
+    exists = InputError(f"study '{spec.name}'", "already exists in the storage", spec.storage,
+                        f"run 'calib study resume {spec.name}', delete it (calib study delete {spec.name}) or "
+                        "rename the study")
+    if spec.name in {s.study_name for s in optuna.get_all_study_summaries(storage, include_best_trial=False)}:
+        raise exists
+    attrs = {"spec_path": spec.path, "spec_text": spec.text, "targets_path": spec.targets_path,
+             "targets_text": spec.targets_text, "method": spec.method, "n_trials": spec.n_trials, "seed": spec.seed,
+             "parameter_paths": list(problem.space.paths), "target_names": list(problem.targets.names),
+             "groups": list(problem.targets.group_names), "pareto": pareto,
+             "regularization_weight": problem.prior.weight}
     try:
-        return optuna.load_study(study_name=name, storage=storage)
+        create_study_rows(storage, spec.name, directions(problem, pareto), attrs)
+    except optuna.exceptions.DuplicatedStudyError:   # another process created it meanwhile
+        raise exists from None
+    return optuna.load_study(study_name=spec.name, storage=storage)
+
+
+# what a study holds once created (create_study writes them in the transaction that makes the study)
+DEFINITION_ATTRS = ("spec_path", "spec_text", "targets_path", "targets_text", "method", "n_trials", "seed")
+
+
+def open_stored_study(storage, name: str, url: str, complete: bool = True) -> optuna.Study:
+    """The Optuna study ``name`` stored in ``storage`` (opened from ``url``, named in the error);
+    ``complete``: it must hold its definition (:func:`is_complete`), else the error says how to delete it."""
+    try:
+        study = optuna.load_study(study_name=name, storage=storage)
     except KeyError:
         raise InputError(f"study '{name}'", "must exist in the storage", url,
                          "check 'calib study list' or pass --storage") from None
+    if complete and not is_complete(study):
+        raise half_created(study, url)
+    return study
+
+
+def is_complete(study: optuna.Study) -> bool:
+    """True when the study holds its definition (a study made by an older version, or a run killed
+    between Optuna creating the row and the attributes being written, may not)."""
+    attrs = study.user_attrs
+    return all(k in attrs for k in DEFINITION_ATTRS) and isinstance(attrs["spec_text"], str)
+
+
+def half_created(study: optuna.Study, url: str) -> InputError:
+    name = study.study_name
+    return InputError(f"study '{name}'", "has no stored definition (its creation was interrupted before the study "
+                      "file was stored), so it cannot be resumed, joined, exported or reported", url,
+                      f"delete it (calib study delete {name} --storage {url}) and run its study file again")
 
 
 def stored_evaluations(study: optuna.Study, problem: Problem) -> list[Evaluation]:

@@ -6,7 +6,6 @@ comparison with nominal (and a parameter-set file) and its report.
 """
 from __future__ import annotations
 
-import datetime
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -38,16 +37,12 @@ class StoredOptimum:
     values: dict
 
 
-# a RUNNING trial older than this is taken for one a crash left behind (resume retries it)
-STALE_RUNNING_S = 600.0
-
-
 def list_studies(url: str | None = None) -> StoredStudies:
     """Every study in the storage: :func:`study_row` (state, dates, trials, best cost, met/unmet) plus
     ``n_trials`` and ``spec_path``."""
     url = storage_url(url)
     storage = open_storage(url, create=False)
-    rows = [study_row(open_stored_study(storage, s.study_name, url))
+    rows = [study_row(open_stored_study(storage, s.study_name, url, complete=False))
             for s in optuna.get_all_study_summaries(storage, False)]
     return StoredStudies(url, rows)
 
@@ -57,27 +52,33 @@ def study_status(url: str | None = None, name: str | None = None) -> StoredStudi
     url = storage_url(url)
     storage = open_storage(url, create=False)
     names = [name] if name else [s.study_name for s in optuna.get_all_study_summaries(storage, False)]
-    return StoredStudies(url, [study_row(open_stored_study(storage, n, url)) for n in names])
+    return StoredStudies(url, [study_row(open_stored_study(storage, n, url, complete=False)) for n in names])
 
 
-def study_row(study: optuna.Study, now: datetime.datetime | None = None) -> dict:
+def study_row(study: optuna.Study) -> dict:
     """:func:`calib.storage.summary` of ``study`` and: ``state`` (running, interrupted, complete,
-    stopped, empty), ``state_reason``, ``started``/``last_activity`` (ISO dates of the first trial's start
+    stopped, empty, half-created), ``state_reason``, ``n_live`` (trials whose owner's heartbeat is
+    live, :func:`calib.trial_store.live_trials`: the one definition of a running trial), ``started``/``last_activity`` (ISO dates of the first trial's start
     and the last trial's end), ``n_trials``, and per fitted target of the best trial ``met`` / ``unmet``
     (|residual| <= 1 uncertainty) with ``residuals_sigma``."""
     from optuna.trial import TrialState
 
-    now = now or datetime.datetime.now()
+    from calib.storage import is_complete
+    from calib.trial_store import live_trials
+
     row = summary(study)
     trials = study.get_trials(deepcopy=False)
     starts = [t.datetime_start for t in trials if t.datetime_start]
     ends = [t.datetime_complete or t.datetime_start for t in trials if t.datetime_complete or t.datetime_start]
     running = [t for t in trials if t.state == TrialState.RUNNING]
-    fresh = [t for t in running if t.datetime_start and (now - t.datetime_start).total_seconds() < STALE_RUNNING_S]
+    live = live_trials(study)
     last = study.user_attrs.get("last_result", {})
     budget = row["budget_n_trials"] or 0
-    if fresh:
-        state, why = "running", f"{len(fresh)} trial(s) being evaluated"
+    if not is_complete(study):
+        state, why = "half-created", (f"its creation was interrupted before the study file was stored; 'calib study "
+                                      f"delete {study.study_name}' removes it")
+    elif live:
+        state, why = "running", f"{len(live)} trial(s) being evaluated"
     elif running or last.get("status") == "interrupted":
         state, why = "interrupted", "stopped before its budget; 'calib study resume' continues it"
     elif not trials:
@@ -92,7 +93,7 @@ def study_row(study: optuna.Study, now: datetime.datetime | None = None) -> dict
     names = study.user_attrs.get("target_names", [])
     residuals = (best.user_attrs.get("evaluation", {}).get("residuals", []) if best else [])
     sigma = dict(zip(names, residuals))
-    row.update({"state": state, "state_reason": why, "n_trials": len(trials),
+    row.update({"state": state, "state_reason": why, "n_trials": len(trials), "n_live": len(live),
                 "started": min(starts).isoformat(timespec="seconds") if starts else None,
                 "last_activity": max(ends).isoformat(timespec="seconds") if ends else None,
                 "residuals_sigma": sigma, "met": [n for n, r in sigma.items() if abs(r) <= 1.0],
@@ -217,3 +218,63 @@ def export_study(name: str, url: str | None, out) -> ExportedSet:
     rows = [{"path": p, "unit_si": units[p], "value_si": v, "nominal_si": nominal.get(p), "free": p in free,
              "value": display.text(v, units[p], 6)} for p, v in pset.values.items()]
     return ExportedSet(str(out), pset, rows)
+
+
+@dataclass(frozen=True)
+class DeletedStudy:
+    """What ``calib study delete`` removed from ``storage``: study ``study`` with its definition, its
+    ``n_trials`` trials (``n_complete`` complete, ``n_live`` running with live heartbeats when
+    ``forced``) and ``n_drivers`` driver records."""
+
+    study: str
+    storage: str
+    n_trials: int
+    n_complete: int
+    n_live: int
+    n_drivers: int
+    half_created: bool
+    forced: bool
+
+
+def delete_stored_study(name: str, url: str | None = None, force: bool = False) -> DeletedStudy:
+    """Delete study ``name`` and everything stored with it. Refused while another process holds the
+    study's lease (a sequential driver) or trials run with live heartbeats, unless ``force``.
+
+    Raises
+    ------
+    InputError
+        no such study, or in use (and not ``force``)."""
+    from calib.leases import LeaseHeld, study_lease
+
+    url = storage_url(url)
+    storage = open_storage(url, create=False)
+    study = open_stored_study(storage, name, url, complete=False)
+    try:
+        with study_lease(study):
+            return _delete(study, storage, url, force)
+    except LeaseHeld:
+        if not force:
+            raise _in_use(name, url, "a sequential driver holds its lease") from None
+        return _delete(study, storage, url, force)
+
+
+def _in_use(name: str, url: str, why: str) -> InputError:
+    return InputError(f"study '{name}'", f"is in use ({why})", url,
+                      f"wait for it (calib study status {name}) or stop its drivers; --force deletes it anyway "
+                      "(its drivers then stop with an error)")
+
+
+def _delete(study, storage, url: str, force: bool) -> DeletedStudy:
+    from optuna.trial import TrialState
+
+    from calib.storage import drivers, is_complete
+    from calib.trial_store import live_trials
+
+    live = live_trials(study)
+    if live and not force:
+        raise _in_use(study.study_name, url, f"{len(live)} trial(s) running with live heartbeats")
+    trials = study.get_trials(deepcopy=False)
+    done = DeletedStudy(study.study_name, url, len(trials), sum(t.state == TrialState.COMPLETE for t in trials),
+                        len(live), len(drivers(study)), not is_complete(study), force)
+    optuna.delete_study(study_name=study.study_name, storage=storage)
+    return done

@@ -40,14 +40,14 @@ from __future__ import annotations
 import math
 import os
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from calib.models import build_model
 from calib.objective import Prior, Problem
 from calib.parameters import SCALES, Parameter, ParameterSpace
-from calib.targets import bind_targets, load_targets
-from core.tomlsource import at_source, check_keys, read_toml
+from calib.targets import bind_targets, parse_targets
+from core.tomlsource import at_source, check_keys, parse_toml, read_text
 from core.errors import InputError
 from core.units import to_si
 
@@ -73,6 +73,7 @@ class StudySpec:
     problem: Problem
     targets_path: str
     objective_groups: tuple = field(default_factory=tuple)
+    targets_text: str = ""
 
 
 def storage_url(url: str | None, element: str = "storage", source: str | None = None) -> str:
@@ -96,10 +97,31 @@ def _int(value, element, source, minimum):
 
 
 def read_study_file(path, n_trials: int | None = None, storage: str | None = None, text: str | None = None) -> StudySpec:
-    """Read, validate and assemble the study defined in the file ``path``. Nothing is written anywhere."""
+    """Read, validate and assemble the study defined in the file ``path`` (``text``: its content, if
+    already read) and its target file. Nothing is written anywhere."""
+    text = read_text(path) if text is None else text
+    data, smap = parse_toml(text, path)
+    tg = data.get("targets")
+    if isinstance(tg, dict) and isinstance(tg.get("file"), str):
+        targets_path = (Path(path).parent / tg["file"]).resolve()
+        if not targets_path.is_file():
+            raise InputError("targets.file", "must name an existing file (relative to the study file)", tg["file"],
+                             "check the path", smap.where("targets", "file"))
+        spec = parse_study(text, read_text(targets_path), path=str(path), targets_path=str(targets_path),
+                           n_trials=n_trials, storage=storage)
+        return replace(spec, path=str(Path(path).resolve()))   # messages name the file as given, resume the file
+    return parse_study(text, "", path=str(path), targets_path="", n_trials=n_trials, storage=storage)   # names the fault
+
+
+def parse_study(text: str, targets_text: str, *, path: str, targets_path: str, n_trials: int | None = None,
+                storage: str | None = None) -> StudySpec:
+    """Validate and assemble a study from its texts: ``text`` of the study file and ``targets_text`` of
+    its target file. Pure: no file is read or written for them (``path`` and ``targets_path`` are
+    their names in messages and in the result), so a study stored in a shared database is rebuilt
+    from data alone (:func:`calib.runner.join_study`)."""
     from calib.optimize import METHODS, check_settings
 
-    data, smap = read_toml(path)
+    data, smap = parse_toml(text, path)
     where = smap.where
     check_keys(data, _TOP, {"study", "model", "targets", "parameters", "optimizer"}, f"study file '{path}'", where())
     for table in ("study", "model", "targets", "optimizer", "ties", "regularization"):
@@ -125,11 +147,7 @@ def read_study_file(path, n_trials: int | None = None, storage: str | None = Non
     if not isinstance(tg["file"], str):
         raise InputError("targets.file", "must be a path string", tg["file"], 'write file = "../targets/x.toml"',
                          where("targets", "file"))
-    targets_path = (Path(path).parent / tg["file"]).resolve()
-    if not targets_path.is_file():
-        raise InputError("targets.file", "must name an existing file (relative to the study file)", tg["file"],
-                         "check the path", where("targets", "file"))
-    target_set = load_targets(targets_path)
+    target_set = parse_targets(targets_text, targets_path)
     use = tg.get("use")
     if use is not None and (not isinstance(use, list) or not all(isinstance(u, str) for u in use)):
         raise InputError("targets.use", "must be a list of target names", use, 'write use = ["a", "b"]',
@@ -165,10 +183,8 @@ def read_study_file(path, n_trials: int | None = None, storage: str | None = Non
     problem = Problem(model, space, bound, prior)
     with at_source(where("optimizer", "settings")):
         check_settings(method, settings, problem)
-    if text is None:
-        text = Path(path).read_text(encoding="utf-8")
-    return StudySpec(name, str(st.get("description", "")), str(Path(path).resolve()), text, seed, url, md["name"],
-                     method, budget, dict(settings), problem, str(targets_path), bound.group_names)
+    return StudySpec(name, str(st.get("description", "")), str(path), text, seed, url, md["name"],
+                     method, budget, dict(settings), problem, str(targets_path), bound.group_names, targets_text)
 
 
 def _parameters(rows, ties, model, where) -> ParameterSpace:

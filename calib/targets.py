@@ -36,7 +36,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from core.tomlsource import check_keys, quantity, read_toml
+from core.tomlsource import check_keys, parse_toml, quantity, read_text
 from core.errors import InputError
 from core.units import to_si
 
@@ -129,7 +129,12 @@ class BoundTargets:
 
 def load_targets(path) -> TargetSet:
     """Read and validate a target file; every fault is an :class:`InputError` with ``file:line``."""
-    data, smap = read_toml(path)
+    return parse_targets(read_text(path), path)
+
+
+def parse_targets(text: str, path) -> TargetSet:
+    """Validate the target file text ``text`` (``path``: its name in messages; nothing is read)."""
+    data, smap = parse_toml(text, path)
     check_keys(data, _TOP, {"targets"}, f"target file '{path}'", smap.where())
     head = data.get("target_set", {})
     if not isinstance(head, dict):

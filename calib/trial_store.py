@@ -37,6 +37,7 @@ import time
 
 import optuna
 import sqlalchemy as sa
+import sqlalchemy.orm  # noqa: F401  (sa.orm.Session)
 from optuna.distributions import distribution_to_json
 from optuna.storages import RDBStorage
 from optuna.trial import TrialState
@@ -90,12 +91,77 @@ def rdb_backend(study: optuna.Study) -> RDBStorage | None:
     return backend if isinstance(backend, RDBStorage) else None
 
 
+def storage_name(study) -> str:
+    """The URL of the storage of ``study`` as the user wrote it (password hidden), or "in-memory storage"."""
+    backend = rdb_backend(study)
+    if backend is None:
+        return "in-memory storage"
+    url = backend.engine.url
+    if url.get_backend_name() == "postgresql":
+        url = url.set(drivername="postgresql")
+    return url.render_as_string(hide_password=True)
+
+
 def trials_for(study: optuna.Study) -> "RdbTrials | MemoryTrials":
     backend = rdb_backend(study)
     return RdbTrials(study, backend) if backend is not None else MemoryTrials(study)
 
 
+def live_trials(study: optuna.Study) -> list[int]:
+    """Numbers of the trials of ``study`` being evaluated by a live process (heartbeat within
+    :func:`grace_period_s`); a running trial without a live heartbeat is one a dead process left."""
+    return trials_for(study).live()
+
+
+def create_study_rows(storage, name: str, directions, user_attrs: dict) -> None:
+    """Create study ``name`` with its ``directions`` and ``user_attrs`` in one transaction, so that a
+    process killed while creating it leaves either no study or a complete one (Optuna's own
+    ``create_study`` commits the row first, then one transaction per attribute). Other storages than
+    an RDB one (in memory: one process) go through Optuna's public API.
+
+    Raises
+    ------
+    optuna.exceptions.DuplicatedStudyError
+        a study of that name exists."""
+    from optuna.study import StudyDirection
+
+    backend = getattr(storage, "_backend", storage)
+    wanted = [StudyDirection.MINIMIZE if d == "minimize" else StudyDirection.MAXIMIZE for d in directions]
+    if not isinstance(backend, RDBStorage):
+        study = optuna.create_study(storage=storage, study_name=name, directions=list(directions))
+        for key, value in user_attrs.items():
+            study.set_user_attr(key, value)
+        return
+    m = _models()
+    try:
+        with sa.orm.Session(backend.engine) as session, session.begin():
+            row = m.StudyModel(study_name=name)
+            session.add(row)
+            session.flush()
+            session.add_all([m.StudyDirectionModel(study_id=row.study_id, objective=i, direction=d)
+                             for i, d in enumerate(wanted)])
+            session.add_all([m.StudyUserAttributeModel(study_id=row.study_id, key=k, value_json=json.dumps(v))
+                             for k, v in user_attrs.items()])
+    except sa.exc.IntegrityError:
+        raise optuna.exceptions.DuplicatedStudyError(name) from None
+
+
 _ENGINES: dict[str, sa.engine.Engine] = {}
+
+
+def _sqlite_file(engine: sa.engine.Engine) -> tuple[str, tuple[int, int]] | None:
+    """(real path, (st_dev, st_ino)) of the SQLite file behind ``engine``, None for other databases."""
+    import os
+
+    database = engine.url.database
+    if engine.dialect.name != "sqlite" or database in (None, "", ":memory:"):
+        return None
+    path = os.path.realpath(database)
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return path, (st.st_dev, st.st_ino)
 
 
 def _writer_engine(backend: RDBStorage) -> sa.engine.Engine:
@@ -139,6 +205,31 @@ class RdbTrials:
         self._value_repr = m.TrialValueModel.value_to_stored_repr
         self._maintained = -math.inf   # when this process last looked for dead trials (monotonic s)
         self._claimed: dict[int, optuna.trial.FrozenTrial] = {}
+        self._file = _sqlite_file(backend.engine)   # (path, (st_dev, st_ino)) of a SQLite file, else None
+
+    # -- the file and the study still there ----------------------------------------------------------
+    def check_intact(self) -> None:
+        """:class:`~calib.storage_faults.StorageFault` ``gone`` if the SQLite file this process writes
+        was deleted or replaced (SQLite goes on writing into the unlinked file without an error)."""
+        if self._file is None:
+            return
+        import os
+
+        from calib.storage_faults import StorageFault
+
+        path, identity = self._file
+        try:
+            st = os.stat(path)
+        except OSError:
+            st = None
+        if st is None or (st.st_dev, st.st_ino) != identity:
+            raise StorageFault("gone", storage_name(self.study), f"{path} {'deleted' if st is None else 'replaced'}")
+
+    def _study_gone(self) -> Exception:
+        from calib.storage_faults import StorageFault
+
+        return StorageFault("gone", storage_name(self.study), f"study '{self.study.study_name}' was deleted",
+                            fix="its trials are gone with it; run the study file again to start it anew")
 
     # -- the study lock and counts ----------------------------------------------------------------
     def _lock(self, conn) -> None:
@@ -146,11 +237,13 @@ class RdbTrials:
             conn.execute(sa.select(self.ST.c.study_id).where(self.ST.c.study_id == self.study_id).with_for_update())
 
     def _state(self, conn) -> tuple[int | None, int, int | None, int]:
-        """(budget, counted, first waiting trial id, number of trials) in one statement."""
-        T, SU = self.T, self.SU
+        """(budget, counted, first waiting trial id, number of trials) in one statement; the study
+        deleted meanwhile is a :class:`~calib.storage_faults.StorageFault`."""
+        T, SU, ST = self.T, self.SU, self.ST
         mine = T.c.study_id == self.study_id
         live = T.c.state.in_([TrialState.COMPLETE, TrialState.RUNNING, TrialState.WAITING])
         row = conn.execute(sa.select(
+            sa.select(sa.func.count()).select_from(ST).where(ST.c.study_id == self.study_id).scalar_subquery(),
             sa.select(SU.c.value_json).where((SU.c.study_id == self.study_id) & (SU.c.key == "n_trials"))
             .scalar_subquery(),
             sa.select(sa.func.count()).select_from(T).where(
@@ -158,7 +251,9 @@ class RdbTrials:
             sa.select(T.c.trial_id).where(mine & (T.c.state == TrialState.WAITING)).order_by(T.c.number).limit(1)
             .scalar_subquery(),
             sa.select(sa.func.count()).select_from(T).where(mine).scalar_subquery())).one()
-        return (None if row[0] is None else int(json.loads(row[0])), row[1], row[2], row[3])
+        if row[0] == 0:
+            raise self._study_gone()
+        return (None if row[1] is None else int(json.loads(row[1])), row[2], row[3], row[4])
 
     def _has_reason(self):
         U = self.U
@@ -187,15 +282,28 @@ class RdbTrials:
             out[name] = dist.to_external_repr(value)
         return out
 
-    def _fail_stale(self, conn) -> None:
+    def _running(self, conn) -> list[tuple[int, int, bool]]:
+        """(trial id, number, live) of every running trial: live while its heartbeat is at most
+        :func:`grace_period_s` old by the database's clock (the one definition of a live trial)."""
         T, H = self.T, self.H
         now = conn.execute(sa.select(sa.func.now())).scalar()
         now = now.replace(tzinfo=None) if isinstance(now, datetime.datetime) else datetime.datetime.fromisoformat(str(now))
-        rows = conn.execute(sa.select(T.c.trial_id, H.c.heartbeat).select_from(T.outerjoin(H, H.c.trial_id == T.c.trial_id))
+        rows = conn.execute(sa.select(T.c.trial_id, T.c.number, H.c.heartbeat)
+                            .select_from(T.outerjoin(H, H.c.trial_id == T.c.trial_id))
                             .where((T.c.study_id == self.study_id) & (T.c.state == TrialState.RUNNING))).all()
         grace = grace_period_s()
-        for trial_id, beat in rows:
-            if beat is not None and (now - beat.replace(tzinfo=None)).total_seconds() <= grace:
+        return [(trial_id, number, beat is not None and (now - beat.replace(tzinfo=None)).total_seconds() <= grace)
+                for trial_id, number, beat in rows]
+
+    def live(self) -> list[int]:
+        """Numbers of the running trials whose owner is alive (:meth:`_running`)."""
+        with self.backend.engine.connect() as conn:
+            return [number for _, number, live in self._running(conn) if live]
+
+    def _fail_stale(self, conn) -> None:
+        T = self.T
+        for trial_id, _, live in self._running(conn):
+            if live:
                 continue   # its owner is alive
             conn.execute(sa.update(T).where(T.c.trial_id == trial_id).values(state=TrialState.FAIL,
                                                                              datetime_complete=_utcnow()))
@@ -229,6 +337,7 @@ class RdbTrials:
         """Start a trial if the stored count allows it (module docstring); its id, or None.
 
         Dead trials are looked for at most once per heartbeat interval, and always before saying no."""
+        self.check_intact()
         with self.engine.begin() as conn:
             self._lock(conn)
             due = time.monotonic() - self._maintained >= HEARTBEAT_INTERVAL_S
@@ -312,9 +421,12 @@ class RdbTrials:
 
     def add_finished(self, params: dict, dists: dict, state: TrialState, values, user_attrs: dict) -> None:
         """Store an evaluation made outside Optuna's loop as one finished trial, in one transaction."""
+        self.check_intact()
         now = _utcnow()
         with self.engine.begin() as conn:
             self._lock(conn)
+            if conn.execute(sa.select(self.ST.c.study_id).where(self.ST.c.study_id == self.study_id)).first() is None:
+                raise self._study_gone()
             trial_id = self._insert_trial(conn, state, start=now, complete=now)
             conn.execute(sa.insert(self.P), self._param_rows(trial_id, params, dists))
             self._finish_rows(conn, trial_id, values if state == TrialState.COMPLETE else None, user_attrs)
@@ -356,6 +468,13 @@ class MemoryTrials:
 
     def unfinished(self) -> int:
         return len(self.study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)))
+
+    def check_intact(self) -> None:
+        pass
+
+    def live(self) -> list[int]:
+        """Running trials (one process: they are this one's)."""
+        return [t.number for t in self.study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))]
 
     def claimed(self, trial_id: int) -> optuna.trial.FrozenTrial:
         return self.study._storage.get_trial(trial_id)

@@ -182,7 +182,12 @@ def read_text(path) -> str:
 def read_toml(path) -> tuple[dict, SourceMap]:
     """Parse ``path``; a missing file, a file that is not UTF-8 or a syntax error is an
     :class:`InputError` naming the line."""
-    text = read_text(path)
+    return parse_toml(read_text(path), path)
+
+
+def parse_toml(text: str, path) -> tuple[dict, SourceMap]:
+    """Parse ``text`` (the content of the file ``path``, a name for messages: nothing is read); a syntax
+    error is an :class:`InputError` naming the line."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -71,6 +71,15 @@ def register(subparsers) -> None:
     _common(ls)
     ls.set_defaults(func=_list)
 
+    de = ssub.add_parser("delete", help="delete a stored study: its definition, trials and driver records",
+                         description="Delete the stored study NAME and everything stored with it (its study and "
+                                     "target texts, every trial, the records of its drivers). Refused while a "
+                                     "sequential driver holds the study's lease or trials run with live heartbeats.")
+    de.add_argument("name")
+    de.add_argument("--force", action="store_true", help="delete even while drivers run (they stop with an error)")
+    _common(de)
+    de.set_defaults(func=_delete)
+
     cmp_ = subparsers.add_parser("compare", help="calibrated vs nominal (and parameter sets)")
     cmp_.add_argument("name")
     cmp_.add_argument("--parameters", action="append", default=[], metavar="FILE|STUDY",
@@ -225,6 +234,18 @@ def _list(args) -> int:
     _quiet_optuna()
     listed = list_studies(args.storage)
     emit(args, listed, "\n".join(_study_line(r) for r in listed.studies) or "no studies")
+    return 0
+
+
+def _delete(args) -> int:
+    from calib.stored import delete_stored_study
+
+    _quiet_optuna()
+    d = delete_stored_study(args.name, args.storage, force=args.force)
+    what = "a half-created study (no definition)" if d.half_created else "its study and target texts"
+    text = (f"deleted study '{d.study}' from {d.storage}: {what}, {d.n_trials} trials ({d.n_complete} complete), "
+            f"{d.n_drivers} driver records" + (f"; {d.n_live} trials were running (--force)" if d.n_live else ""))
+    emit(args, d, text)
     return 0
 
 

@@ -167,25 +167,47 @@ def check_workers(method: str, workers: int) -> None:
                          f"drop --workers, or {POPULATION_HINT}")
 
 
-def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.Study, budget: int, seed: int = 0,
+def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.Study, budget: int | None, seed: int = 0,
               settings: dict | None = None, workers: int = 1, progress: bool = False) -> CalibrationResult:
     """Run ``method`` on ``problem`` until ``budget`` evaluations are stored in ``study`` in total.
 
     Evaluations already in ``study`` (a resumed run, or other workers) count toward ``budget`` and
-    prefill the cache. ``workers`` processes evaluate in parallel (population methods only). Drivers
+    prefill the cache. ``budget`` is stored in the study (the storage enforces it for every worker);
+    None: the study's stored budget (a worker joining, a resume that keeps it). ``workers`` processes evaluate in parallel (population methods only). Drivers
     of a stored study go through :mod:`calib.runner`, which holds the driver lease of a sequential method.
     """
-    from calib.optimize._recorder import Recorder, StopRequested, stop_on_sigint
+    from calib.storage_faults import classify, is_storage_error
+    from calib.trial_store import storage_name
 
     settings = dict(settings or {})
     check_settings(method, settings, problem)
     check_workers(method, workers)
+    recorders: list = []
+    try:
+        return _drive(problem, method, study, budget, seed, settings, workers, progress, recorders)
+    except Exception as exc:   # a database error: named in one line, with what this run committed
+        if not is_storage_error(exc):
+            raise
+        n = recorders[0].n_new if recorders else 0
+        raise classify(exc, storage_name(study)).stopped(
+            f"the run stopped there, {n} evaluation(s) of it committed before") from None
+
+
+def _drive(problem, method, study, budget, seed, settings, workers, progress, recorders) -> CalibrationResult:
+    from calib.optimize._recorder import Recorder, StopRequested, stop_on_sigint
+
     chosen = METHODS[method]
     pareto = chosen.pareto
     _name_metrics(study, problem, pareto)
-    if study.user_attrs.get("n_trials") != budget:
+    stored = study.user_attrs.get("n_trials")
+    if budget is None:
+        if stored is None:
+            raise InputError("budget", "must be given for a study that stores none", None, "pass budget=N")
+        budget = stored
+    elif stored != budget:
         study.set_user_attr("n_trials", budget)   # the storage enforces the budget for every worker
     recorder = Recorder(problem, study, method, budget, pareto, progress)
+    recorders.append(recorder)
     status, message, details = "budget_exhausted", "", {}
     try:
         with stop_on_sigint(recorder):
@@ -200,6 +222,7 @@ def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.
         status, message = "interrupted", "stopped by Ctrl-C; resume continues from the stored trials"
     finally:
         recorder.close()
+    recorder.trials.check_intact()   # a SQLite file deleted meanwhile took this run's trials with it
     recorder.refresh()
     return _result(problem, method, status, message, recorder, pareto, details.get("jacobian", {}))
 

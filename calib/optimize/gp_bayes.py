@@ -45,7 +45,7 @@ def expected_improvement(mu, sd, best):
 def run(problem, recorder, settings, seed):
     lo, hi = problem.space.bounds()
     span = hi - lo
-    rng = np.random.default_rng(seed + recorder.n_done)
+    rng = np.random.default_rng([seed, recorder.n_done])   # one driver (the lease); its stream named by (seed, count)
     n_startup = max(0, int(settings.get("n_startup_trials", 2 * len(lo) + 2)) - recorder.n_done)
     n_candidates = int(settings.get("n_candidates", 2000))
     kernel = None

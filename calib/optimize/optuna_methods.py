@@ -10,10 +10,14 @@ same worker count give the same trials, as long as no other driver joins (see
 :func:`calib.storage.reproducibility`). A trial whose owner died (no heartbeat for
 :func:`calib.trial_store.grace_period_s`) or that Ctrl-C stopped is failed and queued again once.
 
-Optuna stores trials, not sampler state, so a resumed run builds a fresh sampler that must not
-replay its start-up phase: ``n_startup_trials = max(0, n_startup - n_done)`` and the seed is
-``seed + n_done`` (a fresh random stream, not the first one again). CMA-ES keeps its own state in
-the trials' system attributes and NSGA-II rebuilds its generations from the stored trials.
+The randomness of a proposal is the trial's own: each claimed trial gets a sampler seeded from
+(study seed, trial number) (:func:`trial_seed`), and the trial number is the storage's, unique in
+the study. So two drivers that start at the same count (``--workers 2``, a worker joining, a
+resume) never draw the same point, and a resumed run does not replay its first random stream.
+Optuna stores trials, not sampler state, and every sampler here rebuilds what it needs from them:
+start-up phases count the study's finished trials (``n_startup_trials`` is the study's, not the
+run's), CMA-ES keeps its state in the trials' system attributes and NSGA-II rebuilds its
+generations from the stored trials.
 """
 from __future__ import annotations
 
@@ -31,9 +35,17 @@ from calib.trial_store import Heartbeats
 POLL_S = 0.5   # while other workers' last trials run: how often to look again (and to retry dead ones)
 
 
-def make_sampler(kind: str, problem, settings: dict, seed: int, n_done: int):
-    seed = seed + n_done
-    startup = lambda default: max(0, int(settings.get("n_startup_trials", default)) - n_done)  # noqa: E731
+def trial_seed(seed: int, number: int) -> int:
+    """The sampler seed of trial ``number`` of a study seeded ``seed`` (distinct streams per pair, unlike
+    ``seed + number``, which gives study 0's trial 1 the stream of study 1's trial 0)."""
+    import numpy as np
+
+    return int(np.random.SeedSequence([int(seed), int(number)]).generate_state(1)[0])
+
+
+def make_sampler(kind: str, problem, settings: dict, seed: int):
+    """The sampler of one trial (seed: :func:`trial_seed`)."""
+    startup = lambda default: int(settings.get("n_startup_trials", default))  # noqa: E731
     if kind == "tpe":
         return optuna.samplers.TPESampler(seed=seed, n_startup_trials=startup(10),
                                           multivariate=bool(settings.get("multivariate", True)))
@@ -79,11 +91,14 @@ class _HeldParams:
         return getattr(self._storage, name)
 
 
-def _propose(study, trial_id: int, problem, trials, dists) -> optuna.Trial:
-    """The sampler's parameters for the claimed trial ``trial_id``, stored in one transaction."""
+def _propose(study, trial_id: int, problem, trials, dists, sampler_of) -> optuna.Trial:
+    """The parameters for the claimed trial ``trial_id`` from its own sampler ``sampler_of(number)``
+    (left as ``study.sampler`` for :func:`_finish`), stored in one transaction."""
     study._thread_local.cached_all_trials = None   # what Study.ask does first: the sampler reads the storage anew
+    frozen = trials.claimed(trial_id)
+    study.sampler = sampler_of(frozen.number)
     real = study._storage
-    study._storage = _Claimed(real, trials.claimed(trial_id))
+    study._storage = _Claimed(real, frozen)
     try:
         trial = optuna.Trial(study, trial_id)
     finally:
@@ -102,9 +117,10 @@ def run(kind, problem, recorder, settings, seed, workers):
     from calib.optimize.pool import evaluation_pool
 
     study = recorder.study
-    study.sampler = make_sampler(kind, problem, settings, seed, recorder.n_done)
+    sampler_of = lambda number: make_sampler(kind, problem, settings, trial_seed(seed, number))  # noqa: E731
     trials, space, dists = recorder.trials, problem.space, distributions(problem)
     running: list[optuna.Trial] = []
+    samplers: dict[int, optuna.samplers.BaseSampler] = {}
     with evaluation_pool(problem, workers) as pool, Heartbeats(trials) as beats:
         try:
             while not recorder.stop_requested:
@@ -121,10 +137,11 @@ def run(kind, problem, recorder, settings, seed, workers):
                     time.sleep(POLL_S)   # others' trials still run: they finish, or die and come back to us
                     continue
                 for trial_id in claimed:
-                    running.append(_propose(study, trial_id, problem, trials, dists))
+                    running.append(_propose(study, trial_id, problem, trials, dists, sampler_of))
+                    samplers[trial_id] = study.sampler
                 points = [space.as_vector(space.expand(t.params)) for t in running]
                 for trial, ev in zip(running, pool.map(evaluate_point, points)):
-                    _finish(study, trials, trial, ev, problem, recorder)
+                    _finish(study, trials, trial, ev, problem, recorder, samplers.pop(trial._trial_id))
                     beats.discard(trial._trial_id)
                 running = []
         finally:
@@ -134,10 +151,10 @@ def run(kind, problem, recorder, settings, seed, workers):
     return "budget_exhausted", f"{kind} sampler ran to the budget"
 
 
-def _finish(study, trials, trial, ev, problem, recorder) -> None:
+def _finish(study, trials, trial, ev, problem, recorder, sampler) -> None:
     state = TrialState.COMPLETE if ev.ok else TrialState.FAIL
     values = trial_values(ev, problem, recorder.pareto) if ev.ok else None
     frozen = copy.copy(trial._cached_frozen_trial)   # the trial as proposed, not read back from the database
-    study.sampler.after_trial(study, frozen, state, values)
+    sampler.after_trial(study, frozen, state, values)
     if trials.finish(trial._trial_id, state, values, evaluation_attrs(ev, recorder.method)):
         recorder.note(ev)

@@ -132,16 +132,23 @@ def test_status_says_state_dates_and_met(stored, cli):
 
 
 def test_state_of_a_study_a_crash_left_running(tmp_path):
-    import datetime
-
+    """A running trial is live while its owner's heartbeat is (calib.trial_store.live_trials, the one
+    definition, also used to retry dead trials); without a live heartbeat it is one a crash left."""
     import optuna
+    import sqlalchemy as sa
 
-    from calib.stored import STALE_RUNNING_S, study_row
+    from calib.storage import DEFINITION_ATTRS, open_storage
+    from calib.stored import study_row
+    from calib.trial_store import create_study_rows, rdb_backend, trials_for
 
-    study = optuna.create_study(storage=f"sqlite:///{tmp_path / 'r.db'}", study_name="crashed")
-    study.set_user_attr("n_trials", 10)
-    study.ask()                                   # a trial left RUNNING
-    now = datetime.datetime.now()
-    assert study_row(study, now)["state"] == "running"
-    later = now + datetime.timedelta(seconds=STALE_RUNNING_S + 1)
-    assert study_row(study, later)["state"] == "interrupted"
+    url = f"sqlite:///{tmp_path / 'r.db'}"
+    storage = open_storage(url)
+    create_study_rows(storage, "crashed", ["minimize"], {**{k: "x" for k in DEFINITION_ATTRS}, "n_trials": 10})
+    study = optuna.load_study(study_name="crashed", storage=storage)
+    trials_for(study).claim()                     # a trial RUNNING with a fresh heartbeat
+    assert study_row(study)["state"] == "running" and study_row(study)["n_live"] == 1
+    with rdb_backend(study).engine.begin() as conn:   # its owner died an hour ago
+        conn.execute(sa.text("UPDATE trial_heartbeats SET heartbeat = datetime('now', '-1 hour')"))
+    assert study_row(study)["state"] == "interrupted" and study_row(study)["n_live"] == 0
+    study.ask()                                   # RUNNING without any heartbeat: left by a process that died
+    assert study_row(study)["n_live"] == 0

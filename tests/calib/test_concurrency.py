@@ -143,6 +143,52 @@ def test_a_joined_worker_makes_the_study_say_it_is_not_reproducible(tmp_path):
     assert not ok and why.startswith("not reproducible: 2 drivers (run --workers 1")
 
 
+def _driver_of_every_study(barrier, names, url) -> None:
+    """A driver in a forked child: for each study of ``names``, waits at ``barrier`` for the other
+    driver, then joins the study (exit code 0 if every join ran)."""
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    try:
+        for name in names:
+            barrier.wait(60)
+            join_study(name, url)
+    except BaseException as exc:   # noqa: BLE001 - the parent sees the exit code and the message
+        print(f"driver failed: {exc!r}", flush=True)
+        os._exit(1)
+    os._exit(0)
+
+
+def test_two_drivers_starting_at_the_same_count_never_propose_the_same_point(url, tmp_path, monkeypatch):
+    """20 repeats: a study is created empty, then two drivers released at the same moment share its
+    budget. Their proposals are seeded by the trial number the storage gave them, so no point is drawn
+    twice (with the sampler seeded ``seed + evaluations at start`` both drew the same sequence)."""
+    import multiprocessing
+
+    from calib.optimize import optuna_methods
+    from calib.storage import create_study
+
+    monkeypatch.setattr(optuna_methods, "POLL_S", 0.05)   # the forked drivers wait less for each other's last trial
+    budget, names = 8, [f"same{repeat}" for repeat in range(20)]
+    storage = open_storage(url)
+    for name in names:
+        spec = read_study_file(small_study(tmp_path, name=name, method="optuna-random", n_trials=budget, use=MODES),
+                               storage=url)
+        create_study(storage, spec, spec.problem, False)
+    ctx = multiprocessing.get_context("fork")
+    barrier = ctx.Barrier(2)
+    drivers = [ctx.Process(target=_driver_of_every_study, args=(barrier, names, url)) for _ in range(2)]
+    for d in drivers:
+        d.start()
+    for d in drivers:
+        d.join(600)
+        assert d.exitcode == 0, "a driver failed"
+    per_repeat = []
+    for name in names:
+        complete = [tuple(sorted(t.params.items())) for t in _trials(url, name) if t.state == TrialState.COMPLETE]
+        assert len(complete) == budget, (name, len(complete))
+        per_repeat.append(len(complete) - len(set(complete)))
+    assert sum(per_repeat) == 0, f"{sum(per_repeat)} duplicated proposals over 20 repeats: {per_repeat}"
+
+
 @pytest.mark.slow
 def test_sigkill_of_workers_then_restart_loses_and_duplicates_nothing(postgres_url, tmp_path):
     budget = 200

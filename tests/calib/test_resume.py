@@ -190,17 +190,12 @@ def test_ctrl_c_in_a_subprocess_exits_130_and_resumes(tmp_path, method, settings
         assert count_evaluations(study) == budget
 
 
-def test_resumed_samplers_do_not_replay_their_start_up(tmp_path):
-    from calib.optimize.optuna_methods import make_sampler
+def test_every_trial_draws_from_its_own_stream():
+    """A proposal's randomness is seeded by (study seed, trial number): distinct for every pair, so a
+    resumed run or a second driver never replays another trial's stream (``seed + number`` gave study
+    seed 5's trial 1 the stream of seed 6's trial 0)."""
+    from calib.optimize.optuna_methods import trial_seed
 
-    pb = read_study_file(small_study(tmp_path, name="s", use=MODES)).problem
-    fresh = make_sampler("tpe", pb, {"n_startup_trials": 10}, seed=5, n_done=0)
-    resumed = make_sampler("tpe", pb, {"n_startup_trials": 10}, seed=5, n_done=7)
-    late = make_sampler("tpe", pb, {"n_startup_trials": 10}, seed=5, n_done=40)
-    # Optuna stores no sampler state: the start-up phase left is max(0, 10 - n_done), and the random
-    # stream is re-seeded with the trial count so resumed draws differ from the first run's
-    assert (fresh._n_startup_trials, resumed._n_startup_trials, late._n_startup_trials) == (10, 3, 0)
-    a = fresh._rng.rng.random()
-    b = resumed._rng.rng.random()
-    assert a != b
-
+    seeds = {trial_seed(seed, number) for seed in range(5) for number in range(2000)}
+    assert len(seeds) == 5 * 2000   # deterministic (SeedSequence): none of these 1e4 32-bit seeds collide
+    assert trial_seed(5, 1) != trial_seed(6, 0) and trial_seed(5, 7) == trial_seed(5, 7)
