@@ -105,8 +105,11 @@ def _check_study_file(path: Path, url: str) -> None:
 
     if not path.is_file():
         raise CalibError(f"storage '{url}': no such database file; run a study first or pass --storage")
+    # without a -wal file everything is in the main file: read it as immutable, so that not even the -shm
+    # file SQLite makes for a read of a WAL database is left beside a file that turns out to be damaged
+    mode = "mode=ro" if Path(f"{path}-wal").exists() else "immutable=1"
     try:
-        with contextlib.closing(sqlite3.connect(f"file:{quote(str(path))}?mode=ro", uri=True, timeout=30)) as db:
+        with contextlib.closing(sqlite3.connect(f"file:{quote(str(path))}?{mode}", uri=True, timeout=30)) as db:
             tables = {row[0] for row in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
     except sqlite3.Error as exc:
         raise classify(exc, url) from None

@@ -37,13 +37,13 @@ _WHAT = {
 _FIX = {
     "corrupt": "move it away and restore a backup, or pass another --storage for a new study "
                "('sqlite3 FILE .recover' may save its trials)",
-    "full": "free disk space (the committed trials are kept), then 'calib study resume NAME'",
+    "full": "free disk space, then 'calib study resume NAME' continues from the committed trials",
     "locked": "if no other calib process uses it, copy it to a local disk (network file systems break SQLite's locks)",
     "readonly": "make the file and its folder writable (SQLite writes FILE-wal and FILE-shm beside it) or pass another "
                 "--storage",
     "gone": "what was written to it since is lost; run the study file again",
-    "unreachable": "check that the server runs and the database exists (PostgreSQL: createdb NAME), then 'calib study "
-                   "resume NAME' (the committed trials are kept)",
+    "unreachable": "check that the server runs and the database exists (PostgreSQL: createdb DBNAME); 'calib study "
+                   "resume NAME' continues a stopped study from its committed trials",
     "error": "check the storage URL and the database, or pass another --storage",
 }
 
@@ -79,9 +79,15 @@ class StorageFault(CalibError):
     def __reduce__(self):
         return (type(self), (self.kind, self.url, self.detail, self.committed, self.fix))
 
-    def stopped(self, committed: str) -> "StorageFault":
-        """The same fault, saying what the stopped driver had committed."""
-        return StorageFault(self.kind, self.url, self.detail, committed, self.fix)
+    def stopped(self, study_name: str, n_committed: int) -> "StorageFault":
+        """The same fault met by a driver of study ``study_name`` that had committed ``n_committed``
+        evaluations of its run: says so, and names the study in the fix."""
+        if self.kind == "gone":
+            committed = f"the run of study '{study_name}' stopped after {n_committed} evaluation(s)"
+        else:
+            committed = (f"the run of study '{study_name}' stopped; its {n_committed} evaluation(s) before are "
+                         "committed")
+        return StorageFault(self.kind, self.url, self.detail, committed, self.fix.replace("NAME", study_name))
 
 
 def first_line(exc: BaseException) -> str:

@@ -73,6 +73,16 @@ class Server:
         subprocess.run(_as_server_user([str(self.bin / "pg_ctl"), "-D", str(self.folder / "data"), "-m", "immediate",
                                         "-w", "stop"]), capture_output=True)
 
+    def start_again(self) -> None:
+        """Start the stopped server again, as it was (same port and options)."""
+        subprocess.run(_as_server_user([str(self.bin / "pg_ctl"), "-D", str(self.folder / "data"), "-o",
+                                        _options(self.folder, self.port), "-l", str(self.folder / "log"), "-w", "-t",
+                                        "60", "start"]), check=True, capture_output=True, cwd=self.folder)
+
+
+def _options(folder: Path, port: int) -> str:
+    return f"-c listen_addresses=127.0.0.1 -p {port} -k {folder} -c fsync=off -c max_connections=200"
+
 
 def start(folder: Path) -> Server:
     """initdb and start a server in ``folder`` (made, then given to the server user)."""
@@ -87,7 +97,7 @@ def start(folder: Path) -> Server:
     subprocess.run(_as_server_user([str(bin_ / "initdb"), "-D", str(data), "-U", USER, "--auth=trust", "-E", "UTF8",
                                     "--no-sync"]), check=True, capture_output=True, cwd=folder)
     port = _free_port()
-    options = f"-c listen_addresses=127.0.0.1 -p {port} -k {folder} -c fsync=off -c max_connections=200"
+    options = _options(folder, port)
     subprocess.run(_as_server_user([str(bin_ / "pg_ctl"), "-D", str(data), "-o", options, "-l", str(folder / "log"),
                                     "-w", "-t", "60", "start"]), check=True, capture_output=True, cwd=folder)
     (folder / "port").write_text(str(port))

@@ -189,8 +189,7 @@ def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.
         if not is_storage_error(exc):
             raise
         n = recorders[0].n_new if recorders else 0
-        raise classify(exc, storage_name(study)).stopped(
-            f"the run stopped there, {n} evaluation(s) of it committed before") from None
+        raise classify(exc, storage_name(study)).stopped(study.study_name, n) from None
 
 
 def _drive(problem, method, study, budget, seed, settings, workers, progress, recorders) -> CalibrationResult:

@@ -253,6 +253,69 @@ CASES = {
 }
 
 
+def _stored_db(tmp, edit):
+    """A real study database (one 3-trial study 'kept'), then ``edit(path)`` damages it in place."""
+    from calib.runner import run_study
+    from calib.study_spec import read_study_file
+
+    _study(tmp)
+    db = tmp / "kept.db"
+    run_study(read_study_file(tmp / "study.toml", n_trials=3, storage=f"sqlite:///{db}"))
+    edit(db)
+    return f"sqlite:///{db}"
+
+
+def _truncated(db):
+    db.write_bytes(db.read_bytes()[: db.stat().st_size // 2])
+
+
+def _half_created(tmp):
+    import optuna
+
+    from calib.storage import open_storage
+
+    _study(tmp)
+    optuna.create_study(storage=open_storage(f"sqlite:///{tmp / 'half.db'}"), study_name="bad")
+    return "sqlite:///half.db"
+
+
+# Issue 20: quantities are never evaluated, stored studies never name paths for a worker, storage faults
+TRUST_CASES = {
+    "bound_arithmetic": (lambda t: _study(t, GOOD_STUDY.replace('"3e5 N/m"', '"2**2**2 N/m"')),
+                         "parameter 'k1' bounds (study.toml:13): must be a quantity in N/m, got '2**2**2 N/m'"),
+    "bound_that_hangs_pint": (lambda t: _study(t, GOOD_STUDY.replace('"3e5 N/m"', '"9**9**9 N/m"')),
+                              "must be a quantity in N/m, got '9**9**9 N/m'"),
+    "target_value_arithmetic": (lambda t: _study(t, targets=GOOD_TARGETS.replace('"11.5 Hz"', '"9**9**9 Hz"')),
+                                "target 'f1' value ("),
+    "set_arithmetic": (_argv("modes", "thesis", "--set", "bushing.B1.k.z=9**9**9 N/mm"),
+                       "--set bushing.B1.k.z: must be a quantity in N/m, got '9**9**9 N/mm'"),
+    "reference_set_arithmetic": (_argv("reference", "3dof", "--set", "k3=2**2**2 N/mm"), "parameter 'k3'"),
+    "duration_arithmetic": (_argv("reference", "sdof", "--duration", "9**9**9 s"),
+                            "--duration: must be a quantity in s, got '9**9**9 s'"),
+    "rig_mass_arithmetic": (_rig('mass = "0.35 kg"', 'mass = "9**9**9 kg"'),
+                            "rigid.outer_back_plate.mass (rig.toml:45): must be a quantity in kg"),
+    "dataset_sample_rate_arithmetic": (_dataset(_sidecar('sample_rate = "12500.0 Hz"', 'sample_rate = "9**9**9 Hz"')),
+                                       "sample_rate (ds/dataset.toml:4): must be a quantity in Hz"),
+    "dataset_channel_unit_arithmetic": (_dataset(_sidecar('unit = "m/s^2"', 'unit = "m/s**9**9**9"')),
+                                        "unit must be a known unit of acceleration, got 'm/s**9**9**9'"),
+    "storage_truncated_file": (lambda t: ["study", "list", "--storage", _stored_db(t, _truncated)],
+                               "the database file is damaged or not a SQLite database (database disk image is "
+                               "malformed)"),
+    "storage_empty_file": (lambda t: (t / "empty.db").write_bytes(b"") and None or
+                           ["study", "status", "--storage", "sqlite:///empty.db"], "(an empty file); it holds no studies"),
+    "storage_resume_truncated": (lambda t: ["study", "resume", "bad", "--no-progress", "--storage",
+                                            _stored_db(t, _truncated)], "database disk image is malformed"),
+    "half_created_study_resumed": (lambda t: ["study", "resume", "bad", "--no-progress", "--storage", _half_created(t)],
+                                   "study 'bad': has no stored definition"),
+    "half_created_study_worker": (lambda t: ["study", "worker", "bad", "--no-progress", "--storage", _half_created(t)],
+                                  "calib study delete bad --storage sqlite:///half.db"),
+    "delete_unknown_study": (lambda t: ["study", "delete", "nope", "--storage", _stored_db(t, lambda db: None)],
+                             "study 'nope': must exist in the storage"),
+    "delete_without_database": (_argv("study", "delete", "x", "--storage", "sqlite:///none.db"), "no such database file"),
+}
+CASES.update(TRUST_CASES)
+
+
 def test_corpus_has_sixty_kinds_or_more():
     assert len(CASES) >= 60, len(CASES)
 

@@ -16,6 +16,7 @@ from optuna.trial import TrialState
 from calib.runner import join_study, run_study
 from calib.storage import count_evaluations, open_storage, reproducibility
 from calib.study_spec import read_study_file
+from core.errors import InputError
 from tests.calib.conftest import cli_command, small_study
 
 MODES = ["stick_mode_1_frequency", "stick_mode_2_frequency", "slip_drivetrain_frequency", "slip_brake_frequency"]
@@ -91,17 +92,67 @@ def test_a_sequential_method_refuses_a_second_driver(url, tmp_path, cli):
     try:
         _wait_for(url, "seq", 3, run)
         assert run.poll() is None, "the first driver must still run for this test"
-        for command in ("resume", "worker"):
-            code, _, err = cli("study", command, "seq", "--storage", url, "--no-progress")
+        for argv in (["resume", "--n-trials", "1000"], ["worker"]):
+            code, _, err = cli("study", argv[0], "seq", *argv[1:], "--storage", url, "--no-progress")
             assert code == 2 and err.count("\n") == 1, err
             assert "method least_squares is sequential: one driver at a time" in err
             assert "use a population method" in err and f"pid {run.pid}" in err
+        # the refused resume changed nothing: the budget is still the running driver's
+        stored = optuna.load_study(study_name="seq", storage=open_storage(url, create=False)).user_attrs["n_trials"]
+        assert stored == 200_000
     finally:
         run.send_signal(signal.SIGINT)
         run.communicate(timeout=120)
     trials = _trials(url, "seq")
     params = [tuple(sorted(t.params.items())) for t in trials]
     assert len(params) == len(set(params)), "no evaluation stored twice"
+
+
+def test_the_sqlite_lease_is_the_files_whatever_path_reaches_it(tmp_path):
+    """A symbolic link, a relative path and the file's own path are one database: one lease."""
+    from calib.leases import driver_lease
+
+    db = tmp_path / "real" / "l.db"
+    db.parent.mkdir()
+    (tmp_path / "link.db").symlink_to(db)
+    url = f"sqlite:///{db}"
+    spec = read_study_file(small_study(tmp_path, name="lease", n_trials=2, use=MODES), storage=url)
+    run_study(spec)
+    others = [f"sqlite:///{tmp_path / 'link.db'}", f"sqlite:///{os.path.relpath(db)}",
+              f"sqlite:///{tmp_path / 'real' / '..' / 'real' / 'l.db'}"]
+    first = optuna.load_study(study_name="lease", storage=open_storage(url, create=False))
+    with driver_lease(first, "least_squares"):
+        for other in others:
+            second = optuna.load_study(study_name="lease", storage=open_storage(other, create=False))
+            with pytest.raises(InputError, match="method least_squares is sequential: one driver at a time"):
+                with driver_lease(second, "least_squares"):
+                    pass
+    with driver_lease(optuna.load_study(study_name="lease", storage=open_storage(others[0], create=False)),
+                      "least_squares"):
+        pass   # released with the first holder
+
+
+def test_a_joining_worker_never_writes_back_the_budget_it_read(url, tmp_path, monkeypatch):
+    """The budget is changed (resume --n-trials) after a worker read the stored study and before it
+    drives: the worker keeps to the new budget and leaves it as it is (it once wrote its old one back,
+    41/40 evaluations)."""
+    import calib.runner as runner
+
+    spec = read_study_file(small_study(tmp_path, name="budget", method="optuna-random", n_trials=4, use=MODES),
+                           storage=url)
+    study, _ = run_study(spec)
+    study.set_user_attr("n_trials", 10)
+    read = runner.stored_spec
+
+    def read_then_lowered(stored, where):
+        spec = read(stored, where)
+        stored.set_user_attr("n_trials", 7)   # another shell: calib study resume budget --n-trials 7
+        return spec
+
+    monkeypatch.setattr(runner, "stored_spec", read_then_lowered)
+    _, result = join_study("budget", url)
+    assert (result.n_evaluations_run, count_evaluations(study)) == (3, 7)
+    assert optuna.load_study(study_name="budget", storage=open_storage(url)).user_attrs["n_trials"] == 7
 
 
 def test_workers_other_than_one_are_refused_for_a_sequential_method(tmp_path, cli):
