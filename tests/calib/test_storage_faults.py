@@ -189,3 +189,43 @@ def test_a_postgresql_server_gone_mid_run_stops_the_driver_then_resume_completes
         trials = optuna.load_study(study_name="pgdown", storage=open_storage(url, create=False)).get_trials()
         complete = [tuple(sorted(t.params.items())) for t in trials if t.state == TrialState.COMPLETE]
         assert len(complete) == budget and len(set(complete)) == budget
+
+
+@pytest.mark.parametrize("message, kind", [
+    ("database disk image is malformed", "corrupt"), ("file is not a database", "corrupt"),
+    ("database or disk is full", "full"), ("database is locked", "locked"),
+    ("attempt to write a readonly database", "readonly"),   # the file is still there: read-only, not moved
+    ("unable to open database file", "readonly"), ("disk I/O error", "error"),
+])
+def test_sqlite_messages_are_classified(tmp_path, message, kind):
+    """The words SQLite uses (sqlite3.OperationalError / DatabaseError, wrapped by SQLAlchemy)."""
+    import sqlalchemy
+
+    from calib.storage_faults import classify
+
+    db = tmp_path / "x.db"
+    db.write_bytes(b"")
+    fault = classify(sqlalchemy.exc.OperationalError("SELECT 1", {}, sqlite3.OperationalError(message)),
+                     f"sqlite:///{db}")
+    assert fault.kind == kind and str(fault).count("\n") == 0
+    assert str(fault).startswith(f"storage 'sqlite:///{db}': ") and f"({message})" in str(fault)
+
+
+def test_postgresql_states_are_classified():
+    """By SQLSTATE where the server gives one (53100 disk full, class 08 connection, 57P admin shutdown)."""
+    import psycopg.errors as pg
+
+    from calib.storage_faults import classify
+
+    url = "postgresql://calib@db/x"
+    assert classify(pg.DiskFull("could not extend file"), url).kind == "full"
+    assert classify(pg.AdminShutdown("terminating connection due to administrator command"), url).kind == "unreachable"
+    assert classify(pg.ConnectionFailure("server closed the connection unexpectedly"), url).kind == "unreachable"
+    assert classify(psycopg_operational("connection refused"), url).kind == "unreachable"
+    assert classify(OSError(28, "No space left on device"), url).kind == "full"
+
+
+def psycopg_operational(text):
+    import psycopg
+
+    return psycopg.OperationalError(text)
