@@ -90,9 +90,15 @@ def storage_url(url: str | None, element: str = "storage", source: str | None = 
     return url
 
 
-def _int(value, element, source, minimum):
+MAX_TRIALS = 2**31 - 1   # trial numbers are 32-bit integer columns in Optuna's schema (PostgreSQL INTEGER)
+
+
+def _int(value, element, source, minimum, maximum=None):
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         raise InputError(element, f"must be an integer >= {minimum}", value, f"write e.g. {element.split('.')[-1]} = {max(minimum, 1)}", source)
+    if maximum is not None and value > maximum:
+        raise InputError(element, f"must be at most {maximum} (trial numbers are 32-bit integers in the study database)",
+                         value, "give a budget that can be stored", source)
     return value
 
 
@@ -173,9 +179,9 @@ def parse_study(text: str, targets_text: str, *, path: str, targets_path: str, n
     if method not in METHODS:
         raise InputError("optimizer.method", f"must be one of {sorted(METHODS)}", method, "choose a registered method",
                          where("optimizer", "method"))
-    budget = _int(op["n_trials"], "optimizer.n_trials", where("optimizer", "n_trials"), 1)
+    budget = _int(op["n_trials"], "optimizer.n_trials", where("optimizer", "n_trials"), 1, MAX_TRIALS)
     if n_trials is not None:
-        budget = _int(n_trials, "--n-trials", None, 1)
+        budget = _int(n_trials, "--n-trials", None, 1, MAX_TRIALS)
     settings = op.get("settings", {})
     if not isinstance(settings, dict):
         raise InputError("optimizer.settings", "must be a table", settings, "write settings = { key = value }",

@@ -312,6 +312,9 @@ TRUST_CASES = {
     "delete_unknown_study": (lambda t: ["study", "delete", "nope", "--storage", _stored_db(t, lambda db: None)],
                              "study 'nope': must exist in the storage"),
     "delete_without_database": (_argv("study", "delete", "x", "--storage", "sqlite:///none.db"), "no such database file"),
+    "budget_beyond_64_bits": (lambda t: _study(t, GOOD_STUDY.replace("n_trials = 10", "n_trials = 99999999999999999999")),
+                              "optimizer.n_trials (study.toml:18): must be at most 2147483647 (trial numbers are 32-bit"),
+    "n_trials_beyond_32_bits": (lambda t: _study(t) + ["--n-trials", str(2**31)], "--n-trials: must be at most 2147483647"),
 }
 CASES.update(TRUST_CASES)
 
