@@ -51,7 +51,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     from distributed import LocalCluster
 
-    from calib.executor import Engine
+    from calib.common.executor import Engine
     from calib.gap.jobs import run_job
 
     todo = jobs(args.replicates)

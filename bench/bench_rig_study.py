@@ -7,7 +7,7 @@ Runs ``studies/rig_4mms_8bar.toml`` (least_squares with the model's Jacobian, it
   machine is shared: wall / CPU says how much of the wall time was waiting for a core);
 - every target at the optimum: value, own uncertainty (an irregular run's rate), residual, met or not;
 - how the Jacobian was obtained (the study result's ``jacobian`` record);
-- baseline: the same points through ``calib.objective.evaluate_point`` without optimizer or storage
+- baseline: the same points through ``calib.problem.objective.evaluate_point`` without optimizer or storage
   (ratio study / baseline = the service's overhead);
 - one Jacobian from the model's hook against the same Jacobian by forward differences of the model
   (one evaluation per parameter, what scipy's differences cost), timed at the optimum;
@@ -42,10 +42,10 @@ def main(argv=None) -> int:
     import optuna
 
     from calib.models import build_model
-    from calib.objective import evaluate_point, residual_jacobian
-    from calib.runner import run_study
-    from calib.storage import stored_evaluations
-    from calib.study_spec import read_study_file
+    from calib.problem.objective import evaluate_point, residual_jacobian
+    from calib.study.runner import run_study
+    from calib.study.storage import stored_evaluations
+    from calib.study.spec import read_study_file
 
     optuna.logging.set_verbosity(optuna.logging.ERROR)
     load0 = os.getloadavg()[0]

@@ -54,7 +54,7 @@ def study_file(folder: Path, name: str, method: str, budget: int) -> Path:
 def trials(url: str, name: str):
     import optuna
 
-    from calib.storage import open_storage
+    from calib.study.storage import open_storage
 
     return optuna.load_study(study_name=name, storage=open_storage(url, create=False)).get_trials()
 

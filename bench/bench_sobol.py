@@ -36,7 +36,7 @@ def main(argv=None) -> int:
 
 
     from calib.sensitivity import sobol
-    from calib.study_spec import read_study_file
+    from calib.study.spec import read_study_file
 
     spec = read_study_file(ROOT / "studies" / "rig_4mms_8bar.toml", storage="sqlite:///:memory:")
     problem = spec.problem

@@ -1,5 +1,5 @@
 """Share of study time spent writing trials: Optuna's own writes (today's path before the slim writer)
-against :class:`calib.trial_store.RdbTrials` (one transaction per step), measured in the same run.
+against :class:`calib.study.trial_store.RdbTrials` (one transaction per step), measured in the same run.
 
 Two studies, each run twice into fresh SQLite files (WAL, synchronous=NORMAL, as every stored study):
 
@@ -8,8 +8,8 @@ Two studies, each run twice into fresh SQLite files (WAL, synchronous=NORMAL, as
 2. a 3-DOF TPE study on ``studies/three_dof_recovery.toml``'s problem, ``--tpe-trials`` trials.
 
 "optuna" writes through Optuna's public API (``study.add_trial``; ``ask``, one ``set_trial_param`` per
-parameter, one ``set_user_attr`` per attribute, ``tell``: :class:`calib.trial_store.MemoryTrials`),
-"slim" through :class:`calib.trial_store.RdbTrials`. The time inside the writer's methods is the
+parameter, one ``set_user_attr`` per attribute, ``tell``: :class:`calib.study.trial_store.MemoryTrials`),
+"slim" through :class:`calib.study.trial_store.RdbTrials`. The time inside the writer's methods is the
 storage time; it is printed per trial and as a share of the study's wall time, with the ratio.
 
     .venv/bin/python bench/bench_storage.py [--rig-trials 40] [--tpe-trials 100]
@@ -51,10 +51,10 @@ class Timed:
 def run_once(spec_path, method, n_trials, writer, folder, settings=None):
     import optuna
 
-    import calib.trial_store as ts
-    from calib.optimize import calibrate
-    from calib.storage import open_storage
-    from calib.study_spec import read_study_file
+    import calib.study.trial_store as ts
+    from calib.study.calibrate import calibrate
+    from calib.study.storage import open_storage
+    from calib.study.spec import read_study_file
 
     spec = read_study_file(spec_path, n_trials=n_trials)
     storage = open_storage(f"sqlite:///{folder / (writer + '.db')}")

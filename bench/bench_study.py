@@ -22,10 +22,10 @@ import numpy as np  # noqa: E402
 import optuna  # noqa: E402
 from scipy.stats import qmc  # noqa: E402
 
-from calib.objective import evaluate_point  # noqa: E402
-from calib.optimize import calibrate  # noqa: E402
-from calib.storage import open_storage  # noqa: E402
-from calib.study_spec import read_study_file  # noqa: E402
+from calib.problem.objective import evaluate_point  # noqa: E402
+from calib.study.calibrate import calibrate  # noqa: E402
+from calib.study.storage import open_storage  # noqa: E402
+from calib.study.spec import read_study_file  # noqa: E402
 
 
 def main() -> None:

@@ -2,14 +2,13 @@
 
 Each module in :data:`COMMAND_MODULES` exposes ``register(subparsers)``; the parser it adds sets
 ``func(args) -> int``. A :class:`~core.errors.CalibError` becomes one line on stderr and exit 2, and
-so does a database error (classified by :mod:`calib.storage_faults`: corrupt, full, locked, read-only,
+so does a database error (classified by :mod:`calib.study.storage_faults`: corrupt, full, locked, read-only,
 gone, unreachable).
 """
 from __future__ import annotations
 
 import argparse
 import importlib
-import json
 import re
 import sys
 
@@ -134,21 +133,8 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def emit(args: argparse.Namespace, document, text: str) -> None:
-    """Print ``document`` as one JSON document when ``--json`` was given, else ``text``.
-
-    ``document`` goes through :func:`calib.jsonout.to_json_ready` (numpy values, NaN -> null, dataclasses).
-    """
-    if getattr(args, "json", False):
-        from calib.jsonout import to_json_ready
-
-        print(json.dumps(to_json_ready(document), indent=2))
-    else:
-        print(text)
-
-
 def _storage_of(args) -> str:
-    from calib.study_spec import storage_url
+    from calib.study.spec import storage_url
 
     try:
         return storage_url(getattr(args, "storage", None))
@@ -174,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"calib: error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:   # a database error outside a driver (read commands, reports): named in one line
-        from calib.storage_faults import classify, is_storage_error
+        from calib.study.storage_faults import classify, is_storage_error
 
         if not is_storage_error(exc):
             raise

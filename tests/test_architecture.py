@@ -21,9 +21,10 @@ def _modules() -> dict[str, Path]:
     return {_module_name(p): p for layer in LAYERS for p in (ROOT / layer).rglob("*.py")}
 
 
-def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
-    """Project modules that ``path`` imports anywhere in its body (function-level imports too)."""
-    this = _module_name(path)
+def _imports(path: Path, modules: dict[str, Path], this: str | None = None) -> set[str]:
+    """Project modules that ``path`` (module ``this``, by default its name in the project) imports
+    anywhere in its body (function-level imports too)."""
+    this = this or _module_name(path)
     package = this if path.name == "__init__.py" else this.rpartition(".")[0]
     out = set()
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
@@ -89,15 +90,67 @@ def test_no_import_cycles():
     assert not cycles, cycles
 
 
-def test_the_checker_sees_a_violation():
-    # the checker itself: an upward import and a lazy one are both found
-    p = ROOT / "model" / "_probe_for_test.py"
-    assert not p.exists()
-    src = "def f():\n    from calib.cli import main\n    import importlib\n    importlib.import_module('calib.report')\n"
-    tree_imports = set()
-    try:
-        p.write_text(src)
-        tree_imports = _imports(p, _modules())
-    finally:
-        p.unlink()
-    assert {"calib.cli", "calib.report"} <= tree_imports
+def test_the_checker_sees_a_violation(tmp_path):
+    # the checker itself: an upward import and a lazy one are both found (the probe, a module of
+    # model/ by name, lives in a temporary folder: nothing is written into the project)
+    p = tmp_path / "_probe_for_test.py"
+    p.write_text("def f():\n    from calib.cli import main\n    import importlib\n    importlib.import_module('calib.report')\n")
+    assert {"calib.cli", "calib.report"} <= _imports(p, _modules(), "model._probe_for_test")
+
+
+def _folder(module: str) -> str:
+    """The folder of a calib module: ``calib.study.spec`` -> ``calib.study``. ``calib.cli`` and
+    ``calib.__main__`` are the front door of the CLI, a floor above ``calib/commands/`` (which never
+    imports it back: ``emit`` lives in ``calib/commands/_options.py``)."""
+    parts = module.split(".")
+    if parts[:2] in (["calib", "cli"], ["calib", "__main__"]):
+        return "calib.cli"
+    return ".".join(parts[:2])
+
+
+def _folder_graph() -> dict[str, set[str]]:
+    graph, _ = _graph()
+    out: dict[str, set[str]] = {}
+    for m, targets in graph.items():
+        if m.split(".")[0] != "calib" or m == "calib":
+            continue
+        a = _folder(m)
+        out.setdefault(a, set())
+        for t in targets:
+            b = _folder(t)
+            if t.split(".")[0] == "calib" and t != "calib" and b != a:
+                out[a].add(b)
+    return out
+
+
+def _edges_of(graph, a, b):
+    modules_graph, _ = _graph()
+    return sorted(f"{m} -> {t}" for m, ts in modules_graph.items() for t in ts if _folder(m) == a and _folder(t) == b)
+
+
+def test_no_folder_cycles_inside_calib():
+    graph = _folder_graph()
+    seen, cycles = {}, []
+
+    def visit(v, path):
+        seen[v] = "active"
+        for w in sorted(graph.get(v, ())):
+            if seen.get(w) == "active":
+                cyc = path[path.index(w):] + [w]
+                cycles.append(" -> ".join(cyc) + ": " + "; ".join(
+                    e for a, b in zip(cyc, cyc[1:]) for e in _edges_of(graph, a, b)))
+            elif w not in seen:
+                visit(w, path + [w])
+        seen[v] = "done"
+
+    for v in sorted(graph):
+        if v not in seen:
+            visit(v, [v])
+    assert not cycles, "\n".join(cycles)
+
+
+def test_optimize_knows_only_the_problem():
+    # strategies know the problem and a recorder protocol (evaluate, remaining, stop_requested), never the study
+    graph = _folder_graph()
+    assert "calib.study" not in graph["calib.optimize"], _edges_of(graph, "calib.optimize", "calib.study")
+    assert graph["calib.problem"] <= {"calib.common"}, graph["calib.problem"]

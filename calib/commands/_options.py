@@ -2,20 +2,23 @@
 ``--parameters FILE|STUDY`` and ``--set PATH=VALUE`` rig parameter overrides, output options."""
 from __future__ import annotations
 
-from calib.quantity_options import option_quantity
+import argparse
+import json
+
+from calib.inputs.quantity_options import option_quantity
 from core.errors import InputError
 
 
 def quantity(text, unit: str, element: str, si: bool | None = None) -> float:
     """A quantity from the command line: '8 bar', '8bar'; a bare number only where it cannot be misread
     (Hz, s, dimensionless) or with ``--si`` (``si``: the option's value, None if the command has none),
-    see :mod:`calib.quantity_options`."""
+    see :mod:`calib.inputs.quantity_options`."""
     return option_quantity(text, unit, element, si=si)
 
 
 def rig_overrides(items: list[str]) -> dict[str, float | str]:
     """``--set PATH=VALUE`` items as {path: value}: a bare number stays a number (refused for a
-    dimensional path unless ``--si``, :func:`calib.rig_inputs.override_si`), text keeps its unit."""
+    dimensional path unless ``--si``, :func:`calib.inputs.rig_inputs.override_si`), text keeps its unit."""
     out = {}
     for item in items:
         path, sep, value = item.partition("=")
@@ -47,7 +50,7 @@ def add_rig_value_options(p, default_bushings: str) -> None:
 
 
 def echo_applied(applied) -> list[str]:
-    """Text lines echoing every value a rig run applied (rows of :class:`calib.rig_inputs.RigInputs`),
+    """Text lines echoing every value a rig run applied (rows of :class:`calib.inputs.rig_inputs.RigInputs`),
     grouped by where they came from."""
     lines, origin = [], None
     for r in applied:
@@ -60,7 +63,7 @@ def echo_applied(applied) -> list[str]:
 
 def integer(minimum: int, maximum: int | None = None, why: str = ""):
     """An argparse ``type`` for a count or seed: an integer in [``minimum``, ``maximum``]; ``why`` gives
-    the reason of the maximum (:mod:`calib.limits`). Out of range is argparse's one-line usage error."""
+    the reason of the maximum (:mod:`calib.common.limits`). Out of range is argparse's one-line usage error."""
     import argparse
 
     def parse(text):
@@ -77,7 +80,7 @@ def integer(minimum: int, maximum: int | None = None, why: str = ""):
 
 def seed_option():
     """argparse ``type`` of a ``--seed``: 0 .. 2**32 - 1."""
-    from calib.limits import MAX_SEED, MAX_SEED_WHY
+    from calib.common.limits import MAX_SEED, MAX_SEED_WHY
 
     return integer(0, MAX_SEED, MAX_SEED_WHY)
 
@@ -106,8 +109,21 @@ def positive_quantity(text, unit: str, element: str, si: bool | None = None) -> 
 
 
 def add_scheduler_option(parser, what: str) -> None:
-    """``--scheduler ADDRESS``: run ``what`` on a dask.distributed cluster (:mod:`calib.executor`)."""
+    """``--scheduler ADDRESS``: run ``what`` on a dask.distributed cluster (:mod:`calib.common.executor`)."""
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help=f"run {what} on the workers of this dask scheduler (e.g. tcp://10.0.0.5:8786; default "
                              f"$CALIB_SCHEDULER, else local processes; 'local' forces local; README: 'Many machines, "
                              f"independent jobs'); the result is the same")
+
+
+def emit(args: argparse.Namespace, document, text: str) -> None:
+    """Print ``document`` as one JSON document when ``--json`` was given, else ``text``.
+
+    ``document`` goes through :func:`calib.present.jsonout.to_json_ready` (numpy values, NaN -> null, dataclasses).
+    """
+    if getattr(args, "json", False):
+        from calib.present.jsonout import to_json_ready
+
+        print(json.dumps(to_json_ready(document), indent=2))
+    else:
+        print(text)

@@ -1,16 +1,16 @@
 """Shared by ``calib reference`` and ``calib stability``: the positional model, ``--friction`` and
-``--set NAME=VALUE`` parsing (values with units) for the reference models of :mod:`calib.reference_run`."""
+``--set NAME=VALUE`` parsing (values with units) for the reference models of :mod:`calib.tasks.reference_run`."""
 from __future__ import annotations
 
-from calib.reference_names import LAWS, MODEL_NAMES, UNITS
+from calib.tasks.reference_names import LAWS, MODEL_NAMES, UNITS
 from core.errors import InputError
-from calib.quantity_options import option_quantity
+from calib.inputs.quantity_options import option_quantity
 
 
 def canonical(model: str, name: str) -> str:
     from dataclasses import fields
 
-    from calib.reference_run import MODELS
+    from calib.tasks.reference_run import MODELS
     from model.reference import ThreeDofParameters
     from model.reference.models import ALIASES
 

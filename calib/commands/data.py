@@ -1,15 +1,16 @@
 """``calib data show|spectrum|frf|generate|import|targets``, ``calib ods``, ``calib wire-id``: rig measurements.
 
 Values given on the command line carry their unit (``--pressure "8 bar"``, ``--speed 4mm/s``); a
-bare number only where it cannot be misread: Hz and s (``--freq 25``), see :mod:`calib.quantity_options`.
+bare number only where it cannot be misread: Hz and s (``--freq 25``), see :mod:`calib.inputs.quantity_options`.
 Every command takes ``--json``.
 """
 from __future__ import annotations
 
 import argparse
 
-from calib.cli import emit
-from calib.progress import stderr_progress
+from calib.common.baseline import BASELINE
+from calib.commands._options import emit
+from calib.common.progress import stderr_progress
 from calib.commands._options import add_output, add_rig_value_options, echo_applied, positive_quantity, quantity, rig_overrides, seed_option
 from core.errors import InputError
 
@@ -72,15 +73,17 @@ def register(subparsers) -> None:
                      "(--synthetic); the chamber force is pressure * pi * r_p^2 with the rig file's piston radius")
     gen.add_argument("--speed", default="4 mm/s", help="ramp speed, with its unit (default 4 mm/s)")
     gen.add_argument("--stick-slip", default="3.49 Hz", help="stick-slip frequency (Hz), synthetic only")
-    gen.add_argument("--duration", default="6 s", help="record length (s)")
-    gen.add_argument("--friction", default="adams", choices=("adams", "regularized", "switch"), help="friction law (RIG only)")
-    add_rig_value_options(gen, "thesis-calibrated")
+    gen.add_argument("--duration", default=f"{BASELINE.duration_s:g} s", help=f"record length (s), default {BASELINE.duration_s:g} s "
+                     "(the baseline, calib.common.baseline)")
+    gen.add_argument("--friction", default=BASELINE.friction, choices=("adams", "regularized", "switch"),
+                     help=f"friction law (RIG only; default {BASELINE.friction}, the baseline of calib.common.baseline)")
+    add_rig_value_options(gen, BASELINE.bushings)
     gen.add_argument("--effect", dest="effects", action="append", default=[], metavar="FIELDS",
                      help='an effect or twin built into the simulated rig, repeatable: "kind=added_mass, name=m, '
-                          'body=knuckle.hub, mass=0.8 kg" (RIG only; see calib.effect_specs)')
+                          'body=knuckle.hub, mass=0.8 kg" (RIG only; see calib.common.effect_specs)')
     gen.add_argument("--effects", dest="effects_file", metavar="FILE",
                      help="TOML file of [[effect]] tables (kind, name, fields with units), RIG only")
-    gen.add_argument("--cutoff", default="400 Hz", help="modal truncation (Hz), RIG only")
+    gen.add_argument("--cutoff", default=f"{BASELINE.cutoff_hz:g} Hz", help=f"modal truncation (Hz), RIG only, default {BASELINE.cutoff_hz:g} Hz")
     gen.add_argument("--seed", type=seed_option(), default=0, help="noise and jitter seed")
     add_output(gen, "--out", required=True, help="output dataset directory")
     gen.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
@@ -115,6 +118,8 @@ def register(subparsers) -> None:
     tg.add_argument("datasets", nargs="+", metavar="DATASET", help="dataset directories, one operating condition each")
     add_output(tg, "--out", kind="file", suffix=".toml", required=True, help="target file to write (.toml)")
     tg.add_argument("--name", default="measured", help="name of the target set written (default measured)")
+    tg.add_argument("--features", nargs="+", metavar="FEATURE",
+                    help="write only these features (e.g. stick_mode_frequency; default every feature)")
     tg.add_argument("--json", action="store_true", help="print one JSON document (SI values)")
     tg.set_defaults(func=run_targets)
 
@@ -178,7 +183,7 @@ def run_import(args) -> int:
 
 
 def run_frf(args) -> int:
-    from calib.data.measured_targets import frf_report
+    from calib.tasks.measured_targets import frf_report
 
     ds = _load(args)
     t0, t1 = _window(args)
@@ -202,9 +207,9 @@ def run_frf(args) -> int:
 
 
 def run_targets(args) -> int:
-    from calib.data.measured_targets import dataset_feature_targets
+    from calib.tasks.measured_targets import dataset_feature_targets
 
-    made = dataset_feature_targets(args.datasets, args.out, name=args.name)
+    made = dataset_feature_targets(args.datasets, args.out, name=args.name, features=args.features)
     emit(args, made.to_dict(), f"wrote {made.out}: {len(made.targets)} targets from {len(made.datasets)} dataset(s)")
     return 0
 
@@ -248,7 +253,7 @@ def run_spectrum(args) -> int:
 
 def run_ods(args) -> int:
     from calib.data.ods import ods_report
-    from calib.display import display_units
+    from calib.present.display import display_units
 
     ds = _load(args)
     frequency = quantity(args.freq, "Hz", "--freq")
@@ -337,15 +342,15 @@ def run_generate(args) -> int:
 def _generate_rig(args) -> int:
     """``calib data generate RIG``: the rig simulation at the given pressure and speed, as a dataset."""
     from calib.data.dataset import OperatingCondition
-    from calib.effect_specs import load_effects_file, parse_effect_option
-    from calib.simulation import simulate_rig_dataset
+    from calib.common.effect_specs import load_effects_file, parse_effect_option
+    from calib.tasks.simulation import simulate_rig_dataset
     from model.rig.spec.load import load_rig
 
     effects = tuple(parse_effect_option(e) for e in args.effects)
     if args.effects_file:
         effects += load_effects_file(args.effects_file)
     if args.pressure is None:
-        reading = load_rig(args.rig, args.bushings or "thesis-calibrated").chamber.reading()
+        reading = load_rig(args.rig, args.bushings or BASELINE.bushings).chamber.reading()
         if reading is None:
             raise InputError("--pressure", "is needed: the rig file's chamber gives no pressure", None,
                              'give --pressure "8 bar"')

@@ -29,8 +29,8 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from calib.cli import emit
-    from calib.reference_run import run_reference
+    from calib.commands._options import emit
+    from calib.tasks.reference_run import run_reference
 
     overrides = parse_overrides(args.model, args.set)
     duration = positive_quantity(args.duration or DEFAULT_DURATION[args.model], "s", "--duration")

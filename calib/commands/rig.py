@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import argparse
 
-from calib.progress import stderr_progress
+from calib.common.progress import stderr_progress
 from calib.commands._options import add_output, add_rig_value_options, echo_applied, rig_overrides
 from core.errors import InputError
 
@@ -43,8 +43,8 @@ def register(subparsers) -> None:
 
 
 def run_modes(args: argparse.Namespace) -> int:
-    from calib.cli import emit
-    from calib.rig_modes import rig_mode_table
+    from calib.commands._options import emit
+    from calib.tasks.rig_modes import rig_mode_table
 
     if not args.max_frequency > 0:
         raise InputError("--max-frequency", "must be > 0 Hz", args.max_frequency, "give e.g. --max-frequency 200")

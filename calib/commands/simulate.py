@@ -1,8 +1,8 @@
 """``calib simulate RIG``: driven stick-slip simulation of a rig; writes dataset, summary and plots.
 
-RIG is a rig TOML path or a packaged rig name (thesis). --friction: adams (eq. 5.2, the rig file's
-law), regularized (Appendix B's exponential law with the rig file's mu_s, mu_d and velocities) or
-switch (Coulomb, event-driven; the pads stick exactly, or through the rig file's pad stick springs
+RIG is a rig TOML path or a packaged rig name (thesis). --friction: switch (the default, the baseline
+of calib.common.baseline), adams (eq. 5.2, the rig file's law), regularized (Appendix B's exponential law with the rig file's mu_s, mu_d and velocities) or
+switch: Coulomb, event-driven (the pads stick exactly, or through the rig file's pad stick springs
 contact_law.tangential_stiffness as an elasto-plastic stick). --parameters applies a parameter set
 (a file from 'calib study export' or a stored study's name); --set overrides single values, with
 their units. Every applied value is echoed.
@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import argparse
 
-from calib.progress import stderr_progress
+from calib.common.baseline import BASELINE
+from calib.common.progress import stderr_progress
 from calib.commands._options import add_output, add_rig_value_options, echo_applied, positive_quantity, rig_overrides, seed_option
 
 # the friction laws of model.rig.friction.FRICTION_KINDS, written out so that registering the command
@@ -20,7 +21,7 @@ FRICTION = ("adams", "regularized", "switch")
 
 EXAMPLES = """examples:
   calib simulate thesis --duration "3 s" --out out/sim
-  calib simulate thesis --parameters calibrated.toml --friction switch --out out/sim_calibrated
+  calib simulate thesis --parameters calibrated.toml --friction adams --out out/sim_calibrated
 """
 
 
@@ -28,10 +29,12 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("simulate", help="driven stick-slip simulation: dataset, summary, plots",
                               description=__doc__, epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("rig", help="rig TOML path or packaged rig name ('thesis')")
-    add_rig_value_options(p, "thesis-calibrated")
+    add_rig_value_options(p, BASELINE.bushings)
     p.add_argument("--duration", default="3 s", help="simulated time (s), default 3 s")
-    p.add_argument("--friction", default="adams", choices=FRICTION, help="friction law (default adams, eq. 5.2)")
-    p.add_argument("--cutoff", default="400 Hz", help="modal truncation of the free state (Hz), default 400 Hz")
+    p.add_argument("--friction", default=BASELINE.friction, choices=FRICTION,
+                   help=f"friction law (default {BASELINE.friction}, the baseline; adams: eq. 5.2)")
+    p.add_argument("--cutoff", default=f"{BASELINE.cutoff_hz:g} Hz",
+                   help=f"modal truncation of the free state (Hz), default {BASELINE.cutoff_hz:g} Hz")
     p.add_argument("--pads", default="separate", choices=("separate", "combined"),
                    help="pad contacts: separate (default) or one equivalent contact (equal sharing, eq. 4.10)")
     p.add_argument("--seed", type=seed_option(), default=0, help="sensor noise seed")
@@ -41,8 +44,8 @@ def register(subparsers) -> None:
 
 
 def run_simulate(args: argparse.Namespace) -> int:
-    from calib.cli import emit
-    from calib.simulation import run_rig_simulation
+    from calib.commands._options import emit
+    from calib.tasks.simulation import run_rig_simulation
 
     duration = positive_quantity(args.duration, "s", "--duration", args.si)
     cutoff = positive_quantity(args.cutoff, "Hz", "--cutoff", args.si)

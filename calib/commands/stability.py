@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 
 from calib.commands._options import add_output, integer
-from calib.limits import MAX_SWEEP_POINTS, MAX_SWEEP_POINTS_WHY
+from calib.common.limits import MAX_SWEEP_POINTS, MAX_SWEEP_POINTS_WHY
 from calib.commands._options import quantity as option
 from calib.commands._reference_common import add_model_arguments, canonical, parse_overrides, quantity
 from core.errors import InputError
@@ -37,8 +37,8 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from calib.cli import emit
-    from calib.reference_stability import FactorStudy, stability_of_reference
+    from calib.commands._options import emit
+    from calib.tasks.reference_stability import FactorStudy, stability_of_reference
 
     overrides = parse_overrides(args.model, args.set)
     v_rel0 = option(args.v_rel0, "m/s", "--v-rel0")
@@ -78,10 +78,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _sweep(args):
-    """The ``--sweep NAME --from V --to V --n N --spacing`` options as a :class:`~calib.reference_stability.Sweep`."""
+    """The ``--sweep NAME --from V --to V --n N --spacing`` options as a :class:`~calib.tasks.reference_stability.Sweep`."""
     import numpy as np
 
-    from calib.reference_stability import Sweep
+    from calib.tasks.reference_stability import Sweep
 
     if args.sweep_from is None or args.sweep_to is None:
         raise InputError("--sweep", "needs --from and --to (values with units)", args.sweep,

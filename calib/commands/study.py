@@ -5,9 +5,9 @@ import argparse
 import math
 import warnings
 
-from calib.cli import emit
+from calib.commands._options import emit
 from calib.commands._options import add_output, add_scheduler_option, integer, seed_option
-from calib.limits import (MAX_EVALUATIONS, MAX_EVALUATIONS_WHY, MAX_SAMPLES, MAX_SAMPLES_WHY, MAX_WORKERS,
+from calib.common.limits import (MAX_EVALUATIONS, MAX_EVALUATIONS_WHY, MAX_SAMPLES, MAX_SAMPLES_WHY, MAX_WORKERS,
                           MAX_WORKERS_WHY)
 
 _N_TRIALS = integer(1, MAX_EVALUATIONS, MAX_EVALUATIONS_WHY)
@@ -118,19 +118,19 @@ def register(subparsers) -> None:
 
 
 def _result_doc(study, result, summary) -> dict:
-    from calib.run_summary import result_document
-    from calib.storage import summary as stored_summary
+    from calib.present.run_summary import result_document
+    from calib.study.storage import summary as stored_summary
 
     return result_document(stored_summary(study), result, summary)
 
 
 def _result_text(study, result, problem, url: str | None) -> str:
-    """The result of a run in words (:mod:`calib.run_summary`): targets, parameter changes, then the
+    """The result of a run in words (:mod:`calib.present.run_summary`): targets, parameter changes, then the
     optimizer's account; the next commands carry ``--storage`` when the study is not in the default storage."""
-    from calib.display import display_units
-    from calib.run_summary import run_summary, run_text
-    from calib.storage import reproducibility
-    from calib.study_spec import storage_option
+    from calib.present.display import display_units
+    from calib.present.run_summary import run_summary, run_text
+    from calib.study.storage import reproducibility
+    from calib.study.spec import storage_option
 
     name = study.study_name
     details = [f"best chi-square cost: {result.best_cost:.6g}; optimizer: {result.message}",
@@ -144,15 +144,15 @@ def _result_text(study, result, problem, url: str | None) -> str:
 
 
 def _present(args, study, result, problem, url) -> int:
-    from calib.run_summary import run_summary
+    from calib.present.run_summary import run_summary
 
     emit(args, _result_doc(study, result, run_summary(problem, result)), _result_text(study, result, problem, url))
     return 130 if result.status == "interrupted" else 0
 
 
 def _run(args) -> int:
-    from calib.runner import run_study
-    from calib.study_spec import read_study_file
+    from calib.study.runner import run_study
+    from calib.study.spec import read_study_file
 
     spec = read_study_file(args.study_file, n_trials=args.n_trials, storage=args.storage)
     _quiet_optuna()
@@ -161,17 +161,17 @@ def _run(args) -> int:
 
 
 def _resume(args) -> int:
-    from calib.runner import resume_study
-    from calib.study_spec import read_study_file, storage_url
+    from calib.study.runner import continue_study, resume_spec
+    from calib.study.spec import storage_url
 
     _quiet_optuna()
-    study, result = resume_study(args.name, args.storage, args.n_trials, args.workers, progress=not args.no_progress)
-    problem = read_study_file(study.user_attrs["spec_path"]).problem
-    return _present(args, study, result, problem, storage_url(args.storage))
+    study, spec = resume_spec(args.name, args.storage, args.n_trials)
+    result = continue_study(study, spec, args.n_trials, args.workers, progress=not args.no_progress)
+    return _present(args, study, result, spec.problem, storage_url(args.storage))
 
 
 def _export(args) -> int:
-    from calib.stored import export_study
+    from calib.study.stored import export_study
 
     _quiet_optuna()
     exported = export_study(args.name, args.storage, args.out)
@@ -194,8 +194,8 @@ def _study_line(d: dict) -> str:
 
 
 def _worker(args) -> int:
-    from calib.runner import join_study, stored_spec
-    from calib.study_spec import storage_url
+    from calib.study.runner import join_study, stored_spec
+    from calib.study.spec import storage_url
 
     _quiet_optuna()
     url = storage_url(args.storage)
@@ -205,7 +205,7 @@ def _worker(args) -> int:
 
 
 def _status(args) -> int:
-    from calib.stored import study_status
+    from calib.study.stored import study_status
 
     _quiet_optuna()
     status = study_status(args.storage, args.name)
@@ -219,7 +219,7 @@ def _status(args) -> int:
 
 
 def _list(args) -> int:
-    from calib.stored import list_studies
+    from calib.study.stored import list_studies
 
     _quiet_optuna()
     listed = list_studies(args.storage)
@@ -228,7 +228,7 @@ def _list(args) -> int:
 
 
 def _delete(args) -> int:
-    from calib.stored import delete_stored_study
+    from calib.study.stored import delete_stored_study
 
     _quiet_optuna()
     d = delete_stored_study(args.name, args.storage, force=args.force)
@@ -240,8 +240,8 @@ def _delete(args) -> int:
 
 
 def _compare(args) -> int:
-    from calib.display import display_units
-    from calib.stored import compare_stored
+    from calib.present.display import display_units
+    from calib.study.stored import compare_stored
 
     _quiet_optuna()
     c = compare_stored(args.name, args.storage, args.against, args.parameters)
@@ -297,10 +297,10 @@ def compare_text(c, display, show_all: bool = False) -> str:
 
 
 def _sensitivity(args) -> int:
-    from calib.display import display_units
-    from calib.progress import stderr_progress
+    from calib.present.display import display_units
+    from calib.common.progress import stderr_progress
     from calib.sensitivity.study import study_sensitivity
-    from calib.study_spec import read_study_file
+    from calib.study.spec import read_study_file
 
     spec = read_study_file(args.study_file)
     if args.method == "local" and (args.at != "nominal" or args.parameters):
@@ -370,10 +370,10 @@ def sensitivity_text(spec, sens, display) -> str:
 
 
 def _report(args) -> int:
-    from calib.stored import write_stored_report
+    from calib.report import write_stored_report
 
     _quiet_optuna()
-    from calib.progress import stderr_progress
+    from calib.common.progress import stderr_progress
 
     progress = stderr_progress()
     files = write_stored_report(args.name, args.storage, args.out, progress=progress, measured=args.measured)

@@ -239,6 +239,13 @@ def _read_sidecar(path: Path):
     return path, SourceMap.from_text(text, path, unknown_line=1), doc
 
 
+def dataset_provenance(path: str | Path) -> dict:
+    """The ``[provenance]`` strings of a dataset's sidecar, without reading its signals ({} if it has none)."""
+    _, _, doc = _read_sidecar(Path(path))
+    prov = doc.get("provenance", {})
+    return {str(k): str(v) for k, v in prov.items()} if isinstance(prov, dict) else {}
+
+
 def _read_signals(path: Path, src: SourceMap):
     import pyarrow as pa
     import pyarrow.parquet as pq

@@ -50,6 +50,8 @@ def trajectory_dataset(traj, spec, *, chain: SensorChain = SensorChain(), seed: 
     prov = {"source": f"model.rig.sim.simulate.simulate_rig, law {traj.law}, solver {traj.solver}, "
                       f"cut-off {traj.rig.cutoff_hz} Hz, {traj.rig.m} reduced coordinates, seed {seed}",
             "rig": str(spec.path), "bushings": str(spec.bushing_set)}
+    if traj.rig.cutoff_hz is not None:   # the model setting it was made with (calib.common.baseline.SETTING_KEYS)
+        prov["cutoff"] = f"{float(traj.rig.cutoff_hz)!r} Hz"
     prov.update(provenance or {})
     return apply_sensor_chain(traj.t, acc, traj.column("F"), traj.column("x"), traj.column("p"), condition=condition,
                               chain=chain, seed=seed, channels=default_channels(sensor_positions(spec), directions),

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
+from calib.common.baseline import BASELINE
 from calib.data.channels import ACCELEROMETERS, ILLUSTRATIVE_POSITIONS_M
 from calib.data.dataset import OperatingCondition, RigDataset, save_dataset
 from calib.data.sensors import SensorChain, apply_sensor_chain
@@ -79,7 +80,7 @@ MIN_SAMPLES = 16   # signals.stickslip analyses need a time vector of at least 1
 
 def generate_synthetic(modes: tuple[Mode, ...] | None = None, *, stick_slip_frequency: float = 3.49,
                        stick_fraction: float = 0.9, force_low: float = 300.0, force_high: float = 1100.0,
-                       duration: float = 6.0, condition: OperatingCondition = OperatingCondition(8e5, 4e-3),
+                       duration: float = BASELINE.duration_s, condition: OperatingCondition = OperatingCondition(8e5, 4e-3),
                        period_jitter: float = 0.02, chain: SensorChain = SensorChain(), seed: int = 0
                        ) -> tuple[RigDataset, SyntheticTruth]:
     """A dataset of ``duration`` s at ``chain.sample_rate`` and its truth (see module docstring).
@@ -95,7 +96,7 @@ def generate_synthetic(modes: tuple[Mode, ...] | None = None, *, stick_slip_freq
         raise InputError("duration", f"must give at least {MIN_SAMPLES} samples at {chain.sample_rate:g} Hz "
                          f"(the stick-slip analysis needs them)", duration,
                          f'give at least {MIN_SAMPLES / chain.sample_rate:.3g} s, e.g. "1 s"')
-    from calib.limits import Rate, check_duration
+    from calib.common.limits import Rate, check_duration
 
     # 30 channels of 8 B per sample, and the modal synthesis's work arrays (~3x): 720 B per sample
     check_duration("duration", duration, Rate(chain.sample_rate, 720, 2e-6 * chain.sample_rate), "synthetic data")
@@ -157,7 +158,7 @@ class SyntheticDataset:
                           for m in truth.modes]}
 
 
-def write_synthetic_dataset(directory, *, stick_slip_frequency: float = 3.49, duration: float = 6.0,
+def write_synthetic_dataset(directory, *, stick_slip_frequency: float = 3.49, duration: float = BASELINE.duration_s,
                             condition: OperatingCondition = OperatingCondition(8e5, 4e-3),
                             seed: int = 0) -> SyntheticDataset:
     """:func:`generate_synthetic` (thesis-like modes) saved to ``directory`` (created if needed)."""

@@ -47,6 +47,10 @@ DIRECTIONS = {
     "pressure_centroid": (("radial_offset",), ("circumferential_offset",)),
     "wire_damping": (("scale",),),
     "pressure_calibration": (("scale",),),
+    "compliant_foundation": (("stiffness", "rotational_stiffness"),),
+    "member_stiffness": (("scale",),),
+    "structural_damping": (("flex_scale",), ("bushing_scale",)),
+    "pressure_law": (("gain",), ("offset",)),
 }
 
 
@@ -55,7 +59,9 @@ def null_value(effect: Effect, parameter: str, spec) -> float:
     kind = effect.kind
     if (kind, parameter) in (("added_mass", "mass"), ("framed_mount", "frame_mass")):
         return 0.0
-    if kind in ("compliant_mount", "framed_mount"):
+    if kind in ("compliant_mount", "framed_mount", "compliant_foundation"):
+        if parameter == "base_mass":
+            return float(effect.base_mass)
         return 0.0 if parameter == "damping" else math.inf
     if kind == "friction_levels":
         return spec.friction.mu_d / spec.friction.mu_s if parameter == "kinetic_ratio" else 1.0
@@ -64,8 +70,11 @@ def null_value(effect: Effect, parameter: str, spec) -> float:
         if parameter == "stiffness":
             return law.tangential_stiffness
         return law.tangential_damping
-    if kind in ("structural_stiffness", "wire_damping", "pressure_calibration"):
+    if kind in ("structural_stiffness", "wire_damping", "pressure_calibration", "member_stiffness",
+                "structural_damping"):
         return 1.0
+    if kind == "pressure_law":
+        return 1.0 if parameter == "gain" else 0.0
     if kind in ("slip_velocity_decay", "pressure_centroid"):
         return 0.0
     return float(getattr(effect, parameter))   # unknown kind: its start is taken as "no change"

@@ -15,7 +15,8 @@ Uncertainty of a residual ``measured - simulated`` (:func:`noise_sigma` and :fun
 
 ``sigma_meas`` is the dataset's own (cycle bootstrap, FRF jackknife); ``sigma_ens`` the model's
 run-to-run spread at that condition (replicates, :mod:`calib.gap.jobs`), pooled per feature name
-over sensors, resonances and conditions (:func:`pooled_spread`); the measurement is one run of a
+over sensors, resonances and conditions (:func:`pooled_spread`; the stick-slip regime's families,
+:data:`REGIME_FAMILIES`, at least their own condition's spread); the measurement is one run of a
 system assumed to vary as much (so at least ``sigma_ens``); ``n_sim`` runs are averaged on the
 simulated side; ``floor`` a model-form floor (:data:`FLOORS`), the same error of the model at every
 condition: a key's floors are correlated across conditions (:mod:`calib.gap.fit`), so five conditions
@@ -69,7 +70,15 @@ RELATIVE_NAMES = ("stick_slip_frequency", "stick_slip_ratio", "peak_rod_force", 
 # which a match can land on a neighbour: on a null rig a resonance row reached |z| = 4.75 (heavy
 # tails). The stick modes (ERA) carry the modal information decisively; these rows are shown in the
 # gap map and the "where" table with their significance but do not enter the gap test, fits or evidence.
-SUPPORTING = ("resonance_frequency", "resonance_damping", "ods_mac")
+#
+# The stick modes' MAC is supporting too: its measured value is 1 by construction (the shape against
+# itself) and it can only fall, so a Gaussian row of it (sigma 0 on the measured side) was a
+# one-sided statistic fitted as two-sided; the shapes decide which modes are compared (the matching,
+# and the modal search's assignment, :mod:`calib.gap.search`), the frequencies and dampings are the rows.
+SUPPORTING = ("resonance_frequency", "resonance_damping", "ods_mac", "stick_mode_mac")
+# features that exist only where the rod force shows stick-slip cycles (ERA works on the stick windows)
+NEEDS_CYCLES = tuple(CYCLE_FEATURES) + ("stick_mode_frequency", "stick_mode_damping", "stick_mode_mac")
+PRESENCE = "stick_slip_present"
 SHAPE_ROWS = {"resonance_frequency": ("resonance_damping", "ods_mac"),
               "stick_mode_frequency": ("stick_mode_damping", "stick_mode_mac")}
 
@@ -166,9 +175,16 @@ class Ensemble:
     failures: tuple = ()
     spectrum: dict | None = None
     values: tuple = ()
+    presence: tuple = ()
+
+    @property
+    def n_present(self) -> int:
+        """Runs that showed stick-slip (all runs when not recorded)."""
+        return int(sum(self.presence)) if self.presence else self.n
 
 
-def ensemble(values: list[dict], failures=(), spectrum: dict | None = None) -> Ensemble:
+def ensemble(values: list[dict], failures=(), spectrum: dict | None = None, presence=()) -> Ensemble:
+    """The :class:`Ensemble` of runs' ``values``; ``presence`` (bool per run): the run showed stick-slip."""
     keys = sorted({k for v in values for k in v})
     mean, sd, count = {}, {}, {}
     for k in keys:
@@ -177,13 +193,20 @@ def ensemble(values: list[dict], failures=(), spectrum: dict | None = None) -> E
         if x.size:
             mean[k] = float(x.mean())
             sd[k] = float(x.std(ddof=1)) if x.size > 1 else float("nan")
-    return Ensemble(mean, sd, count, len(values), tuple(failures), spectrum, tuple(values))
+    return Ensemble(mean, sd, count, len(values), tuple(failures), spectrum, tuple(values),
+                    tuple(bool(p) for p in presence))
 
 
-def pooled_spread(measured: dict, ensembles: dict) -> dict:
-    """{(condition, key): sigma_ens} from the replicate ensembles {condition: Ensemble}, pooled per
-    feature family over conditions and keys: relative (sd / |mean|) for frequencies, forces, ratio
-    and damping; absolute (dB, MAC) otherwise. A family without replicates gives nan."""
+# the families whose run-to-run spread is the stick-slip regime's, which changes with the operating
+# condition: on the thesis rig (thesis-calibrated, switch law, 6 replicates at preload sd 2e-3) the band
+# levels' spread is 0.06 dB at 6 bar 4 mm/s, 0.32 dB at 8 bar 4 mm/s, 0.12 dB at 10 bar and 0.001 dB at 8 bar
+# 8 mm/s (a locked orbit); pooled over conditions (~0.2 dB) it put two nulls of the calibration split
+# (and one of the test split) beyond the gap test on one band row at 8 bar 4 mm/s
+REGIME_FAMILIES = ("band_level", "stick_slip_frequency", "stick_slip_ratio", "peak_rod_force", "trough_rod_force")
+
+
+def _spreads(measured: dict, ensembles: dict) -> dict:
+    """{(condition or None, family): [(variance, dof), ...]} of the replicate ensembles (pooled_spread)."""
     pooled = {}
     for cond, ens in ensembles.items():
         for k, sd in ens.sd.items():
@@ -193,18 +216,54 @@ def pooled_spread(measured: dict, ensembles: dict) -> dict:
             fam = family(m.name)
             rel = m.name in RELATIVE_NAMES
             v = sd / abs(ens.mean[k]) if rel and ens.mean[k] != 0 else sd
-            pooled.setdefault(fam, []).append((v ** 2, ens.count[k] - 1))
-    spread = {fam: math.sqrt(sum(v * d for v, d in vals) / max(sum(d for _, d in vals), 1)) for fam, vals in pooled.items()}
+            pooled.setdefault((None, fam), []).append((v ** 2, ens.count[k] - 1))
+            if fam in REGIME_FAMILIES:
+                pooled.setdefault((cond, fam), []).append((v ** 2, ens.count[k] - 1))
+    return pooled
+
+
+def _pool(vals) -> float:
+    return math.sqrt(sum(v * d for v, d in vals) / max(sum(d for _, d in vals), 1))
+
+
+def _regime_dominates(spread: dict, cond, fam) -> bool:
+    return (cond, fam) in spread and spread[(cond, fam)] > spread.get((None, fam), 0.0)
+
+
+def pooled_spread(measured: dict, ensembles: dict) -> dict:
+    """{(condition, key): sigma_ens} from the replicate ensembles {condition: Ensemble}, pooled per
+    feature family over conditions and keys: relative (sd / |mean|) for frequencies, forces, ratio
+    and damping; absolute (dB, MAC) otherwise. A family of :data:`REGIME_FAMILIES` takes at least the
+    spread pooled over its own condition's keys. A family without replicates gives nan."""
+    spread = {ck: _pool(v) for ck, v in _spreads(measured, ensembles).items()}
     out = {}
     for cond, ms in measured.items():
         ens = ensembles.get(cond)
         for k, m in ms.items():
-            s = spread.get(family(m.name), float("nan"))
+            fam = family(m.name)
+            s = spread.get((None, fam), float("nan"))
+            if _regime_dominates(spread, cond, fam):
+                s = spread[(cond, fam)]
             if m.name in RELATIVE_NAMES and np.isfinite(s):
                 ref = ens.mean.get(k, m.value) if ens is not None else m.value
                 s = s * abs(ref)
             out[(cond, k)] = s
     return out
+
+
+def pooled_dof(measured: dict, ensembles: dict) -> dict:
+    """{family: degrees of freedom} of :func:`pooled_spread`'s pooled sd (the sum of count - 1 over
+    the conditions and keys pooled): the t quantiles of the rows whose noise it dominates. Where a
+    condition's own spread of a regime family dominates, ``(condition, family)``: that condition's
+    runs less one (its keys -- a band level at every sensor -- move together with the regime: one
+    witness, not one per sensor)."""
+    groups = _spreads(measured, ensembles)
+    spread = {ck: _pool(v) for ck, v in groups.items()}
+    dof = {fam: sum(d for _, d in vals) for (cond, fam), vals in groups.items() if cond is None}
+    for (cond, fam), vals in groups.items():
+        if cond is not None and _regime_dominates(spread, cond, fam):
+            dof[(cond, fam)] = max(d for _, d in vals)
+    return dof
 
 
 def spread_correlation(ensembles: dict, keys) -> tuple[tuple, np.ndarray]:
@@ -261,6 +320,22 @@ class Row:
     noise: float = 0.0
     floor: float = 0.0
     measured_sigma: float = 0.0
+    dof: float = math.inf
+
+    @property
+    def z_normal(self) -> float:
+        """z as the normal quantile of the same two-sided tail (t_dof when the model's spread, estimated
+        from few runs, dominates the noise): what the gap test compares with its normal thresholds."""
+        if not math.isfinite(self.dof) or self.dof <= 0 or not math.isfinite(self.z) or abs(self.z) == MISSING_Z:
+            return self.z
+        from scipy import stats
+
+        # t with dof degrees of freedom on the noise part only (the floor is not estimated)
+        share = (self.noise / self.uncertainty) ** 2 if self.uncertainty > 0 else 1.0
+        if share < 0.5:
+            return self.z
+        p = stats.t.sf(abs(self.z), self.dof)
+        return float(math.copysign(stats.norm.isf(p), self.z))
 
 
 def decisive(rows) -> list:
@@ -269,31 +344,69 @@ def decisive(rows) -> list:
 
 
 def rows_for(condition: str, measured: dict, simulated: Ensemble, sigma_ens: dict, holdout: bool,
-             floor_fraction: float = DETECTION_FRACTION, n_sim: int | None = None) -> list[Row]:
+             floor_fraction: float = DETECTION_FRACTION, n_sim: int | None = None, detection: dict | None = None,
+             dof: dict | None = None) -> list[Row]:
     """Rows of one condition: every measured key, plus simulated cycle features the measurement lacks.
-    A measured mode without a simulated partner counts once, by its frequency (MISSING_Z). The floor is
-    ``floor_fraction`` of the model-form floor (module docstring); ``n_sim`` overrides the number of
-    simulated runs the noise assumes (1 for a fit through single runs)."""
+    A measured mode without a simulated partner counts once, by its frequency (MISSING_Z). Where one
+    side has no stick-slip at all, its cycle features (and the ERA modes of its stick windows) are
+    not rows: the presence row says it (:func:`presence_row`). The floor is ``floor_fraction`` of the
+    model-form floor (module docstring), at least ``detection[(condition, key)]`` (the model-variant
+    ensemble's difference) when ``floor_fraction`` is the detection fraction; ``n_sim`` overrides the
+    number of simulated runs the noise assumes; ``dof`` {family: dof} of the model's spread."""
     out = []
+    sim_cycles = simulated.n_present > 0
+    meas_cycles = any(k.endswith("@F") for k in measured)
+    detection = detection or {}
     for k, m in measured.items():
+        if m.name in NEEDS_CYCLES and not sim_cycles:
+            continue
         parent = next((p for p, kids in SHAPE_ROWS.items() if m.name in kids), None)
         if parent is not None and k.replace(m.name, parent) not in simulated.mean:
             continue
         fl = floor_fraction * floor(m.name, m.value)
+        if floor_fraction == DETECTION_FRACTION:
+            fl = max(fl, detection.get((condition, k), 0.0))
+        nu = (dof or {}).get((condition, family(m.name)), (dof or {}).get(family(m.name), math.inf))
         if k in simulated.mean:
             s = simulated.mean[k]
-            noise = noise_sigma(m, sigma_ens.get((condition, k), float("nan")),
-                                simulated.count.get(k, 1) if n_sim is None else n_sim)
+            s_ens = sigma_ens.get((condition, k), float("nan"))
+            noise = noise_sigma(m, s_ens, simulated.count.get(k, 1) if n_sim is None else n_sim)
             u = math.hypot(noise, fl)
             out.append(Row(m.name, condition, m.sensor, k, m.unit, m.value, s, u, (m.value - s) / u, holdout, noise, fl,
-                           min(m.sigma, noise)))
+                           min(m.sigma, noise), nu if np.isfinite(s_ens) and s_ens >= m.sigma else math.inf))
         else:
             out.append(Row(m.name, condition, m.sensor, k, m.unit, m.value, None, fl or 1.0, MISSING_Z, holdout,
                            0.0, fl or 1.0))
     for k, s in simulated.mean.items():
-        if k not in measured and k.endswith("@F"):
+        if k not in measured and k.endswith("@F") and meas_cycles:
             name = k.split("@")[0]
             fl = floor_fraction * floor(name, s) or 1.0
             out.append(Row(name, condition, "F", k, CYCLE_FEATURES.get(name, ""), None, s, fl, -MISSING_Z, holdout,
                            0.0, fl))
     return out
+
+
+def presence_probability(ens: Ensemble) -> float:
+    """P(stick-slip at this condition) of a model from its runs: (k + 1/2) / (n + 1) (Jeffreys: three
+    runs out of three do not make it certain)."""
+    return (ens.n_present + 0.5) / (ens.n + 1.0)
+
+
+def presence_row(condition: str, measured_present: bool, ens: Ensemble, holdout: bool) -> Row:
+    """The binary row "stick-slip present at this condition": measured 1 or 0 against the model's
+    probability (:func:`presence_probability`); ``z`` is the normal quantile of the two-sided tail of
+    the observed outcome's probability (3 of 3 runs slipping against a measurement without: p =
+    0.125, z = 1.53, never significant from three runs alone)."""
+    from scipy import stats
+
+    p = presence_probability(ens)
+    p_obs = p if measured_present else 1.0 - p
+    z = float(stats.norm.isf(min(p_obs, 1.0) / 2.0)) if p_obs < 1.0 else 0.0
+    z = math.copysign(z, (1.0 if measured_present else 0.0) - p)
+    return Row(PRESENCE, condition, "F", f"{PRESENCE}@F", "dimensionless", float(measured_present), p, 1.0, z, holdout,
+               1.0, 0.0)
+
+
+def presence_log_likelihood(measured_present: bool, p: float) -> float:
+    """ln P(observed presence | model probability p)."""
+    return math.log(p if measured_present else 1.0 - p)

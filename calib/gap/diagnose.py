@@ -5,107 +5,150 @@ simulated at the same conditions through the same sensor chain and feature extra
 (:mod:`calib.gap.jobs`, :mod:`calib.data.features`), then:
 
 1. **where** -- the baseline's residual per feature x condition x sensor with its uncertainty
-   (:mod:`calib.gap.compare`; the model's own run-to-run spread from ``replicates`` runs per
-   condition) and a significance flag (Bonferroni, :mod:`calib.gap.stats`); the gap test decides
-   whether there is a gap at all;
-2. **which** -- every candidate effect (:mod:`calib.gap.candidates`) is screened: two runs per fit
-   direction at the training conditions, a response surface with the baseline as its origin, a
-   bounded least-squares fit (:mod:`calib.gap.fit`). The best candidate of each category (``top``
-   categories) is refitted: runs around its screening optimum, the surface refitted, ``refit_rounds``
-   times, then ``replicates`` runs at the optimum confirm it. Ranking by ``2 ln B`` (Laplace,
-   Occam factor over the physical bounds), BIC and AIC beside it;
-3. **how far** -- the gap before and after each refitted candidate on the training rows and on the
-   held-out conditions (``shrink`` = the fraction of the gap closed over the rows the baseline gets
-   wrong there, noise removed: :func:`_shrink`), and the fitted parameters with 95 % intervals.
+   (:mod:`calib.gap.compare`: the model's run-to-run spread from ``replicates`` runs per condition at
+   random wire preloads, t quantiles for spreads from few runs, a detection floor that covers a
+   numerically different but equivalent model -- the modal cut-off 400 -> 1000 Hz, one run per
+   condition -- and stick-slip presence as a binary row); the gap test decides whether there is a
+   gap at all. No gap: the diagnosis stops there (a null costs the baseline runs).
+2. **which** -- every candidate effect (:mod:`calib.gap.candidates`) whose ``reaches`` touch the
+   significant rows is fitted over its whole physical range: first on the stick modes, from the
+   compiled stick state's eigen-analysis along its amount (:mod:`calib.gap.modal`, modes tracked by
+   continuation, the ERA-vs-eigen bias from the baseline's runs), candidates whose modal signature
+   is weak or absent (friction, pressure: :data:`TIME_DESIGNED`) on a fixed design of driven runs
+   over their range (shared by every diagnosis of the same baseline). The candidates that can still
+   win (:func:`_survivors`: the best of every category whose evidence, with every non-modal row
+   explained, could still reach the best) are run at their optimum, ``replicates`` times at every
+   condition (training and held out), and refitted on all rows (:mod:`calib.gap.search`). Scores are
+   marginal likelihoods with a model-form discrepancy (:mod:`calib.gap.likelihood`: ``z ~ N(0, C +
+   tau^2 D)``, tau marginalized, Laplace Occam factor over the physical range); ``2 ln B`` against
+   the baseline and against the catch-all ``M0`` beside them;
+3. **how far** -- the gap before and after each confirmed candidate on the training rows and on the
+   held-out conditions (``shrink``: :func:`shrink`, over every row, on the engineering scale of
+   noise and model-form floor), the fitted parameters with 95 % intervals (Laplace, the same point).
 
-Verdict: ``no_significant_gap`` when the gap test passes on the training conditions; ``effect`` when
-the best refitted candidate earns its keep (``2 ln B >= EVIDENCE_STRONG``), closes at least
-``MIN_SHRINK`` of the gap, leaves nothing beyond the model-form floor after its fit, and does not
-make the held-out conditions significantly worse; else
-``unexplained``, with what the residual looks like. Two candidates within ``EVIDENCE_MARGIN`` are
-reported as not separable by these data, with the measurement that would separate them
-(:func:`separating_measurements`). With the ADAMS law (~10x slower) the screening runs on the
-switch law (the exact closed-form path) and only the refits and confirmations on eq. 5.2.
+Verdict (:func:`calib.gap.likelihood.verdict_from`): ``no_significant_gap`` when the gap test passes;
+``effect`` when one category, or a set of up to three the data cannot separate (``ambiguous_with``),
+holds the posterior mass the calibration split chose against the catch-all and the winner does not
+make the held-out conditions worse; else ``unexplained``, with what the residual looks like.
 """
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from calib.data.features import FeatureSettings, extract_features
+from calib.data.features import FRF_CHANNELS, FeatureSettings, extract_features
+from calib.gap import likelihood as LK
 from calib.gap import stats as ST
 from calib.gap.candidates import Candidate, select_candidates
-from calib.gap.compare import (FLOORS, SUPPORTING, condition_label, decisive, ensemble, measured_values,
-                               pooled_spread, rows_for, simulated_values, spread_correlation)
-from calib.gap.fit import Emulator, build_layout, fit_candidate
+from calib.gap.compare import (DETECTION_FRACTION, FLOORS, NEEDS_CYCLES, PRESENCE, RELATIVE_NAMES, SUPPORTING,
+                               condition_label, decisive, ensemble, family, floor, measured_values, pooled_dof,
+                               pooled_spread, presence_log_likelihood, presence_probability, presence_row, rows_for,
+                               simulated_values, spread_correlation)
+from calib.gap.fit import _floor_group, build_layout
 from calib.gap.inputs import CALIBRATED_PRIOR, check_conditions, load_baseline, load_measurements
 from calib.gap.jobs import Runner, SimJob
+from calib.gap.search import (CandidateModel, Predictor, fit, interval_95, modal_links, null_evidence, parse_modal,
+                              time_emulator)
 
 VERDICTS = ("effect", "no_significant_gap", "unexplained")
-# An explanation closes at least half the gap's distance (three quarters of its excess chi-square): a
-# gap the data resolve but that sits below the model-form floor leaves every small change "consistent"
-# (a wire 15 % softer, outside the library, was "explained" by 0.36 kg at the caliper closing 32 %).
-MIN_SHRINK = 0.5
+# kinds fitted on a fixed design of driven runs (their stick-mode signature is absent or ~1e-4: friction
+# acts only in slip, the chamber force only through the pads' contact stiffness)
+TIME_DESIGNED = ("friction_levels", "slip_velocity_decay", "pressure_calibration", "pressure_law")
+DESIGN_POINTS = {"two_sided": (-4.0, -1.5, 1.5, 4.0), "one_sided": (1.0, 3.0)}
+WIN_MARGIN = math.log(100.0)     # a candidate whose best case is 100x below the best cannot win
+MAX_SURVIVORS = 3
+HOLDOUT_MARGIN = math.log(20.0)  # held-out ln likelihood below the baseline's by more: "makes it worse"
+VARIANT_CUTOFF_HZ = 1000.0       # the model variant of the detection floor (the runs' modal cut-off is 400 Hz; 800 Hz made the
+# exact switch path refuse a reduced rig, "must have M = I", at 8 bar 8 mm/s on the nominal bushings)
 
 
 @dataclass(frozen=True)
 class DiagnosisSettings:
-    """replicates : baseline and confirmation runs per condition (the model's spread); top : categories
-    whose best candidate is refitted; refit_rounds : design rounds around a refit's optimum;
-    calibrated_step : finite-difference step (ln) of the calibrated parameters; seed : sensor noise
-    seed of the simulated datasets; features : the extraction (the same for both sides)."""
+    """replicates : baseline runs per condition (the model's spread); confirm_replicates : runs per
+    condition of a candidate at its optimum (at the baseline's first preloads: common random numbers); max_survivors :
+    candidates run at their optimum; calibrated_step : finite-difference step (ln) of the calibrated
+    parameters; seed : sensor noise seed of the simulated datasets; features : the extraction (the
+    same for both sides); variants : run the model-variant ensemble of the detection floor; catch_all_prior,
+    claim : the verdict's thresholds (:mod:`calib.gap.likelihood`)."""
 
     replicates: int = 3
-    top: int = 4
-    refit_rounds: int = 2
+    confirm_replicates: int = 2
+    max_survivors: int = MAX_SURVIVORS
     calibrated_step: float = math.log(1.2)
     seed: int = 101
     features: FeatureSettings = field(default_factory=FeatureSettings)
+    variants: bool = True
+    catch_all_prior: float = LK.CATCH_ALL_PRIOR
+    claim: float = LK.CLAIM_PROBABILITY
 
 
 @dataclass
 class Ranked:
-    """One candidate in the ranking (see :meth:`Diagnosis.to_dict` for the JSON keys)."""
+    """One candidate in the ranking (see :meth:`to_dict` for the JSON keys). ``stage``: "confirmed"
+    (run at its optimum and refitted on every row), "modal" (fitted on the stick modes, other rows the
+    baseline's), "design" (fitted on a fixed design of runs), "not_reached" (its paths do not touch a
+    significant row: the baseline's evidence)."""
 
     candidate: Candidate
     stage: str
     s: np.ndarray
     sd_s: np.ndarray
+    log_evidence: float
     evidence: float
     chi2: float
     aic: float
     bic: float
+    y: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    log_likelihood: float = math.nan
+    log_occam: float = 0.0
+    tau: dict = field(default_factory=dict)
+    at_bound: tuple = ()
+    log_grid: tuple = ()
+    calibrated: tuple = ()
+    calibrated_values: dict = field(default_factory=dict)
     shrink_train: float | None = None
     shrink_holdout: float | None = None
-    consistent: bool | None = None
     holdout_worse: bool | None = None
+    holdout_log_ratio: float | None = None
     gap_after: ST.GapTest | None = None
     rows_train: list = field(default_factory=list)
     rows_holdout: list = field(default_factory=list)
-    holdout_chi2: float | None = None
     n_runs: int = 0
+    probability: float | None = None
     ensembles: dict = field(default_factory=dict, repr=False)
+    model: CandidateModel | None = field(default=None, repr=False)
+    assignment: dict | None = field(default=None, repr=False)
 
     def parameters(self) -> dict:
         return self.candidate.parameters_at(self.s)
 
     def intervals(self) -> dict:
-        lo = self.candidate.parameters_at(self.s - 2 * np.nan_to_num(self.sd_s, posinf=1e3))
-        hi = self.candidate.parameters_at(self.s + 2 * np.nan_to_num(self.sd_s, posinf=1e3))
-        return {k: sorted([lo[k], hi[k]]) for k in lo}
+        return interval_95(self.candidate, self.s, self.sd_s, self.log_grid or (False,) * len(self.s))
+
+    def bounds_hit(self) -> list:
+        """The fitted parameters that ended on a physical bound."""
+        return [a.parameter for k, axes in enumerate(self.candidate.directions) if k < len(self.at_bound)
+                and self.at_bound[k] for a in axes]
 
     def to_dict(self) -> dict:
         c = self.candidate
         return {"effect": c.name, "kind": c.effect.kind, "category": c.category, "location": c.location,
                 "parameters": self.parameters(), "intervals_95": self.intervals(),
                 "units": {f"effect.{c.name}.{p.name}": p.unit for p in c.effect.parameters()},
-                "evidence": self.evidence, "evidence_kind": "2 ln B (Laplace) against the baseline",
+                "at_bound": self.bounds_hit(),
+                "calibrated_shifts": self.calibrated_values,
+                "evidence": self.evidence, "evidence_kind": "2 ln B against the baseline (marginal likelihoods: "
+                "noise + model-form discrepancy, tau marginalized; Laplace over the physical range)",
+                "log_evidence": self.log_evidence, "log_likelihood": self.log_likelihood,
+                "log_occam": self.log_occam, "discrepancy_tau": self.tau, "category_probability": self.probability,
                 "chi2": self.chi2, "aic": self.aic, "bic": self.bic, "stage": self.stage,
                 "shrink_train": self.shrink_train, "shrink_holdout": self.shrink_holdout,
-                "consistent_after_fit": self.consistent, "holdout_worse": self.holdout_worse,
+                "consistent_after_fit": None if self.gap_after is None else not self.gap_after.significant,
+                "holdout_worse": self.holdout_worse, "holdout_log_ratio": self.holdout_log_ratio,
                 "gap_after": None if self.gap_after is None else self.gap_after.to_dict(),
                 "story": c.effect.story, "n_runs": self.n_runs}
 
@@ -128,6 +171,12 @@ class Diagnosis:
     residual: str
     notes: list
     timing: dict
+    category_posterior: dict = field(default_factory=dict)
+    ambiguous_categories: list = field(default_factory=list)
+    log_evidence_baseline: float | None = None
+    log_evidence_catch_all: float | None = None
+    log_evidence_spans: dict = field(default_factory=dict)
+    thresholds: dict = field(default_factory=dict)
     measured: dict = field(default_factory=dict, repr=False)
     simulated: dict = field(default_factory=dict, repr=False)
     files: dict = field(default_factory=dict)
@@ -138,68 +187,95 @@ class Diagnosis:
     def _rows(self, rows, crit) -> list:
         return [{"feature": r.feature, "condition": r.condition, "sensor": r.sensor, "key": r.key, "unit": r.unit,
                  "measured": r.measured, "simulated": r.simulated, "uncertainty": r.uncertainty, "z": r.z,
-                 "significant": bool(abs(r.z) > crit), "holdout": r.holdout, "decisive": r.feature not in SUPPORTING}
+                 "z_normal": r.z_normal, "significant": bool(abs(r.z_normal) > crit), "holdout": r.holdout,
+                 "decisive": r.feature not in SUPPORTING}
                 for r in rows]
 
+    def best(self) -> Ranked | None:
+        """The winner, else the best confirmed candidate (what the report shows after the fit)."""
+        return self.winner or next((r for r in self.ranking if r.stage == "confirmed"), None)
+
     def to_dict(self) -> dict:
-        best = self.winner or (self.ranking[0] if self.ranking and self.ranking[0].stage == "refit" else None)
+        best = self.best()
         after = None if best is None else {"effect": best.candidate.name,
                                            "rows": self._rows(best.rows_train + best.rows_holdout, self.gap_train.z_crit)}
         return {"verdict": self.verdict, "winner": None if self.winner is None else self.winner.to_dict(),
+                "category_posterior": self.category_posterior,
+                "ambiguous_with": self.ambiguous, "ambiguous_categories": self.ambiguous_categories,
                 "where_after": after,
                 "ranking": [r.to_dict() for r in self.ranking], "where": self.where(),
                 "gap": {"train": self.gap_train.to_dict(),
                         "holdout": None if self.gap_holdout is None else self.gap_holdout.to_dict()},
-                "ambiguous_with": self.ambiguous, "separating_measurements": self.separating,
+                "log_evidence": {"baseline": self.log_evidence_baseline, "catch_all": self.log_evidence_catch_all,
+                                 "category_span": self.log_evidence_spans},
+                "separating_measurements": self.separating,
                 "residual": self.residual, "baseline": self.baseline, "conditions": self.conditions,
                 "floors": {k: {"kind": v[0], "value": v[1], "why": v[2]} for k, v in FLOORS.items()},
-                "thresholds": {"alpha": ST.ALPHA, "evidence_strong": ST.EVIDENCE_STRONG,
-                               "evidence_margin": ST.EVIDENCE_MARGIN},
-                "notes": self.notes, "timing": self.timing, "files": self.files}
+                "thresholds": self.thresholds, "notes": self.notes, "timing": self.timing, "files": self.files}
 
 
 # ----------------------------------------------------------------------------- helpers
-def _job(baseline, m, *, effects=(), overrides=None, replicate=0, friction=None, settings, seed):
+def _job(baseline, m, *, effects=(), overrides=None, replicate=0, friction=None, settings, seed, cutoff=400.0):
     ds = m.dataset
     dirs = tuple((c.name, tuple(float(x) for x in c.direction)) for c in ds.channels if c.quantity == "acceleration")
     return SimJob(baseline.rig, baseline.bushings, friction or baseline.friction,
                   tuple(sorted({**baseline.overrides, **(overrides or {})}.items())), tuple(effects),
                   ds.condition.brake_pressure, ds.condition.ramp_speed, ds.duration, ds.sample_rate, replicate, seed,
-                  settings.features, directions=dirs)
+                  settings.features, cutoff_hz=cutoff, directions=dirs)
 
 
-def _ensembles(results, measurements, mfeat, fsettings) -> dict:
-    """{label: Ensemble} of results grouped per measurement (in the order the jobs were made)."""
-    out = {}
-    per = {}
+def _ensembles(results, mfeat, fsettings) -> dict:
+    """{label: Ensemble} of (result, measurement) pairs grouped per measurement."""
+    out, per = {}, {}
     for res, m in results:
-        per.setdefault(m.label, ([], [], []))
+        vals, fails, spectra, pres, feats = per.setdefault(m.label, ([], [], [], [], []))
         if res.features is None:
-            per[m.label][1].append(res.failure)
+            fails.append(res.failure)
         else:
-            per[m.label][0].append(simulated_values(mfeat[m.label], res.features, fsettings))
-            per[m.label][2].append(res.features.spectrum)
-    for label, (vals, fails, spectra) in per.items():
-        out[label] = ensemble(vals, fails, spectra[0] if spectra else None)
+            vals.append(simulated_values(mfeat[m.label], res.features, fsettings))
+            spectra.append(res.features.spectrum)
+            pres.append(res.features.cycles.has_cycles)
+            feats.append(res.features)
+    for label, (vals, fails, spectra, pres, feats) in per.items():
+        out[label] = ensemble(vals, fails, spectra[0] if spectra else None, pres)
     return out
 
 
-def _shrink(before: np.ndarray, after: np.ndarray, crit: float) -> float | None:
-    """Fraction of the gap closed over the rows the baseline gets significantly wrong (None: none):
-    ``1 - sqrt(sum z_after^2 - n) / sqrt(sum z_before^2 - n)`` (the noise, one per row, is no gap)."""
-    sel = np.abs(before) > crit
-    if not sel.any():
+def _features_of(results) -> dict:
+    """{label: [DatasetFeatures]} of the runs that worked."""
+    out = {}
+    for res, m in results:
+        if res.features is not None:
+            out.setdefault(m.label, []).append(res.features)
+    return out
+
+
+def shrink(z_before: np.ndarray, z_after: np.ndarray) -> float | None:
+    """Fraction of the gap closed, ``1 - sqrt(sum z_after^2 - n) / sqrt(sum z_before^2 - n)`` over the
+    rows given (the noise, one per row, is no gap); None when the baseline is within the noise there.
+    The diagnosis gives it the rows of the quantities the *training* gap test found significant
+    (:func:`_gap_rows`: chosen on the training data, so the held-out shrink is not selected on the
+    data it scores), z on the scale the data resolve (noise and detection floor)."""
+    n = z_before.size
+    if n == 0:
         return None
-    n = int(sel.sum())
-    b = max(float(before[sel] @ before[sel]) - n, 1e-12)
-    a = max(float(after[sel] @ after[sel]) - n, 0.0)
-    return float(1.0 - np.sqrt(a / b))
+    b = float(z_before @ z_before) - n
+    if b <= 0:
+        return None
+    a = max(float(z_after @ z_after) - n, 0.0)
+    return float(1.0 - math.sqrt(a / b))
 
 
-def _describe_residual(rows, crit) -> str:
-    bad = [r for r in rows if abs(r.z) > crit]
+def _gap_rows(rows, significant_groups) -> np.ndarray:
+    """Indices of ``rows`` whose quantity (:func:`calib.gap.fit._floor_group`: the key, a mode by its
+    frequency) is among ``significant_groups``."""
+    return np.array([i for i in range(len(rows)) if _floor_group(rows, i) in significant_groups], int)
+
+
+def _describe_residual(rows, crit, scale="its uncertainty") -> str:
+    bad = [r for r in rows if abs(r.z_normal) > crit]
     if not bad:
-        return "no feature is beyond its uncertainty"
+        return f"no feature is beyond {scale}"
     groups = {}
     for r in bad:
         groups.setdefault(r.feature, []).append(r)
@@ -214,12 +290,91 @@ def _describe_residual(rows, crit) -> str:
             direction = "both above and below the model"
         rel = [abs(r.measured - r.simulated) / abs(r.simulated) for r in rs
                if r.measured is not None and r.simulated not in (None, 0)]
-        size = f", by up to {100 * max(rel):.1f} %" if rel and "band_level" not in feat and "mac" not in feat else ""
+        size = f", by up to {100 * max(rel):.2g} %" if rel and "band_level" not in feat and feat != PRESENCE else ""
         if any(r.measured is None or r.simulated is None for r in rs):
             direction = "present on one side only"
             size = ""
+        if feat == PRESENCE:
+            direction = "stick-slip " + ("measured, rare in the model's runs" if rs[0].measured else
+                                         "absent in the measurement, present in the model's runs")
         parts.append(f"{feat} ({', '.join(sensors)}) {direction}{size} at {'; '.join(conds)}")
     return "; ".join(parts)
+
+
+def _row_paths(row, friction: str) -> set:
+    """The analysis paths (model.rig.effects.ANALYSIS_PATHS) whose change can move ``row``."""
+    if row.feature.startswith("stick_mode"):
+        return {"stick_modes"}
+    run = "switch_run" if friction == "switch" else "adams_run"
+    out = {run}
+    if row.feature == "peak_rod_force":
+        out.add("break_away")
+    return out
+
+
+def _variant_floors(mvals, base_ens, var_ens, sigma_ens, R) -> dict:
+    """{(condition, key): detection floor} from the model-variant runs (module docstring): per key for
+    the stick modes (deterministic: the variant's difference itself), pooled per family otherwise
+    (the difference's rms beyond what the run-to-run spread explains)."""
+    out, pooled = {}, {}
+    for cond, ens in var_ens.items():
+        b = base_ens.get(cond)
+        if b is None:
+            continue
+        for k, v in ens.mean.items():
+            if k not in b.mean or k not in mvals[cond]:
+                continue
+            m = mvals[cond][k]
+            d = v - b.mean[k]
+            if m.name.startswith("stick_mode"):
+                out[(cond, k)] = abs(d)
+                continue
+            s = np.nan_to_num(sigma_ens.get((cond, k), 0.0))
+            rel = m.name in RELATIVE_NAMES and b.mean[k] != 0
+            scale = abs(b.mean[k]) if rel else 1.0
+            pooled.setdefault(family(m.name), []).append(((d / scale) ** 2, (s / scale) ** 2 * (1 + 1 / R)))
+    fam = {f: math.sqrt(max(np.mean([a for a, _ in v]) - np.mean([b for _, b in v]), 0.0)) for f, v in pooled.items()}
+    for cond, ms in mvals.items():
+        b = base_ens.get(cond)
+        for k, m in ms.items():
+            if (cond, k) in out or family(m.name) not in fam:
+                continue
+            rel = m.name in RELATIVE_NAMES
+            ref = abs(b.mean.get(k, m.value)) if (rel and b is not None) else 1.0
+            out[(cond, k)] = fam[family(m.name)] * ref
+    return out
+
+
+def _design_points(c: Candidate) -> list:
+    """The fixed design of a time-designed candidate: per direction, points along it (others at 0)."""
+    if c.effect.kind == "slip_velocity_decay":     # ~20 s per run on the switch law: one point
+        return [np.array([2.0])]
+    out = []
+    for k in range(c.n_directions):
+        for st in DESIGN_POINTS["one_sided" if c.one_sided(k) else "two_sided"]:
+            lo, hi = c.s_bounds()[k]
+            s = np.zeros(c.n_directions)
+            s[k] = min(max(st, lo), hi)
+            out.append(s)
+    return out
+
+
+def _survivors(fits: dict, gain_time: float, max_n: int) -> list:
+    """Names of the candidates to run at their optimum (module docstring)."""
+    if not fits:
+        return []
+    best = max(f["log_evidence"] for f in fits.values())
+    can = {n: f for n, f in fits.items() if f["log_evidence"] + (0.0 if f["designed"] else gain_time) >= best - WIN_MARGIN}
+    order = sorted(can, key=lambda n: -can[n]["log_evidence"])
+    chosen, cats = [], set()
+    for n in order:           # the best of every category that can still win first
+        if can[n]["category"] not in cats:
+            chosen.append(n)
+            cats.add(can[n]["category"])
+    for n in order:
+        if n not in chosen:
+            chosen.append(n)
+    return chosen[:max_n]
 
 
 # ----------------------------------------------------------------------------- the front door
@@ -242,7 +397,7 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
     runner : a :class:`~calib.gap.jobs.Runner` to use (and its cache, e.g. across a benchmark's
         diagnoses); default a new one with ``workers``, ``scheduler`` and ``progress``, closed on return
     scheduler : a dask scheduler address for the simulations (None: ``$CALIB_SCHEDULER``, else
-        ``workers`` local processes; :mod:`calib.executor`); the result does not depend on it
+        ``workers`` local processes; :mod:`calib.common.executor`); the result does not depend on it
 
     Raises
     ------
@@ -250,6 +405,11 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
     unknown candidate, contradictory options).
     """
     t0 = time.perf_counter()
+
+    def say(text):
+        if progress:
+            print(f"calib diagnose: {text}", file=sys.stderr, flush=True)
+
     if report:
         from core.outputs import check_output_path
 
@@ -258,62 +418,98 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
     train = load_measurements(datasets, baseline.spec)
     hold = load_measurements(holdout, baseline.spec, holdout=True)
     check_conditions(train, hold)
-    from calib.limits import Rate, check_duration
+    from calib.common.limits import Rate, check_duration
 
     for m in train + hold:   # each condition is simulated several times for as long as it was measured
         check_duration(f"dataset {m.path}", m.dataset.duration,
                        Rate(m.dataset.sample_rate, 800, 0.1 if friction == "switch" else 6.0), "the rig simulation")
     cands = select_candidates(baseline.spec, candidates)
+    say(f"{len(train)} training and {len(hold)} held-out datasets, {len(cands)} candidates")
     fs = settings.features
     everything = train + hold
-    mfeat = {m.label: extract_features(m.dataset, fs) for m in everything}
+    from tqdm import tqdm
+
+    mfeat = {}
+    for m in tqdm(everything, desc="features of the measured datasets", disable=not progress, file=sys.stderr,
+                  dynamic_ncols=True):
+        mfeat[m.label] = extract_features(m.dataset, fs)
     mvals = {label: measured_values(f) for label, f in mfeat.items()}
     notes = [f"{m.label}: {n}" for m in everything for n in mfeat[m.label].notes]
     R = max(settings.replicates, 2)
+    Rc = max(min(settings.confirm_replicates, R), 1)
     own = runner is None
     runner = Runner(workers, progress, scheduler=scheduler) if own else runner
     jobs0, simulated0, wall0 = runner.n_jobs, runner.n_simulated, runner.wall_s
+    thresholds = {"alpha": ST.ALPHA, "catch_all_prior": settings.catch_all_prior, "claim_probability": settings.claim,
+                  "max_ambiguous": LK.MAX_AMBIGUOUS, "win_margin_ln": WIN_MARGIN, "holdout_margin_ln": HOLDOUT_MARGIN,
+                  "source": "chosen on the calibration split of bench/gap_suite.py (docs/gap_diagnosis.md)"}
     try:
         def run(pairs, desc):
-            jobs = [j for j, _ in pairs]
-            return list(zip(runner.run(jobs, desc), [m for _, m in pairs]))
+            return list(zip(runner.run([j for j, _ in pairs], desc), [m for _, m in pairs]))
 
-        def runs_at(s_effect, ms, replicates, law=None, desc=""):
-            eff = () if s_effect is None else (s_effect,)
-            pairs = [(_job(baseline, m, effects=eff, replicate=r, friction=law, settings=settings,
-                           seed=settings.seed + r), m) for m in ms for r in range(replicates)]
+        def runs_of(effect, ms, reps, *, overrides=None, cutoff=400.0, desc=""):
+            eff = () if effect is None else (effect,)
+            pairs = [(_job(baseline, m, effects=eff, overrides=overrides, replicate=r, settings=settings,
+                           seed=settings.seed + r, cutoff=cutoff), m) for m in ms for r in range(reps)]
             return run(pairs, desc)
 
-        # 1. the baseline at every condition, replicated: the model's spread
-        base_res = runs_at(None, everything, R, desc="baseline runs")
-        base_ens = _ensembles(base_res, everything, mfeat, fs)
+        # 1. the baseline at every condition, replicated at random preloads; the model-variant runs
+        base_res = runs_of(None, everything, R, desc="baseline runs")
+        base_ens = _ensembles(base_res, mfeat, fs)
         failed = [lab for lab, e in base_ens.items() if not e.mean]
         if failed:
             from core.errors import EvaluationFailure
 
             raise EvaluationFailure(f"the baseline could not be simulated at {failed}: {base_ens[failed[0]].failures[:1]}")
         sigma_ens = pooled_spread(mvals, base_ens)
+        dof = pooled_dof(mvals, base_ens)
+        detection = {}
+        if settings.variants:
+            var_res = runs_of(None, everything, 1, cutoff=VARIANT_CUTOFF_HZ, desc="model-variant runs (cut-off)")
+            detection = _variant_floors(mvals, base_ens, _ensembles(var_res, mfeat, fs), sigma_ens, R)
         spread = spread_correlation(base_ens, [k for k in mvals[train[0].label] if "#" not in k])
-        rows_tr_all = [r for m in train for r in rows_for(m.label, mvals[m.label], base_ens[m.label], sigma_ens, False)]
-        rows_ho_all = [r for m in hold for r in rows_for(m.label, mvals[m.label], base_ens[m.label], sigma_ens, True)]
+
+        def rows_of(ms, ens, ho, **kw):
+            return [r for m in ms for r in rows_for(m.label, mvals[m.label], ens[m.label], sigma_ens, ho,
+                                                    detection=detection, dof=dof, **kw)]
+
+        rows_tr_all, rows_ho_all = rows_of(train, base_ens, False), rows_of(hold, base_ens, True)
+        meas_present = {m.label: mfeat[m.label].cycles.has_cycles for m in everything}
+        pres_tr = [presence_row(m.label, meas_present[m.label], base_ens[m.label], False) for m in train]
+        pres_ho = [presence_row(m.label, meas_present[m.label], base_ens[m.label], True) for m in hold]
         rows_tr, rows_ho = decisive(rows_tr_all), decisive(rows_ho_all)
         lay_tr = build_layout(rows_tr, {m.label: mfeat[m.label] for m in train}, spread)
         lay_ho = build_layout(rows_ho, {m.label: mfeat[m.label] for m in hold}, spread) if hold else None
-        # the rows a fit through single runs is held to (the simulated side one run, not R)
-        rows_fit = decisive([r for m in train for r in rows_for(m.label, mvals[m.label], base_ens[m.label], sigma_ens,
-                                                                 False, n_sim=1)])
-        lay_fit = build_layout(rows_fit, {m.label: mfeat[m.label] for m in train}, spread)
-        z0 = np.array([r.z for r in rows_tr])
-        zw0 = lay_tr.whiten(z0)
-        gap_tr = ST.gap_test(z0, zw0)
-        gap_ho = ST.gap_test(np.array([r.z for r in rows_ho]), lay_ho.whiten(np.array([r.z for r in rows_ho]))) \
-            if hold else None
+        zn_tr = np.array([r.z_normal for r in rows_tr])
+        gap_tr = ST.gap_test(zn_tr, lay_tr.whiten(zn_tr), z_extra=[r.z for r in pres_tr])
+        gap_ho = None
+        if hold:
+            zn_ho = np.array([r.z_normal for r in rows_ho])
+            gap_ho = ST.gap_test(zn_ho, lay_ho.whiten(zn_ho), z_extra=[r.z for r in pres_ho])
         crit = gap_tr.z_crit
+        shown_tr, shown_ho = rows_tr_all + pres_tr, rows_ho_all + pres_ho
 
-        base_vals_tr = np.array([base_ens[c].mean.get(k, np.nan) for c, k in lay_tr.entries])
+        conditions = [{"condition": m.label, "dataset": m.path, "holdout": m.holdout,
+                       "brake_pressure_pa": m.dataset.condition.brake_pressure,
+                       "ramp_speed_m_per_s": m.dataset.condition.ramp_speed, "duration_s": m.dataset.duration}
+                      for m in everything]
 
-        # 2. the calibrated parameters' sensitivities (regularized in every fit)
+        def timing():
+            return {"wall_s": time.perf_counter() - t0, "simulations": runner.n_jobs - jobs0,
+                    "simulated": runner.n_simulated - simulated0, "simulation_wall_s": runner.wall_s - wall0,
+                    "workers": runner.workers}
+
+        if not gap_tr.significant:
+            say("no significant gap: the diagnosis stops after the gap test")
+            result = Diagnosis("no_significant_gap", None, [], shown_tr, shown_ho, gap_tr, gap_ho, baseline.describe(),
+                               conditions, [], [], "the baseline agrees with every feature within its uncertainty",
+                               notes, timing(), thresholds=thresholds, measured=mfeat,
+                               simulated={"baseline": base_ens})
+            return _finish(result, report)
+
+        # 2. the calibrated parameters' sensitivities (every row; regularized in every fit)
         cal_J, cal_sigma = None, None
+        base_vals_tr = np.array([base_ens[c].mean.get(k, np.nan) for c, k in lay_tr.entries])
         if baseline.calibrated:
             from model.rig.spec.params import get_parameter
 
@@ -322,168 +518,210 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
                 v = get_parameter(baseline.spec, p)[0] * math.exp(settings.calibrated_step)
                 pairs += [(_job(baseline, m, overrides={p: v}, settings=settings, seed=settings.seed), m) for m in train]
             res = run(pairs, "calibrated-parameter sensitivities")
+            nom = _ensembles(runs_of(None, train, 1, desc="calibrated-parameter reference"), mfeat, fs)
+            ref = np.array([nom[c].mean.get(k, np.nan) for c, k in lay_tr.entries])
             cal_J = np.zeros((lay_tr.n, len(baseline.calibrated)))
             for j, p in enumerate(baseline.calibrated):
-                ens = _ensembles(res[j * len(train):(j + 1) * len(train)], train, mfeat, fs)
+                ens = _ensembles(res[j * len(train):(j + 1) * len(train)], mfeat, fs)
                 v = np.array([ens[c].mean.get(k, np.nan) for c, k in lay_tr.entries])
-                cal_J[:, j] = np.nan_to_num((v - base_vals_tr) / settings.calibrated_step)
+                cal_J[:, j] = np.nan_to_num((v - ref) / settings.calibrated_step)
             cal_sigma = np.full(len(baseline.calibrated), CALIBRATED_PRIOR)
 
-        # 3. screening: two runs per direction (the switch law's exact path for an ADAMS diagnosis)
-        screen_law = "switch"
-        if screen_law != baseline.friction:
-            sres = runs_at(None, train, 1, law=screen_law, desc="baseline on the screening law")
-            screen_base = _ensembles(sres, train, mfeat, fs)
-            screen_ref = np.array([screen_base[c].mean.get(k, np.nan) for c, k in lay_tr.entries])
-        else:
-            screen_ref = base_vals_tr
-        designs = []
-        for c in cands:
-            for k in range(c.n_directions):
-                for st in c.screening_steps(k):
-                    s = np.zeros(c.n_directions)
-                    s[k] = st
-                    designs.append((c, s))
-        pairs, owners = [], []
-        for c, s in designs:
-            eff = c.at(s)
-            for m in train:
-                pairs.append((_job(baseline, m, effects=(eff,), friction=screen_law, settings=settings,
-                                   seed=settings.seed), m))
-            owners.append((c, s))
-        sres = run(pairs, f"screening {len(cands)} candidates")
-        emulators = {c.name: Emulator(c.n_directions) for c in cands}
-        for c in cands:
-            emulators[c.name].add(np.zeros(c.n_directions), base_vals_tr, weight=R)
-        for i, (c, s) in enumerate(owners):
-            chunk = sres[i * len(train):(i + 1) * len(train)]
-            ens = _ensembles(chunk, train, mfeat, fs)
-            v = np.array([ens[cl].mean.get(k, np.nan) for cl, k in lay_tr.entries])
-            if screen_law != baseline.friction:   # the surrogate's change, added to the real baseline
-                v = base_vals_tr + (v - screen_ref)
-            emulators[c.name].add(s, v)
-        ranked = {}
+        # 3. which candidates can reach the significant rows (gate by path)
+        sig_paths = set()
+        for r in rows_tr:
+            if abs(r.z_normal) > crit:
+                sig_paths |= _row_paths(r, baseline.friction)
+        if any(abs(r.z) > crit for r in pres_tr):
+            sig_paths.add("switch_run" if baseline.friction == "switch" else "adams_run")
+        if gap_tr.p_value < ST.ALPHA / 2 and not sig_paths:      # a gap of many small rows: every path
+            for r in rows_tr:
+                sig_paths |= _row_paths(r, baseline.friction)
+        reached = [c for c in cands if set(c.effect.reaches) & sig_paths]
+        time_sig = any(abs(r.z_normal) > crit for r in rows_tr if parse_modal(r.key) is None) or \
+            any(abs(r.z) > crit for r in pres_tr)
 
-        def base_chi2(layout):
-            zb = layout.whiten(layout.z({e: v for e, v in zip(lay_tr.entries, base_vals_tr) if np.isfinite(v)}))
-            if cal_J is None:
-                return float(zb @ zb)
-            return fit_candidate(layout, Emulator(1, [np.zeros(1)], [base_vals_tr], [1.0]), [(0.0, 0.0)],
-                                 [(0.0, 0.0)], cal_jacobian=cal_J, cal_sigma=cal_sigma, n_grid=1).chi2
+        # 4. modal curves of the candidates that reach the stick modes (cached per baseline)
+        from calib.gap import modal as MD
 
-        chi2_base, chi2_base_fit = base_chi2(lay_tr), base_chi2(lay_fit)
-        for c in cands:
-            bounds = c.s_bounds()
-            trust = [(0.0, 4.5) if c.one_sided(k) else (-2.0, 2.0) for k in range(c.n_directions)]
-            f = fit_candidate(lay_fit, emulators[c.name], bounds, trust, cal_jacobian=cal_J, cal_sigma=cal_sigma)
-            ranked[c.name] = _rank(c, "screening", f, chi2_base_fit, lay_fit.n, len(emulators[c.name].s) - 1)
+        dirs = {c.name: tuple(float(x) for x in c.direction) for c in train[0].dataset.channels
+                if c.name in FRF_CHANNELS}
+        projection = MD.ods_projection(baseline.spec, dirs)
+        key = (baseline.rig, baseline.bushings, tuple(sorted(baseline.overrides.items())),
+               projection.round(12).tobytes())
+        null = MD.null_modes(baseline.spec, projection, key)
+        modal_cands = [c for c in reached if "stick_modes" in c.effect.reaches]
+        todo = [(baseline.rig, baseline.bushings, tuple(sorted(baseline.overrides.items())), c, k, projection)
+                for c in modal_cands for k in range(c.n_directions) if (key, c.name, repr(c.effect), k) not in MD._CACHE]
+        if todo:
+            say(f"modal search: {len(todo)} candidate directions over their physical range")
+            for (_, _, _, c, k, _), cur in zip(todo, runner.map(_curve_job, todo, "modal curves")):
+                MD._CACHE[(key, c.name, repr(c.effect), k)] = cur
+        models = {}
+        for c in reached:
+            curves = [MD.modal_curve(baseline.spec, c, k, projection, key) if c in modal_cands else None
+                      for k in range(c.n_directions)]
+            models[c.name] = CandidateModel(c, curves)
+        links = modal_links(null, _features_of(base_res), mfeat)
+        base_pred_tr = _modal_base(lay_tr.entries, base_vals_tr, links, null)
+        pred_tr = Predictor("train", lay_tr.entries, base_pred_tr, links, cal_J)
+        disc_tr = LK.make_grouped(_correlation(lay_tr), _d_matrix(rows_tr, lay_tr), [LK.row_group(f) for f in lay_tr.names])
+        z_base = _zv(lay_tr, base_pred_tr)
+        log_e_base = null_evidence(pred_tr, lay_tr, disc_tr, cal_sigma)[0] + _presence_ll(meas_present, base_ens, train)
+        if lay_ho is not None:
+            base_vals_ho = np.array([base_ens[c].mean.get(k, np.nan) for c, k in lay_ho.entries])
+            base_pred_ho = _modal_base(lay_ho.entries, base_vals_ho, links, null)
+            pred_ho = Predictor("holdout", lay_ho.entries, base_pred_ho, links, None)
+            disc_ho = LK.make_grouped(_correlation(lay_ho), _d_matrix(rows_ho, lay_ho),
+                                      [LK.row_group(f) for f in lay_ho.names])
+        for mdl in models.values():
+            mdl.time["train"] = time_emulator(mdl.candidate.n_directions, base_vals_tr, R)
+            if lay_ho is not None:
+                mdl.time["holdout"] = time_emulator(mdl.candidate.n_directions, base_vals_ho, R)
 
-        # 4. refit the best candidate of the best categories, confirm, hold out
-        refitted = []
-        if gap_tr.significant:
-            best_per_cat = {}
-            for r in sorted(ranked.values(), key=lambda r: -r.evidence):
-                best_per_cat.setdefault(r.candidate.category, r)
-            chosen = sorted(best_per_cat.values(), key=lambda r: -r.evidence)[:settings.top]
-            for rnd in range(settings.refit_rounds):
-                pairs, owners = [], []
-                for r in chosen:
-                    c = r.candidate
-                    for s in _refit_points(c, r.s):
-                        owners.append((c, s))
-                        for m in train:
-                            pairs.append((_job(baseline, m, effects=(c.at(s),) if c.at(s) else (), settings=settings,
-                                               seed=settings.seed), m))
-                res = run(pairs, f"refit round {rnd + 1} ({len(chosen)} candidates)")
-                for i, (c, s) in enumerate(owners):
-                    ens = _ensembles(res[i * len(train):(i + 1) * len(train)], train, mfeat, fs)
-                    emulators[c.name].add(s, np.array([ens[cl].mean.get(k, np.nan) for cl, k in lay_tr.entries]))
-                new = []
-                for r in chosen:
-                    c = r.candidate
-                    S = np.array(emulators[c.name].s)
-                    trust = [(S[:, k].min() - 0.5, S[:, k].max() + 0.5) for k in range(c.n_directions)]
-                    f = fit_candidate(lay_fit, emulators[c.name], c.s_bounds(), trust, cal_jacobian=cal_J,
-                                      cal_sigma=cal_sigma)
-                    new.append(_rank(c, "refit", f, chi2_base_fit, lay_fit.n, len(emulators[c.name].s) - 1))
-                chosen = new
-            # the optimum is the best point actually run (the surface only says where to look: a mode that
-            # changes partner between runs bends it), unless the surface's own optimum was run and is better
-            for r in chosen:
-                em = emulators[r.candidate.name]
-                chi2_runs = [_run_chi2(lay_fit, v) for v in em.values[1:]]
-                if chi2_runs:
-                    j = int(np.argmin(chi2_runs))
-                    r.s = np.array(em.s[1 + j], float)
-            # confirm at the optimum with replicate runs, at the training and held-out conditions
+        # 5. the time-designed candidates' fixed design of runs (shared by every diagnosis of this baseline)
+        designed = [c for c in reached if c.effect.kind in TIME_DESIGNED] if time_sig else []
+        if designed:
             pairs, owners = [], []
-            for r in chosen:
-                eff = r.candidate.at(r.s)
+            for c in designed:
+                for s in _design_points(c):
+                    eff = c.at(s)
+                    for m in train:
+                        pairs.append((_job(baseline, m, effects=(eff,) if eff else (), settings=settings,
+                                           seed=settings.seed), m))
+                    owners.append((c, s))
+            res = run(pairs, f"design runs of {len(designed)} candidates")
+            for i, (c, s) in enumerate(owners):
+                ens = _ensembles(res[i * len(train):(i + 1) * len(train)], mfeat, fs)
+                v = np.array([ens[cl].mean.get(k, np.nan) for cl, k in lay_tr.entries])
+                models[c.name].time["train"].add(s, v, 1.0)
+
+        # 6. the first fit of every reached candidate
+        say(f"fitting {len(reached)} candidates")
+        fits = {}
+        for c in reached:
+            f = fit(models[c.name], pred_tr, lay_tr, disc_tr, cal_sigma)
+            fits[c.name] = {"fit": f, "log_evidence": f.log_evidence + _presence_ll(meas_present, base_ens, train),
+                            "category": c.category, "designed": c in designed}
+        # the most any candidate could gain on the rows only driven runs see
+        z_perfect = z_base.copy()
+        z_perfect[pred_tr.time_rows] = 0.0
+        gain_time = max(disc_tr.log_marginal(z_perfect) - disc_tr.log_marginal(z_base), 0.0) if time_sig else 0.0
+        # rows only driven runs see are within the noise: the runs at the optimum confirm the two best at most
+        chosen = _survivors(fits, gain_time, settings.max_survivors if time_sig else min(2, settings.max_survivors))
+
+        # 7. the survivors at their optimum, replicated at every condition; refit on every row
+        ranked = {}
+        sig_groups = {_floor_group(rows_tr, i) for i, r in enumerate(rows_tr) if abs(r.z_normal) > crit}
+        sel_tr = _gap_rows(rows_tr, sig_groups)
+        sel_ho = _gap_rows(rows_ho, sig_groups) if hold else np.zeros(0, int)
+        if chosen:
+            pairs, owners = [], []
+            for name in chosen:
+                c, f = models[name].candidate, fits[name]["fit"]
+                eff = c.at(f.s)
+                ov = _calibrated_overrides(baseline, f.y)
                 for m in everything:
-                    for rep in range(R):
-                        pairs.append((_job(baseline, m, effects=(eff,) if eff else (), replicate=rep, settings=settings,
-                                           seed=settings.seed + rep), m))
-                owners.append(r)
-            res = run(pairs, f"confirming {len(chosen)} candidates")
-            per = len(everything) * R
-            for i, r in enumerate(owners):
-                ens = _ensembles(res[i * per:(i + 1) * per], everything, mfeat, fs)
-                _confirm(r, ens, train, hold, mvals, {m.label: mfeat[m.label] for m in train}, sigma_ens, spread,
-                         lay_tr, lay_ho, rows_tr, rows_ho, chi2_base, crit, gap_ho)
-                refitted.append(r)
-        # 5. verdict
-        refitted.sort(key=lambda r: -r.evidence)
-        names = {r.candidate.name for r in refitted}
-        rest = sorted((r for r in ranked.values() if r.candidate.name not in names), key=lambda r: -r.evidence)
-        ranking = refitted + rest
-        winner, ambiguous, separating = None, [], []
-        if not gap_tr.significant:
-            verdict = "no_significant_gap"
-            residual = "the baseline agrees with every feature within its uncertainty"
+                    for r in range(Rc):
+                        pairs.append((_job(baseline, m, effects=(eff,) if eff else (), overrides=ov, replicate=r,
+                                           settings=settings, seed=settings.seed + r), m))
+                owners.append(name)
+            res = run(pairs, f"confirming {len(chosen)} candidates at their optimum")
+            per = len(everything) * Rc
+            for i, name in enumerate(owners):
+                chunk = res[i * per:(i + 1) * per]
+                ens = _ensembles(chunk, mfeat, fs)
+                mdl, f0 = models[name], fits[name]["fit"]
+                v_tr = np.array([ens[cl].mean.get(k, np.nan) if cl in ens else np.nan for cl, k in lay_tr.entries])
+                if cal_J is not None:
+                    v_tr = v_tr - cal_J @ f0.y          # the emulator holds the candidate's own change
+                mdl.time["train"].add(f0.s, v_tr, Rc)
+                if lay_ho is not None:
+                    v_ho = np.array([ens[cl].mean.get(k, np.nan) if cl in ens else np.nan for cl, k in lay_ho.entries])
+                    mdl.time["holdout"].add(f0.s, v_ho, Rc)
+                pres_ll = _presence_ll(meas_present, ens, train)
+                f = fit(mdl, pred_tr, lay_tr, disc_tr, cal_sigma, start_s=[f0.s])
+                r = _ranked(mdl.candidate, "confirmed", f, f.log_evidence + pres_ll, log_e_base, lay_tr, baseline)
+                r.n_runs = len(chunk)
+                r.ensembles = ens
+                r.model = mdl
+                r.rows_train = rows_of(train, ens, False)
+                r.rows_holdout = rows_of(hold, ens, True) if hold else []
+                after_ff = [x for m in train for x in rows_for(m.label, mvals[m.label], ens[m.label], sigma_ens, False,
+                                                                floor_fraction=1.0, dof=dof)]
+                zc = np.array([x.z_normal for x in decisive(after_ff)])
+                r.gap_after = ST.gap_test(zc)
+                _how_far(r, pred_tr, lay_tr, sel_tr, base_pred_tr)
+                if lay_ho is not None:
+                    _held_out(r, pred_ho, lay_ho, sel_ho, base_pred_ho, disc_ho, meas_present, base_ens, ens, hold)
+                ranked[name] = r
+        for name, d in fits.items():
+            if name not in ranked:
+                ranked[name] = _ranked(models[name].candidate, "design" if d["designed"] else "modal", d["fit"],
+                                       d["log_evidence"], log_e_base, lay_tr, baseline)
+        for c in cands:
+            if c.name not in ranked:
+                ranked[c.name] = Ranked(c, "not_reached", np.zeros(c.n_directions), np.full(c.n_directions, np.inf),
+                                        log_e_base, 0.0, math.nan, math.nan, math.nan)
+                ranked[c.name].tau = {}
+
+        # 8. the catch-all, the category posterior, the verdict
+        fitted = [r for r in ranked.values() if r.stage != "not_reached"]
+        deltas = np.column_stack([z_base - r_z for r_z in (_zv(lay_tr, pred_tr.values(r.model or models[r.candidate.name],
+                                                                                       r.s, r.y, r.assignment))
+                                                           for r in fitted)]) if fitted else np.zeros((lay_tr.n, 0))
+        base_presence = _presence_ll(meas_present, base_ens, train)
+        log_e_m0 = LK.catch_all_evidence(disc_tr, z_base, deltas) + base_presence
+        spans = {c: le + base_presence for c, le in
+                 LK.category_span_evidences(disc_tr, z_base, deltas, [r.candidate.category for r in fitted]).items()}
+        entries = [(r.candidate.category, r.log_evidence) for r in ranked.values()] + list(spans.items())
+        posterior = LK.category_posterior(entries, log_e_m0, settings.catch_all_prior)
+        for r in ranked.values():
+            r.probability = posterior.get(r.candidate.category)
+        ranking = sorted(ranked.values(), key=lambda r: -r.log_evidence)
+        verdict, claimed = LK.verdict_from(posterior, settings.claim)
+        winner, ambiguous, amb_cats, separating = None, [], [], []
+        if verdict == "effect":
+            best_of = {}
+            for r in ranking:
+                best_of.setdefault(r.candidate.category, r)
+            winner = best_of[claimed[0]]
+            if winner.holdout_worse:
+                notes.append(f"unexplained: {winner.candidate.name} makes the held-out conditions worse "
+                             f"(ln likelihood {winner.holdout_log_ratio:+.1f} against the baseline's)")
+                verdict, winner = "unexplained", None
+            elif len(claimed) > 1:
+                amb_cats = list(claimed)
+                ambiguous = [best_of[k].candidate.name for k in claimed]
+                a, b = best_of[claimed[0]], best_of[claimed[1]]
+                if a.stage == "confirmed" and b.stage == "confirmed":
+                    separating = separating_measurements(runner, baseline, a, b, train, mfeat, sigma_ens, settings)
+        if verdict == "unexplained":
+            notes.append("unexplained: " + _why(posterior, settings, ranking))
+        best = winner or next((r for r in ranking if r.stage == "confirmed"), None)
+        if best is not None and best.rows_train:
+            after_ff = [x for m in train for x in rows_for(m.label, mvals[m.label], best.ensembles[m.label], sigma_ens,
+                                                            False, floor_fraction=1.0, dof=dof)]
+            crit_after = ST.z_critical(max(len(decisive(after_ff)), 1))
+            tail = _describe_residual(decisive(after_ff), crit_after, "its model-form floor")
+            residual = (f"after the fit of {best.candidate.name}: {tail}" + ("" if winner else
+                        "; before (the baseline): " + _describe_residual(rows_tr, crit)))
         else:
-            best = refitted[0] if refitted else None
-            ok = (best is not None and best.evidence >= ST.EVIDENCE_STRONG and best.consistent
-                  and (best.shrink_train or 0.0) >= MIN_SHRINK and not best.holdout_worse)
-            verdict = "effect" if ok else "unexplained"
-            winner = best if ok else None
-            after = decisive(best.rows_train) if best is not None and best.rows_train else rows_tr
-            residual = _describe_residual(after if ok else rows_tr, crit)
-            if not ok:
-                why = []
-                if best is None:
-                    why.append("no candidate could be refitted")
-                else:
-                    if best.evidence < ST.EVIDENCE_STRONG:
-                        why.append(f"the best candidate ({best.candidate.name}) has 2 ln B = {best.evidence:.1f} < "
-                                   f"{ST.EVIDENCE_STRONG:g}")
-                    if not best.consistent:
-                        why.append(f"after its fit {best.gap_after.n_significant} rows stay beyond the model-form "
-                                   f"floor (|z| > {best.gap_after.z_crit:.2f}; chi2 p = {best.gap_after.p_value:.2g})")
-                        residual = ("after the best candidate (" + best.candidate.name + "): "
-                                    + _describe_residual(decisive(best.rows_train), crit) + "; before: "
-                                    + _describe_residual(rows_tr, crit))
-                    if (best.shrink_train or 0.0) < MIN_SHRINK:
-                        why.append(f"it closes {best.shrink_train or 0.0:.0%} of the gap (less than {MIN_SHRINK:.0%})")
-                    if best.holdout_worse:
-                        why.append("it makes the held-out conditions worse")
-                notes.append("unexplained: " + "; ".join(why))
-            if len(refitted) >= 2 and refitted[0].evidence - refitted[1].evidence < ST.EVIDENCE_MARGIN:
-                a, b = refitted[0], refitted[1]
-                ambiguous = [a.candidate.name, b.candidate.name]
-                separating = separating_measurements(runner, baseline, a, b, train, mfeat, sigma_ens, settings)
+            residual = "the baseline: " + _describe_residual(rows_tr, crit)
     finally:
         if own:
             runner.close()
-    timing = {"wall_s": time.perf_counter() - t0, "simulations": runner.n_jobs - jobs0,
-              "simulated": runner.n_simulated - simulated0, "simulation_wall_s": runner.wall_s - wall0,
-              "workers": runner.workers}
-    result = Diagnosis(verdict, winner, ranking, rows_tr_all, rows_ho_all, gap_tr, gap_ho, baseline.describe(),
-                        [{"condition": m.label, "dataset": m.path, "holdout": m.holdout,
-                         "brake_pressure_pa": m.dataset.condition.brake_pressure,
-                         "ramp_speed_m_per_s": m.dataset.condition.ramp_speed, "duration_s": m.dataset.duration}
-                        for m in everything],
-                       ambiguous, separating, residual, notes, timing, measured=mfeat,
-                       simulated={"baseline": base_ens, **{r.candidate.name: r.ensembles for r in refitted}})
+    result = Diagnosis(verdict, winner, ranking, shown_tr, shown_ho, gap_tr, gap_ho, baseline.describe(), conditions,
+                       ambiguous, separating, residual, notes, timing(), category_posterior=posterior,
+                       ambiguous_categories=amb_cats, log_evidence_baseline=log_e_base, log_evidence_catch_all=log_e_m0,
+                       log_evidence_spans=spans,
+                       thresholds=thresholds, measured=mfeat,
+                       simulated={"baseline": base_ens, **{r.candidate.name: r.ensembles for r in ranking
+                                                           if r.stage == "confirmed"}})
+    return _finish(result, report)
+
+
+def _finish(result: Diagnosis, report):
     if report:
         from calib.gap.report import write_report
 
@@ -491,84 +729,97 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
     return result
 
 
-def _refit_points(c: Candidate, s: np.ndarray) -> list:
-    """Runs of a refit round around ``s``: ``s`` itself, then per direction a step either side
-    (x/÷ 1.4 from the null one-sided, +-max(0.25, |s|/2) two-sided), inside the bounds."""
-    out = [np.array(s, float)]
-    for k, (lo, hi) in enumerate(c.s_bounds()):
-        if c.one_sided(k):
-            steps = (max(s[k], 0.25) / 1.4, max(s[k], 0.25) * 1.4)
+def _curve_job(args):
+    """One modal curve in a worker (module-level for the process pool)."""
+    from calib.gap.jobs import _spec
+    from calib.gap.modal import modal_curve
+    from model.rig.spec.params import with_values
+
+    rig, bushings, overrides, c, k, projection = args
+    spec = with_values(_spec(rig, bushings), dict(overrides))
+    return modal_curve(spec, c, k, projection, None)
+
+
+def _zv(layout, values: np.ndarray) -> np.ndarray:
+    return layout.z({e: v for e, v in zip(layout.entries, values) if np.isfinite(v)})
+
+
+def _modal_base(entries, base_vals, links, null) -> np.ndarray:
+    """The baseline's values with its stick-mode rows through the eigen route (bias-corrected eigen
+    frequency, :mod:`calib.gap.search`), the model every candidate is compared with at s = 0."""
+    out = np.array(base_vals, float)
+    for r, (cond, key) in enumerate(entries):
+        p = parse_modal(key)
+        if p is None:
+            continue
+        j = links.assign.get((cond, p[1]))
+        if j is None:
+            continue
+        if p[0] == "frequency":
+            out[r] = float(null.frequency[j]) * links.ratio(cond, j)
         else:
-            d = max(0.25, 0.5 * abs(s[k]))
-            steps = (s[k] - d, s[k] + d)
-        for st in steps:
-            p = np.array(s, float)
-            p[k] = min(max(st, lo), hi)
-            out.append(p)
+            out[r] = float(null.damping[j]) + links.offset(cond, j)
     return out
 
 
-def _run_chi2(layout, values: np.ndarray) -> float:
-    """Whitened chi-square of one run's values (n,) on ``layout``'s entries."""
-    zw = layout.whiten(layout.z({e: v for e, v in zip(layout.entries, values) if np.isfinite(v)}))
-    return float(zw @ zw)
+def _correlation(layout) -> np.ndarray:
+    """The layout's noise correlation C (its whitening W = L^-1: C = (W^T W)^-1)."""
+    W = layout.W
+    if W.size == 0:
+        return np.zeros((0, 0))
+    L = np.linalg.inv(W)
+    return L @ L.T
 
 
-def _rank(c: Candidate, stage: str, f, chi2_base: float, n_rows: int, n_runs: int) -> Ranked:
-    sd_x, ranges = [], []
-    for k, axes in enumerate(c.directions):
-        a = axes[0]
-        sd_x.append(abs(a.dx_ds(float(f.s[k]))) * float(f.posterior_sd_s[k]))
-        ranges.append(a.internal_range())
-    ev = ST.laplace_log_evidence(chi2_base, f.chi2 + f.chi2_prior, np.array(sd_x), np.array(ranges))
-    ic = ST.information_criteria(f.chi2 + f.chi2_prior, c.n_directions, n_rows)
-    return Ranked(c, stage, np.array(f.s, float), np.array(f.posterior_sd_s, float), ev, f.chi2, ic["aic"], ic["bic"],
-                  n_runs=n_runs)
+def _d_matrix(rows, layout) -> np.ndarray:
+    groups = [_floor_group(rows, i) for i in range(len(rows))]
+    return LK.discrepancy_matrix(rows, groups, layout.sigma, lambda r: floor(r.feature, r.measured))
 
 
-def _confirm(r: Ranked, ens: dict, train, hold, mvals, mfeat, sigma_ens, spread, lay_tr, lay_ho, rows_tr, rows_ho,
-             chi2_base, crit, gap_ho):
-    """Fill the confirmed numbers of ``r`` from its replicate ensembles ``ens`` {label: Ensemble}:
-    residuals, shrink and evidence against the detection floor, the consistency test against the
-    model-form floor (:mod:`calib.gap.compare`)."""
-    r.ensembles = ens
-    r.rows_train = [x for m in train for x in rows_for(m.label, mvals[m.label], ens[m.label], sigma_ens, False)]
-    vals = {(c, k): v for c, e in ens.items() for k, v in e.mean.items()}
-    z = lay_tr.z(vals)
-    zw = lay_tr.whiten(z)
+def _presence_ll(meas_present: dict, ens: dict, ms) -> float:
+    return float(sum(presence_log_likelihood(meas_present[m.label], presence_probability(ens[m.label]))
+                     for m in ms if m.label in ens))
+
+
+def _calibrated_overrides(baseline, y) -> dict:
+    """{path: SI value} of the calibrated parameters shifted by ``y`` (internal: ln)."""
+    from model.rig.spec.params import get_parameter
+
+    return {p: get_parameter(baseline.spec, p)[0] * math.exp(float(v)) for p, v in zip(baseline.calibrated, y)}
+
+
+def _ranked(c: Candidate, stage: str, f, log_e: float, log_e_base: float, layout, baseline) -> Ranked:
+    zw = layout.whiten(f.z)
     chi2 = float(zw @ zw)
-    # consistency: the candidate's own rows against the full floor, with the larger of the baseline's
-    # and the candidate's run-to-run spread (a candidate may make the stick-slip more irregular)
-    own = pooled_spread(mvals, {m.label: ens[m.label] for m in train})
-    sig = {k: float(np.nanmax([sigma_ens.get(k, np.nan), own.get(k, np.nan)]))
-           if np.isfinite([sigma_ens.get(k, np.nan), own.get(k, np.nan)]).any() else float("nan")
-           for k in set(sigma_ens) | set(own)}
-    rows_c = decisive([x for m in train for x in rows_for(m.label, mvals[m.label], ens[m.label], sig, False,
-                                                          floor_fraction=1.0)])
-    lay_c = build_layout(rows_c, mfeat, spread)
-    zc = np.array([x.z for x in rows_c])
-    r.gap_after = ST.gap_test(zc, lay_c.whiten(zc))
-    r.consistent = not r.gap_after.significant
-    z0 = np.array([x.z for x in rows_tr])
-    r.shrink_train = _shrink(z0, z, crit)
-    # evidence from the confirmed chi-square (the refit's Occam factor kept)
-    sd_x, ranges = [], []
-    for k, axes in enumerate(r.candidate.directions):
-        sd_x.append(abs(axes[0].dx_ds(float(r.s[k]))) * float(r.sd_s[k]))
-        ranges.append(axes[0].internal_range())
-    r.chi2 = chi2
-    r.evidence = ST.laplace_log_evidence(chi2_base, chi2, np.array(sd_x), np.array(ranges))
-    ic = ST.information_criteria(chi2, r.candidate.n_directions, lay_tr.n)
-    r.aic, r.bic = ic["aic"], ic["bic"]
-    if hold:
-        r.rows_holdout = [x for m in hold for x in rows_for(m.label, mvals[m.label], ens[m.label], sigma_ens, True)]
-        zh0 = np.array([x.z for x in rows_ho])
-        zh = lay_ho.z(vals)
-        zhw, zh0w = lay_ho.whiten(zh), lay_ho.whiten(zh0)
-        r.holdout_chi2 = float(zhw @ zhw)
-        r.shrink_holdout = _shrink(zh0, zh, gap_ho.z_crit)
-        allowance = 2.0 * math.sqrt(2.0 * max(lay_ho.n, 1))
-        r.holdout_worse = bool(r.holdout_chi2 > float(zh0w @ zh0w) + allowance)
+    ic = ST.information_criteria(chi2, c.n_directions, layout.n)
+    log_grid = tuple(c.one_sided(k) for k in range(c.n_directions))
+    cal = {p: v for p, v in _calibrated_overrides(baseline, f.y).items()} if len(f.y) else {}
+    return Ranked(c, stage, np.array(f.s, float), np.array(f.sd_s, float), log_e, 2.0 * (log_e - log_e_base), chi2,
+                  ic["aic"], ic["bic"], y=np.array(f.y, float), log_likelihood=f.log_likelihood, log_occam=f.log_occam,
+                  tau=f.tau, at_bound=f.at_bound, log_grid=log_grid, calibrated=tuple(baseline.calibrated),
+                  calibrated_values=cal, assignment=f.assignment)
+
+
+def _how_far(r: Ranked, pred, layout, sel, base_pred):
+    v = pred.values(r.model, r.s, r.y, r.assignment)
+    r.shrink_train = shrink(_zv(layout, base_pred)[sel], _zv(layout, v)[sel])
+
+
+def _held_out(r: Ranked, pred, layout, sel, base_pred, disc, meas_present, base_ens, ens, hold):
+    v = pred.values(r.model, r.s, None, r.assignment)
+    r.shrink_holdout = shrink(_zv(layout, base_pred)[sel], _zv(layout, v)[sel])
+    ll_c = disc.log_marginal(_zv(layout, v)) + _presence_ll(meas_present, ens, hold)
+    ll_b = disc.log_marginal(_zv(layout, base_pred)) + _presence_ll(meas_present, base_ens, hold)
+    r.holdout_log_ratio = float(ll_c - ll_b)
+    r.holdout_worse = bool(ll_c < ll_b - HOLDOUT_MARGIN)
+
+
+def _why(posterior: dict, settings, ranking) -> str:
+    top = [(k, p) for k, p in posterior.items() if k != "catch_all"][:3]
+    parts = [f"the catch-all (some mixture of the candidates' changes) holds {posterior.get('catch_all', 0):.0%}"]
+    parts.append("the best categories: " + ", ".join(f"{k} {p:.0%}" for k, p in top))
+    parts.append(f"an effect needs {settings.claim:.0%} on at most {LK.MAX_AMBIGUOUS} categories")
+    return "; ".join(parts)
 
 
 def separating_measurements(runner, baseline, a: Ranked, b: Ranked, train, mfeat, sigma_ens, settings,
@@ -576,6 +827,8 @@ def separating_measurements(runner, baseline, a: Ranked, b: Ranked, train, mfeat
     """Where two fitted candidates differ most, in sigma, at conditions the data do not have: brake
     pressure 0.75x the lowest and 1.25x the highest measured, speed 0.5x the lowest and 2x the highest
     (one run each), compared feature by feature with the sigma the baseline's spread and floors give."""
+    import dataclasses
+
     from calib.data.dataset import OperatingCondition
 
     ps = [m.dataset.condition.brake_pressure for m in train]
@@ -584,8 +837,6 @@ def separating_measurements(runner, baseline, a: Ranked, b: Ranked, train, mfeat
               (1.25 * max(ps), 0.5 * min(vs))]
     ref = train[0]
     pairs = []
-    import dataclasses
-
     for p, v in probes:
         ds = dataclasses.replace(ref.dataset, condition=OperatingCondition(p, v))
         mm = dataclasses.replace(ref, dataset=ds, label=condition_label(ds.condition))
@@ -599,7 +850,7 @@ def separating_measurements(runner, baseline, a: Ranked, b: Ranked, train, mfeat
         m = mfeat[cond].by_key().get(key)
         if m is not None and np.isfinite(s) and m.value:
             rel.setdefault(key, []).append(s / abs(m.value))
-    from calib.gap.compare import floor, measured_values as mv, simulated_values as sv
+    from calib.gap.compare import measured_values as mv, simulated_values as sv
 
     for i, (p, v) in enumerate(probes):
         fa, fb = res[2 * i].features, res[2 * i + 1].features
@@ -607,7 +858,7 @@ def separating_measurements(runner, baseline, a: Ranked, b: Ranked, train, mfeat
             continue
         va, vb = mv(fa), sv(fa, fb, settings.features)
         for k, m in va.items():
-            if k not in vb:
+            if k not in vb or m.name in SUPPORTING or m.name in ("stick_mode_mac",):
                 continue
             s_rel = np.mean(rel.get(k, [0.0]))
             sigma = math.sqrt(2 * (s_rel * abs(m.value)) ** 2 + 2 * m.sigma ** 2 + floor(m.name, m.value) ** 2)
@@ -617,3 +868,7 @@ def separating_measurements(runner, baseline, a: Ranked, b: Ranked, train, mfeat
                             "difference_sigma": abs(m.value - vb[k]) / sigma})
     out.sort(key=lambda d: -d["difference_sigma"])
     return out[:n_best]
+
+
+__all__ = ["DETECTION_FRACTION", "NEEDS_CYCLES", "Diagnosis", "DiagnosisSettings", "Ranked", "VERDICTS", "diagnose",
+           "separating_measurements", "shrink"]

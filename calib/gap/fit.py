@@ -163,11 +163,13 @@ class Emulator:
     s: list = field(default_factory=list)
     values: list = field(default_factory=list)
     weights: list = field(default_factory=list)
+    _coef: np.ndarray | None = field(default=None, repr=False)
 
     def add(self, s, values: np.ndarray, weight: float = 1.0):
         self.s.append(np.asarray(s, float))
         self.values.append(np.asarray(values, float))
         self.weights.append(float(weight))
+        self._coef = None
 
     def _terms(self, S: np.ndarray) -> np.ndarray:
         cols = [np.ones(S.shape[0])]
@@ -180,7 +182,12 @@ class Emulator:
         return np.column_stack(cols)
 
     def coefficients(self) -> np.ndarray:
-        """(n_terms, n) regression coefficients per entry (ridge on the quadratic terms)."""
+        """(n_terms, n) regression coefficients per entry (ridge on the quadratic terms), kept until a
+        point is added. Least squares (minimum norm): runs that barely move a feature, or two points at
+        the same coordinates, leave the normal equations singular (a LinAlgError after minutes of work
+        in the refit of issue 16), and the minimum-norm solution then keeps the unresolved terms at 0."""
+        if self._coef is not None:
+            return self._coef
         S = np.array(self.s)
         V = np.array(self.values)
         w = np.array(self.weights)
@@ -208,7 +215,8 @@ class Emulator:
             if ok.sum() < 1 + self.p:
                 r[1:] = 1e6 * scale[1:]
             A = Xo.T @ (wo[:, None] * Xo) + np.diag(r)
-            coef[:, j] = np.linalg.solve(A, Xo.T @ (wo * vo))
+            coef[:, j] = np.linalg.lstsq(A, Xo.T @ (wo * vo), rcond=1e-12)[0]
+        self._coef = coef
         return coef
 
     def predict(self, coef: np.ndarray, s) -> np.ndarray:

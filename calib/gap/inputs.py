@@ -1,10 +1,12 @@
 """What a diagnosis starts from, checked at the boundary: the baseline model and the measured datasets.
 
 Baseline (:func:`load_baseline`): a rig file (or packaged name) with one of its bushing sets
-(``--bushings``, default the file's ``nominal``) and a parameter set on top (``--parameters``: a
-parameter-set file or a stored study, :func:`calib.rig_inputs.rig_inputs`, as every rig command).
-Calibrated parameters -- the translational bushing stiffnesses a parameter set moves by more than
-1 % -- are the ones a candidate refit regularizes toward their values (:data:`CALIBRATED_PRIOR`).
+(``--bushings``, default the baseline's, :data:`calib.common.baseline.BASELINE`) and a parameter set on top
+(``--parameters``: a parameter-set file or a stored study, :func:`calib.inputs.rig_inputs.rig_inputs`, as
+every rig command). Calibrated parameters are the ones a candidate fit regularizes toward their
+values (:data:`CALIBRATED_PRIOR`): every path of the parameter set (a study's freed and tied paths,
+a parameter-set file's listed ones) with a positive value, and the translational bushing
+stiffnesses ``--set`` moves by more than 1 %; those moved most first, at most :data:`MAX_CALIBRATED`.
 
 Measurements (:func:`load_measurements`): every dataset is one operating condition; conditions
 must be distinct and a held-out condition must not be a training one. A dataset of another rig is
@@ -19,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from calib.common.baseline import BASELINE
 from calib.data.channels import AXES
 from calib.data.dataset import RigDataset, load_dataset
 from calib.data.features import SENSORS
@@ -45,21 +48,22 @@ class Baseline:
 
     def describe(self) -> dict:
         return {"rig": self.rig, "bushings": self.bushings, "parameters": self.source, "friction": self.friction,
-                "overrides": self.overrides, "calibrated": list(self.calibrated)}
+                "cutoff_hz": BASELINE.cutoff_hz, "overrides": self.overrides, "calibrated": list(self.calibrated)}
 
 
 def load_baseline(rig: str, bushings: str | None, parameters: str | None, friction: str,
                   storage: str | None = None, overrides: dict | None = None, si: bool = False) -> Baseline:
-    """The baseline of a diagnosis (module docstring), through :func:`calib.rig_inputs.rig_inputs`
+    """The baseline of a diagnosis (module docstring), through :func:`calib.inputs.rig_inputs.rig_inputs`
     (``overrides`` {path: quantity string or SI float} as ``--set``, applied after the parameter set)."""
-    from calib.rig_inputs import rig_inputs
+    from calib.inputs.rig_inputs import rig_inputs
     from model.rig.friction import FRICTION_KINDS
     from model.rig.spec.params import get_parameter, with_values
 
     if friction not in ("adams", "switch"):
         raise InputError("--friction", f"must be one of ('adams', 'switch') of {FRICTION_KINDS}", friction,
                          'use "switch" (fast, exact) or "adams" (eq. 5.2)')
-    inputs = rig_inputs(rig, bushings, parameters, overrides, si=si, storage=storage, default_bushings="nominal")
+    inputs = rig_inputs(rig, bushings, parameters, overrides, si=si, storage=storage,
+                        default_bushings=BASELINE.bushings)
     base = inputs.spec
     values = dict(inputs.values)
     clash = sorted(set(values) & {"chamber.force", "chamber.pressure", "drive.speed"})
@@ -67,13 +71,17 @@ def load_baseline(rig: str, bushings: str | None, parameters: str | None, fricti
         raise InputError("--set/--parameters", "must not set the operating condition (it comes from each dataset)",
                          clash, "drop those paths; the datasets' pressure and speed are used")
     spec = with_values(base, values)
+    from_set = {r["path"] for r in inputs.applied if r["origin"] != "--set"}
     changed = []
     for path, v in values.items():
         parts = path.split(".")
-        if path.startswith("bushing.") and parts[2] == "k" and parts[3] in AXES:
-            v0 = get_parameter(base, path)[0]
-            if v0 > 0 and abs(v / v0 - 1) > 0.01:
-                changed.append((abs(math.log(v / v0)), path))
+        v0 = get_parameter(base, path)[0]
+        if not (v0 > 0 and v > 0):
+            continue   # fitted on ln v: a parameter at 0 (a damping) has no such direction
+        if path in from_set:   # the calibration freed it: it stays free, moved or not
+            changed.append((abs(math.log(v / v0)), path))
+        elif path.startswith("bushing.") and parts[2] == "k" and parts[3] in AXES and abs(v / v0 - 1) > 0.01:
+            changed.append((abs(math.log(v / v0)), path))
     calibrated = tuple(p for _, p in sorted(changed, reverse=True)[:MAX_CALIBRATED])
     source = f"parameter set {inputs.parameter_set or parameters}" if parameters else f"bushing set {base.bushing_set}"
     if overrides:

@@ -6,12 +6,14 @@ force of the rig's own chamber, speed -> drive speed: :func:`calib.data.rig_sim.
 for the measured record's duration and sample rate, through the same virtual sensor chain and the
 same feature extraction (:func:`calib.data.features.extract_features`) as the measurement.
 
-``replicate`` r != 0 starts the run from a static state with the wire preload changed by
-``r * PERTURBATION`` (relative): a perturbation far below anything measurable that moves the
-irregular stick-slip of the thesis rig onto another cycle sequence. The spread of a few replicates
-is the model's own cycle-to-cycle (regime) variability, the ``sigma_sim`` of the diagnosis.
+``replicate`` r != 0 starts the run from a static state with the wire preload drawn at random at a
+physical nuisance scale (:func:`preload_factor`: relative sd :data:`PRELOAD_NUISANCE`, a seeded draw
+per replicate number, so a job is deterministic and cacheable): the rig's preload is set by hand
+and read by a load cell, and the draw moves the irregular stick-slip of the thesis rig onto
+another cycle sequence. The spread of a few replicates is the model's own cycle-to-cycle (regime)
+variability, the ``sigma_sim`` of the diagnosis. Replicate 0 is the nominal preload.
 
-:class:`Runner` maps jobs over a :class:`calib.executor.Engine` (``workers`` local processes,
+:class:`Runner` maps jobs over a :class:`calib.common.executor.Engine` (``workers`` local processes,
 spawned once and reused, or the workers of a dask scheduler) with a tqdm bar on stderr; a job that
 fails (integrator, no stick-slip, an effect that does not fit the rig) returns its reason instead
 of features. A job is deterministic in its fields (the sensor noise has its seed), so the engine
@@ -27,12 +29,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from calib.common.baseline import BASELINE
 from calib.data.features import DatasetFeatures, FeatureSettings
-from calib.executor import Engine, default_workers
+from calib.common.executor import Engine, default_workers
 from core.errors import CalibError
 from core.threads import one_blas_thread
 
-PERTURBATION = 1e-4      # relative change of the wire preload per replicate step (0.1 N of 1000 N)
+PERTURBATION = 1e-4      # relative preload step of calib.gap.three_numbers' replicates (0.1 N of 1000 N)
+# relative sd of a replicate's wire preload: 2 N of ~1000 N, a load cell's 0.2 % accuracy class and the
+# hand-set preload's repeatability (ESTIMATE); deterministic 1e-4 steps made replicates agree among
+# themselves where a 3e-4 change flipped the regime (docs/gap_diagnosis.md, the ADAMS-law null)
+PRELOAD_NUISANCE = 2e-3
+
+
+def preload_factor(replicate: int) -> float:
+    """The wire-preload factor of replicate ``replicate`` (1 for 0; else a seeded normal draw)."""
+    if not replicate:
+        return 1.0
+    return float(1.0 + PRELOAD_NUISANCE * np.random.default_rng([int(replicate), 4099]).standard_normal())
 
 
 @dataclass(frozen=True)
@@ -54,7 +68,7 @@ class SimJob:
     replicate: int = 0
     seed: int = 1
     settings: FeatureSettings = field(default_factory=FeatureSettings)
-    cutoff_hz: float = 400.0
+    cutoff_hz: float = BASELINE.cutoff_hz
     directions: tuple = ()     # ((channel, (3,)), ...) the measurement's sensing axes
 
 
@@ -91,7 +105,7 @@ def run_job(job: SimJob) -> SimResult:
         overrides = dict(job.overrides)
         overrides.update(operating_overrides(spec, job.pressure, job.speed))
         if job.replicate:
-            overrides["wire.preload"] = overrides.get("wire.preload", spec.wire.preload) * (1 + PERTURBATION * job.replicate)
+            overrides["wire.preload"] = overrides.get("wire.preload", spec.wire.preload) * preload_factor(job.replicate)
         model = compile_rig(spec, overrides, effects=job.effects)
         law = rig_friction_law(model.spec, job.friction, model.effects)
         traj = simulate_rig(model, job.duration, law, sample_rate=job.sample_rate, cutoff_hz=job.cutoff_hz)
@@ -107,7 +121,7 @@ def run_job(job: SimJob) -> SimResult:
 
 
 class Runner:
-    """Runs jobs on an :class:`~calib.executor.Engine` (``workers`` local processes, 1: in this process;
+    """Runs jobs on an :class:`~calib.common.executor.Engine` (``workers`` local processes, 1: in this process;
     or the dask ``scheduler``'s workers, default ``$CALIB_SCHEDULER``) with a progress bar on stderr.
 
     ``cache`` (a dict, e.g. shared by the diagnoses of a benchmark) keeps every result by its job:
@@ -143,6 +157,21 @@ class Runner:
         if self._engine is None:
             self._engine = Engine(self.workers, self.scheduler)
         return self._engine
+
+    def map(self, fn, items: list, desc: str) -> list:
+        """``[fn(item) for item in items]`` on the workers (``fn`` a module-level function), with progress."""
+        from tqdm import tqdm
+
+        items = list(items)
+        out = []
+        with tqdm(total=len(items), desc=desc, disable=not self.progress or not items, file=sys.stderr,
+                  dynamic_ncols=True) as bar:
+            if len(items) == 1 and self.engine.kind == "processes":
+                out.append(fn(items[0]))
+                bar.update(1)
+            else:
+                out = list(self.engine.map(fn, items, on_result=lambda i, r: bar.update(1)))
+        return out
 
     def run(self, jobs: list[SimJob], desc: str) -> list[SimResult]:
         """Results of ``jobs`` in order."""

@@ -49,22 +49,56 @@ def _short(key: str) -> str:
     return f"{name} @{where}"
 
 
+def _row_labels(rows) -> tuple[list, dict]:
+    """(labels in order, {(condition, key): label}) of the gap map: a key, or for a mode (numbered per
+    dataset, ERA#i / FRF#i) its feature and measured frequency, so the same mode at every condition is
+    one row and a row says which mode it is."""
+    freq = {}
+    for r in rows:
+        if r.feature in ("stick_mode_frequency", "resonance_frequency") and r.measured is not None:
+            freq[(r.condition, r.key.split("@")[1])] = r.measured
+    labels, of = [], {}
+    for r in rows:
+        where = r.key.split("@")[1] if "@" in r.key else r.sensor
+        if "#" in where:
+            f = freq.get((r.condition, where))
+            kind = "stick mode" if where.startswith("ERA") else "FRF"
+            what = r.feature.replace("stick_mode_", "").replace("resonance_", "")
+            lab = f"{kind} {f:.1f} Hz {what}" if f is not None else f"{kind} {where} {what}"
+            # the same mode at another condition: within 1.5 % of a label already made
+            for other in labels:
+                if other.startswith(kind) and other.endswith(what) and f is not None:
+                    try:
+                        g = float(other.split(" ")[-3 if kind == "stick mode" else -3])
+                    except ValueError:
+                        continue
+                    if abs(g / f - 1) < 0.015:
+                        lab = other
+                        break
+        else:
+            lab = _short(r.key)
+        if lab not in labels:
+            labels.append(lab)
+        of[(r.condition, r.key)] = lab
+    return labels, of
+
+
 def gap_map_figure(d) -> bytes:
     rows = d.rows_train + d.rows_holdout
     conds = list(dict.fromkeys(r.condition + (" (held out)" if r.holdout else "") for r in rows))
-    keys = list(dict.fromkeys(r.key for r in rows))
+    keys, of = _row_labels(rows)
     Z = np.full((len(keys), len(conds)), np.nan)
     for r in rows:
-        Z[keys.index(r.key), conds.index(r.condition + (" (held out)" if r.holdout else ""))] = r.z
-    h = max(4.0, 0.16 * len(keys) + 1.5)
-    fig, ax = plt.subplots(figsize=(2.0 + 1.3 * len(conds), h))
+        Z[keys.index(of[(r.condition, r.key)]), conds.index(r.condition + (" (held out)" if r.holdout else ""))] = r.z
+    h = max(4.0, 0.2 * len(keys) + 1.5)
+    fig, ax = plt.subplots(figsize=(4.0 + 1.3 * len(conds), h))
     lim = 10.0
     im = ax.imshow(np.clip(Z, -lim, lim), aspect="auto", cmap="RdBu_r", vmin=-lim, vmax=lim, interpolation="nearest")
     crit = d.gap_train.z_crit
     ii, jj = np.nonzero(np.abs(np.nan_to_num(Z)) > crit)
-    ax.scatter(jj, ii, s=6, c="k", marker="o")
-    ax.set_yticks(range(len(keys)), [_short(k) for k in keys], fontsize=6)
-    ax.set_xticks(range(len(conds)), conds, rotation=30, ha="right", fontsize=8)
+    ax.scatter(jj, ii, s=8, c="k", marker="o")
+    ax.set_yticks(range(len(keys)), keys, fontsize=8)
+    ax.set_xticks(range(len(conds)), conds, rotation=30, ha="right", fontsize=9)
     fig.colorbar(im, ax=ax, label=f"z = (measured - baseline) / sigma, clipped at +-{lim:g}; dot: |z| > {crit:.2f}")
     ax.set_title(f"Where the gap lies: baseline vs data ({d.gap_train.n_significant} of {d.gap_train.n} training "
                  f"rows beyond the threshold)", fontsize=10)
@@ -73,7 +107,7 @@ def gap_map_figure(d) -> bytes:
 
 def spectra_figure(d) -> bytes | None:
     conds = [c["condition"] for c in d.conditions]
-    best = d.winner or (d.ranking[0] if d.ranking and d.ranking[0].stage == "refit" else None)
+    best = d.best()
     fig, axes = plt.subplots(len(conds), 1, figsize=(10, 2.3 * len(conds)), squeeze=False, sharex=True)
     any_ = False
     for ax, c in zip(axes[:, 0], conds):
@@ -98,26 +132,31 @@ def spectra_figure(d) -> bytes | None:
     return _png(fig) if any_ else None
 
 
-def ranking_figure(d) -> bytes:
+def ranking_figure(d) -> bytes | None:
     rk = d.ranking[:20]
+    if not rk:
+        return None
     fig, ax = plt.subplots(figsize=(9, 0.35 * len(rk) + 1.5))
     cats = sorted({r.candidate.category for r in rk})
     colors = {c: f"C{i}" for i, c in enumerate(cats)}
     ev = np.array([r.evidence for r in rk])
     y = np.arange(len(rk))[::-1]
     for yi, r, e in zip(y, rk, ev):
-        ax.barh(yi, e, color=colors[r.candidate.category], hatch=None if r.stage == "refit" else "//",
-                alpha=1.0 if r.stage == "refit" else 0.5, edgecolor="k", lw=0.4)
-    ax.set_yticks(y, [f"{r.candidate.name} ({r.candidate.category})" for r in rk], fontsize=7)
-    ax.axvline(ST.EVIDENCE_STRONG, color="k", ls="--", lw=0.8)
+        done = r.stage == "confirmed"
+        ax.barh(yi, e, color=colors[r.candidate.category], hatch=None if done else "//", alpha=1.0 if done else 0.5,
+                edgecolor="k", lw=0.4)
+    ax.set_yticks(y, [f"{r.candidate.name} ({r.candidate.category})" for r in rk], fontsize=8)
+    if d.log_evidence_catch_all is not None and d.log_evidence_baseline is not None:
+        ax.axvline(2 * (d.log_evidence_catch_all - d.log_evidence_baseline), color="k", ls="--", lw=0.8)
     ax.set_xscale("symlog", linthresh=10)
-    ax.set_xlabel("2 ln B against the baseline (Laplace; dashed: 'strong' = 6); hatched: screening only")
+    ax.set_xlabel("2 ln B against the baseline (marginal likelihoods; dashed: the catch-all); hatched: not run at "
+                  "its optimum")
     ax.set_title(f"Which effect: verdict {d.verdict}", fontsize=10)
     return _png(fig)
 
 
 def waterfall_figure(d) -> bytes | None:
-    best = d.winner or (d.ranking[0] if d.ranking and d.ranking[0].stage == "refit" else None)
+    best = d.best()
     if best is None or not best.rows_train:
         return None
     fams = {}
@@ -176,52 +215,56 @@ def write_report(d, directory) -> dict:
         files[name] = str(p)
     doc = d.to_dict()
     crit = d.gap_train.z_crit
-    bad = sorted((r for r in d.rows_train + d.rows_holdout if abs(r.z) > crit), key=lambda r: -abs(r.z))
-    where = _table(("feature", "sensor", "condition", "measured", "baseline", "uncertainty", "unit", "z", "held out"),
-                   [(r.feature, r.sensor, r.condition, _g(r.measured), _g(r.simulated), _g(r.uncertainty),
-                     "" if r.unit == "dimensionless" else r.unit, f"{r.z:+.1f}", "yes" if r.holdout else "")
-                    for r in bad[:60]])
-    from calib.display import display_units
+    bad = sorted((r for r in d.rows_train + d.rows_holdout if abs(r.z_normal) > crit), key=lambda r: -abs(r.z))
+    from calib.gap.text import amounts, headline
 
-    du = display_units()
-
-    def interval(a, b, unit):   # both ends in the display unit, the unit once
-        return f"[{du.text(a, unit, 3).split(' ')[0]}, {du.text(b, unit, 3)}]"
-
-    ranking = _table(("effect", "category", "location", "stage", "2 ln B", "BIC", "chi2", "parameters",
-                      "95 % interval", "shrink train", "shrink held out", "consistent"),
-                     [(r["effect"], r["category"], r["location"], r["stage"], f"{r['evidence']:.1f}", f"{r['bic']:.1f}",
-                       f"{r['chi2']:.1f}", ", ".join(f"{k.rsplit('.', 1)[-1]} = {du.text(v, r['units'].get(k, ''), 4)}"
-                                                     for k, v in r["parameters"].items()),
-                       ", ".join(interval(a, b, r["units"].get(k, "")) for k, (a, b) in r["intervals_95"].items()),
-                       _g(r["shrink_train"], "{:.0%}"), _g(r["shrink_holdout"], "{:.0%}"),
-                       _g(r["consistent_after_fit"], "{}")) for r in doc["ranking"]])
+    if bad:
+        where = _table(("feature", "sensor", "condition", "measured", "baseline", "uncertainty", "unit", "z", "held out"),
+                       [(r.feature, r.sensor, r.condition, _g(r.measured), _g(r.simulated), _g(r.uncertainty),
+                         "" if r.unit == "dimensionless" else r.unit, f"{r.z:+.1f}", "yes" if r.holdout else "")
+                        for r in bad[:60]])
+    else:
+        where = "<p>No row is beyond the threshold: the baseline agrees with the data within their uncertainty.</p>"
+    if d.ranking:
+        ranking = _table(("effect", "category", "location", "stage", "2 ln B", "parameters (95 % interval)",
+                          "discrepancy tau", "shrink train", "shrink held out"),
+                         [(r.candidate.name, r.candidate.category, r.candidate.location, r.stage, f"{r.evidence:.1f}",
+                           amounts(r), ", ".join(f"{k} {v:.2g}" for k, v in (r.tau or {}).items()) or "-",
+                           _g(r.shrink_train, "{:.0%}"),
+                           _g(r.shrink_holdout, "{:.0%}")) for r in d.ranking])
+        post = _table(("category", "probability"), [(k, f"{p:.1%}") for k, p in d.category_posterior.items()])
+        which = ("<h2>Which effect</h2><p>Category posterior (the catch-all: some mixture of the candidates' "
+                 "changes, what <i>unexplained</i> means):</p>" + post + ranking)
+    else:
+        which = ("<h2>Which effect</h2><p>No candidate was fitted: there is no significant gap, so the diagnosis "
+                 "stopped after the gap test.</p>")
     amb = ""
     if d.ambiguous:
-        amb = (f"<h2>Not separable by these data</h2><p>{html.escape(' and '.join(d.ambiguous))} explain the data "
-               f"within {ST.EVIDENCE_MARGIN:g} of 2 ln B. Where their fits differ most (one run each):</p>"
-               + _table(("condition", "feature", "sensor", "difference (sigma)"),
-                        [(s["condition"], s["feature"], s["sensor"], f"{s['difference_sigma']:.1f}")
-                         for s in d.separating]))
+        amb = (f"<h2>Not separable by these data</h2><p>{html.escape(', '.join(d.ambiguous))} (categories "
+               f"{html.escape(', '.join(d.ambiguous_categories))}) share the posterior the claim needs.</p>"
+               + ("" if not d.separating else "<p>Where their fits differ most (one run each):</p>"
+                  + _table(("condition", "feature", "sensor", "difference (sigma)"),
+                           [(s["condition"], s["feature"], s["sensor"], f"{s['difference_sigma']:.1f}")
+                            for s in d.separating])))
     imgs = "".join(f"<h3>{html.escape(n)}</h3><img alt='{n}' src='data:image/png;base64,"
                    f"{base64.b64encode(p).decode()}'/>" for n, p in figs.items())
-    winner = "" if d.winner is None else f": {d.winner.candidate.name} ({d.winner.candidate.category})"
     g = d.gap_train
-    body = (f"<h1>Sim-to-real gap diagnosis</h1><div class='verdict'>verdict: <b>{html.escape(d.verdict)}</b>"
-            f"{html.escape(winner)}</div>"
+    residual_label = "Residual" if d.verdict == "no_significant_gap" else "After the fit"
+    body = (f"<h1>Sim-to-real gap diagnosis</h1><div class='verdict'>{html.escape(headline(d))}</div>"
             f"<p>Baseline: {html.escape(str(d.baseline['rig']))} ({html.escape(str(d.baseline['parameters']))}, "
             f"friction {html.escape(d.baseline['friction'])}). Conditions: "
             + ", ".join(html.escape(c["condition"] + (" (held out)" if c["holdout"] else "")) for c in d.conditions)
-            + f".</p><p>Gap test (training): {g.n_significant} of {g.n} rows beyond |z| = {g.z_crit:.2f} "
-            f"(Bonferroni at {ST.ALPHA / 2:g}), chi-square {g.chi2:.1f} (p = {g.p_value:.3g}).</p>"
-            f"<p>Residual: {html.escape(d.residual)}</p>"
+            + f".</p><p>Gap test of the baseline (training): {g.n_significant} of {g.n} rows beyond |z| = "
+            f"{g.z_crit:.2f} (Bonferroni at {ST.ALPHA / 2:g}), chi-square {g.chi2:.1f} (p = {g.p_value:.3g}).</p>"
+            f"<p>{residual_label}: {html.escape(d.residual)}</p>"
             + "".join(f"<p>Note: {html.escape(n)}</p>" for n in d.notes)
-            + "<h2>Which effect</h2>" + ranking + amb
+            + which + amb
             + "<h2>Where (rows beyond the threshold, largest first)</h2>" + where
             + "<h2>Figures</h2>" + imgs
             + "<h2>Floors and thresholds</h2>"
             + _table(("feature family", "model-form floor", "why"),
                      [(k, f"{v['value']:g} ({v['kind']})", v["why"]) for k, v in doc["floors"].items()])
+            + _table(("threshold", "value"), [(k, str(v)) for k, v in d.thresholds.items()])
             + f"<p>Timing: {d.timing['simulations']} runs asked, {d.timing.get('simulated', '-')} simulated, "
               f"{d.timing['wall_s']:.0f} s on {d.timing['workers']} processes.</p>")
     page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>gap diagnosis</title><style>{_STYLE}</style>"

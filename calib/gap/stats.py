@@ -57,18 +57,23 @@ class GapTest:
                 "z_crit": self.z_crit, "n_significant": self.n_significant, "significant": self.significant}
 
 
-def gap_test(z: np.ndarray, z_white: np.ndarray | None = None, alpha: float = ALPHA) -> GapTest:
-    """The gap test of marginal residuals ``z`` (n,) and their whitened version (chi-square)."""
+def gap_test(z: np.ndarray, z_white: np.ndarray | None = None, alpha: float = ALPHA, z_extra=()) -> GapTest:
+    """The gap test of marginal residuals ``z`` (n,) and their whitened version (chi-square);
+    ``z_extra`` rows enter the Bonferroni test only (binary rows, e.g. stick-slip presence, whose z is
+    a tail quantile, not a Gaussian residual)."""
     z = np.asarray(z, float)
+    zx = np.asarray(z_extra, float)
     zw = z if z_white is None else np.asarray(z_white, float)
     n = z.size
-    if n == 0:
+    if n + zx.size == 0:
         return GapTest(0, 0.0, 1.0, 0.0, float("inf"), 0, False)
     chi2 = float(zw @ zw)
-    p = float(stats.chi2.sf(chi2, n))
-    crit = z_critical(n, alpha / 2)
-    big = np.abs(z) > crit
-    return GapTest(n, chi2, p, float(np.max(np.abs(z))), crit, int(big.sum()), bool(big.any() or p < alpha / 2))
+    p = float(stats.chi2.sf(chi2, n)) if n else 1.0
+    crit = z_critical(n + zx.size, alpha / 2)
+    allz = np.r_[z, zx]
+    big = np.abs(allz) > crit
+    return GapTest(n + zx.size, chi2, p, float(np.max(np.abs(allz))), crit, int(big.sum()),
+                   bool(big.any() or p < alpha / 2))
 
 
 def shrunk_correlation(covariance: np.ndarray, n_samples: int) -> np.ndarray:

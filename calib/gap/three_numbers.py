@@ -58,11 +58,31 @@ class TargetFit:
     evidence: float
     meets: bool
     note: str = ""
+    units: dict = field(default_factory=dict)
+    at_bound: tuple = ()
+    fitted: tuple = ()          # the parameter paths the fit moves (the first direction's)
 
     def to_dict(self) -> dict:
         return {"effect": self.name, "category": self.category, "location": self.location, "s": self.s,
-                "parameters": self.parameters, "features": self.features, "z": self.z, "chi2": self.chi2,
+                "parameters": self.parameters, "units": self.units, "at_bound": list(self.at_bound),
+                "features": self.features, "z": self.z, "chi2": self.chi2,
                 "evidence": self.evidence, "meets_every_target": self.meets, "note": self.note}
+
+
+def _bound_info(c, params: dict) -> tuple[dict, tuple]:
+    """({path: SI unit}, (paths on a physical bound)) of a fitted candidate's parameters (relative 1e-6)."""
+    units, hit = {}, []
+    for p in c.effect.parameters():
+        path = f"effect.{c.name}.{p.name}"
+        units[path] = p.unit
+        v = params.get(path)
+        if v is None:
+            continue
+        span = max(abs(p.upper), abs(p.lower), 1e-300)
+        if min(abs(v - p.lower), abs(v - p.upper)) <= 1e-6 * span and any(a.parameter == p.name
+                                                                         for a in c.directions[0]):
+            hit.append(path)
+    return units, tuple(hit)
 
 
 @dataclass
@@ -138,7 +158,7 @@ def diagnose_targets(target_file, *, rig: str = "thesis", bushings: str | None =
     """The gap between published target numbers and the baseline model (module docstring)."""
     from tqdm import tqdm
 
-    from calib.targets import bind_targets, load_targets
+    from calib.problem.targets import bind_targets, load_targets
 
     baseline = load_baseline(rig, bushings, parameters, friction, storage, overrides, si)
     ts = load_targets(target_file)
@@ -207,9 +227,11 @@ def diagnose_targets(target_file, *, rig: str = "thesis", bushings: str | None =
         chi2 = float(sum(v * v for v in z.values()))
         sd_x = abs(axis0.dx_ds(s)) * sd_s
         ev = ST.laplace_log_evidence(chi2_0, chi2, np.array([sd_x]), np.array([axis0.internal_range()]))
-        fits.append(TargetFit(c.name, c.category, c.location, s, sd_s,
-                              c.parameters_at(np.r_[s, np.zeros(c.n_directions - 1)]), feats, z, chi2, ev,
-                              bool(z and all(abs(v) < MEET_Z for v in z.values()))))
+        params = c.parameters_at(np.r_[s, np.zeros(c.n_directions - 1)])
+        units, hit = _bound_info(c, params)
+        fits.append(TargetFit(c.name, c.category, c.location, s, sd_s, params, feats, z, chi2, ev,
+                              bool(z and all(abs(v) < MEET_Z for v in z.values())), units=units, at_bound=hit,
+                              fitted=tuple(f"effect.{c.name}.{a.parameter}" for a in c.directions[0])))
     fits.sort(key=lambda r: -r.evidence)
     meeting = [r for r in fits if r.meets]
     notes = []
@@ -281,12 +303,18 @@ def targets_text(d: TargetDiagnosis) -> str:
     for r in d.targets:
         lines.append(f"  {r['feature']:22s} target {r['target']:.4g}  model {r['model']:.4g}  +- {r['uncertainty']:.3g}"
                      f"  z {r['z']:+.1f}" + ("  (significant)" if r["significant"] else ""))
-    lines.append("which (2 ln B; * meets every target within 2 sigma):")
+    from calib.present.display import display_units
+
+    du = display_units()
+    lines.append("which (2 ln B; * meets every target within 2 sigma; AT BOUND: the fit ended on a physical bound, "
+                 "the candidate needs more than the library allows):")
     for r in d.ranking[:12]:
-        feats = ", ".join(f"{k.split('_')[0] if k.startswith('stick') else k.split('_')[1]} {v:.4g}"
+        feats = ", ".join(f"{k.split('_')[0] if k.startswith('stick') else k.split('_')[1]} {v:.4g} Hz"
                           for k, v in r.features.items() if k in r.z)
-        params = ", ".join(f"{k.rsplit('.', 1)[-1]} {v:.4g}" for k, v in r.parameters.items())
-        lines.append(f"  {'*' if r.meets else ' '} {r.evidence:8.1f}  {r.name:22s} {params:40s} {feats}")
+        moved = [k for k in r.parameters if k in r.fitted] or list(r.parameters)
+        params = ", ".join(f"{k.rsplit('.', 1)[-1]} {du.text(r.parameters[k], r.units.get(k, ''), 4)}"
+                           + (" AT BOUND" if k in r.at_bound else "") for k in moved)
+        lines.append(f"  {'*' if r.meets else ' '} {r.evidence:8.1f}  {r.name:22s} {params:44s} {feats}")
     if d.shapes:
         lines.append("mode-shape MAC between the candidates compared (A, B; ODS accelerometers a1..a8):")
         lines += [f"  {k}: A {v['A']:.3f}, B {v['B']:.3f}" for k, v in d.shapes.items()]

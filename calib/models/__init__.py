@@ -2,7 +2,7 @@
 
 A model is anything with named parameters that computes named features:
 
-- ``name`` : registry key; ``parameters`` : :class:`~calib.parameters.ParameterSpace` of every path
+- ``name`` : registry key; ``parameters`` : :class:`~calib.problem.parameters.ParameterSpace` of every path
   the model exposes (nominal values and default bounds, SI);
 - ``features`` : ``{feature_name: SI unit}`` it can compute;
 - ``evaluate(values) -> {feature_name: float}`` for a partial ``{path: SI value}`` (paths not given
@@ -17,44 +17,52 @@ A model is anything with named parameters that computes named features:
   included; reports state it, see :mod:`model.rig.mode_labels`) and ``claims()`` (claims
   about its parameters that reports check, see :mod:`calib.sensitivity.statements`);
 - optionally ``feature_jacobian(values, directions, features) ->``
-  :class:`~calib.models.base.FeatureJacobian`: derivatives of features along parameter directions
+  :class:`~calib.problem.model.FeatureJacobian`: derivatives of features along parameter directions
   (``{name: {path: d value / d t}}``), each feature with how it was obtained; least_squares and the
-  local sensitivity use it and difference only what it leaves out (:func:`calib.objective.residual_jacobian`);
+  local sensitivity use it and difference only what it leaves out (:func:`calib.problem.objective.residual_jacobian`);
 - optionally ``feature_uncertainties -> {feature: feature holding its own uncertainty}`` (e.g. the
   rate of an irregular stick-slip run and its standard error): the objective combines it with the
-  target's uncertainty and charges for it (:mod:`calib.objective`).
+  target's uncertainty and charges for it (:mod:`calib.problem.objective`).
 """
 from __future__ import annotations
 
-from calib.models.base import CalibrationModel, parse_options
+from calib.problem.model import CalibrationModel, parse_options
 from core.errors import InputError
 
 __all__ = ["CalibrationModel", "MODELS", "build_model", "parse_options"]
 
 
-def _three_dof(parameter_set: str, options: dict):
+def _three_dof(parameter_set: str, options: dict, effects=(), values=None):
     from calib.models.three_dof import ThreeDofModel
 
-    return ThreeDofModel.from_parameter_set(parameter_set, options)
+    if effects or values:
+        raise InputError("model '3dof'", "takes no [[effect]] tables and no [model] values (the rig model does)",
+                         "effects" if effects else "values", "remove them or use the rig model")
+    return ThreeDofModel.from_parameter_set(parameter_set or "thesis", options)
 
 
-def _rig(parameter_set: str, options: dict):
+def _rig(parameter_set: str, options: dict, effects=(), values=None):
     from calib.models.rig import RigCalibrationModel
 
-    return RigCalibrationModel.from_parameter_set(parameter_set, options)
+    return RigCalibrationModel.from_parameter_set(parameter_set, options, effects, values)
 
 
-# name -> factory(parameter_set, options) -> CalibrationModel
+# name -> factory(parameter_set, options[, effects, values]) -> CalibrationModel
 MODELS = {
     "3dof": _three_dof,
     "rig": _rig,
 }
 
 
-def build_model(name: str, parameter_set: str = "thesis", options: dict | None = None,
-                source: str | None = None) -> CalibrationModel:
-    """Instantiate the registered model ``name`` with its ``parameter_set``."""
+def build_model(name: str, parameter_set: str | None = None, options: dict | None = None,
+                source: str | None = None, effects: tuple = (), values: dict | None = None) -> CalibrationModel:
+    """Instantiate the registered model ``name`` with its ``parameter_set`` (None: the model's default --
+    ``thesis`` for the 3-DOF model, the baseline's bushing set for the rig, :mod:`calib.common.baseline`), with
+    ``effects`` (unmodelled effects added, :mod:`model.rig.effects`) and ``values`` ({path: SI} set on
+    the model before it is built), for the models that take them (the rig)."""
     if name not in MODELS:
         raise InputError(f"model '{name}'", f"must be one of {sorted(MODELS)}", name,
                          "choose a registered model", source)
+    if effects or values:   # only models whose factory takes them (the rig's)
+        return MODELS[name](parameter_set, dict(options or {}), tuple(effects), dict(values or {}))
     return MODELS[name](parameter_set, dict(options or {}))

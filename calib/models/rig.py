@@ -28,9 +28,9 @@ Features (all of the stick state, pads locked to the disc, as ADAMS's Table 6.1)
 - ``static_friction_coefficient`` -: the peak of the friction law, ``law.peak()`` (eq. 5.2: mu_s).
 - with ``options = { dataset_features = true }``: the features of a rig dataset (:mod:`calib.data.features`)
   for targets measured at an operating condition, one simulated dataset per condition
-  (:mod:`calib.models.rig_dataset`, ``duration`` default 6 s);
+  (:mod:`calib.models.rig_dataset`, ``duration`` default the baseline's 6 s, its ``friction`` and cut-off);
 - with ``options = { time_domain = true }`` (and ``friction = "adams"|"switch"``, the driven run's
-  law, see :func:`calib.models.rig_time.time_law`): ``stick_slip_frequency`` Hz, ``stick_slip_ratio`` -
+  law, default the baseline's ``switch``, :mod:`calib.common.baseline`; see :func:`calib.models.rig_time.time_law`): ``stick_slip_frequency`` Hz, ``stick_slip_ratio`` -
   (stick duration / slip duration), ``stick_fraction`` -, ``peak_rod_force`` N from the driven
   simulation :func:`model.rig.sim.simulate.simulate_rig` (see :mod:`calib.models.rig_time`);
   with ``stick_slip = "limit_cycle"`` (switch law only) the same features from the stable periodic
@@ -61,10 +61,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from calib.models.base import FeatureJacobian
+from calib.common.baseline import BASELINE
+from calib.problem.model import FeatureJacobian
 from calib.models.rig_orbit import PADS, Orbit, OrbitSearch, find_orbit, orbit_features
 from calib.models.rig_time import TIME_LAWS, time_law
-from calib.parameters import Parameter, ParameterSpace, Physical
+from calib.problem.parameters import Parameter, ParameterSpace, Physical
 from core.errors import EvaluationFailure, InputError
 from core.threads import blas_single
 from model.rig import effects as E
@@ -153,24 +154,31 @@ class RigCalibrationModel:
     time_domain: bool = False
     duration: float = 3.0
     transient: float = 1.0
-    friction: str = "adams"
+    friction: str = BASELINE.friction
     stick_slip: str = "run"
     pads: str = "separate"
     orbit_search: OrbitSearch = field(default_factory=OrbitSearch)
     name: str = "rig"
     dataset_features: bool = False
     requests: tuple = ()
+    modal_targets: bool = True    # a study fits mode_a/b features (else, with dataset requests, they are not computed)
     # orbits of the last few points evaluated, keyed by their values: a pure memo (an orbit is a
     # function of the values), so feature_jacobian does not repeat the search evaluate just did
     _memo: OrderedDict = field(default_factory=OrderedDict, init=False, repr=False, compare=False)
     _memo_lock: threading.Lock = field(default_factory=threading.Lock, init=False, repr=False, compare=False)
 
     @classmethod
-    def from_parameter_set(cls, parameter_set: str, options: dict) -> "RigCalibrationModel":
+    def from_parameter_set(cls, parameter_set: str | None, options: dict, effects: tuple = (),
+                           values: dict | None = None) -> "RigCalibrationModel":
+        """The adapter of a study's ``[model]``: the rig file ``options["rig"]`` with its bushing set
+        ``parameter_set`` (None: the baseline's), ``values`` {path: SI} set on it (a study's
+        ``[model] values``: where every path not freed stays, and where a freed one starts unless the
+        study gives its ``nominal``) and ``effects`` added (a study's ``[[effect]]`` tables)."""
+        parameter_set = BASELINE.bushings if parameter_set is None else parameter_set
         if parameter_set not in PARAMETER_SETS:
             raise InputError("model.parameter_set", f"the rig model has the bushing sets {PARAMETER_SETS}", parameter_set,
                              'use parameter_set = "nominal" or "thesis-calibrated"')
-        from calib.models.base import parse_options
+        from calib.problem.model import parse_options
 
         kw = parse_options("rig", options, OPTIONS)
         for k in ("truncate_hz", "duration", "transient", "max_duration"):
@@ -196,35 +204,51 @@ class RigCalibrationModel:
             raise InputError("model.options.truncate_hz", "cannot be combined with dataset_features (each condition is "
                              "simulated on the untruncated model)", options["truncate_hz"], "remove truncate_hz")
         if kw.get("dataset_features"):
-            kw.setdefault("duration", 6.0)   # the generator's and the diagnosis' record length
+            kw.setdefault("duration", BASELINE.duration_s)   # the generator's and the diagnosis' record length
         if kw.get("time_domain") and "truncate_hz" in kw:
             raise InputError("model.options.truncate_hz", "cannot be combined with time_domain (the simulation "
                              "reduces the untruncated model itself)", options["truncate_hz"], "remove truncate_hz")
-        rig = options.get("rig", "thesis")
+        rig = options.get("rig", BASELINE.rig)
         if not isinstance(rig, str):
             raise InputError("model.options.rig", "must be a rig file path or a packaged rig name", rig, 'write rig = "thesis"')
-        return cls.from_spec(load_rig(rig, bushings=parameter_set), **kw)
+        spec = load_rig(rig, bushings=parameter_set)
+        if values:
+            for path in values:
+                if path.startswith("effect."):
+                    raise InputError(f"model.values '{path}'", "must be a rig path (an effect's values are its "
+                                     "[[effect]] table's fields)", path, "move the value into the [[effect]] table")
+                get_parameter(spec, path)     # an unknown path: InputError naming it
+            spec = with_values(spec, values)
+        return cls.from_spec(spec, effects=tuple(effects), **kw)
 
     @classmethod
     def from_spec(cls, spec: S.RigSpec, effects=(), **kw) -> "RigCalibrationModel":
         """The adapter for a loaded spec (and ``effects``); modes A/B at its own (nominal) values
-        (:func:`_nominal_reference`)."""
+        (:func:`_nominal_reference`). A study of dataset features alone (``dataset_features`` option)
+        does not need them: where the labels are lost or ambiguous there, the adapter has no reference
+        (``reference`` None) and a study that fits modes A/B is refused by :meth:`for_targets`."""
         truncate = kw.get("truncate_hz")
         with blas_single():
             structure = compile_structure(spec, effects)
-            reference = _nominal_reference(spec, structure.effects, finish(structure, spec, truncate_hz=truncate),
-                                           truncate, f"rig '{spec.name}'", spec.path)
+            compiled = finish(structure, spec, truncate_hz=truncate)
+            try:
+                reference = _nominal_reference(spec, structure.effects, compiled, truncate, f"rig '{spec.name}'",
+                                               spec.path)
+            except InputError:
+                if not kw.get("dataset_features"):
+                    raise
+                reference = None   # only a study that fits modes A/B needs them (for_targets says so)
         return cls(spec, spec.bushing_set, reference, structure, default_space(spec, structure.effects),
                    structure.effects, **kw)
 
     @property
     def reference_shapes(self) -> dict:
-        """{"A"|"B": (n_channels,) complex} the nominal stick-state sensor shapes."""
-        return dict(self.reference.shapes)
+        """{"A"|"B": (n_channels,) complex} the nominal stick-state sensor shapes ({} without a reference)."""
+        return {} if self.reference is None else dict(self.reference.shapes)
 
     @property
     def reference_frequencies_hz(self) -> dict:
-        return dict(self.reference.frequencies_hz)
+        return {} if self.reference is None else dict(self.reference.frequencies_hz)
 
     def at_nominal(self, values: dict) -> "RigCalibrationModel":
         """The same model tracking modes A/B at ``values`` ({path: SI}) instead of the spec's own: the
@@ -236,7 +260,7 @@ class RigCalibrationModel:
         estimates) follows the modes it starts from.
         """
         changed = {k: v for k, v in values.items() if v != self.parameters.nominal()[k]}
-        if not changed:
+        if not changed or self.reference is None:   # a dataset-feature study without modes A/B tracks none
             return self
         with blas_single():
             compiled = self.compiled(changed)
@@ -265,12 +289,18 @@ class RigCalibrationModel:
         if requests and not self.dataset_features:
             raise InputError("targets", "measured at an operating condition need the rig model's dataset features",
                              requests[:3], "add dataset_features = true to [model] options")
-        return dataclasses.replace(self, requests=requests)
+        modal = any(f in MODAL_FEATURES and f != "static_friction_coefficient" for f in targets.features)
+        lost = [k for k in ("A", "B") if k not in self.reference_shapes]
+        if modal and lost:
+            raise InputError(f"rig '{self.spec.name}'", f"needs modes A and B at its nominal values to track for the "
+                             f"modal targets", f"no mode {lost[0]} found in the stick state", "fit dataset features "
+                             "only, or start from values where the stick state has both modes", self.spec.path)
+        return dataclasses.replace(self, requests=requests, modal_targets=modal)
 
     @property
     def feature_uncertainties(self) -> dict[str, str]:
         """{feature: the feature holding its own uncertainty} (same unit; the objective combines it with
-        the target's, :func:`calib.objective.target_residuals`)."""
+        the target's, :func:`calib.problem.objective.target_residuals`)."""
         if self.time_domain and self.stick_slip == "limit_cycle":
             return {"stick_slip_frequency": "stick_slip_frequency_uncertainty"}
         return {}
@@ -306,6 +336,8 @@ class RigCalibrationModel:
         model at those values): the modes labelled A and B against the nominal ones
         (:mod:`model.rig.mode_labels`, MAC at least ``mac_threshold``). A lost or ambiguous label is an
         EvaluationFailure with the reason (recorded; the study goes on)."""
+        if self.reference is None:
+            raise EvaluationFailure("modes A/B: the stick state had no certain mode A and B at nominal to track")
         with blas_single():
             result = modes(self.compiled(values) if compiled is None else compiled, "stick", reference=self.reference,
                            min_mac=self.mac_threshold)
@@ -319,10 +351,12 @@ class RigCalibrationModel:
     def evaluate(self, values: dict[str, float]) -> dict[str, float]:
         with blas_single():
             compiled = self.compiled(values)
-        found = self.tracked_modes(values, compiled)
-        out = {"mode_a_frequency": found["A"].mode.frequency_hz, "mode_b_frequency": found["B"].mode.frequency_hz,
-               "mode_a_damping_ratio": found["A"].mode.damping_ratio,
-               "mode_b_damping_ratio": found["B"].mode.damping_ratio}
+        out = {}
+        if self.modal_targets or not self.requests:   # a study of dataset features alone does not track A/B
+            found = self.tracked_modes(values, compiled)
+            out = {"mode_a_frequency": found["A"].mode.frequency_hz, "mode_b_frequency": found["B"].mode.frequency_hz,
+                   "mode_a_damping_ratio": found["A"].mode.damping_ratio,
+                   "mode_b_damping_ratio": found["B"].mode.damping_ratio}
         out["static_friction_coefficient"] = float(self.law(compiled).peak()[1])
         if self.requests:
             from calib.models.rig_dataset import dataset_feature_values

@@ -11,9 +11,12 @@ the run does not show is an :class:`~core.errors.EvaluationFailure` with the rea
 """
 from __future__ import annotations
 
+import numpy as np
+
+from calib.common.baseline import BASELINE
 from calib.data.features import (CYCLE_FEATURES, RESONANCE_FEATURES, STICK_MODE_FEATURES, FeatureSettings,
                                  extract_features)
-from calib.targets import parse_target_key
+from calib.problem.targets import parse_target_key
 from core.errors import EvaluationFailure
 
 MATCH_RATIO = 1.3
@@ -41,7 +44,7 @@ def _mode_value(fe, feature: str, near: float, key: str) -> float:
 def dataset_feature_values(spec, effects, requests, friction: str, duration: float,
                            settings: FeatureSettings = FeatureSettings()) -> dict:
     """{request key: value} of the rig ``spec`` (parameter values applied) with ``effects`` for the
-    target keys ``requests`` (:func:`calib.targets.target_key`), one simulation per condition."""
+    target keys ``requests`` (:func:`calib.problem.targets.target_key`), one simulation per condition."""
     from calib.data.rig_sim import operating_overrides, trajectory_dataset
     from model.rig.compile import compile_rig
     from model.rig.friction import rig_friction_law
@@ -56,7 +59,8 @@ def dataset_feature_values(spec, effects, requests, friction: str, duration: flo
     out = {}
     for (p, v), items in by_condition.items():
         model = compile_rig(spec, operating_overrides(spec, p, v), effects=effects)
-        traj = simulate_rig(model, duration, rig_friction_law(model.spec, friction, model.effects))
+        traj = simulate_rig(model, duration, rig_friction_law(model.spec, friction, model.effects),
+                            sample_rate=BASELINE.sample_rate_hz, cutoff_hz=BASELINE.cutoff_hz)
         fe = extract_features(trajectory_dataset(traj, model.spec), settings)
         have = fe.by_key()
         for key, feature, sensor, near in items:
@@ -68,4 +72,70 @@ def dataset_feature_values(spec, effects, requests, friction: str, duration: flo
                 reason = "; ".join(fe.notes) or "not extracted"
                 raise EvaluationFailure(f"{key}: the simulated run at {p / 1e5:g} bar, {v * 1e3:g} mm/s has no "
                                         f"{feature} at {sensor}: {reason}")
+    return out
+
+
+# the dataset features the rig adapter differentiates itself (feature_jacobian): a stick mode's frequency
+DIFFERENTIATED = ("stick_mode_frequency",)
+
+
+def stick_mode_derivatives(model, values: dict, directions: dict, requests, step_along) -> dict:
+    """{request key: {direction: d f / d t}} of the ``stick_mode_frequency`` requests of the rig adapter
+    ``model`` at ``values`` ({path: SI}) along ``directions`` ({name: {path: d value / d t}});
+    ``step_along(values, direction) -> h`` the step (the caller's,
+    :func:`calib.models.rig_jacobian.step_along`: this module is below it, no import cycle).
+
+    ERA on the simulated stick phases measures the stuck rig's modes (31.47 / 48.83 Hz where the
+    compiled stick state has 31.50 / 48.86 Hz, docs/gap_diagnosis.md), so a stick mode's derivative is
+    the stick-state eigenfrequency's: at each condition the mode nearest to the target's ``near``
+    (within the evaluation's factor :data:`MATCH_RATIO`, as :func:`dataset_feature_values` picks the
+    simulated one), its undamped frequency differenced at +-h (``h`` moves the paths by
+    :data:`calib.models.rig_jacobian.JACOBIAN_STEP` relative), the mode followed to the one nearest in
+    frequency. The compiled structure of a condition is reused for bushing, contact-law and friction
+    directions; any other path (an effect's, a mass) recompiles. A request whose mode the stick state
+    does not have is left out (the caller differences it)."""
+    from calib.data.rig_sim import operating_overrides
+    from model.rig import effects as E
+    from model.rig.compile import compile_rig, compile_structure, finish, structure_paths
+    from model.rig.modes import modes
+    from model.rig.spec.params import with_values
+
+    by_condition = {}
+    for key in requests:
+        feature, _sensor, condition, near = parse_target_key(key)
+        if feature in DIFFERENTIATED and condition is not None and near is not None:
+            by_condition.setdefault(condition, []).append((key, near))
+    out = {}
+
+    def freqs(vals, p, v, structure=None):
+        rig_values, effect_values = E.split_values({k: float(x) for k, x in vals.items()})
+        spec = with_values(model.spec, rig_values)
+        spec = with_values(spec, operating_overrides(spec, p, v))
+        if structure is not None:
+            compiled = finish(structure, spec)
+        else:
+            compiled = compile_rig(spec, effects=E.with_effect_values(model.effects, effect_values))
+        return np.array([m.frequency_hz for m in modes(compiled, "stick").modes]), compiled
+
+    for (p, v), items in by_condition.items():
+        f0, c0 = freqs(values, p, v)
+        rig_values, effect_values = E.split_values({k: float(x) for k, x in values.items()})
+        spec0 = with_values(model.spec, rig_values)
+        structure = compile_structure(with_values(spec0, operating_overrides(spec0, p, v)),
+                                      E.with_effect_values(model.effects, effect_values))
+        picked = {}
+        for key, near in items:
+            inside = np.flatnonzero((f0 >= near / MATCH_RATIO) & (f0 <= near * MATCH_RATIO))
+            if inside.size:
+                picked[key] = float(f0[inside[np.argmin(np.abs(f0[inside] - near))]])
+        for name, direction in directions.items():
+            h = step_along(values, direction)
+            reuse = all(path.startswith(structure_paths()) for path in direction)
+            sides = []
+            for sign in (1.0, -1.0):
+                moved = {**values, **{path: values[path] + sign * h * d for path, d in direction.items()}}
+                sides.append(freqs(moved, p, v, structure if reuse else None)[0])
+            for key, f in picked.items():
+                fp, fm = (s[np.argmin(np.abs(s - f))] for s in sides)
+                out.setdefault(key, {})[name] = float(fp - fm) / (2 * h)
     return out

@@ -27,19 +27,24 @@ tied to it, per unit of ``ln p`` on a log scale. For each direction the rig is c
   mu_d = 0.05); the other columns the unstable orbit's derivative; zeros where the search found no
   orbit at all.
 
+``stick_mode_frequency`` of a simulated dataset (targets measured at a condition, ``dataset_features``):
+the stuck rig's eigenfrequency at that condition, differenced
+(:func:`calib.models.rig_dataset.stick_mode_derivatives`); the other dataset features are left to
+the caller.
+
 A direction that moves a structural path (masses, stiffness scales, effects: anything
 :func:`model.rig.compile.structure_paths` does not list) recompiles the rig in new coordinates, where
 the two compiles' matrices cannot be differenced: the modes are then central differences of the
 features and f_ss is left out for that direction. The other stick-slip features (ratio, peak rod
 force) are left out altogether. What is left out the caller differences
-(:func:`calib.objective.residual_jacobian`).
+(:func:`calib.problem.objective.residual_jacobian`).
 """
 from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
 
-from calib.models.base import FeatureJacobian
+from calib.problem.model import FeatureJacobian
 from calib.models.rig_orbit import counted, orbit_frequency_gradient, orbit_point, point_difference
 from core.errors import EvaluationFailure, InputError
 from model.rig.compile import structure_paths
@@ -116,7 +121,7 @@ def rig_feature_jacobian(model, values: dict, directions: dict, features=None) -
     orbit = model.orbit(values, compiled0) if with_fss else None
     trend = with_fss and not counted(orbit)
     fields, friction_part, recompiled = {}, {}, []
-    for name, direction in directions.items():
+    for name, direction in (directions.items() if derivs else ()):
         h = step_along(values, direction)
         if any(not p.startswith(structure_paths()) for p in direction):
             # a structural path recompiles the rig in new coordinates (Craig-Bampton bases, constraint null
@@ -187,6 +192,14 @@ def rig_feature_jacobian(model, values: dict, directions: dict, features=None) -
                                                 "irregular run's rate (a model)")
         if recompiled:
             methods["stick_slip_frequency"] += f"; {recompiled} left to the caller (recompiled rig)"
+    dataset = [k for k in getattr(model, "requests", ()) if k in wanted]
+    if dataset:   # the stick modes of simulated datasets (calib.models.rig_dataset.stick_mode_derivatives)
+        from calib.models.rig_dataset import stick_mode_derivatives
+
+        got = stick_mode_derivatives(model, values, directions, dataset, step_along)
+        derivs.update(got)
+        methods.update({k: f"exact: eigenvalue of the stuck rig at the target's condition, central differences "
+                           f"({step}); ERA measures these modes" for k in got})
     return FeatureJacobian(derivs, methods)
 
 

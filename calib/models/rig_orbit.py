@@ -20,7 +20,7 @@ run's own mean rate of gross slip onsets over the window the search judged (the 
 irregular rig shows, as the rig's own 3.49 Hz is), ``stick_slip_frequency_uncertainty`` the standard
 error of that mean (:func:`rate_uncertainty`), ``stick_slip_periodic`` 0 (1 on a stable orbit, whose
 uncertainty is 0). The objective combines that uncertainty with the target's and charges for it
-(:func:`calib.objective.target_residuals`). The other stick-slip features exist only on a counted
+(:func:`calib.problem.objective.target_residuals`). The other stick-slip features exist only on a counted
 orbit (an irregular run has no orbit to read them off). No sustained stick-slip is an
 :class:`~core.errors.EvaluationFailure` with the search's reason.
 
@@ -40,6 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from calib.common.baseline import BASELINE
 from core.errors import EvaluationFailure, InputError
 
 PADS = ("separate", "combined")
@@ -50,7 +51,7 @@ class OrbitSearch:
     """How the adapter looks for the orbit (module docstring). Times in s, cut-off in Hz."""
 
     pads: str = "separate"
-    cutoff_hz: float = 400.0
+    cutoff_hz: float = BASELINE.cutoff_hz
     transient: float = 6.0
     max_transient: float = 6.0
     max_period: int = 1

@@ -37,7 +37,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 from scipy.linalg import eig, eigh
 
-from calib.parameters import Parameter, ParameterSpace, Physical
+from calib.problem.parameters import Parameter, ParameterSpace, Physical
 from core.errors import EvaluationFailure, InputError
 from model.reference import THESIS_3DOF_FRICTION, ThreeDofParameters, with_overrides
 
@@ -132,7 +132,7 @@ class ThreeDofModel:
         if parameter_set not in PARAMETER_SETS:
             raise InputError("model.parameter_set", f"the 3dof model has {PARAMETER_SETS}", parameter_set,
                              'use parameter_set = "thesis"')
-        from calib.models.base import parse_options
+        from calib.problem.model import parse_options
 
         kwargs = parse_options("3dof", options, OPTIONS)
         if kwargs.get("time_domain"):

@@ -1,6 +1,11 @@
-"""One front door for every optimizer: ``calibrate(problem, method, study=..., budget=...)``.
+"""The optimizers: strategies that know only the problem and a recorder (explicit registry :data:`METHODS`).
 
-Methods (explicit registry :data:`METHODS`), each writing every evaluation to the Optuna ``study``:
+A strategy is ``runner(problem, recorder, settings, seed, workers)``; what it may ask of the
+recorder is :mod:`calib.optimize.protocol`. The recorder that stores every evaluation in a study, and
+``calibrate(problem, method, study=..., budget=...)``, live in :mod:`calib.study.calibrate`; nothing
+here imports the study package.
+
+Methods:
 
 - ``least_squares``: scipy trust-region reflective on the residual vector, bounds, log parameters in
   ln-coordinates, multi-start (nominal first, then a seeded Latin hypercube);
@@ -16,16 +21,20 @@ toward nominal, and ``result.regularization`` says so.
 """
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 import optuna
 
-from calib.limits import MAX_EVALUATIONS, MAX_EVALUATIONS_WHY
-from calib.objective import Evaluation, Problem
+from calib.common.limits import MAX_EVALUATIONS, MAX_EVALUATIONS_WHY
+from calib.optimize.protocol import StopRequested
+from calib.problem.objective import Evaluation, Problem
 from core.errors import InputError
+
+
+POPULATION_HINT = "use a population method (optuna-tpe, optuna-cmaes, optuna-nsga2, optuna-random) for many workers"
+INTERRUPTED = "stopped by Ctrl-C; resume continues from the stored trials"
 
 
 @dataclass(frozen=True)
@@ -165,69 +174,25 @@ def check_workers(method: str, workers: int) -> None:
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InputError("--workers", "must be an integer >= 1", workers, "give --workers 1 or more")
     if workers > 1 and is_sequential(method):
-        from calib.leases import POPULATION_HINT
-
         raise InputError("--workers", f"must be 1 for the sequential method {method}", workers,
                          f"drop --workers, or {POPULATION_HINT}")
 
 
-def calibrate(problem: Problem, method: str = "least_squares", *, study: optuna.Study, budget: int | None, seed: int = 0,
-              settings: dict | None = None, workers: int = 1, progress: bool = False) -> CalibrationResult:
-    """Run ``method`` on ``problem`` until ``budget`` evaluations are stored in ``study`` in total.
-
-    Evaluations already in ``study`` (a resumed run, or other workers) count toward ``budget`` and
-    prefill the cache. ``budget`` is stored in the study (the storage enforces it for every worker);
-    None: the study's stored budget (a worker joining, a resume that keeps it). ``workers`` processes evaluate in parallel (population methods only). Drivers
-    of a stored study go through :mod:`calib.runner`, which holds the driver lease of a sequential method.
-    """
-    from calib.storage_faults import classify, is_storage_error
-    from calib.trial_store import storage_name
-
-    settings = dict(settings or {})
-    check_settings(method, settings, problem)
-    check_workers(method, workers)
-    recorders: list = []
-    try:
-        return _drive(problem, method, study, budget, seed, settings, workers, progress, recorders)
-    except Exception as exc:   # a database error: named in one line, with what this run committed
-        if not is_storage_error(exc):
-            raise
-        n = recorders[0].n_new if recorders else 0
-        raise classify(exc, storage_name(study)).stopped(study.study_name, n) from None
-
-
-def _drive(problem, method, study, budget, seed, settings, workers, progress, recorders) -> CalibrationResult:
-    from calib.optimize._recorder import Recorder, StopRequested, stop_on_sigint
-
-    chosen = METHODS[method]
-    pareto = chosen.pareto
-    _name_metrics(study, problem, pareto)
-    stored = study.user_attrs.get("n_trials")
-    if budget is None:
-        if stored is None:
-            raise InputError("budget", "must be given for a study that stores none", None, "pass budget=N")
-        budget = stored
-    elif stored != budget:
-        study.set_user_attr("n_trials", budget)   # the storage enforces the budget for every worker
-    recorder = Recorder(problem, study, method, budget, pareto, progress)
-    recorders.append(recorder)
+def run_method(problem: Problem, method: str, recorder, settings: dict, seed: int, workers: int):
+    """Run ``method`` with ``recorder`` (the recorder protocol, module docstring) until its budget is
+    used or a stop is requested; (status, message, jacobian details). Ctrl-C is data, not an exception."""
     status, message, details = "budget_exhausted", "", {}
     try:
-        with stop_on_sigint(recorder):
-            if recorder.remaining > 0 or not is_sequential(method):
-                status, message, *extra = chosen.runner(problem, recorder, settings, seed, workers)
-                details = extra[0] if extra else {}
-            else:
-                message = "budget already used"
+        if recorder.remaining > 0 or not is_sequential(method):
+            status, message, *extra = METHODS[method].runner(problem, recorder, settings, seed, workers)
+            details = extra[0] if extra else {}
+        else:
+            message = "budget already used"
         if recorder.stop_requested:
-            status, message = "interrupted", "stopped by Ctrl-C; resume continues from the stored trials"
+            status, message = "interrupted", INTERRUPTED
     except (KeyboardInterrupt, StopRequested):
-        status, message = "interrupted", "stopped by Ctrl-C; resume continues from the stored trials"
-    finally:
-        recorder.close()
-    recorder.trials.check_intact()   # a SQLite file deleted meanwhile took this run's trials with it
-    recorder.refresh()
-    return _result(problem, method, status, message, recorder, pareto, details.get("jacobian", {}))
+        status, message = "interrupted", INTERRUPTED
+    return status, message, details.get("jacobian", {})
 
 
 def metric_names(problem: Problem, pareto: bool) -> list[str]:
@@ -237,14 +202,8 @@ def metric_names(problem: Problem, pareto: bool) -> list[str]:
     return ["chi_square_cost"]
 
 
-def _name_metrics(study: optuna.Study, problem: Problem, pareto: bool) -> None:
-    if study.metric_names is None:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            study.set_metric_names(metric_names(problem, pareto))
-
-
-def _result(problem, method, status, message, recorder, pareto, jacobian=None) -> CalibrationResult:
+def result_of(problem, method, status, message, recorder, pareto, jacobian=None) -> CalibrationResult:
+    """The :class:`CalibrationResult` of a run from the recorder's evaluations (``recorder.cache``)."""
     evals = [e for e in recorder.cache.values() if e.ok]
     n_failed = sum(1 for e in recorder.cache.values() if not e.ok)
     best: Evaluation | None = min(evals, key=lambda e: e.cost) if evals else None

@@ -13,7 +13,7 @@ import math
 import casadi
 import numpy as np
 
-from calib.optimize._recorder import BudgetExhausted
+from calib.optimize.protocol import BudgetExhausted
 
 
 def symbolic_names(problem) -> set:

@@ -15,7 +15,7 @@ import warnings
 import numpy as np
 from scipy.stats import norm, qmc
 
-from calib.optimize._recorder import BudgetExhausted
+from calib.optimize.protocol import BudgetExhausted
 
 
 def _fit(X, y, seed, kernel=None):

@@ -1,14 +1,14 @@
 """Optuna samplers on the chi-square cost (NSGA-II: one objective per target group), in batches of
 ``workers`` trials evaluated by as many processes.
 
-Each batch claims up to ``workers`` trials from the storage (:meth:`calib.trial_store.RdbTrials.claim`:
+Each batch claims up to ``workers`` trials from the storage (:meth:`calib.study.trial_store.RdbTrials.claim`:
 only while the stored count is below the budget, so any number of drivers on any machines share one
 budget), lets the sampler propose each one's parameters (stored in one transaction before the
 evaluation), evaluates them in parallel and finishes them in the order they were claimed. The
 sampler therefore sees the same history at every batch whatever the timing: the same seed and the
 same worker count give the same trials, as long as no other driver joins (see
-:func:`calib.storage.reproducibility`). A trial whose owner died (no heartbeat for
-:func:`calib.trial_store.grace_period_s`) or that Ctrl-C stopped is failed and queued again once.
+:func:`calib.study.storage.reproducibility`). A trial whose owner died (no heartbeat for
+:func:`calib.study.trial_store.grace_period_s`) or that Ctrl-C stopped is failed and queued again once.
 
 The randomness of a proposal is the trial's own: each claimed trial gets a sampler seeded from
 (study seed, trial number) (:func:`trial_seed`), and the trial number is the storage's, unique in
@@ -22,17 +22,29 @@ generations from the stored trials.
 from __future__ import annotations
 
 import contextlib
-import copy
 import time
 
 import optuna
 from optuna.trial import TrialState
 
-from calib.objective import evaluate_point
-from calib.storage import distributions, evaluation_attrs, trial_values
-from calib.trial_store import Heartbeats
+from optuna.distributions import FloatDistribution
+
+from calib.common import optuna_private
+from calib.problem.objective import Evaluation, Problem, evaluate_point
 
 POLL_S = 0.5   # while other workers' last trials run: how often to look again (and to retry dead ones)
+
+
+def distributions(problem: Problem) -> dict[str, FloatDistribution]:
+    """Optuna's distribution of each free parameter (its bounds and scale)."""
+    return {p.path: FloatDistribution(p.lower, p.upper, log=p.scale == "log") for p in problem.space.parameters}
+
+
+def trial_values(evaluation: Evaluation, problem: Problem, pareto: bool) -> list[float]:
+    """The objective values of a trial: the chi-square cost, or one per target group (Pareto)."""
+    if pareto:
+        return [evaluation.group_costs[g] for g in problem.targets.group_names]
+    return [evaluation.cost]
 
 
 def trial_seed(seed: int, number: int) -> int:
@@ -63,53 +75,18 @@ def make_sampler(kind: str, problem, settings: dict, seed: int):
     raise KeyError(kind)
 
 
-class _Claimed:
-    """Stands in for the study's storage while Optuna builds the Trial of a trial this process just
-    claimed: that trial is answered from memory, everything else goes to the real storage."""
-
-    def __init__(self, storage, frozen):
-        self._storage, self._frozen = storage, frozen
-
-    def get_trial(self, trial_id):
-        return self._frozen if trial_id == self._frozen._trial_id else self._storage.get_trial(trial_id)
-
-    def __getattr__(self, name):
-        return getattr(self._storage, name)
-
-
-class _HeldParams:
-    """Stands in for a trial's storage while the sampler suggests: parameter writes are collected
-    (then stored in one transaction), everything else goes to the real storage."""
-
-    def __init__(self, storage):
-        self._storage, self.params = storage, {}
-
-    def set_trial_param(self, trial_id, name, internal, distribution) -> None:
-        self.params[name] = distribution.to_external_repr(internal)
-
-    def __getattr__(self, name):
-        return getattr(self._storage, name)
-
-
 def _propose(study, trial_id: int, problem, trials, dists, sampler_of) -> optuna.Trial:
     """The parameters for the claimed trial ``trial_id`` from its own sampler ``sampler_of(number)``
     (left as ``study.sampler`` for :func:`_finish`), stored in one transaction."""
-    study._thread_local.cached_all_trials = None   # what Study.ask does first: the sampler reads the storage anew
     frozen = trials.claimed(trial_id)
     study.sampler = sampler_of(frozen.number)
-    real = study._storage
-    study._storage = _Claimed(real, frozen)
-    try:
-        trial = optuna.Trial(study, trial_id)
-    finally:
-        study._storage = real
-    trial.storage = real
-    held = _HeldParams(trial.storage)
-    trial.storage = held
-    for p in problem.space.parameters:
-        trial.suggest_float(p.path, p.lower, p.upper, log=p.scale == "log")
-    trial.storage = held._storage
-    trials.write_params(trial_id, held.params, dists)
+
+    def suggest(trial):
+        for p in problem.space.parameters:
+            trial.suggest_float(p.path, p.lower, p.upper, log=p.scale == "log")
+
+    trial, params = optuna_private.propose(study, frozen, suggest)
+    trials.write_params(trial_id, params, dists)
     return trial
 
 
@@ -118,10 +95,10 @@ def run(kind, problem, recorder, settings, seed, workers):
 
     study = recorder.study
     sampler_of = lambda number: make_sampler(kind, problem, settings, trial_seed(seed, number))  # noqa: E731
-    trials, space, dists = recorder.trials, problem.space, distributions(problem)
+    trials, space, dists = recorder.trials, problem.space, recorder.distributions
     running: list[optuna.Trial] = []
     samplers: dict[int, optuna.samplers.BaseSampler] = {}
-    with evaluation_pool(problem, workers) as pool, Heartbeats(trials) as beats:
+    with evaluation_pool(problem, workers) as pool, recorder.heartbeats() as beats:
         try:
             while not recorder.stop_requested:
                 claimed = []
@@ -141,20 +118,19 @@ def run(kind, problem, recorder, settings, seed, workers):
                     samplers[trial_id] = study.sampler
                 points = [space.as_vector(space.expand(t.params)) for t in running]
                 for trial, ev in zip(running, pool.map(evaluate_point, points)):
-                    _finish(study, trials, trial, ev, problem, recorder, samplers.pop(trial._trial_id))
-                    beats.discard(trial._trial_id)
+                    _finish(study, trial, ev, recorder, samplers.pop(optuna_private.trial_id(trial)))
+                    beats.discard(optuna_private.trial_id(trial))
                 running = []
         finally:
             for trial in running:   # Ctrl-C twice or an error: these are retried by the next claim
                 with contextlib.suppress(Exception):
-                    trials.finish(trial._trial_id, TrialState.FAIL, None, {})
+                    trials.finish(optuna_private.trial_id(trial), TrialState.FAIL, None, {})
     return "budget_exhausted", f"{kind} sampler ran to the budget"
 
 
-def _finish(study, trials, trial, ev, problem, recorder, sampler) -> None:
+def _finish(study, trial, ev, recorder, sampler) -> None:
     state = TrialState.COMPLETE if ev.ok else TrialState.FAIL
-    values = trial_values(ev, problem, recorder.pareto) if ev.ok else None
-    frozen = copy.copy(trial._cached_frozen_trial)   # the trial as proposed, not read back from the database
+    values = recorder.values_of(ev)
+    frozen = optuna_private.proposed(trial)   # the trial as proposed, not read back from the database
     sampler.after_trial(study, frozen, state, values)
-    if trials.finish(trial._trial_id, state, values, evaluation_attrs(ev, recorder.method)):
-        recorder.note(ev)
+    recorder.finish(optuna_private.trial_id(trial), ev, values)

@@ -2,7 +2,7 @@
 
 Jacobian: a model with the optional hook ``feature_jacobian`` (e.g. the rig with limit-cycle
 features: f_ss exact by the implicit function theorem, the modes by central differences inside the
-model) gives it through :func:`calib.objective.residual_jacobian`; one stored evaluation per accepted
+model) gives it through :func:`calib.problem.objective.residual_jacobian`; one stored evaluation per accepted
 step then. Otherwise scipy's forward differences (``diff_step``), every one a stored evaluation.
 The result's ``jacobian`` record says which it was and, per target, how its rows were obtained.
 
@@ -22,8 +22,8 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.stats import qmc
 
-from calib.objective import residual_jacobian, residual_vector
-from calib.optimize._recorder import BudgetExhausted, StopRequested
+from calib.problem.objective import residual_jacobian, residual_vector
+from calib.optimize.protocol import BudgetExhausted, StopRequested
 
 ZERO_COLUMN = 1e-8    # relative to the largest column norm (see _ModelJacobian.__call__)
 
@@ -72,7 +72,7 @@ class _ModelJacobian:
         difference_targets (never exact), methods {feature: {method: count}}}."""
         t = self.problem.targets
         n_exact = [self.n_exact.get(f, 0) for f in t.features]
-        return {"source": "model hook feature_jacobian (calib.objective.residual_jacobian)", "n_jacobians": self.n,
+        return {"source": "model hook feature_jacobian (calib.problem.objective.residual_jacobian)", "n_jacobians": self.n,
                 "exact_targets": [n for n, k in zip(t.names, n_exact) if self.n and k == self.n],
                 "partly_exact_targets": [f"{n} ({k} of {self.n})" for n, k in zip(t.names, n_exact) if 0 < k < self.n],
                 "difference_targets": [n for n, k in zip(t.names, n_exact) if k == 0],

@@ -10,12 +10,12 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from calib.jsonout import to_json_ready
+from calib.present.jsonout import to_json_ready
 from calib.report.data import ReportData, report_data
 from calib.report.figures import report_figures
 from calib.report.render import render_html, render_markdown
 
-__all__ = ["ReportData", "ReportFiles", "report_data", "write_report"]
+__all__ = ["ReportData", "ReportFiles", "report_data", "write_report", "write_stored_report"]
 
 
 @dataclass(frozen=True)
@@ -52,3 +52,18 @@ def write_report(study, spec, out_dir, *, progress=None, measured=None) -> Repor
     if progress is not None:
         progress.close()
     return ReportFiles(str(page), str(md), tuple(files.values()), str(js))
+
+
+def write_stored_report(name: str, url: str | None, out_dir, *, progress=None, measured: str | None = None,
+                        partial: bool = True):
+    """:func:`write_report` of the stored study ``name`` into ``out_dir``; returns its
+    :class:`~calib.report.ReportFiles`. ``measured``: a dataset directory whose spectra are overlaid."""
+    from calib.study.stored import stored_optimum
+
+    opt = stored_optimum(name, url)
+    dataset = None
+    if measured is not None:
+        from calib.data.dataset import load_dataset
+
+        dataset = load_dataset(measured, require_all_channels=not partial)
+    return write_report(opt.study, opt.spec, out_dir, progress=progress, measured=dataset)

@@ -10,11 +10,11 @@ from dataclasses import dataclass
 import numpy as np
 from optuna.trial import TrialState
 
-from calib.compare import Comparison, compare
-from calib.run_summary import at_bounds as at_bounds_of
+from calib.study.compare import Comparison, compare
+from calib.present.run_summary import at_bounds as at_bounds_of
 from calib.sensitivity import local
 from calib.sensitivity.statements import check_claims, unmet_targets
-from calib.storage import best_trial, summary
+from calib.study.storage import best_trial, summary
 from core.errors import CalibError, EvaluationFailure
 
 
@@ -42,7 +42,7 @@ class ParetoPoints:
 class ReportData:
     """What the report of one stored study shows.
 
-    progress : :func:`calib.storage.summary` of the study; last_result : the stored result of the last
+    progress : :func:`calib.study.storage.summary` of the study; last_result : the stored result of the last
     run (status, message, regularization); sensitivity : local results where they could be computed
     (nominal first); sensitivity_failures : {"nominal" | "optimum": reason}; optimum : the local result
     at the optimum or None; unmet_names : fitted targets missed by more than one uncertainty; claims :
@@ -103,9 +103,9 @@ class ReportData:
 
 
 def report_data(study, spec, *, progress=None, measured=None) -> ReportData:
-    """Compute the report of a stored ``study`` and its :class:`~calib.study_spec.StudySpec`.
+    """Compute the report of a stored ``study`` and its :class:`~calib.study.spec.StudySpec`.
 
-    ``progress``: a :class:`calib.progress.Progress` told of each stage (the sensitivities, mode shapes
+    ``progress``: a :class:`calib.common.progress.Progress` told of each stage (the sensitivities, mode shapes
     and driven-run spectra take most of the time); ``measured``: a
     :class:`~calib.data.dataset.RigDataset` whose spectra are overlaid on the model's.
 
@@ -114,7 +114,7 @@ def report_data(study, spec, *, progress=None, measured=None) -> ReportData:
     CalibError
         the study has no completed trial, or the sensitivity fails at nominal and at the optimum.
     """
-    from calib.progress import quiet
+    from calib.common.progress import quiet
 
     progress = quiet(progress)
     problem = spec.problem
@@ -161,6 +161,9 @@ def report_data(study, spec, *, progress=None, measured=None) -> ReportData:
     card = _card(comparison, unmet)
     progress_info = summary(study)
     steps = _next_steps(study.study_name, problem, optimum, unmet, at_bounds, progress_info, card, spec.storage)
+    if spec.model_name == "rig":
+        steps = steps[:-1] + (diagnosis_step(study.study_name, spec.storage, spec.targets_path, bool(unmet or at_bounds)),
+                              steps[-1])
     lines = {r["name"]: r["target"] for r in comparison.targets if r["unit"] == "Hz" and "mode" in r["feature"]}
     measured_spectra = None
     if measured is not None and spectra:
@@ -236,7 +239,7 @@ def _card(comparison, unmet) -> tuple:
 def _next_steps(name, problem, optimum, unmet, at_bounds, info, card, storage=None) -> tuple:
     """What to try next, in words, most useful first; the commands carry ``--storage`` unless ``storage``
     is the default."""
-    from calib.study_spec import storage_option
+    from calib.study.spec import storage_option
 
     steps = []
     n_fit = sum(1 for w in problem.targets.weights if w > 0)
@@ -269,6 +272,36 @@ def _next_steps(name, problem, optimum, unmet, at_bounds, info, card, storage=No
     steps.append(f"Use the calibrated set: calib study export {name}{storage_option(storage)} --out {out}, then "
                  f"calib modes thesis --parameters {out} / calib simulate thesis --parameters {out}.")
     return tuple(steps)
+
+
+def target_datasets(targets_path) -> list[str]:
+    """The datasets a target set was derived from, as its ``source`` names them (``calib data frf D``,
+    ``calib data targets D...``); [] when it does not say."""
+    from calib.problem.targets import load_targets
+
+    try:
+        source = str(load_targets(targets_path).provenance.get("source", ""))
+    except CalibError:
+        return []
+    for tool in ("calib data targets ", "calib data frf "):
+        if source.startswith(tool):
+            return source[len(tool):].split()
+    return []
+
+
+def diagnosis_step(name: str, storage: str | None, targets_path, missing_physics: bool) -> str:
+    """The report's step toward the diagnosis of what this calibration leaves (issue 17): the command with
+    the study's own storage and parameters filled in, and the recalibration it writes."""
+    from calib.study.spec import storage_option
+
+    data = " ".join(target_datasets(targets_path)) or "DATASET..."
+    out = f"{name}_with_effect.toml"
+    why = ("The targets the bushings cannot reach, or reach only at their bounds, point to physics the model lacks: "
+           if missing_physics else "To check that the calibrated bushings are not absorbing something the model lacks: ")
+    return (f"{why}calib diagnose {data} --parameters {name}{storage_option(storage)} --emit-study {out} (the gap left "
+            f"after this calibration, the candidate effects ranked; the measured datasets, one per condition, on the "
+            f"rig file's sensors), then calib study run {out}{storage_option(storage)} (the recalibration with the "
+            f"effect found and the bushings the data identify).")
 
 
 def _measured_spectra(dataset, model_spectra: dict) -> dict | None:

@@ -1,7 +1,7 @@
 """Markdown and HTML renderings of a :class:`~calib.report.data.ReportData`: formatting only.
 
 Both come from Jinja2 templates (``calib/report/templates/``) filled with one view
-(:func:`report_view`: every number already a string in the display units of :mod:`calib.display`).
+(:func:`report_view`: every number already a string in the display units of :mod:`calib.present.display`).
 The report leads with the answer: a summary card (each target measured vs simulated, met?, what
 limits the unmet ones, what to try next), then the free parameters (fixed ones collapsed), the
 figures, identifiability, why targets are not met, the claims checked and the run's details.
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import jinja2
 
-from calib.display import DisplayUnits, display_units
+from calib.present.display import DisplayUnits, display_units
 from calib.report.data import NOT_DETERMINED, NOT_DETERMINED_TEXT, ReportData
 from model.rig.mode_labels import AMBIGUITY_MARGIN, LOCAL_ENERGY_LIMIT
 

@@ -1,11 +1,11 @@
-"""Shared helpers of the SALib-based global methods: the samples evaluated on a :class:`calib.executor.Engine`."""
+"""Shared helpers of the SALib-based global methods: the samples evaluated on a :class:`calib.common.executor.Engine`."""
 from __future__ import annotations
 
 from collections import Counter
 
 import numpy as np
 
-from calib.objective import Problem, evaluate_point
+from calib.problem.objective import Problem, evaluate_point
 from core.errors import InputError
 
 
@@ -16,11 +16,11 @@ def salib_problem(problem) -> dict:
 
 def _row(source, x):
     """(features, None) at internal point x, or (None, reason) if it failed; ``source`` is the problem
-    (a local engine) or the :class:`calib.study_spec.StudyTexts` it is rebuilt from once per worker (dask)."""
+    (a local engine) or the :class:`calib.study.spec.StudyTexts` it is rebuilt from once per worker (dask)."""
     if isinstance(source, Problem):
         problem = source
     else:
-        from calib.study_spec import problem_from_texts
+        from calib.study.spec import problem_from_texts
 
         problem = problem_from_texts(source)
     ev = evaluate_point(problem, x)
@@ -34,17 +34,17 @@ def feature_matrix(problem, X, progress=None, what: str = "samples", workers: in
 
     ``workers`` > 1 evaluates the rows in that many forked processes (the problem is inherited, not
     pickled); ``scheduler`` (or ``$CALIB_SCHEDULER``) on the workers of a dask scheduler instead, which
-    rebuild the problem from ``source`` (:func:`calib.study_spec.study_texts` of its study). The
+    rebuild the problem from ``source`` (:func:`calib.study.spec.study_texts` of its study). The
     evaluations are independent and deterministic, so the rows are the same on every engine;
-    ``progress`` (:class:`calib.progress.Progress`) is told of every row."""
-    from calib.executor import Engine, scheduler_address
+    ``progress`` (:class:`calib.common.progress.Progress`) is told of every row."""
+    from calib.common.executor import Engine, scheduler_address
 
     if progress is not None:
         progress.stage(what, len(X))
     remote = scheduler_address(scheduler) is not None
     if remote and source is None:
         raise InputError("--scheduler", "needs the study's texts to rebuild its problem on the dask workers", scheduler,
-                         "pass source=calib.study_spec.study_texts(spec)")
+                         "pass source=calib.study.spec.study_texts(spec)")
     local = 1 if len(X) <= 1 else workers
     X = list(X)
     with Engine(local, scheduler, shared=source if remote else problem, start="fork") as engine:

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from calib.objective import Problem, evaluate_point
+from calib.problem.objective import Problem, evaluate_point
 from core.errors import EvaluationFailure
 
 Z95 = 1.959963984540054
@@ -142,7 +142,7 @@ def _features(problem: Problem, x, progress=None) -> np.ndarray:
 def analyze(problem: Problem, x=None, step: float = 1e-5, rank_tol: float = RANK_TOL, at: str = "nominal",
             null_loading: float = 0.3, progress=None) -> LocalResult:
     """Local analysis at internal ``x`` (n_free,) (default: nominal); ``progress``: a
-    :class:`calib.progress.Progress` told of each evaluation.
+    :class:`calib.common.progress.Progress` told of each evaluation.
 
     Derivatives from the model's ``feature_jacobian`` hook where it gives them (``methods`` says how),
     central differences of the model (step ``step * max(1, |x_j|)``) for the rest."""
@@ -197,7 +197,7 @@ def analyze(problem: Problem, x=None, step: float = 1e-5, rank_tol: float = RANK
 
 def _hook_derivatives(problem: Problem, x) -> tuple[np.ndarray, dict]:
     """(df/du (n_targets, n_free) with NaN where the model's hook gave nothing, {target: how})."""
-    from calib.objective import parameter_directions
+    from calib.problem.objective import parameter_directions
 
     space, t = problem.space, problem.targets
     D = np.full((len(t.features), len(x)), np.nan)

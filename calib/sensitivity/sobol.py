@@ -99,7 +99,7 @@ def analyze(problem, n_base: int = DEFAULT_N_BASE, seed: int = 0, workers: int =
             scheduler: str | None = None, source=None) -> SobolResult:
     """Sobol indices with ``n_base`` base samples (module docstring); ``workers`` local processes or a
     dask ``scheduler`` evaluate (``source``: the study's texts, :func:`calib.sensitivity._sampling.feature_matrix`),
-    ``progress`` (:class:`calib.progress.Progress`) is told of every evaluation."""
+    ``progress`` (:class:`calib.common.progress.Progress`) is told of every evaluation."""
     start = time.perf_counter()
     sp = salib_problem(problem)
     X = sobol_sample.sample(sp, n_base, calc_second_order=False, seed=seed)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from calib.objective import evaluate_point
+from calib.problem.objective import evaluate_point
 from core.errors import EvaluationFailure
 
 THESIS_B3_CHANGE = abs(math.log(900.0 / 1500.0))   # Table 5.4 -> Table 6.2, Bushing_3 k.z
@@ -93,7 +93,7 @@ def check_claim(model, values: dict, path: str, moves: tuple, still: tuple, clai
              + f" ({'moves' if mv[f] else 'does not move'}; threshold {thr[f]:.4f}, "
              f"claim: {'moves' if expected[f] else 'does not move'})" for f in checked]
     verdict = {True: "confirms", False: "does not confirm", None: "cannot check"}[confirmed]
-    from calib.display import display_units
+    from calib.present.display import display_units
 
     unit = model.parameters[path].unit if path in model.parameters.paths else ""
     text = f"This model {verdict} the claim '{claim}' at {path} = {display_units().text(p0, unit, 6)}: " + "; ".join(parts)
@@ -181,7 +181,7 @@ def unmet_targets(problem, local_result, tol: float = 1e-3) -> list[UnmetTarget]
         blocked.sort(key=lambda b: -abs(b["d_residual_per_internal_unit"]))
         names = ", ".join(f"{b['path']} ({b['bound']})" for b in blocked[:6]) or "none"
         unit = "" if t.units[i] in ("", "-", "dimensionless") else t.units[i]
-        from calib.display import display_units
+        from calib.present.display import display_units
 
         shown = display_units()
         text = (f"{name}: model {shown.text(f, unit)} vs target {shown.text(t.values[i], unit)} ({r:+.2f} sd). "

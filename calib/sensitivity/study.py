@@ -36,7 +36,7 @@ class StudySensitivity:
 def study_sensitivity(spec, method: str = "local", *, samples: int | None = None, seed: int = 0,
                       at: str = "nominal", storage: str | None = None, parameters: str | None = None,
                       progress=None, workers: int = 1, scheduler: str | None = None) -> StudySensitivity:
-    """Sensitivity of ``spec.problem`` (a :class:`~calib.study_spec.StudySpec`) by ``method``.
+    """Sensitivity of ``spec.problem`` (a :class:`~calib.study.spec.StudySpec`) by ``method``.
 
     Parameters
     ----------
@@ -49,18 +49,18 @@ def study_sensitivity(spec, method: str = "local", *, samples: int | None = None
     storage : URL of the storage holding ``at``
     parameters : local method: a parameter-set file or stored study to evaluate at instead (free paths
         it lacks stay nominal; it may not change a fixed parameter)
-    progress : a :class:`calib.progress.Progress` told of every evaluation
+    progress : a :class:`calib.common.progress.Progress` told of every evaluation
     workers : local processes evaluating the Morris / Sobol samples
     scheduler : a dask scheduler address to evaluate them on instead (None: ``$CALIB_SCHEDULER``, else
-        local; :mod:`calib.executor`): its workers rebuild the problem from the study's texts
-        (:class:`calib.study_spec.StudyTexts`); the result does not depend on where it ran
+        local; :mod:`calib.common.executor`): its workers rebuild the problem from the study's texts
+        (:class:`calib.study.spec.StudyTexts`); the result does not depend on where it ran
     """
     if method == "local":
         x, where = None, "nominal"
         if parameters is not None:
             x, where = _point(spec, parameters, storage), f"parameter set {parameters}"
         elif at != "nominal":
-            from calib.stored import stored_optimum
+            from calib.study.stored import stored_optimum
 
             opt = stored_optimum(at, storage)
             if opt.spec.problem.space.paths != spec.problem.space.paths:
@@ -72,8 +72,8 @@ def study_sensitivity(spec, method: str = "local", *, samples: int | None = None
     if parameters is not None:
         raise InputError("--parameters", "applies to the local method (Morris and Sobol sample the whole box)",
                          parameters, "drop --parameters or use --method local")
-    from calib.executor import scheduler_address
-    from calib.study_spec import study_texts
+    from calib.common.executor import scheduler_address
+    from calib.study.spec import study_texts
 
     remote = {"scheduler": scheduler, "source": study_texts(spec) if scheduler_address(scheduler) else None}
     if method == "morris":
@@ -85,8 +85,8 @@ def study_sensitivity(spec, method: str = "local", *, samples: int | None = None
 
 def _point(spec, ref: str, storage):
     """Internal vector of the study's free parameters at the parameter set ``ref``."""
-    from calib.compare import model_unit
-    from calib.stored import resolve_parameter_set
+    from calib.study.compare import model_unit
+    from calib.study.stored import resolve_parameter_set
 
     problem = spec.problem
     space = problem.space

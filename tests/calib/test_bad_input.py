@@ -354,8 +354,8 @@ CASES = {
 
 def _stored_db(tmp, edit):
     """A real study database (one 3-trial study 'kept'), then ``edit(path)`` damages it in place."""
-    from calib.runner import run_study
-    from calib.study_spec import read_study_file
+    from calib.study.runner import run_study
+    from calib.study.spec import read_study_file
 
     _study(tmp)
     db = tmp / "kept.db"
@@ -371,7 +371,7 @@ def _truncated(db):
 def _half_created(tmp):
     import optuna
 
-    from calib.storage import open_storage
+    from calib.study.storage import open_storage
 
     _study(tmp)
     optuna.create_study(storage=open_storage(f"sqlite:///{tmp / 'half.db'}"), study_name="bad")

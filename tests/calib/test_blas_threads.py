@@ -44,7 +44,7 @@ def test_the_main_process_extracts_features_and_simulates_with_one_blas_thread()
 
 
 def test_pool_workers_run_blas_with_one_thread_whatever_the_environment_says(monkeypatch):
-    from calib.executor import Engine
+    from calib.common.executor import Engine
     from tests.calib.blas_probe import probed_job, small_job
 
     monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")     # inherited by the spawned workers

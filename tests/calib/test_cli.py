@@ -132,14 +132,14 @@ def test_status_says_state_dates_and_met(stored, cli):
 
 
 def test_state_of_a_study_a_crash_left_running(tmp_path):
-    """A running trial is live while its owner's heartbeat is (calib.trial_store.live_trials, the one
+    """A running trial is live while its owner's heartbeat is (calib.study.trial_store.live_trials, the one
     definition, also used to retry dead trials); without a live heartbeat it is one a crash left."""
     import optuna
     import sqlalchemy as sa
 
-    from calib.storage import DEFINITION_ATTRS, open_storage
-    from calib.stored import study_row
-    from calib.trial_store import create_study_rows, rdb_backend, trials_for
+    from calib.study.storage import DEFINITION_ATTRS, open_storage
+    from calib.study.stored import study_row
+    from calib.study.trial_store import create_study_rows, rdb_backend, trials_for
 
     url = f"sqlite:///{tmp_path / 'r.db'}"
     storage = open_storage(url)

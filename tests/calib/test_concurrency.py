@@ -13,9 +13,9 @@ import optuna
 import pytest
 from optuna.trial import TrialState
 
-from calib.runner import join_study, run_study
-from calib.storage import count_evaluations, open_storage, reproducibility
-from calib.study_spec import read_study_file
+from calib.study.runner import join_study, run_study
+from calib.study.storage import count_evaluations, open_storage, reproducibility
+from calib.study.spec import read_study_file
 from core.errors import InputError
 from tests.calib.conftest import cli_command, small_study
 
@@ -110,7 +110,7 @@ def test_a_sequential_method_refuses_a_second_driver(url, tmp_path, cli):
 
 def test_the_sqlite_lease_is_the_files_whatever_path_reaches_it(tmp_path):
     """A symbolic link, a relative path and the file's own path are one database: one lease."""
-    from calib.leases import driver_lease
+    from calib.study.leases import driver_lease
 
     db = tmp_path / "real" / "l.db"
     db.parent.mkdir()
@@ -136,7 +136,7 @@ def test_a_joining_worker_never_writes_back_the_budget_it_read(url, tmp_path, mo
     """The budget is changed (resume --n-trials) after a worker read the stored study and before it
     drives: the worker keeps to the new budget and leaves it as it is (it once wrote its old one back,
     41/40 evaluations)."""
-    import calib.runner as runner
+    import calib.study.runner as runner
 
     spec = read_study_file(small_study(tmp_path, name="budget", method="optuna-random", n_trials=4, use=MODES),
                            storage=url)
@@ -215,7 +215,7 @@ def test_two_drivers_starting_at_the_same_count_never_propose_the_same_point(url
     import multiprocessing
 
     from calib.optimize import optuna_methods
-    from calib.storage import create_study
+    from calib.study.storage import create_study
 
     monkeypatch.setattr(optuna_methods, "POLL_S", 0.05)   # the forked drivers wait less for each other's last trial
     budget, names = 8, [f"same{repeat}" for repeat in range(20)]
@@ -283,7 +283,7 @@ def test_a_trial_written_in_one_transaction_reads_back_as_optunas_own(url):
     from optuna.distributions import FloatDistribution
     from optuna.trial import create_trial
 
-    from calib.trial_store import RdbTrials, rdb_backend
+    from calib.study.trial_store import RdbTrials, rdb_backend
 
     storage = open_storage(url)
     dists = {"k1": FloatDistribution(1.0, 10.0, log=True), "c": FloatDistribution(-1.0, 1.0)}

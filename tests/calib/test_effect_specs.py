@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from calib.effect_specs import load_effects_file, parse_effect_option
+from calib.common.effect_specs import load_effects_file, parse_effect_option
 from core.errors import InputError
 
 

@@ -1,4 +1,4 @@
-"""The one engine of independent jobs (calib/executor.py): the same results in this process, in a local
+"""The one engine of independent jobs (calib/common/executor.py): the same results in this process, in a local
 pool and on a dask LocalCluster (2 worker processes, one thread each); a lost worker costs its jobs, not
 the run; the scheduler comes from --scheduler or $CALIB_SCHEDULER."""
 from __future__ import annotations
@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from calib.executor import Engine, scheduler_address
+from calib.common.executor import Engine, scheduler_address
 from core.errors import EvaluationFailure, InputError
 from tests.calib.conftest import ROOT, cli_command
 
@@ -86,7 +86,7 @@ def test_the_scheduler_comes_from_the_option_then_the_variable(monkeypatch):
 
 
 def test_no_scheduler_at_the_address_is_one_clear_error(monkeypatch):
-    import calib.executor as ex
+    import calib.common.executor as ex
 
     monkeypatch.setattr(ex, "CONNECT_TIMEOUT_S", 2)
     with Engine(scheduler="tcp://127.0.0.1:1") as engine, pytest.raises(InputError, match="no dask scheduler answers"):

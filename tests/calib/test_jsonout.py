@@ -4,7 +4,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from calib.jsonout import to_json_ready
+from calib.present.jsonout import to_json_ready
 
 
 @dataclass(frozen=True)

@@ -12,12 +12,12 @@ import numpy as np
 import optuna
 import pytest
 
-from calib.models.base import FeatureJacobian
-from calib.objective import (Prior, Problem, evaluate_point, parameter_directions, residual_jacobian,
+from calib.problem.model import FeatureJacobian
+from calib.problem.objective import (Prior, Problem, evaluate_point, parameter_directions, residual_jacobian,
                              residual_vector, target_residuals)
-from calib.optimize import calibrate
-from calib.parameters import Parameter, ParameterSpace
-from calib.targets import BoundTargets
+from calib.study.calibrate import calibrate
+from calib.problem.parameters import Parameter, ParameterSpace
+from calib.problem.targets import BoundTargets
 from core.errors import EvaluationFailure
 
 

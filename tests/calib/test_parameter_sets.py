@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from calib.display import display_units
+from calib.present.display import display_units
 from core.errors import InputError
 
 
@@ -30,8 +30,8 @@ def test_display_units_override_is_checked():
 
 def _stored_rig_study(tmp_path):
     """A two-evaluation rig study (modal features, ~0.3 s per evaluation) in its own storage."""
-    from calib.runner import run_study
-    from calib.study_spec import read_study_file
+    from calib.study.runner import run_study
+    from calib.study.spec import read_study_file
     from tests.calib.conftest import ROOT
 
     text = (ROOT / "studies" / "rig_4mms_8bar.toml").read_text()
@@ -50,9 +50,9 @@ def rig_storage(tmp_path_factory):
 
 
 def test_export_round_trip_and_use(rig_storage, tmp_path, cli):
-    from calib.compare import load_parameter_set
+    from calib.study.compare import load_parameter_set
     from calib.models.rig import RigCalibrationModel
-    from calib.stored import study_parameter_set
+    from calib.study.stored import study_parameter_set
 
     out = tmp_path / "calibrated.toml"
     code, text, err = cli("study", "export", "rig_small", "--storage", rig_storage, "--out", str(out))

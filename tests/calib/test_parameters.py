@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from calib.parameters import Parameter, ParameterSpace
+from calib.problem.parameters import Parameter, ParameterSpace
 from core.errors import InputError
 
 

@@ -10,11 +10,11 @@ import optuna
 import pytest
 
 from calib.models import build_model
-from calib.objective import Prior, Problem
-from calib.optimize import calibrate
-from calib.parameters import Parameter, ParameterSpace
+from calib.problem.objective import Prior, Problem
+from calib.study.calibrate import calibrate
+from calib.problem.parameters import Parameter, ParameterSpace
 from calib.sensitivity import local
-from calib.targets import BoundTargets
+from calib.problem.targets import BoundTargets
 from core.errors import InputError
 
 MODEL = build_model("3dof")

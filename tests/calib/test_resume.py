@@ -11,12 +11,14 @@ import optuna
 import pytest
 from optuna.trial import TrialState
 
-from calib.objective import Problem
-from calib.optimize import calibrate
-from calib.runner import resume_study, run_study
-from calib.storage import count_evaluations, distributions, open_storage
-from calib.trial_store import trials_for
-from calib.study_spec import read_study_file
+from calib.common import optuna_private
+from calib.problem.objective import Problem
+from calib.study.calibrate import calibrate
+from calib.study.runner import resume_study, run_study
+from calib.optimize.optuna_methods import distributions
+from calib.study.storage import count_evaluations, open_storage
+from calib.study.trial_store import trials_for
+from calib.study.spec import read_study_file
 from tests.calib.conftest import cli_command, small_study
 
 MODES = ["stick_mode_1_frequency", "stick_mode_2_frequency", "slip_drivetrain_frequency", "slip_brake_frequency"]
@@ -83,9 +85,9 @@ def test_only_trials_whose_owner_died_are_retried(tmp_path):
     trials.write_params(live, {p: d.low for p, d in dists.items()}, dists)
     dead = study.ask(dists)   # RUNNING without a heartbeat: its owner died inside a claim
     retry = trials.claim()    # fails the dead trial, queues its parameters once and takes that retry
-    by_id = {t._trial_id: t for t in study.get_trials()}
+    by_id = {optuna_private.trial_id(t): t for t in study.get_trials()}
     assert by_id[live].state == TrialState.RUNNING   # the live worker's trial is left alone (the bug was here)
-    assert by_id[dead._trial_id].state == TrialState.FAIL and by_id[dead._trial_id].user_attrs["interrupted"] is True
+    assert by_id[optuna_private.trial_id(dead)].state == TrialState.FAIL and by_id[optuna_private.trial_id(dead)].user_attrs["interrupted"] is True
     assert by_id[retry].system_attrs["fixed_params"] == dead.params
     assert by_id[retry].system_attrs["failed_trial"] == dead.number
     assert trials.claim() is None   # 12 evaluations + 2 running = the budget: nothing more starts
@@ -94,7 +96,7 @@ def test_only_trials_whose_owner_died_are_retried(tmp_path):
         conn.execute(sa.update(trials.H).where(trials.H.c.trial_id == live)
                      .values(heartbeat=sa.func.datetime("now", "-1 hour")))
     again = trials.claim()
-    by_id = {t._trial_id: t for t in study.get_trials()}
+    by_id = {optuna_private.trial_id(t): t for t in study.get_trials()}
     assert by_id[live].state == TrialState.FAIL and by_id[again].system_attrs["failed_trial"] == by_id[live].number
     assert trials.claim() is None
 

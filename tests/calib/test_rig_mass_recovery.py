@@ -5,10 +5,10 @@ import optuna
 import pytest
 
 from calib.models import build_model
-from calib.objective import Problem
-from calib.optimize import calibrate
-from calib.parameters import Parameter, ParameterSpace
-from calib.targets import BoundTargets
+from calib.problem.objective import Problem
+from calib.study.calibrate import calibrate
+from calib.problem.parameters import Parameter, ParameterSpace
+from calib.problem.targets import BoundTargets
 
 TRUTH = {"body.disc.mass": 13.0, "body.disc.inertia.yy": 0.26}   # kg, kg*m^2 (file: 15.46, 0.2374)
 

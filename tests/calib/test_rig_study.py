@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from calib.models import build_model
-from calib.runner import run_study
+from calib.study.runner import run_study
 from calib.sensitivity import local
 from calib.sensitivity.statements import THESIS_B3_CHANGE, check_claim
-from calib.study_spec import read_study_file
+from calib.study.spec import read_study_file
 from core.errors import EvaluationFailure, InputError
 from tests.calib.conftest import ROOT, cli_command
 
@@ -161,7 +161,7 @@ def test_cached_structure_gives_the_full_compile(rig):
 def test_time_domain_features_from_the_simulation():
     import importlib.util
 
-    model = build_model("rig", "thesis-calibrated", {"time_domain": True})
+    model = build_model("rig", "thesis-calibrated", {"time_domain": True, "friction": "adams"})
     if importlib.util.find_spec("model.rig.sim.simulate") is None:
         with pytest.raises(EvaluationFailure, match="model.rig.sim.simulate.simulate_rig"):
             model.evaluate({})
@@ -198,7 +198,7 @@ def test_shipped_rig_studies_load():
 
 
 def test_table_6_2_parameter_set_units(rig):
-    from calib.compare import load_parameter_set
+    from calib.study.compare import load_parameter_set
 
     label, values = load_parameter_set(Path(ROOT, "studies", "parameter_sets", "thesis_table_6_2.toml"), rig)
     assert label == "thesis_table_6_2" and len(values) == 5 * 2 * 6

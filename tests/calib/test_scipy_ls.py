@@ -12,11 +12,11 @@ import numpy as np
 import optuna
 import pytest
 
-from calib.models.base import FeatureJacobian
-from calib.objective import Prior, Problem
-from calib.optimize import calibrate
-from calib.parameters import Parameter, ParameterSpace
-from calib.targets import BoundTargets
+from calib.problem.model import FeatureJacobian
+from calib.problem.objective import Prior, Problem
+from calib.study.calibrate import calibrate
+from calib.problem.parameters import Parameter, ParameterSpace
+from calib.problem.targets import BoundTargets
 
 A = np.array([[38.9055, 13.8511, 0.0], [62.3576, 19.4646, 0.0]])   # d (f / sigma) / d ln p
 TRUTH = {"k1": math.exp(0.3), "k2": math.exp(-0.2), "c": math.exp(0.5)}

@@ -32,8 +32,8 @@ def test_the_parser_is_built_without_importing_a_heavy_library():
 
 def test_the_choices_written_out_for_the_parser_are_the_libraries_own():
     from calib.commands.simulate import FRICTION
-    from calib.reference_names import LAWS, MODEL_NAMES
-    from calib.reference_run import MODELS, law_for
+    from calib.tasks.reference_names import LAWS, MODEL_NAMES
+    from calib.tasks.reference_run import MODELS, law_for
     from model.rig.friction import FRICTION_KINDS
 
     assert FRICTION == FRICTION_KINDS

@@ -1,4 +1,4 @@
-"""A damaged, full, deleted or unreachable storage is named in one line with its fix (calib/storage_faults.py);
+"""A damaged, full, deleted or unreachable storage is named in one line with its fix (calib/study/storage_faults.py);
 a driver stops with what it committed, and a read command never creates or re-initialises a database."""
 from __future__ import annotations
 
@@ -14,9 +14,9 @@ import optuna
 import pytest
 from optuna.trial import TrialState
 
-from calib.runner import run_study
-from calib.storage import count_evaluations, open_storage
-from calib.study_spec import read_study_file
+from calib.study.runner import run_study
+from calib.study.storage import count_evaluations, open_storage
+from calib.study.spec import read_study_file
 from tests.calib.conftest import cli_command, small_study
 
 MODES = ["stick_mode_1_frequency", "stick_mode_2_frequency", "slip_drivetrain_frequency", "slip_brake_frequency"]
@@ -104,7 +104,7 @@ def test_a_full_disk_met_by_a_driver_is_one_line(tmp_path, cli, monkeypatch):
     writer at the sixth trial (the layer the real one reaches)."""
     import sqlalchemy
 
-    from calib.trial_store import RdbTrials
+    from calib.study.trial_store import RdbTrials
 
     path = small_study(tmp_path, name="full", method="optuna-random", n_trials=50, use=MODES)
     url = f"sqlite:///{tmp_path / 'f.db'}"
@@ -201,7 +201,7 @@ def test_sqlite_messages_are_classified(tmp_path, message, kind):
     """The words SQLite uses (sqlite3.OperationalError / DatabaseError, wrapped by SQLAlchemy)."""
     import sqlalchemy
 
-    from calib.storage_faults import classify
+    from calib.study.storage_faults import classify
 
     db = tmp_path / "x.db"
     db.write_bytes(b"")
@@ -215,7 +215,7 @@ def test_postgresql_states_are_classified():
     """By SQLSTATE where the server gives one (53100 disk full, class 08 connection, 57P admin shutdown)."""
     import psycopg.errors as pg
 
-    from calib.storage_faults import classify
+    from calib.study.storage_faults import classify
 
     url = "postgresql://calib@db/x"
     assert classify(pg.DiskFull("could not extend file"), url).kind == "full"

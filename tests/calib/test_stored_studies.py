@@ -12,9 +12,9 @@ import optuna
 import pytest
 from optuna.trial import TrialState
 
-from calib.runner import join_study, run_study
-from calib.storage import count_evaluations, open_storage
-from calib.study_spec import parse_study, read_study_file
+from calib.study.runner import join_study, run_study
+from calib.study.storage import count_evaluations, open_storage
+from calib.study.spec import parse_study, read_study_file
 from core.errors import InputError
 from tests.calib.conftest import SYNTHETIC, small_study
 
@@ -84,7 +84,7 @@ def test_creating_a_study_is_one_transaction(tmp_path, monkeypatch):
     the row first and then one transaction per attribute)."""
     import json
 
-    from calib.storage import create_study
+    from calib.study.storage import create_study
 
     url = f"sqlite:///{tmp_path / 'a.db'}"
     spec = read_study_file(small_study(tmp_path, name="atomic", n_trials=2, use=MODES), storage=url)
@@ -124,8 +124,8 @@ def test_a_half_created_study_is_named_listed_and_deletable(tmp_path, cli):
 
 
 def test_delete_refuses_a_study_in_use_unless_forced(tmp_path, cli):
-    from calib.leases import driver_lease
-    from calib.trial_store import trials_for
+    from calib.study.leases import driver_lease
+    from calib.study.trial_store import trials_for
 
     url = f"sqlite:///{tmp_path / 'd.db'}"
     study, _ = run_study(read_study_file(small_study(tmp_path, name="busy", n_trials=3, use=MODES), storage=url))
@@ -152,8 +152,8 @@ def test_delete_refuses_a_study_in_use_unless_forced(tmp_path, cli):
 def test_a_driver_whose_study_is_deleted_stops_in_one_line(tmp_path):
     """Deleted under a running driver (delete --force): the driver's next claim says so, it does not go
     on writing trials of a study that no longer exists."""
-    from calib.storage_faults import StorageFault
-    from calib.trial_store import trials_for
+    from calib.study.storage_faults import StorageFault
+    from calib.study.trial_store import trials_for
 
     url = f"sqlite:///{tmp_path / 'g.db'}"
     study, _ = run_study(read_study_file(small_study(tmp_path, name="gone", method="optuna-random", n_trials=2,

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from calib.models import build_model
-from calib.targets import load_targets
+from calib.problem.targets import load_targets
 from core.units import to_si
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -109,7 +109,7 @@ def test_display_units_go_through_the_grammar():
 
 
 def _display_error(spec):
-    from calib.display import display_units
+    from calib.present.display import display_units
     from core.errors import InputError
 
     try:

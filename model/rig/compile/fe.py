@@ -138,6 +138,8 @@ def build_fe(body: FlexBody, material: Material) -> FEModel:
         s = section_properties(mem)
         L = float(np.linalg.norm(X[j] - X[i]))
         ke, me = beam_element(L, material.E, G, material.density, s)
+        if mem.stiffness_scale != 1.0:
+            ke = ke * mem.stiffness_scale
         R = _rotation(X[i], X[j], None if mem.up is None else np.array(mem.up))
         T = np.kron(np.eye(4), R)
         idx = np.r_[6 * i:6 * i + 6, 6 * j:6 * j + 6]

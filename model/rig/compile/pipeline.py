@@ -23,6 +23,7 @@ sensors (acceleration = S @ z'').
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -238,8 +239,7 @@ def compile_structure(spec: S.RigSpec, effects=(), modes: int | str | None = Non
     for name, body in spec.flex.items():
         if not iface[name]:
             raise InputError(f"flexible body '{name}'", "must be connected to something", None, "add a joint or bushing", body.source)
-        fe = build_fe(body, spec.materials[body.material])
-        cb[name] = reduce(fe, iface[name], body.modes if modes is None else modes)
+        cb[name] = _reduced(body, spec.materials[body.material], tuple(iface[name]), body.modes if modes is None else modes)
     L = Layout(groups, owner, cb)
     n = L.n
     M, K, C = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
@@ -312,6 +312,15 @@ def compile_structure(spec: S.RigSpec, effects=(), modes: int | str | None = Non
     return Structure(spec, effects, tuple(L.names), T, Mf, K_pre, C_pre, bushing_B, tuple(after),
                      tuple(cgeo), lock, Ts, f, g_wire_f, e_w, _sensor_rows(spec, L), cb,
                      {k: v.members for k, v in groups.items()}, M)
+
+
+@functools.lru_cache(maxsize=256)
+def _reduced(body: S.FlexBody, material, interface: tuple, modes) -> CBBody:
+    """The Craig-Bampton body of ``body`` (FE build + reduction), memoized: the two are ~70 % of a
+    compile and depend only on the body, its material, interface nodes and mode count (frozen specs),
+    so the many compiles of a diagnosis's modal search that leave a body alone reuse it. The arrays
+    are shared: nothing downstream writes into them."""
+    return reduce(build_fe(body, material), interface, modes)
 
 
 @one_blas_thread
@@ -427,8 +436,12 @@ def _static(spec, Ts, K0, f, g_rows):
         res = K0s @ y + G.T @ (law.k * d ** law.exponent) - fs
         if not (np.all(d > 0) and np.linalg.norm(res) <= 1e-8 * np.linalg.norm(fs)):
             raise EvaluationFailure("static equilibrium: Newton did not converge in 50 iterations")
+    d = G @ y
+    if np.any(d <= 0):   # the last step is not checked inside the loop (measured: a diagnosis job crashed on d ** 1.5)
+        raise EvaluationFailure(f"static equilibrium: a pad lost contact (penetration {d.min():.3g} m); check the "
+                                "chamber force direction")
     z = Ts @ y
-    return z, G @ y
+    return z, d
 
 
 def _sensor_rows(spec: S.RigSpec, L: Layout) -> np.ndarray:

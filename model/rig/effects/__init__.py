@@ -9,9 +9,10 @@ from __future__ import annotations
 
 from core.errors import InputError
 from model.rig.effects.base import ANALYSIS_PATHS, CATEGORIES, Effect, EffectParameter, build_registered
-from model.rig.effects.library import (LIBRARY, AddedMass, CompliantMount, FramedMount, FrictionLawOverride,
-                                       FrictionLevels, PadCompliance, PressureCalibration, PressureCentroid,
-                                       SlipVelocityDecay, StructuralStiffness, WireDamping)
+from model.rig.effects.library import (LIBRARY, AddedMass, CompliantFoundation, CompliantMount, FramedMount,
+                                       FrictionLawOverride, FrictionLevels, MemberStiffness, PadCompliance,
+                                       PressureCalibration, PressureCentroid, PressureLaw, SlipVelocityDecay,
+                                       StructuralDamping, StructuralStiffness, WireDamping)
 
 EFFECTS: dict[str, type[Effect]] = {cls.kind: cls for cls in LIBRARY}
 
@@ -73,7 +74,8 @@ def with_effect_values(effects, values: dict) -> tuple[Effect, ...]:
     return tuple(effects)
 
 
-__all__ = ["ANALYSIS_PATHS", "AddedMass", "CATEGORIES", "CompliantMount", "EFFECTS", "Effect", "EffectParameter",
-           "FramedMount", "FrictionLawOverride", "FrictionLevels", "PadCompliance", "PressureCalibration",
-           "PressureCentroid", "SlipVelocityDecay", "StructuralStiffness", "WireDamping", "apply_transforms",
+__all__ = ["ANALYSIS_PATHS", "AddedMass", "CATEGORIES", "CompliantFoundation", "CompliantMount", "EFFECTS", "Effect",
+           "EffectParameter", "FramedMount", "FrictionLawOverride", "FrictionLevels", "MemberStiffness", "PadCompliance",
+           "PressureCalibration", "PressureCentroid", "PressureLaw", "SlipVelocityDecay", "StructuralDamping",
+           "StructuralStiffness", "WireDamping", "apply_transforms",
            "build_effect", "check_effects", "effect_parameters", "split_values", "with_effect_values"]

@@ -40,6 +40,16 @@ def grounded_fixed_joints(spec) -> list[str]:
     return sorted(n for n, j in spec.joints.items() if j.type == "fixed" and "ground" in (j.a, j.b))
 
 
+def ground_attachments(spec):
+    """Grounded fixed joints (not the drive's), bushings and springs to ground, and their points (n, 3) m."""
+    joints = grounded_fixed_joints(spec)
+    bushings = [n for n, b in spec.bushings.items() if "ground" in (b.a, b.b)]
+    springs = [n for n, s in spec.springs.items() if "ground" in (s.a, s.b)]
+    points = [spec.joints[n].at for n in joints] + [spec.bushings[n].at for n in bushings]
+    points += [s.b_at if s.b == "ground" else s.a_at for s in (spec.springs[n] for n in springs)]
+    return joints, bushings, springs, np.array(points, float).reshape(-1, 3)
+
+
 def require_new_name(effect, spec, what: str = "an element") -> None:
     """InputError unless ``effect.name`` is free among the rig's bodies, bushings and springs and has
     no dot (a dot in an endpoint means ``<flex>.<node>``)."""

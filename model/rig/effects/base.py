@@ -32,7 +32,7 @@ from typing import ClassVar
 from core.errors import InputError
 
 CATEGORIES = ("added_mass", "compliant_mount", "structural_stiffness", "friction_law", "pad_compliance",
-              "wire_damping", "pressure_calibration", "pressure_distribution", "friction_variation")
+              "wire_damping", "pressure_calibration", "pressure_distribution", "friction_variation", "structural_damping")
 
 # what an effect can change: stick / slip linear states (modes), static pad load split, break-away
 # wire force (model.rig.compile.statics), the pad friction law of any kind (and its peak, the static

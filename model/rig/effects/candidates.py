@@ -14,14 +14,23 @@ name                             effect                        start (basis)
                                  node of the disc's bearing
 ``mount@<joint>``                compliant_mount per fixed      :data:`MOUNT_STIFFNESS` N/m,
                                  joint to ground (consoles)     :data:`MOUNT_ROTATIONAL_STIFFNESS` N*m/rad
+``foundation``                  compliant_foundation: one      :data:`FOUNDATION_STIFFNESS` N/m,
+                                 base under every ground        :data:`FOUNDATION_ROTATIONAL_STIFFNESS`
+                                 attachment                     N*m/rad, :data:`FOUNDATION_MASS` kg
 ``stiffness@<flex>``             structural_stiffness per       scale 1 (no change)
                                  flexible body
+``stiffness@<flex>.<group>``     member_stiffness per member    scale 1 (no change)
+                                 group (:func:`member_groups`)
+``damping``                      structural_damping (flexible   1, 1 (no change)
+                                 bodies, bushings)
 ``friction_levels``              mu_s scale, mu_d/mu_s ratio    1, the file's mu_d/mu_s (no change)
 ``slip_decay``                   slip_velocity_decay            0 s/m (no change)
 ``pad_compliance``               pad tangential stiffness       the file's value, else :data:`PAD_STIFFNESS`
 ``pressure_centroid``            r_e and arc offsets            0 m, 0 m (no change)
 ``wire_damping``                 eq. 4.9 coefficient scale      eq. 4.7 / the file's (3.166 for the thesis rig)
-``pressure_calibration``         chamber force scale            1 (the file's 2200 N; 8 bar gives 1.028)
+``pressure_law``                 chamber force gain and offset  1, 0 N (the file's 2200 N; 8 bar gives 1.028);
+                                 (pressure_calibration is its   the gain alone is pressure_calibration's
+                                 gain alone: not listed twice)  scale
 ===============================  ============================  =============================================
 
 Every start lies inside the effect's bounds. Starts are the best prior estimate: the thesis's own
@@ -37,8 +46,9 @@ import math
 from model.rig.compile.assemble import merge_rigid
 from model.rig.effects.base import Effect
 from model.rig.effects.contact import FrictionLevels, PadCompliance, PressureCentroid, SlipVelocityDecay
-from model.rig.effects.loads import WIRE_DAMPING_EQ_4_7, PressureCalibration, WireDamping
-from model.rig.effects.structural import AddedMass, CompliantMount, StructuralStiffness
+from model.rig.effects.loads import WIRE_DAMPING_EQ_4_7, PressureLaw, WireDamping
+from model.rig.effects.structural import (AddedMass, CompliantFoundation, CompliantMount, MemberStiffness,
+                                          StructuralDamping, StructuralStiffness, member_groups)
 from model.rig.effects import _edit
 from model.rig.spec.geometry import disc_joint
 
@@ -56,6 +66,9 @@ MOUNT_STIFFNESS = 1e7        # N/m, ESTIMATE: a bolted bracket on a welded steel
 MOUNT_ROTATIONAL_STIFFNESS = 1e5   # N*m/rad, ESTIMATE: MOUNT_STIFFNESS times (0.1 m bolt pattern)^2
 PAD_STIFFNESS = 1.14e7       # N/m, the rig file's estimate (normal law's tangent stiffness x G/E)
 PAD_DAMPING = 250.0          # N*s/m, the rig file's estimate (loss factor 0.2 of the pad on that spring)
+FOUNDATION_STIFFNESS = 1e8   # N/m, ESTIMATE: a welded frame clamped to a beam table, ~10x a bolted bracket
+FOUNDATION_ROTATIONAL_STIFFNESS = 1e7   # N*m/rad, ESTIMATE: FOUNDATION_STIFFNESS times (0.3 m clamp spacing)^2
+FOUNDATION_MASS = 40.0       # kg, ESTIMATE: the frame that moves with the suspension (the rig_frame twin's 40 kg)
 
 
 def _clip(effect_cls, field: str, value: float) -> float:
@@ -87,7 +100,10 @@ def candidate_effects(spec) -> tuple[Effect, ...]:
     out = _masses(spec)
     out += [CompliantMount(f"mount@{j}", j, MOUNT_STIFFNESS, MOUNT_ROTATIONAL_STIFFNESS)
             for j in _edit.grounded_fixed_joints(spec)]
+    out.append(CompliantFoundation("foundation", FOUNDATION_STIFFNESS, FOUNDATION_ROTATIONAL_STIFFNESS, FOUNDATION_MASS))
     out += [StructuralStiffness(f"stiffness@{b}", b, 1.0) for b in spec.flex]
+    out += [MemberStiffness(f"stiffness@{b}.{g}", b, g, 1.0) for b in spec.flex for g in member_groups(spec.flex[b])]
+    out.append(StructuralDamping("damping", 1.0, 1.0))
     f, law = spec.friction, spec.contact_law
     out.append(FrictionLevels("friction_levels", 1.0, _clip(FrictionLevels, "kinetic_ratio", f.mu_d / f.mu_s)))
     out.append(SlipVelocityDecay("slip_decay", 0.0))
@@ -99,5 +115,5 @@ def candidate_effects(spec) -> tuple[Effect, ...]:
     coefficient = spec.wire.damping_coefficient
     scale = WIRE_DAMPING_EQ_4_7 / coefficient if coefficient > 0 and math.isfinite(coefficient) else 1.0
     out.append(WireDamping("wire_damping", _clip(WireDamping, "scale", scale)))
-    out.append(PressureCalibration("pressure_calibration", 1.0))
+    out.append(PressureLaw("pressure_law", 1.0, 0.0))
     return tuple(out)

@@ -66,3 +66,34 @@ class PressureCalibration(Effect):
 
     def transform_spec(self, spec):
         return dataclasses.replace(spec, chamber=dataclasses.replace(spec.chamber, force=spec.chamber.force * self.scale))
+
+
+@dataclass(frozen=True)
+class PressureLaw(Effect):
+    """The chamber (brake) force as an affine law of the rig file's: ``gain * F - offset`` N (``offset``
+    N: a piston seal's drag, a transducer's zero; ``gain``: its calibration and the effective piston
+    area). The normal forces, the pads' contact stiffness and the break-away follow it; a law that
+    leaves no clamp force at a condition makes its static equilibrium fail there."""
+    name: str
+    gain: float
+    offset: float = 0.0
+
+    kind = "pressure_law"
+    category = "pressure_calibration"
+    story = ("thesis sec. 3.1 and 4.3.2: the pressure is set by screwing a pin into the brake pipe and read by a "
+             "transducer; the piston seal holds some of the force back, and 8 bar on r_p = 30 mm is 2262 N where "
+             "the model uses 2200 N")
+    parameter_fields = ("gain", "offset")
+    units = {"gain": "", "offset": "N"}
+    bounds = {"gain": (0.5, 1.5), "offset": (-1000.0, 1000.0)}
+    scales = {"gain": "lin", "offset": "lin"}
+    meanings = {"gain": "chamber force per rig-file force", "offset": "force taken off at every pressure"}
+    reaches = ("stick_modes", "slip_modes", "break_away", "adams_run", "switch_run")
+
+    @property
+    def location(self) -> str:
+        return "chamber"
+
+    def transform_spec(self, spec):
+        ch = spec.chamber
+        return dataclasses.replace(spec, chamber=dataclasses.replace(ch, force=self.gain * ch.force - self.offset))

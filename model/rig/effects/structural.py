@@ -175,3 +175,164 @@ class StructuralStiffness(Effect):
 
     def transform_spec(self, spec):
         return _edit.with_flex(spec, self.body, stiffness_scale=spec.flex[self.body].stiffness_scale * self.scale)
+
+
+@dataclass(frozen=True)
+class CompliantFoundation(Effect):
+    """The rig's foundation: one rigid base of ``base_mass`` kg (inertia of a solid box spanning every
+    ground attachment of the suspension) that carries all of them -- the consoles' fixed joints, the
+    bushings and springs to ground, not the drive's cylinder -- on one bushing to ground at their
+    centroid: ``stiffness`` N/m per axis, ``rotational_stiffness`` N*m/rad per rotation (global axes,
+    undamped). The base and its bushing are named after the effect. Where a mount softens one console,
+    this moves them all together (a frame on a table)."""
+    name: str
+    stiffness: float
+    rotational_stiffness: float
+    base_mass: float = 40.0
+
+    kind = "compliant_foundation"
+    category = "compliant_mount"
+    story = _MOUNT_STORY + "; the frame carries every console, the strut and the LCA bushings together"
+    parameter_fields = ("stiffness", "rotational_stiffness", "base_mass")
+    units = {"stiffness": "N/m", "rotational_stiffness": "N*m/rad", "base_mass": "kg"}
+    bounds = {"stiffness": (1e4, 1e12), "rotational_stiffness": (1e2, 1e12), "base_mass": (0.1, 1000.0)}
+    meanings = {"stiffness": "translational stiffness of the base to ground per axis",
+                "rotational_stiffness": "rotational stiffness of the base to ground per axis",
+                "base_mass": "mass of the base that moves with the suspension"}
+    reaches = _MOUNT
+
+    @property
+    def location(self) -> str:
+        return "ground"
+
+    def check(self, spec) -> None:
+        if _edit.ground_attachments(spec)[3].shape[0] < 2:
+            raise InputError(f"effect '{self.name}' (compliant_foundation)", "needs at least two ground attachments",
+                             len(_edit.ground_attachments(spec)[3]), "use a rig whose suspension is fixed to ground")
+        _edit.require_new_name(self, spec, "a rigid body and a bushing")
+
+    def transform_spec(self, spec):
+        joints, bushings, springs, pts = _edit.ground_attachments(spec)
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        size, com = np.maximum(hi - lo, 0.05), pts.mean(axis=0)
+        inertia = self.base_mass / 12.0 * np.diag([size[1] ** 2 + size[2] ** 2, size[0] ** 2 + size[2] ** 2,
+                                                   size[0] ** 2 + size[1] ** 2])
+        spec = _edit.with_rigid(spec, S.RigidBody(self.name, self.base_mass, tuple(com), tuple(inertia.ravel()),
+                                                  f"effect '{self.name}'"))
+        spec = _edit.ground_replaced(spec, self.name, joints, bushings, springs)
+        return _edit.with_bushing(spec, self.name, f"foundation {self.name}", self.name, "ground", tuple(com),
+                                  (self.stiffness,) * 3 + (self.rotational_stiffness,) * 3, (0.0,) * 6,
+                                  f"effect '{self.name}'")
+
+
+def member_groups(body) -> dict[str, tuple[tuple[str, str], ...]]:
+    """{label: ((a, b), ...)} the member groups of flexible ``body``: the branches from its most connected
+    node (every member there starts one; a branch holds what is reachable without passing that node
+    again), labelled by the branch's first far node. A body whose branches are one (a triangle, a rod)
+    has no groups: its stiffness scale is the whole body's."""
+    deg = {}
+    for m in body.members:
+        deg[m.a] = deg.get(m.a, 0) + 1
+        deg[m.b] = deg.get(m.b, 0) + 1
+    if len(body.members) < 2:
+        return {}
+    hub = max(deg, key=lambda n: (deg[n], -list(deg).index(n)))
+    members = [(m.a, m.b) for m in body.members]
+    unseen = set(range(len(members)))
+    groups = {}
+    for i, (a, b) in enumerate(members):
+        if i not in unseen or hub not in (a, b):
+            continue
+        far = b if a == hub else a
+        group, frontier = {i}, [far]
+        unseen.discard(i)
+        while frontier:
+            node = frontier.pop()
+            for j in list(unseen):
+                x, y = members[j]
+                if node in (x, y):
+                    group.add(j)
+                    unseen.discard(j)
+                    other = y if x == node else x
+                    if other != hub:
+                        frontier.append(other)
+        groups[far] = tuple(members[j] for j in sorted(group))
+    return groups if len(groups) > 1 else {}
+
+
+@dataclass(frozen=True)
+class MemberStiffness(Effect):
+    """The stiffness of the member group ``group`` of flexible body ``body`` (:func:`member_groups`)
+    multiplied by ``scale``, mass unchanged: one arm, the carrier or the upright of a cast part softer
+    than beam theory of its section, the rest of the body as it is."""
+    name: str
+    body: str
+    group: str
+    scale: float
+
+    kind = "member_stiffness"
+    category = "structural_stiffness"
+    story = ("thesis sec. 5.1.2 and discussion B: the flexible bodies are reduced models of cast and forged parts; "
+             "a beam frame's sections are estimates, and a cast arm, hub or carrier differs from its beam on its own")
+    parameter_fields = ("scale",)
+    units = {"scale": ""}
+    bounds = {"scale": (0.1, 10.0)}
+    meanings = {"scale": "factor on the member group's element stiffness"}
+    reaches = _STRUCTURE
+
+    @property
+    def location(self) -> str:
+        return f"{self.body}:{self.group}"
+
+    def check(self, spec) -> None:
+        if self.body not in spec.flex:
+            raise InputError(f"effect '{self.name}' (member_stiffness) on '{self.body}'", "must name a flexible body",
+                             self.body, f"use one of {sorted(spec.flex)}")
+        groups = member_groups(spec.flex[self.body])
+        if self.group not in groups:
+            raise InputError(f"effect '{self.name}' (member_stiffness) on '{self.body}'", "group must be one of the "
+                             "body's member groups", self.group, f"use one of {sorted(groups)}")
+
+    def transform_spec(self, spec):
+        import dataclasses
+
+        body = spec.flex[self.body]
+        members = set(member_groups(body)[self.group])
+        new = tuple(dataclasses.replace(m, stiffness_scale=m.stiffness_scale * self.scale) if (m.a, m.b) in members
+                    else m for m in body.members)
+        return _edit.with_flex(spec, self.body, members=new)
+
+
+@dataclass(frozen=True)
+class StructuralDamping(Effect):
+    """Damping at two places of the structure: the flexible bodies' stiffness-proportional damping
+    (beta, C = beta K) multiplied by ``flex_scale`` and every bushing's damping (all six axes)
+    multiplied by ``bushing_scale``. Stiffness and statics unchanged."""
+    name: str
+    flex_scale: float
+    bushing_scale: float
+
+    kind = "structural_damping"
+    category = "structural_damping"
+    story = ("thesis Tables 5.4/6.2: the bushings' damping is ~1 % of critical at the primary modes (rubber's loss "
+             "factor is 0.1-0.3); sec. 5.1.2: the flexible bodies' damping is a stiffness-proportional estimate; "
+             "Table 6.1: mode B's damping ratio 0.033 in ADAMS")
+    parameter_fields = ("flex_scale", "bushing_scale")
+    units = {"flex_scale": "", "bushing_scale": ""}
+    bounds = {"flex_scale": (0.05, 20.0), "bushing_scale": (0.05, 20.0)}
+    meanings = {"flex_scale": "factor on the flexible bodies' stiffness-proportional damping",
+                "bushing_scale": "factor on every bushing's damping"}
+    reaches = ("stick_modes", "slip_modes", "adams_run", "switch_run")   # no damping in the statics
+
+    @property
+    def location(self) -> str:
+        return "structure"
+
+    def transform_spec(self, spec):
+        for n, b in spec.flex.items():
+            spec = _edit.with_flex(spec, n, stiffness_damping=b.stiffness_damping * self.flex_scale)
+        for n in spec.bushings:
+            v = spec.bushing_values(n)
+            spec = _edit.with_bushing_values(spec, n, S.BushingValues(v.k, tuple(self.bushing_scale * c for c in v.c),
+                                                                      v.source))
+        return spec

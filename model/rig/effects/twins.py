@@ -26,8 +26,9 @@ kind                         answer                  physics
                                                      path, eq. 5.2 run and slip state included (the
                                                      candidate: the stick spring of statics, stick
                                                      state and switch run only)
-``bushing_loss_factor``      outside                 rubber hysteresis: every bushing's damping
+``bushing_loss_factor``      structural_damping      rubber hysteresis: every bushing's damping
                                                      eta k / (2 pi f_ref) instead of Table 5.4/6.2's
+                                                     (the candidate: a factor on the table's damping)
 ``guide_pin_compliance``     outside                 the caliper's guide-pin joints replaced by rubber
                                                      sleeves (bushings free along and about the pin)
 ``drive_compliance``         outside                 cylinder rod, load cell and clamps in series with
@@ -53,7 +54,8 @@ from model.rig.effects.base import STRUCTURAL_PATHS, Effect, build_registered
 from model.rig.spec import types as S
 from model.rig.spec.geometry import contact_directions, disc_joint
 
-TWIN_ANSWERS = ("added_mass", "compliant_mount", "friction_law", "pad_compliance", "outside")
+TWIN_ANSWERS = ("added_mass", "compliant_mount", "friction_law", "pad_compliance", "structural_stiffness",
+                "pressure_calibration", "structural_damping", "outside")
 FRAME_MARGIN = 0.1            # m, ESTIMATE: the frame reaches this far beyond its outermost attachment
 LAYER_NORMAL_STIFFNESS = 1e11  # N/m: ~3000x the pads' normal contact stiffness (2.97e7 N/m at 2200 N)
 LAYER_RADIUS = 0.02           # m: the pad's half-width, the lever of the layer's rotational stiffness
@@ -97,9 +99,9 @@ class BearingBody(Twin):
         return self.node
 
     def check(self, spec) -> None:
-        if "." not in self.node or not _edit.endpoint_exists(spec, self.node):
-            raise InputError(f"twin '{self.name}' (bearing_body) on '{self.node}'", "must name '<flex>.<node>'",
-                             self.node, "use a flexible node, e.g. knuckle.hub")
+        if not _edit.endpoint_exists(spec, self.node):
+            raise InputError(f"twin '{self.name}' ({self.kind}) on '{self.node}'", "must name '<flex>.<node>' or a rigid "
+                             "body", self.node, "use a flexible node, e.g. knuckle.hub, or a rigid body, e.g. caliper")
         _edit.require_new_name(self, spec, "a rigid body")
 
     def transform_spec(self, spec):
@@ -109,16 +111,6 @@ class BearingBody(Twin):
         kr = self.stiffness * self.radius ** 2
         return _edit.with_bushing(spec, self.name, f"seat of {self.name}", self.node, self.name, at,
                                   (self.stiffness,) * 3 + (kr,) * 3, (0.0,) * 6, _source(self))
-
-
-def _ground_attachments(spec):
-    """Grounded fixed joints (not the drive's), bushings and springs to ground, and their points (n, 3) m."""
-    joints = _edit.grounded_fixed_joints(spec)
-    bushings = [n for n, b in spec.bushings.items() if "ground" in (b.a, b.b)]
-    springs = [n for n, s in spec.springs.items() if "ground" in (s.a, s.b)]
-    points = [spec.joints[n].at for n in joints] + [spec.bushings[n].at for n in bushings]
-    points += [s.b_at if s.b == "ground" else s.a_at for s in (spec.springs[n] for n in springs)]
-    return joints, bushings, springs, np.array(points, float)
 
 
 @dataclass(frozen=True)
@@ -150,13 +142,13 @@ class RigFrame(Twin):
         return "ground"
 
     def check(self, spec) -> None:
-        if _ground_attachments(spec)[3].shape[0] < 2:
+        if _edit.ground_attachments(spec)[3].shape[0] < 2:
             raise InputError(f"twin '{self.name}' (rig_frame)", "needs at least two ground attachments to span",
-                             len(_ground_attachments(spec)[3]), "use a rig whose suspension is fixed to ground")
+                             len(_edit.ground_attachments(spec)[3]), "use a rig whose suspension is fixed to ground")
         _edit.require_new_name(self, spec, "a rigid body and its clamps' prefix")
 
     def transform_spec(self, spec):
-        joints, bushings, springs, pts = _ground_attachments(spec)
+        joints, bushings, springs, pts = _edit.ground_attachments(spec)
         lo, hi = pts.min(axis=0) - FRAME_MARGIN, pts.max(axis=0) + FRAME_MARGIN
         size, com = hi - lo, 0.5 * (lo + hi)
         inertia = self.mass / 12.0 * np.diag([size[1] ** 2 + size[2] ** 2, size[0] ** 2 + size[2] ** 2,
@@ -269,8 +261,8 @@ class BushingLossFactor(Twin):
     reference_frequency: float
 
     kind = "bushing_loss_factor"
-    category = "bushing_damping"
-    answer = "outside"
+    category = "structural_damping"
+    answer = "structural_damping"     # the library's structural_damping scales the bushings' damping (simpler form)
     story = ("thesis Tables 5.4/6.2: the bushings' damping is ~1 % of critical at the primary modes, rubber's loss "
              "factor is 0.1-0.3; Table 6.1: ADAMS's mode B damping ratio 0.033")
     parameter_fields = ("loss_factor", "reference_frequency")
@@ -366,8 +358,159 @@ class DriveCompliance(Twin):
         return dataclasses.replace(spec, wire=wire)
 
 
+@dataclass(frozen=True)
+class Resonator(Twin):
+    """A loose part on a soft seat: a rigid body of ``mass`` kg (a 20 mm sphere's inertia) at ``node``
+    (a flexible node or a rigid body) on a bushing whose translational stiffness puts its own
+    resonance at ``frequency`` Hz (``mass (2 pi f)^2`` per axis; rotations 100x stiffer per m^2 at
+    20 mm): a bracket, a cable loom or a sensor block whose mode sits among the rig's. Outside the
+    library: no candidate adds a mode of its own in the band (a point mass is its limit far below the
+    resonance)."""
+    name: str
+    node: str
+    mass: float
+    frequency: float
+
+    kind = "resonator"
+    category = "added_dof"
+    answer = "outside"
+    story = "thesis sec. 3.1: sensors, cables and brackets are bolted to the rig; none is in the model"
+    parameter_fields = ("mass", "frequency")
+    units = {"mass": "kg", "frequency": "Hz"}
+    bounds = {"mass": (1e-3, 20.0), "frequency": (1.0, 1e5)}
+    reaches = ("stick_modes", "slip_modes", "adams_run", "switch_run")
+
+    @property
+    def location(self) -> str:
+        return self.node
+
+    def check(self, spec) -> None:
+        BearingBody.check(self, spec)
+
+    def transform_spec(self, spec):
+        at = tuple(_edit.endpoint_point(spec, self.node))
+        r = 0.02
+        spec = _edit.with_rigid(spec, S.RigidBody(self.name, self.mass, at, tuple((0.4 * self.mass * r * r * np.eye(3)).ravel()),
+                                                  _source(self)))
+        k = self.mass * (2 * np.pi * self.frequency) ** 2
+        return _edit.with_bushing(spec, self.name, f"seat of {self.name}", self.node, self.name, at,
+                                  (k,) * 3 + (100.0 * k * r * r,) * 3, (0.0,) * 6, _source(self))
+
+
+@dataclass(frozen=True)
+class BallJointCompliance(Twin):
+    """The suspension's spherical joints (ball joints) replaced by bushings of ``stiffness`` N/m per
+    axis, rotations free (a worn or rubber-mounted ball joint). Bushings keep the joints' names.
+    Outside the library: no candidate softens a joint (a mount softens a joint to ground)."""
+    name: str
+    stiffness: float
+
+    kind = "ball_joint_compliance"
+    category = "joint_compliance"
+    answer = "outside"
+    story = "thesis sec. 5.2.1: joints 'overvalue' the structural stiffness; the ball joints are ideal in the model"
+    parameter_fields = ("stiffness",)
+    units = {"stiffness": "N/m"}
+    bounds = {"stiffness": (1e5, 1e11)}
+    # outside the loop that splits the wire load between the pads (the split moves by 9e-12, round-off)
+    reaches = ("stick_modes", "slip_modes", "adams_run", "switch_run")
+
+    @property
+    def location(self) -> str:
+        return "ball joints"
+
+    def _joints(self, spec) -> list[str]:
+        return [n for n, j in spec.joints.items() if j.type == "spherical"]
+
+    def check(self, spec) -> None:
+        if not self._joints(spec) or set(self._joints(spec)) & set(spec.bushings):
+            raise InputError(f"twin '{self.name}' (ball_joint_compliance)", "needs spherical joints whose names are "
+                             "not bushings", self._joints(spec), "use a rig with ball joints")
+
+    def transform_spec(self, spec):
+        names = self._joints(spec)
+        joints = [spec.joints[n] for n in names]
+        spec = _edit.with_joints(spec, drop=names)
+        for j in joints:
+            spec = _edit.with_bushing(spec, j.name, f"ball joint {j.name}", j.a, j.b, j.at,
+                                      (self.stiffness,) * 3 + (0.0,) * 3, (0.0,) * 6, _source(self))
+        return spec
+
+
+@dataclass(frozen=True)
+class SectionScale(Twin):
+    """The members ``members`` ((a, b), ...) of flexible body ``body`` with their section scaled by
+    ``section_scale`` in every dimension (bending ~ scale^4, axial ~ scale^2; the body's mass is kept:
+    :func:`model.rig.compile.fe.build_fe` scales the density to it, so mass moves between members):
+    part of a cast body thinner or thicker than its beam frame. The library's nearest candidates scale
+    a member group's stiffness (``member_stiffness``) or the whole body's (``structural_stiffness``)."""
+    name: str
+    body: str
+    members: tuple
+    section_scale: float
+
+    kind = "section_scale"
+    category = "structural_stiffness"
+    answer = "structural_stiffness"
+    story = "thesis sec. 5.1.2: the flexible bodies come from CAD the thesis did not make"
+    parameter_fields = ("section_scale",)
+    units = {"section_scale": ""}
+    bounds = {"section_scale": (0.3, 2.0)}
+    reaches = _STRUCTURE
+
+    @property
+    def location(self) -> str:
+        return self.body
+
+    def check(self, spec) -> None:
+        if self.body not in spec.flex:
+            raise InputError(f"twin '{self.name}' (section_scale)", "must name a flexible body", self.body,
+                             f"use one of {sorted(spec.flex)}")
+        have = {(m.a, m.b) for m in spec.flex[self.body].members}
+        missing = [m for m in self.members if tuple(m) not in have]
+        if missing:
+            raise InputError(f"twin '{self.name}' (section_scale)", f"members must be members of '{self.body}'",
+                             missing, f"use some of {sorted(have)}")
+
+    def transform_spec(self, spec):
+        body = spec.flex[self.body]
+        chosen = {tuple(m) for m in self.members}
+        new = tuple(dataclasses.replace(m, dims=tuple((k, v * self.section_scale) for k, v in m.dims))
+                    if (m.a, m.b) in chosen else m for m in body.members)
+        return _edit.with_flex(spec, self.body, members=new)
+
+
+@dataclass(frozen=True)
+class SealDrag(Twin):
+    """The piston seal takes ``drag`` N off the chamber force at 8 bar, growing with the square root of
+    the pressure (an elastomer lip pressed harder): ``F = p A - drag sqrt(p / 8 bar)``. The library's
+    ``pressure_law`` is affine in the force (gain and offset), ``pressure_calibration`` a factor."""
+    name: str
+    drag: float
+
+    kind = "seal_drag"
+    category = "pressure_calibration"
+    answer = "pressure_calibration"
+    story = "thesis sec. 3.1: the pressure is set by screwing a pin into the brake pipe; the piston seal holds some back"
+    parameter_fields = ("drag",)
+    units = {"drag": "N"}
+    bounds = {"drag": (0.0, 1000.0)}
+    scales = {"drag": "lin"}
+    reaches = ("stick_modes", "slip_modes", "break_away", "adams_run", "switch_run")
+
+    @property
+    def location(self) -> str:
+        return "chamber"
+
+    def transform_spec(self, spec):
+        ch = spec.chamber
+        p = ch.pressure or (ch.force / ch.area if ch.area else 8e5)     # Pa: the condition's (operating_overrides)
+        return dataclasses.replace(spec, chamber=dataclasses.replace(ch, force=ch.force - self.drag * np.sqrt(p / 8e5)))
+
+
 TWINS: dict[str, type[Twin]] = {cls.kind: cls for cls in (BearingBody, RigFrame, StribeckFriction, PadLayer,
-                                                           BushingLossFactor, GuidePinCompliance, DriveCompliance)}
+                                                           BushingLossFactor, GuidePinCompliance, DriveCompliance,
+                                                           Resonator, BallJointCompliance, SectionScale, SealDrag)}
 
 
 def build_twin(kind: str, name: str, **fields) -> Twin:
@@ -397,12 +540,21 @@ def default_twins(spec) -> tuple[Twin, ...]:
     - ``pad_layer``: 1.14e7 N/m, 250 N*s/m (the rig file's pad-stick estimate, now in series), 0.02 kg;
     - ``rubber_bushings``: loss factor 0.15 at 40 Hz (between modes A and B);
     - ``guide_pins``: 2e7 N/m across, 2000 N*m/rad tilt (rubber-sleeved steel pins);
-    - ``drive_compliance``: 2e6 N/m in series (the wire's 3.5e5 N/m drops by 15 %).
+    - ``drive_compliance``: 2e6 N/m in series (the wire's 3.5e5 N/m drops by 15 %);
+    - ``resonator``: 0.3 kg at the bearing's node with its own mode at 90 Hz (a sensor block on a bracket);
+    - ``ball_joints``: 5e7 N/m per axis (a rubber-mounted ball joint; steel ones are ~1e8-1e9);
+    - ``upright``: the first flexible body's members from its first node thinner by 0.85 in section;
+    - ``seal``: 150 N of seal drag at 8 bar.
     """
     hub = disc_joint(spec)
     node = next((e for e in (hub.a, hub.b) if "." in e), None)
-    out = [] if node is None else [BearingBody("hub_bearing", node, 1.2, 0.04, 2e8)]
+    out = [] if node is None else [BearingBody("hub_bearing", node, 1.2, 0.04, 2e8),
+                                   Resonator("resonator", node, 0.3, 90.0)]
     out += [RigFrame("rig_frame", 40.0, 5e7, 2000.0), StribeckFriction("stribeck", 2e-3, 0.05),
             PadLayer("pad_layer", 1.14e7, 250.0, 0.02), BushingLossFactor("rubber_bushings", 0.15, 40.0),
-            GuidePinCompliance("guide_pins", 2e7, 2000.0), DriveCompliance("drive_compliance", 2e6)]
+            GuidePinCompliance("guide_pins", 2e7, 2000.0), DriveCompliance("drive_compliance", 2e6),
+            BallJointCompliance("ball_joints", 5e7), SealDrag("seal", 150.0)]
+    body = max(spec.flex.values(), key=lambda b: len(b.members))
+    first = body.members[0].a
+    out.append(SectionScale("upright", body.name, tuple((m.a, m.b) for m in body.members if first in (m.a, m.b)), 0.85))
     return tuple(out)

@@ -137,6 +137,13 @@ def reduce_rig(model, cutoff_hz: float | None = 400.0, static_correction: bool =
     lam, U = np.linalg.eigh(0.5 * (Mb + Mb.T))
     ok = lam > 1e-10 * lam.max()
     basis = basis @ (U[:, ok] / np.sqrt(lam[ok]))
+    # with a high cut-off the static-correction columns are nearly dependent on the modes and one pass
+    # leaves |M - I| above the exact path's 1e-6 (seen at 800 and 1000 Hz: "must have M = I"); a second
+    # pass on what is left fixes it; at 400 Hz one pass already meets 1e-9 and the basis is untouched
+    Mb = basis.T @ fr.M @ basis
+    if not np.allclose(Mb, np.eye(Mb.shape[0]), rtol=0, atol=1e-9):
+        lam, U = np.linalg.eigh(0.5 * (Mb + Mb.T))
+        basis = basis @ (U / np.sqrt(lam))
     Kb = basis.T @ fr.K @ basis
     w2, V = np.linalg.eigh(0.5 * (Kb + Kb.T))
     return reduce_on_basis(model, basis @ V, cutoff_hz, np.sqrt(np.abs(w2)) / (2 * np.pi))

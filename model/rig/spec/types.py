@@ -70,13 +70,16 @@ class RigidBody:
 
 @dataclass(frozen=True)
 class Member:
-    """A straight beam between two nodes, meshed with ``elements`` 3D Euler-Bernoulli elements."""
+    """A straight beam between two nodes, meshed with ``elements`` 3D Euler-Bernoulli elements;
+    ``stiffness_scale`` (-) multiplies its element stiffness (not its mass): a member group softer or
+    stiffer than beam theory of its section (the ``member_stiffness`` effect; 1 in rig files)."""
     a: str
     b: str
     section: str
     dims: tuple[tuple[str, float], ...]   # (("d", 0.016),) in m
     elements: int
     up: Vec3 | None = None
+    stiffness_scale: float = 1.0
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,10 @@ def test_simulate_writes_dataset_summary_and_plots(tmp_path, capsys):
     doc = json.loads(capsys.readouterr().out)
     for key in ("dataset", "summary", "time_histories", "angular_velocities", "phase_plot", "caliper_z_spectrum"):
         assert (tmp_path / "run").joinpath(doc["files"][key].split("/run/")[-1]).exists(), key
-    assert doc["bushings"] == "thesis-calibrated" and doc["friction"] == "adams"
+    from calib.common.baseline import BASELINE
+
+    # every default is the one baseline (issue 17 item 1: nominal bushings, switch law), not eq. 5.2
+    assert (doc["bushings"], doc["friction"]) == (BASELINE.bushings, BASELINE.friction) == ("nominal", "switch")
     assert doc["thesis"]["adams_f_ss_hz"] == 3.61                      # sec. 6.1
     assert doc["breakaway_wire_force_n"]["gross"] == pytest.approx(1139, rel=0.01)  # 2 mu_s N r_e / r_d
     assert json.loads((out / "summary.json").read_text())["duration_s"] == pytest.approx(0.4)

@@ -93,7 +93,7 @@ def test_two_axis_sensors_give_the_same_ods(synthetic_run, tmp_path):
 
 def test_frf_finds_the_modes_and_writes_targets(synthetic_run, tmp_path, cli):
     from calib.data.dataset import save_dataset
-    from calib.targets import load_targets
+    from calib.problem.targets import load_targets
 
     ds, _ = synthetic_run
     save_dataset(ds, tmp_path / "ds")

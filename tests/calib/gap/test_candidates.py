@@ -50,7 +50,7 @@ def test_dx_ds_is_the_derivative_of_the_internal_coordinate(cands):
     a = cands["mass@knuckle.hub"].directions[0][0]
     # amount rule on a log-scale parameter: x = ln(s a), dx/ds = 1/s
     assert a.dx_ds(2.0) == pytest.approx(0.5, rel=1e-6)
-    b = cands["pressure_calibration"].directions[0][0]
+    b = cands["pressure_law"].directions[0][0]          # the gain
     # offset rule on a lin-scale parameter: x = v / range, dv/ds = 0.05 range
     assert b.dx_ds(0.0) == pytest.approx(0.05, rel=1e-6)
 

@@ -27,10 +27,27 @@ def test_uncertainty_combines_measurement_model_spread_and_floor():
 def test_a_mode_the_model_lacks_counts_once_and_a_missing_cycle_feature_is_flagged():
     m = {"stick_mode_frequency@ERA#0": Measured("stick_mode_frequency", "ERA", 31.5, 0.001, "Hz"),
          "stick_mode_damping@ERA#0": Measured("stick_mode_damping", "ERA", 0.006, 0.0001, "dimensionless"),
-         "stick_mode_mac@ERA#0": Measured("stick_mode_mac", "ERA", 1.0, 0.0, "dimensionless")}
-    rows = rows_for("c", m, ensemble([{"peak_rod_force@F": 1000.0}]), {}, False)
-    assert [r.key for r in rows] == ["stick_mode_frequency@ERA#0", "peak_rod_force@F"]
-    assert rows[0].z == MISSING_Z and rows[1].z == -MISSING_Z
+         "stick_mode_mac@ERA#0": Measured("stick_mode_mac", "ERA", 1.0, 0.0, "dimensionless"),
+         "stick_slip_frequency@F": Measured("stick_slip_frequency", "F", 3.5, 0.01, "Hz")}
+    rows = rows_for("c", m, ensemble([{"stick_slip_frequency@F": 3.5, "peak_rod_force@F": 1000.0}]), {}, False)
+    assert [r.key for r in rows] == ["stick_mode_frequency@ERA#0", "stick_slip_frequency@F", "peak_rod_force@F"]
+    assert rows[0].z == MISSING_Z and rows[2].z == -MISSING_Z
+
+
+def test_stick_slip_presence_is_a_binary_row_and_replaces_the_cycle_rows_of_a_side_without_it():
+    """Issue 16 item 6: presence with a probability from the replicates, not a fixed penalty z."""
+    from calib.gap.compare import presence_probability, presence_row
+
+    m = {"stick_slip_frequency@F": Measured("stick_slip_frequency", "F", 3.5, 0.01, "Hz"),
+         "band_level_10_80hz@a1": Measured("band_level_10_80hz", "a1", 20.0, 0.3, "dB re 1 m/s^2")}
+    none = ensemble([{"band_level_10_80hz@a1": 19.0}] * 3, presence=[False] * 3)
+    rows = rows_for("c", m, none, {}, False)
+    assert [r.key for r in rows] == ["band_level_10_80hz@a1"]          # no MISSING_Z row for f_ss
+    assert presence_probability(none) == pytest.approx(0.5 / 4)        # Jeffreys: 0 of 3 runs
+    r = presence_row("c", True, none, False)
+    # measured stick-slip where 0 of 3 runs had it: p = 0.125, two-sided normal quantile 1.534 (tables)
+    assert r.z == pytest.approx(1.5341, abs=1e-4) and r.measured == 1.0
+    assert presence_row("c", True, ensemble([{}] * 3, presence=[True] * 3), False).z < 0.2
 
 
 def test_spread_is_pooled_per_family_relative_for_frequencies():
@@ -67,3 +84,29 @@ def test_modal_cut_off_moves_the_stick_modes_less_than_the_detection_floor_says(
         change = min(abs(f / g - 1) for g, _ in found[800.0])
         # lightly damped modes (< 2 %): < 0.015 %; the 3 %-damped 66 Hz mode: 0.17 % (docstring)
         assert change < (1.5e-4 if z < 0.02 else 2.5e-3)
+
+
+def test_a_regime_family_takes_its_own_conditions_spread_and_its_runs_as_witnesses():
+    # synthetic: band levels at 3 sensors, 3 runs per condition; at "irregular" every sensor moves with
+    # the regime by +-0.5 dB together, at "locked" the runs agree to 0.01 dB; stick-mode frequencies
+    # (not a regime family) spread alike at both and stay pooled
+    from calib.gap.compare import pooled_dof
+
+    keys = [f"band_level_10_80hz@a{i}" for i in (1, 2, 3)]
+    measured = {c: {**{k: Measured("band_level_10_80hz", k[-2:], 20.0, 0.0, "dB") for k in keys},
+                    "stick_mode_frequency@ERA#0": Measured("stick_mode_frequency", "ERA", 31.5, 0.0, "Hz")}
+                for c in ("irregular", "locked")}
+    runs = {"irregular": [-0.5, 0.0, 0.5], "locked": [-0.01, 0.0, 0.01]}
+    ens = {c: ensemble([{**{k: 20.0 + d for k in keys}, "stick_mode_frequency@ERA#0": 31.5 * (1 + 1e-3 * j)}
+                        for j, d in zip((-1, 0, 1), runs[c])]) for c in runs}
+    s = pooled_spread(measured, ens)
+    assert s[("irregular", keys[0])] == pytest.approx(0.5, rel=1e-12)            # its own sd (0.5 dB)
+    glob = math.sqrt((0.5 ** 2 + 0.01 ** 2) / 2)                                   # the pooled sd, equal dof
+    assert s[("locked", keys[0])] == pytest.approx(glob, rel=1e-12)               # at least the pooled one
+    assert s[("irregular", "stick_mode_frequency@ERA#0")] == pytest.approx(s[("locked", "stick_mode_frequency@ERA#0")],
+                                                                              rel=1e-3)
+    dof = pooled_dof(measured, ens)
+    assert dof[("irregular", "band_level")] == 2          # three runs: one witness per run, not per sensor
+    assert ("locked", "band_level") not in dof and dof["band_level"] == 2 * 3 * 2
+    rows = rows_for("irregular", measured["irregular"], ens["irregular"], s, False, dof=dof)
+    assert {r.dof for r in rows if r.feature.startswith("band_level")} == {2}

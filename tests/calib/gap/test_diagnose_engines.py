@@ -1,4 +1,4 @@
-"""calib diagnose gives the same JSON document whichever engine runs its simulations (calib/executor.py):
+"""calib diagnose gives the same JSON document whichever engine runs its simulations (calib/common/executor.py):
 a local pool of 2 processes and a dask LocalCluster of 2 workers (tests/calib/conftest.py)."""
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import json
 
 def _document(rig_datasets, **engine) -> dict:
     from calib.gap.diagnose import DiagnosisSettings, diagnose
-    from calib.jsonout import to_json_ready
+    from calib.present.jsonout import to_json_ready
 
     d = diagnose([rig_datasets["p6"], rig_datasets["p10"]], bushings="thesis-calibrated",
-                 candidates=["pressure_calibration"], progress=False, settings=DiagnosisSettings(replicates=2), **engine)
+                 candidates=["pressure_law"], progress=False, settings=DiagnosisSettings(replicates=2), **engine)
     doc = json.loads(json.dumps(to_json_ready(d.to_dict())))
     timing = doc.pop("timing")
     return doc, timing

@@ -49,7 +49,11 @@ def test_the_known_mass_is_found_and_the_others_do_not_meet(tmp_path, truth):
     assert best.parameters["effect.mass@knuckle.hub.mass"] == pytest.approx(TRUE_MASS, rel=0.02)
     assert all(abs(z) < 1.0 for z in best.z.values())
     assert not any(r.meets for r in d.ranking[1:])   # wire damping cannot move a frequency by 1 %
-    assert "mass@knuckle.hub" in targets_text(d) and d.to_dict()["verdict"] == "effect"
+    text = targets_text(d)
+    assert "mass@knuckle.hub" in text and d.to_dict()["verdict"] == "effect"
+    # amounts in the engineer's units (issue 20): the mass with its kg, the fitted mode frequencies in Hz
+    line = next(x for x in text.splitlines() if "mass@knuckle.hub" in x)
+    assert " kg" in line and " Hz" in line and "AT BOUND" not in line
 
 
 def test_no_gap_when_the_targets_are_the_model(tmp_path, truth):
@@ -73,3 +77,24 @@ def test_none_meets_and_the_closest_are_told_apart(tmp_path, truth):
     assert d.separating and all(s["feature"] in ("stick_slip_frequency", "stick_slip_ratio", "peak_rod_force")
                                 for s in d.separating)
     assert "closest" in d.notes[-1]
+
+
+def test_a_fit_on_its_bound_is_flagged_and_amounts_carry_units():
+    """Issue 20: '--targets prints amounts without units and does not flag fits at their bounds (a 10 kg
+    bracket mass, a 0.1 stiffness scale)': a fit at the library's 20 kg bound, text in kg and flagged."""
+    from calib.gap.three_numbers import TargetDiagnosis, TargetFit, _bound_info
+    from calib.gap.candidates import select_candidates
+    from model.rig.spec.load import load_rig
+
+    c = next(x for x in select_candidates(load_rig("thesis")) if x.name == "mass@ghost_1")
+    params = c.parameters_at([20.0 / 0.05])
+    units, hit = _bound_info(c, params)
+    assert hit == ("effect.mass@ghost_1.mass",) and units["effect.mass@ghost_1.mass"] == "kg"
+    fit = TargetFit(c.name, c.category, c.location, 400.0, 1.0, params, {"mode_a_frequency": 28.7}, {"mode_a_frequency": 1.0},
+                    1.0, 5.0, False, units=units, at_bound=hit, fitted=("effect.mass@ghost_1.mass",))
+    text = targets_text(TargetDiagnosis("unexplained", [], {"rig": "thesis", "parameters": "x", "friction": "switch"},
+                                        [fit]))
+    line = next(x for x in text.splitlines() if "mass@ghost_1" in x)
+    assert "mass 20 kg AT BOUND" in line and "28.7 Hz" in line
+    _, hit = _bound_info(c, c.parameters_at([3.0]))
+    assert hit == ()

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from calib import models
-from calib.parameters import Parameter, ParameterSpace
+from calib.problem.parameters import Parameter, ParameterSpace
 
 
 class SpringMass:

@@ -19,7 +19,7 @@ import pytest
 from calib.models import build_model
 from calib.models.rig_jacobian import TrackedEigen
 from calib.models.rig_orbit import orbit_point, rate_uncertainty
-from calib.objective import parameter_directions
+from calib.problem.objective import parameter_directions
 from core.errors import EvaluationFailure, InputError
 from model.rig.orbit.limit_cycle import find_limit_cycle
 

@@ -159,7 +159,7 @@ class _FailsWhereBIsLarge:
     name = "fails"
 
     def __init__(self):
-        from calib.parameters import Parameter, ParameterSpace
+        from calib.problem.parameters import Parameter, ParameterSpace
 
         self.space = ParameterSpace((Parameter("a", "-", 0.5, 0.0, 1.0), Parameter("b", "-", 0.5, 0.0, 1.0)))
 
@@ -180,8 +180,8 @@ class _FailsWhereBIsLarge:
 
 
 def test_sobol_drops_the_blocks_of_failed_evaluations():
-    from calib.objective import Problem
-    from calib.targets import BoundTargets
+    from calib.problem.objective import Problem
+    from calib.problem.targets import BoundTargets
 
     model = _FailsWhereBIsLarge()
     pb = Problem(model, model.space, BoundTargets(("f", "g"), ("f", "g"), ("-", "-"), (0.5, 1.0), (0.1, 0.1),

@@ -43,4 +43,18 @@ PATHS = {
     "bushing_loss_factor": (lambda e: T.BushingLossFactor("rubber_bushings", e, 40.0), 1e-4, 0.3),
     "guide_pin_compliance": (lambda k: T.GuidePinCompliance("guide_pins", k, k * 1e-4), 1e11, 2e7),
     "drive_compliance": (lambda k: T.DriveCompliance("drive_compliance", k), 1e10, 2e6),
+    # issue 16's richer category models and twins
+    "compliant_foundation": (lambda k: L.CompliantFoundation("foundation", k, k * 0.1, 40.0), 1e12, 5e7),
+    "member_stiffness": (lambda s: L.MemberStiffness("stiffness@knuckle.s_top", "knuckle", "s_top", s), 1.0, 0.6),
+    "structural_damping": (lambda s: L.StructuralDamping("damping", s, s), 1.0, 3.0),
+    "pressure_law": (lambda g: L.PressureLaw("pressure_law", g, 0.0), 1.0, 1.5),
+    # measured: at section scale 0.8 and below (bending <= 0.41x) the continuation of B is mode 3 while MAC
+    # names mode 4 (0.62 against 0.25, beyond the ambiguity margin, unflagged): the limit of a MAC label
+    # under a strong local change (docs/mode_labels.md); the path stops at 0.9 (bending 0.66x)
+    "section_scale": (lambda s: T.SectionScale("knuckle_upright", "knuckle", (("hub", "s_top"), ("s_top", "top")), s),
+                      1.0, 0.9),
+    # the part's own resonance held at 2 kHz, far above the band, while its mass grows
+    "resonator": (lambda m: T.Resonator("resonator", "knuckle.hub", m, 2000.0), 1e-3, 1.0),
+    "ball_joint_compliance": (lambda k: T.BallJointCompliance("ball_joints", k), 1e11, 5e7),
+    "seal_drag": (lambda d: T.SealDrag("seal", d), 1e-3, 200.0),
 }

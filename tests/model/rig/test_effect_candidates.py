@@ -11,12 +11,15 @@ from model.rig.effects.loads import WIRE_DAMPING_EQ_4_7
 
 THESIS_CANDIDATES = [
     "mass@caliper", "mass@piston", "mass@disc", "mass@ghost_1", "mass@ghost_2", "mass@knuckle.hub",
-    "mount@JOINT_13", "mount@JOINT_14", "mount@JOINT_9",
+    "mount@JOINT_13", "mount@JOINT_14", "mount@JOINT_9", "foundation",
     "stiffness@con1", "stiffness@con2", "stiffness@con3", "stiffness@uca", "stiffness@tierod", "stiffness@knuckle",
     "stiffness@lca", "stiffness@bjb", "stiffness@fork",
-    "friction_levels", "slip_decay", "pad_compliance", "pressure_centroid", "wire_damping", "pressure_calibration"]
-NO_CHANGE = ("stiffness@", "friction_levels", "slip_decay", "pad_compliance", "pressure_centroid",
-             "pressure_calibration")
+    # issue 16: member-group stiffness scales of the flexible bodies' named groups
+    "stiffness@uca.b1", "stiffness@uca.bj", "stiffness@knuckle.s_top", "stiffness@knuckle.steer",
+    "stiffness@knuckle.pin_top", "stiffness@knuckle.s_bot", "stiffness@lca.b3", "stiffness@lca.b4", "stiffness@lca.bj",
+    "damping", "friction_levels", "slip_decay", "pad_compliance", "pressure_centroid", "wire_damping", "pressure_law"]
+NO_CHANGE = ("stiffness@", "damping", "friction_levels", "slip_decay", "pad_compliance", "pressure_centroid",
+             "pressure_law")
 
 
 def _frequencies(state):
@@ -35,13 +38,13 @@ def test_thesis_rig_candidates(spec_calibrated):
     assert starts["pad_compliance"].stiffness == 1.14e7 and starts["mass@piston"].body == "piston"
     assert {e.category for e in c} == {"added_mass", "compliant_mount", "structural_stiffness", "friction_law",
                                        "pad_compliance", "pressure_distribution", "wire_damping",
-                                       "pressure_calibration"}
+                                       "pressure_calibration", "structural_damping"}
 
 
 def test_all_candidates_compile_in_one_model_and_their_paths_address_them(spec_calibrated, model_calibrated):
     c = candidate_effects(spec_calibrated)
     m = compile_rig(spec_calibrated, effects=c)
-    assert len(m.effects) == 24 and "JOINT_13" not in m.spec.joints
+    assert len(m.effects) == len(THESIS_CANDIDATES) == 35 and "JOINT_13" not in m.spec.joints
     # dotted names stay addressable: effect.<name>.<parameter> splits at the last dot
     moved = with_effect_values(c, {"effect.mass@knuckle.hub.mass": 2.0})
     assert next(e for e in moved if e.name == "mass@knuckle.hub").mass == 2.0
@@ -52,10 +55,11 @@ def test_all_candidates_compile_in_one_model_and_their_paths_address_them(spec_c
 
 
 def test_no_change_candidates_start_at_the_rig_file(spec_calibrated, model_calibrated):
-    # scale 1, the file's friction levels and pad spring, no decay, no centroid offset, force scale 1:
+    # scale 1 (bodies and member groups), damping scale 1, the file's friction levels and pad spring, no decay,
+    # no centroid offset, pressure gain 1 and offset 0:
     # the base model up to round-off (mu_d = (mu_d/mu_s) mu_s, the contact points re-formed)
     c = tuple(e for e in candidate_effects(spec_calibrated) if e.name.startswith(NO_CHANGE))
-    assert len(c) == 14
+    assert len(c) == 9 + 9 + 6     # 9 body scales, 9 member groups, damping and the five contact/load ones
     m = compile_rig(spec_calibrated, effects=c)
     assert _frequencies(m.stick) == pytest.approx(_frequencies(model_calibrated.stick), rel=1e-12)
     assert m.friction_law.mu_d == pytest.approx(0.26, rel=1e-15)

@@ -18,9 +18,10 @@ import pytest
 from model.friction import ExponentialLaw
 from model.rig.compile import compile_rig
 from model.rig.compile.statics import breakaway_wire_force
-from model.rig.effects import (ANALYSIS_PATHS, EFFECTS, AddedMass, CompliantMount, FramedMount, FrictionLawOverride,
-                               FrictionLevels, PadCompliance, PressureCalibration, PressureCentroid, SlipVelocityDecay,
-                               StructuralStiffness, WireDamping)
+from model.rig.effects import (ANALYSIS_PATHS, EFFECTS, AddedMass, CompliantFoundation, CompliantMount, FramedMount,
+                               FrictionLawOverride, FrictionLevels, MemberStiffness, PadCompliance, PressureCalibration,
+                               PressureCentroid, PressureLaw, SlipVelocityDecay, StructuralDamping, StructuralStiffness,
+                               WireDamping)
 from model.rig.friction import rig_friction_law
 from model.rig.sim.simulate import simulate_rig
 from model.rig.spec.params import with_values
@@ -39,6 +40,10 @@ EXAMPLES = (
     PressureCentroid("pressure_centroid", 0.01, 0.01),
     WireDamping("wire_damping", 3.166),
     PressureCalibration("pressure_calibration", 1.05),
+    CompliantFoundation("foundation", 1e7, 1e6, 40.0),
+    MemberStiffness("stiffness@knuckle.pin_top", "knuckle", "pin_top", 0.5),
+    StructuralDamping("damping", 2.0, 3.0),
+    PressureLaw("pressure_law", 1.05, 100.0),
 )
 
 

@@ -9,9 +9,9 @@ from model.friction.shaped import StribeckStepLaw
 from model.rig.compile import compile_rig
 from model.rig.compile.statics import breakaway_wire_force
 from model.rig.effects import CATEGORIES, EFFECTS, AddedMass, PadCompliance
-from model.rig.effects.twins import (TWIN_ANSWERS, TWINS, BearingBody, BushingLossFactor, DriveCompliance,
-                                     GuidePinCompliance, PadLayer, RigFrame, StribeckFriction, build_twin,
-                                     default_twins, twin_spec)
+from model.rig.effects.twins import (TWIN_ANSWERS, TWINS, BallJointCompliance, BearingBody, BushingLossFactor,
+                                     DriveCompliance, GuidePinCompliance, PadLayer, Resonator, RigFrame, SealDrag,
+                                     SectionScale, StribeckFriction, build_twin, default_twins, twin_spec)
 from model.rig.friction import rig_friction_law
 from model.rig.spec.params import with_values
 from tests.model.rig.test_effect_paths import ANALYSIS_PATHS, CHANGED, UNCHANGED, _mode_change, _paths, _relative
@@ -28,11 +28,12 @@ def test_registry_answers_and_defaults(spec_calibrated):
         assert (cls.category in CATEGORIES) == (cls.answer != "outside"), cls.kind
     twins = default_twins(spec_calibrated)
     assert sorted(t.kind for t in twins) == sorted(TWINS)
-    assert sum(t.answer == "outside" for t in twins) == 3
+    # guide pins, drive, ball joints, resonator (the loss factor's answer is the library's structural_damping)
+    assert sum(t.answer == "outside" for t in twins) == 4
     assert twins[0].describe()["answer"] == "added_mass"
     with pytest.raises(InputError) as err:
         build_twin("ghost", "x")
-    assert str(err.value).startswith("twin 'x': kind must be one of ['bearing_body', 'bushing_loss_factor', ")
+    assert str(err.value).startswith("twin 'x': kind must be one of ['ball_joint_compliance', 'bearing_body', ")
 
 
 def test_twin_spec_is_the_spec_copy_and_refuses_hook_twins(spec_calibrated):
@@ -136,6 +137,52 @@ def test_drive_compliance_is_a_series_spring(spec_calibrated, model_calibrated):
     k = model_calibrated.drive.k
     assert m.drive.k == pytest.approx(1.0 / (1.0 / k + 1.0 / 2e6), rel=1e-14)
     assert m.drive.preload == model_calibrated.drive.preload
+
+
+def test_resonator_far_above_the_band_is_the_point_mass(spec_calibrated):
+    """A 1.2 kg part on a seat tuned to 20 kHz: the point mass of the library at the node (modes below
+    150 Hz to 2e-4: the seat's static deflection is (40/20000)^2 = 4e-6 of a 40 Hz mode's)."""
+    stiff = compile_rig(spec_calibrated, effects=(Resonator("r", "knuckle.hub", 1.2, 2e4),))
+    point = compile_rig(spec_calibrated, effects=(AddedMass("m", "knuckle.hub", 1.2),))
+    a, b = _undamped(stiff.stick), _undamped(point.stick)
+    # 1e-3: the part's own rotary inertia (a 20 mm sphere, 1.9e-4 kg*m^2) that the point mass lacks (4e-4 measured)
+    assert a[(a > 1) & (a < 150)] == pytest.approx(b[(b > 1) & (b < 150)], rel=1e-3)
+    soft = Resonator("r", "caliper", 0.3, 90.0).transform_spec(spec_calibrated)
+    k = soft.bushing_values("r").k[0]
+    assert np.sqrt(k / 0.3) / (2 * np.pi) == pytest.approx(90.0, rel=1e-12)   # its own mode, by construction
+
+
+def test_ball_joint_compliance_stiff_limit_is_the_spherical_joints(spec_calibrated, model_calibrated):
+    t = BallJointCompliance("bj", 5e7)
+    spec = t.transform_spec(spec_calibrated)
+    assert {"JOINT_11", "JOINT_12", "JOINT_17"} <= set(spec.bushings) and "JOINT_11" not in spec.joints
+    assert spec.bushing_values("JOINT_11").k == (5e7,) * 3 + (0.0,) * 3     # rotations free, as the joint's
+    stiff = compile_rig(spec_calibrated, effects=(BallJointCompliance("b", 1e11),))
+    # 1e11 N/m is ~2000x the stiffest bushing: the joints' modes to 1e-3
+    assert _undamped(stiff.stick)[:10] == pytest.approx(_undamped(model_calibrated.stick)[:10], rel=1e-3)
+
+
+def test_section_scale_keeps_the_mass_and_scale_one_is_the_base(spec_calibrated, model_calibrated):
+    members = (("hub", "pin_top"), ("hub", "pin_bot"))
+    one = compile_rig(spec_calibrated, effects=(SectionScale("s", "knuckle", members, 1.0),))
+    np.testing.assert_array_equal(one.stick.K, model_calibrated.stick.K)
+    thin = SectionScale("s", "knuckle", members, 0.8).transform_spec(spec_calibrated)
+    dims = {(m.a, m.b): dict(m.dims) for m in thin.flex["knuckle"].members}
+    assert dims[("hub", "pin_top")]["b"] == pytest.approx(0.8 * 0.030) and dims[("hub", "s_top")]["b"] == 0.040
+    assert thin.flex["knuckle"].mass == spec_calibrated.flex["knuckle"].mass
+    with pytest.raises(InputError, match="members must be members of 'knuckle'"):
+        SectionScale("s", "knuckle", (("hub", "moon"),), 0.8).check(spec_calibrated)
+
+
+def test_seal_drag_grows_with_the_square_root_of_the_pressure(spec_calibrated):
+    from calib.data.rig_sim import operating_overrides
+
+    t = SealDrag("seal", 200.0)
+    for p in (8e5, 2e5):
+        spec = with_values(spec_calibrated, operating_overrides(spec_calibrated, p, 4e-3))
+        # F = p A - drag sqrt(p / 8 bar): 200 N at 8 bar, 100 N at 2 bar (closed form)
+        assert t.transform_spec(spec).chamber.force == pytest.approx(spec.chamber.force - 200.0 * np.sqrt(p / 8e5),
+                                                                     rel=1e-14)
 
 
 @pytest.fixture(scope="module")

@@ -271,7 +271,8 @@ def test_every_effect_and_twin_has_a_label_path():
 
 SLOW_PATHS = {"friction_levels", "friction_law_override", "slip_velocity_decay", "pressure_centroid", "wire_damping",
               "pressure_calibration", "stribeck_friction", "bushing_loss_factor", "rig_frame", "pad_layer",
-              "drive_compliance", "guide_pin_compliance", "pad_compliance"}
+              "drive_compliance", "guide_pin_compliance", "pad_compliance", "pressure_law", "seal_drag",
+              "compliant_foundation", "ball_joint_compliance", "section_scale", "resonator"}
 
 
 def _path_cases():

@@ -184,3 +184,19 @@ def test_same_cycle_sequence_as_the_integrator_on_the_thesis_calibrated_rig(mode
     seq = [(i, k) for _, i, k in exact.events]
     assert seq == [(i, k) for _, i, k in integ.events]
     assert sum(1 for i, k in seq if k == "slip" and i == 0) >= 10
+
+
+def test_a_high_cut_off_still_gives_mass_normalised_coordinates():
+    """At 1000 Hz the static-correction columns are nearly dependent on the modes: one M-orthonormalisation
+    pass left |M - I| = 1.8e-6 on the thesis-calibrated rig at 10 bar (measured), above the exact path's
+    1e-6 ("must have M = I" stopped the gap suite's model-variant runs); the second pass leaves ~2e-13."""
+    from calib.data.rig_sim import operating_overrides
+    from model.rig.compile import compile_rig
+    from model.rig.sim.exact import contact_system
+    from model.rig.sim.reduce import reduce_rig
+    from model.rig.spec.load import load_rig
+
+    spec = load_rig("thesis", "thesis-calibrated")
+    rig = reduce_rig(compile_rig(spec, operating_overrides(spec, 10e5, 4e-3)), 1000.0)
+    assert np.abs(rig.M - np.eye(rig.m)).max() < 1e-9
+    contact_system(rig)     # accepted

@@ -152,6 +152,9 @@ def test_data_generate_rig_round_trips(tmp_path, stiff_adams):
     out = tmp_path / "sim"
     args = parser.parse_args(["data", "generate", "thesis", "--pressure", "8bar", "--speed", "4mm/s", "--duration",
                               "2.2 s", "--cutoff", "200 Hz", "--set", "flex.knuckle.stiffness_scale=2.717",
+                              # the stiff_adams fixture's setting, named: the command's defaults are the
+                              # baseline (nominal bushings, switch law) since issue 17
+                              "--bushings", "thesis-calibrated", "--friction", "adams",
                               "--out", str(out), "--json"])
     assert args.func(args) == 0
     ds = load_dataset(out / "dataset")
