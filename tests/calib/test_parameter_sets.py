@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import json
 
+import re
+
 import pytest
 
 from calib.present.display import display_units
@@ -38,7 +40,11 @@ def _stored_rig_study(tmp_path):
     text = text.replace('file = "../targets/', f'file = "{(ROOT / "targets").as_posix()}/')
     text = text.replace('name = "rig_4mms_8bar"', 'name = "rig_small"')
     study_file = tmp_path / "rig_small.toml"
-    study_file.write_text(text.replace("n_trials = 240", "n_trials = 2"))
+    # the shipped study's budget, whatever it is now, cut to two evaluations (a silent no-op replace
+    # once ran the full 60-evaluation budget here)
+    text, n = re.subn(r"(?m)^n_trials = \d+", "n_trials = 2", text)
+    assert n == 1, "studies/rig_4mms_8bar.toml has no 'n_trials = N' line"
+    study_file.write_text(text)
     url = f"sqlite:///{tmp_path / 's.db'}"
     run_study(read_study_file(study_file, storage=url))
     return url
