@@ -106,7 +106,10 @@ def run(problem, recorder, settings, seed):
             status = "budget_exhausted"
             break
         messages.append(f"start {i}: {sol.message} (cost {2 * sol.cost:.4g})")
-        if sol.status <= 0:
+        if sol.status == 0:   # scipy's max_nfev, which is the study's remaining budget: the budget ran out
+            status = "budget_exhausted"
+            break
+        if sol.status < 0:
             status = "not_converged" if status == "converged" else status
     if model_jac is None:
         jacobian = {"source": f"scipy forward differences (diff_step {settings.get('diff_step', 'default')}), "

@@ -75,3 +75,17 @@ def test_a_parameter_no_target_sees_does_not_stall_the_fit(hook):
     assert np.linalg.norm(result.best_residuals) <= bound, (result.best_residuals, bound, result.message)
     # the unseen damping is left where it started (its column is 0: no step moves it)
     assert result.best_values["c"] == pytest.approx(1.0, rel=1e-12)
+
+
+def test_a_fit_cut_off_by_its_budget_says_so():
+    """scipy stops on max_nfev, which is the study's remaining budget: that is `budget_exhausted`, not a
+    fit that failed to converge (a resumed finished study once reported `not_converged` at cost 9e-19)."""
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    model = LinearInLog(False)   # scipy's differences: 4 evaluations per step, so 3 cannot converge
+    truth = model.evaluate(TRUTH)
+    targets = BoundTargets(("t1", "t2"), ("f1", "f2"), ("-", "-"), (truth["f1"], truth["f2"]), (1.0, 1.0),
+                           (1.0, 1.0), ("g", "g"))
+    problem = Problem(model, model.space, targets, Prior())
+    result = calibrate(problem, "least_squares", study=optuna.create_study(), budget=3, seed=0)
+    assert result.status == "budget_exhausted", result.message
+    assert result.n_evaluations_run <= 3
