@@ -67,9 +67,11 @@ def open_storage(url: str, create: bool = True):
     Every way this can fail for the user (no driver, a folder that cannot be made, a server that
     refuses, a damaged file) is a :class:`~core.errors.CalibError` of one line
     (:mod:`calib.study.storage_faults`)."""
-    from calib.study.storage_faults import classify
+    from calib.study.storage_faults import classify, quiet_driver_cleanup
 
     engine_url = storage_engine_url(url)
+    if url.startswith("postgresql"):
+        quiet_driver_cleanup()
     if url.startswith("sqlite:///") and url != "sqlite:///:memory:":
         path = Path(url[len("sqlite:///"):])
         if not create:

@@ -19,9 +19,29 @@ continue. Anything else from the database driver stays a ``database error`` with
 from __future__ import annotations
 
 import errno
+import logging
 import sqlite3
 
 from core.errors import CalibError
+
+
+
+class _CleanupNoise(logging.Filter):
+    """psycopg logs "error ignored terminating <psycopg.Pipeline [BAD]>: ..." when it closes a connection the
+    server dropped; with no handler configured, Python's last-resort handler prints it on stderr beside the
+    one line that names the fault (it once failed the one-line check of the server-gone test). Those are
+    cleanups of a fault already reported: dropped; every other psycopg record passes."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not str(record.msg).startswith("error ignored")
+
+
+def quiet_driver_cleanup() -> None:
+    """Install the :class:`_CleanupNoise` filter on psycopg's logger (once; idempotent)."""
+    logger = logging.getLogger("psycopg")
+    if not any(isinstance(f, _CleanupNoise) for f in logger.filters):
+        logger.addFilter(_CleanupNoise())
+
 
 KINDS = ("corrupt", "full", "locked", "readonly", "gone", "unreachable", "error")
 

@@ -229,3 +229,20 @@ def psycopg_operational(text):
     import psycopg
 
     return psycopg.OperationalError(text)
+
+
+def test_psycopg_cleanup_noise_is_dropped_and_its_other_records_pass():
+    """The filter open_storage installs for PostgreSQL: psycopg's "error ignored ..." of a dropped
+    connection (printed beside the fault's one line otherwise) is dropped, anything else it logs passes."""
+    import logging
+
+    from calib.study.storage_faults import quiet_driver_cleanup
+
+    quiet_driver_cleanup()
+    quiet_driver_cleanup()   # idempotent: one filter
+    logger = logging.getLogger("psycopg")
+    assert sum(type(f).__name__ == "_CleanupNoise" for f in logger.filters) == 1
+    noise = logger.makeRecord("psycopg", logging.WARNING, __file__, 0, "error ignored terminating %r: %s",
+                              ("<psycopg.Pipeline [BAD]>", "server closed the connection"), None)
+    other = logger.makeRecord("psycopg", logging.WARNING, __file__, 0, "unknown PostgreSQL timezone: %r", ("X",), None)
+    assert not logger.filter(noise) and logger.filter(other)
