@@ -68,7 +68,7 @@ def build_effect(fields: dict, element: str, source: str | None = None):
             raise InputError(f"{element} ({kind})", f"fields must be among {known}", key, "drop or rename the field",
                              source)
         if key in cls.parameter_fields:
-            unit = cls.units[key] or "dimensionless"
+            unit = cls.parameter_spec(key).unit or "dimensionless"
             out[key] = to_si(raw, unit, element=f"{element} {key}", source=source)
         elif isinstance(raw, str) and raw.strip().startswith("("):
             out[key] = vector(raw, "m", f"{element} {key}", source or element)

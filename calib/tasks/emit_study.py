@@ -201,7 +201,7 @@ def effect_table(effect, display) -> list[str]:
         if v is None:
             continue
         if f.name in effect.parameter_fields:
-            lines.append(f"{f.name} = {_quantity(float(v), effect.units[f.name], display)}")
+            lines.append(f"{f.name} = {_quantity(float(v), effect.parameter_spec(f.name).unit, display)}")
         elif isinstance(v, str):
             lines.append(f"{f.name} = {toml_string(v)}")
         elif isinstance(v, tuple) and len(v) == 3 and all(isinstance(x, (int, float)) for x in v):

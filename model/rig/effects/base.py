@@ -16,8 +16,10 @@ effect, in order, through the same hooks -- never by its type:
 
 Every effect has a ``name`` (unique among the effects of one model; its parameters are addressed as
 ``effect.<name>.<parameter>``), a registry ``kind``, a ``category`` from :data:`CATEGORIES`, a
-``location`` and its ``story`` (what the thesis says about it). Its 1-3 numeric parameters are
-:class:`EffectParameter` records (SI value, unit, physical bounds, scale) so a study can free them.
+``location`` and its ``story`` (what the thesis says about it). Each of its 1-3 numeric parameters is
+declared once, in :attr:`Effect.parameter_specs`, as a :class:`ParameterSpec` (field name, SI unit,
+physical bounds, scale, meaning together); :meth:`Effect.parameters` gives them with their values as
+:class:`EffectParameter` records so a study can free them.
 ``reaches`` names the analysis paths (:data:`ANALYSIS_PATHS`) the effect changes; the tests check
 both ways (a path it names changes, every other path stays bitwise the same), so a diagnosis can
 tell which features an effect can explain.
@@ -43,6 +45,32 @@ STRUCTURAL_PATHS = tuple(p for p in ANALYSIS_PATHS if p != "friction_law")
 
 
 @dataclass(frozen=True)
+class ParameterSpec:
+    """The declaration of one numeric field ``name`` of an effect: its SI ``unit`` ("" for a factor),
+    physical bounds [lower, upper] (SI), the optimizer's ``scale`` ("log" or "lin") and what it means."""
+    name: str
+    unit: str
+    lower: float
+    upper: float
+    scale: str = "log"
+    meaning: str = ""
+
+    def __post_init__(self):
+        if self.scale not in ("log", "lin"):
+            raise ValueError(f"parameter {self.name}: scale must be 'log' or 'lin', not {self.scale!r}")
+        if not self.lower <= self.upper:
+            raise ValueError(f"parameter {self.name}: bounds must have lower <= upper, not {self.lower}, {self.upper}")
+
+    @property
+    def bounds(self) -> tuple[float, float]:
+        return self.lower, self.upper
+
+    def at(self, value: float) -> "EffectParameter":
+        """The parameter with its SI ``value``."""
+        return EffectParameter(self.name, self.unit, float(value), self.lower, self.upper, self.scale, self.meaning)
+
+
+@dataclass(frozen=True)
 class EffectParameter:
     """One parameter of an effect: ``value`` in the SI ``unit``, physical bounds [lower, upper] (SI),
     the optimizer's ``scale`` ("log" or "lin") and what it means."""
@@ -59,25 +87,40 @@ class Effect:
     """Base of every effect: default hooks that change nothing (see the module docstring).
 
     Subclasses are frozen dataclasses whose first field is ``name``; their numeric parameters are
-    the fields listed in :attr:`parameter_fields` with :attr:`units`, :attr:`bounds`, :attr:`scales`.
+    declared once, in :attr:`parameter_specs` (one :class:`ParameterSpec` per field, in order);
+    :attr:`parameter_fields` (their names) is derived from it.
     """
 
     kind: ClassVar[str] = ""
     category: ClassVar[str] = ""
     story: ClassVar[str] = ""
-    parameter_fields: ClassVar[tuple[str, ...]] = ()
-    units: ClassVar[dict] = {}
-    bounds: ClassVar[dict] = {}
-    scales: ClassVar[dict] = {}
-    meanings: ClassVar[dict] = {}
+    parameter_specs: ClassVar[tuple[ParameterSpec, ...]] = ()
+    parameter_fields: ClassVar[tuple[str, ...]] = ()      # derived: the names of parameter_specs
     reaches: ClassVar[tuple[str, ...]] = ()
 
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        old = [k for k in ("parameter_fields", "units", "bounds", "scales", "meanings") if k in cls.__dict__]
+        if old:   # the parallel dicts this replaced: one declaration per parameter
+            raise TypeError(f"{cls.__name__}: declare parameters in parameter_specs (ParameterSpec), not {old}")
+        names = tuple(p.name for p in cls.parameter_specs)
+        if len(set(names)) != len(names):
+            raise TypeError(f"{cls.__name__}: parameter names must be unique, not {names}")
+        cls.parameter_fields = names
+
+    @classmethod
+    def parameter_spec(cls, parameter: str) -> ParameterSpec:
+        """The declaration of ``parameter`` (KeyError if the effect has no such parameter)."""
+        for p in cls.parameter_specs:
+            if p.name == parameter:
+                return p
+        raise KeyError(parameter)
+
     def __post_init__(self):
-        for p in self.parameter_fields:
-            v = getattr(self, p)
-            lo, hi = self.bounds[p]
+        for spec in self.parameter_specs:
+            p, v, lo, hi = spec.name, getattr(self, spec.name), spec.lower, spec.upper
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
-                unit = f" {self.units[p]}" if self.units[p] else ""
+                unit = f" {spec.unit}" if spec.unit else ""
                 raise InputError(f"effect '{self.name}' ({self.kind})", f"{p} must be a number in [{lo:g}, {hi:g}]"
                                  f"{unit}", v, f"give {p} within its physical bounds")
 
@@ -87,9 +130,7 @@ class Effect:
         return ""
 
     def parameters(self) -> tuple[EffectParameter, ...]:
-        return tuple(EffectParameter(p, self.units[p], float(getattr(self, p)), *self.bounds[p],
-                                     self.scales.get(p, "log"), self.meanings.get(p, ""))
-                     for p in self.parameter_fields)
+        return tuple(spec.at(getattr(self, spec.name)) for spec in self.parameter_specs)
 
     def with_parameter(self, parameter: str, value: float) -> "Effect":
         if parameter not in self.parameter_fields:

@@ -72,7 +72,7 @@ FOUNDATION_MASS = 40.0       # kg, ESTIMATE: the frame that moves with the suspe
 
 
 def _clip(effect_cls, field: str, value: float) -> float:
-    lo, hi = effect_cls.bounds[field]
+    lo, hi = effect_cls.parameter_spec(field).bounds
     return min(max(value, lo), hi)
 
 

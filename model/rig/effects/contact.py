@@ -18,7 +18,7 @@ import numpy as np
 from core.errors import InputError
 from model.friction import AdamsStepLaw, ExponentialLaw, SwitchLaw
 from model.friction.shaped import VelocityDecayLaw
-from model.rig.effects.base import STRUCTURAL_PATHS, Effect
+from model.rig.effects.base import STRUCTURAL_PATHS, Effect, ParameterSpec
 from model.rig.spec.geometry import contact_directions, disc_joint
 
 _FRICTION = ("slip_modes", "break_away", "friction_law", "adams_run", "switch_run")
@@ -82,11 +82,10 @@ class FrictionLevels(Effect):
     category = "friction_law"
     story = ("thesis sec. 4.3.2 and 5.2.3: mu_s = 0.34 from eq. 4.10 (the printed inputs give 0.328, and the "
              "break-away holds any sprag contribution, discussion C), mu_d = 0.26 'approximated'")
-    parameter_fields = ("static_scale", "kinetic_ratio")
-    units = {"static_scale": "", "kinetic_ratio": ""}
-    bounds = {"static_scale": (0.5, 2.0), "kinetic_ratio": (0.3, 1.0)}
-    scales = {"static_scale": "lin", "kinetic_ratio": "lin"}
-    meanings = {"static_scale": "factor on the static coefficient mu_s", "kinetic_ratio": "mu_d / mu_s after the effect"}
+    parameter_specs = (
+        ParameterSpec("static_scale", "", 0.5, 2.0, "lin", "factor on the static coefficient mu_s"),
+        ParameterSpec("kinetic_ratio", "", 0.3, 1.0, "lin", "mu_d / mu_s after the effect"),
+    )
     reaches = _FRICTION
 
     @property
@@ -112,11 +111,7 @@ class SlipVelocityDecay(Effect):
     story = ("thesis sec. 2.1.1-2.2.1 and eq. 2.4: a friction coefficient falling with the sliding speed is what "
              "makes stick-slip self-excited; sec. 5.2.3: eq. 5.2 holds mu_d constant above v_d = 1.8 mm/s, while the "
              "rig runs at 1-10 mm/s and slips faster")
-    parameter_fields = ("decay",)
-    units = {"decay": "s/m"}
-    bounds = {"decay": (0.0, 300.0)}
-    scales = {"decay": "lin"}
-    meanings = {"decay": "delta of mu_k / (1 + delta |v|)"}
+    parameter_specs = (ParameterSpec("decay", "s/m", 0.0, 300.0, "lin", "delta of mu_k / (1 + delta |v|)"),)
     reaches = ("slip_modes", "friction_law", "adams_run", "switch_run")
 
     @property
@@ -150,12 +145,10 @@ class PadCompliance(Effect):
     category = "pad_compliance"
     story = ("thesis sec. 5.2.3: ADAMS's contact has no tangential stiffness, its stick is eq. 5.2's creep below "
              "v_s; discussion D: the slip-to-stick transition is not described correctly")
-    parameter_fields = ("stiffness", "damping")
-    units = {"stiffness": "N/m", "damping": "N*s/m"}
-    bounds = {"stiffness": (1e5, 1e10), "damping": (0.0, 1e4)}
-    scales = {"damping": "lin"}
-    meanings = {"stiffness": "tangential stick stiffness per pad and direction",
-                "damping": "tangential stick damping per pad and direction"}
+    parameter_specs = (
+        ParameterSpec("stiffness", "N/m", 1e5, 1e10, meaning="tangential stick stiffness per pad and direction"),
+        ParameterSpec("damping", "N*s/m", 0.0, 1e4, "lin", "tangential stick damping per pad and direction"),
+    )
     # the slip state and the eq. 5.2 run only through the static configuration (slip eigenvalues ~1e-7)
     reaches = STRUCTURAL_PATHS
 
@@ -185,12 +178,10 @@ class PressureCentroid(Effect):
     story = ("thesis discussion C: the pad-disc pressure is expected to be hyperbolic from wedging (Fig. 7.1), "
              "its centroid angled towards the friction force; the model keeps the pads parallel with a central "
              "normal force. Sec. 4.3.2: r_e = 0.137 m enters mu_s = 0.34 (eq. 4.10)")
-    parameter_fields = ("radial_offset", "circumferential_offset")
-    units = {"radial_offset": "m", "circumferential_offset": "m"}
-    bounds = {"radial_offset": (-0.025, 0.025), "circumferential_offset": (-0.04, 0.04)}
-    scales = {"radial_offset": "lin", "circumferential_offset": "lin"}
-    meanings = {"radial_offset": "centroid shift outwards from the axle",
-                "circumferential_offset": "centroid shift along the disc's sliding direction"}
+    parameter_specs = (
+        ParameterSpec("radial_offset", "m", -0.025, 0.025, "lin", "centroid shift outwards from the axle"),
+        ParameterSpec("circumferential_offset", "m", -0.04, 0.04, "lin", "centroid shift along the disc's sliding direction"),
+    )
     reaches = STRUCTURAL_PATHS
 
     @property

@@ -4,7 +4,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from model.rig.effects.base import Effect
+from model.rig.effects.base import Effect, ParameterSpec
 
 # eq. (4.7) gamma = eta_0 sqrt(m k) with the thesis's wire test (f_1, f_2, f_0 = 38.5, 40.7, 39.4 Hz,
 # m = 10 kg, k_B L_B = 2.022e5 N): gamma = eta_0 sqrt(m k_B L_B) L^-0.5 = 79.41 N*s/m^0.5 * L^-0.5
@@ -25,10 +25,7 @@ class WireDamping(Effect):
     category = "wire_damping"
     story = ("thesis sec. 4.2, eq. 4.7-4.9: gamma = eta_0 sqrt(m k) printed as 25.08 L^-0.5, which is "
              "eta_0 sqrt(k) without the 10 kg mass (79.4 L^-0.5 with it); sec. 5.2.2 uses it for the wire")
-    parameter_fields = ("scale",)
-    units = {"scale": ""}
-    bounds = {"scale": (0.1, 10.0)}
-    meanings = {"scale": "factor on the wire's damping coefficient"}
+    parameter_specs = (ParameterSpec("scale", "", 0.1, 10.0, meaning="factor on the wire's damping coefficient"),)
     reaches = ("stick_modes", "slip_modes", "adams_run", "switch_run")
 
     @property
@@ -52,11 +49,7 @@ class PressureCalibration(Effect):
     category = "pressure_calibration"
     story = ("thesis sec. 3.1, 4.3.2 and 5.2.2: the pressure is set by screwing a pin into the brake pipe and read "
              "by a transducer; 8 bar on r_p = 30 mm is 2262 N, the model uses 2200 N (7.8e5 Pa in eq. 4.10)")
-    parameter_fields = ("scale",)
-    units = {"scale": ""}
-    bounds = {"scale": (0.5, 1.5)}
-    scales = {"scale": "lin"}
-    meanings = {"scale": "actual chamber force / the rig file's"}
+    parameter_specs = (ParameterSpec("scale", "", 0.5, 1.5, "lin", "actual chamber force / the rig file's"),)
     # the pad split is linear elastic and independent of N (measured change 4e-12, round-off)
     reaches = ("stick_modes", "slip_modes", "break_away", "adams_run", "switch_run")
 
@@ -83,11 +76,10 @@ class PressureLaw(Effect):
     story = ("thesis sec. 3.1 and 4.3.2: the pressure is set by screwing a pin into the brake pipe and read by a "
              "transducer; the piston seal holds some of the force back, and 8 bar on r_p = 30 mm is 2262 N where "
              "the model uses 2200 N")
-    parameter_fields = ("gain", "offset")
-    units = {"gain": "", "offset": "N"}
-    bounds = {"gain": (0.5, 1.5), "offset": (-1000.0, 1000.0)}
-    scales = {"gain": "lin", "offset": "lin"}
-    meanings = {"gain": "chamber force per rig-file force", "offset": "force taken off at every pressure"}
+    parameter_specs = (
+        ParameterSpec("gain", "", 0.5, 1.5, "lin", "chamber force per rig-file force"),
+        ParameterSpec("offset", "N", -1000.0, 1000.0, "lin", "force taken off at every pressure"),
+    )
     reaches = ("stick_modes", "slip_modes", "break_away", "adams_run", "switch_run")
 
     @property

@@ -12,7 +12,7 @@ import numpy as np
 
 from core.errors import InputError
 from model.rig.effects import _edit
-from model.rig.effects.base import STRUCTURAL_PATHS, Effect
+from model.rig.effects.base import STRUCTURAL_PATHS, Effect, ParameterSpec
 from model.rig.spec import types as S
 
 FRAME_RADIUS_OF_GYRATION = 0.1   # m, ESTIMATE: a compact frame piece ~0.3 m across under one console
@@ -55,10 +55,7 @@ class AddedMass(Effect):
     category = "added_mass"
     story = ("thesis sec. 6.3 and discussion B: masses the model does not represent (ball bearings, bolts, "
              "brake fluid) make it lighter than the rig, so its modes sit higher in frequency")
-    parameter_fields = ("mass",)
-    units = {"mass": "kg"}
-    bounds = {"mass": (1e-3, 20.0)}
-    meanings = {"mass": "the added point mass"}
+    parameter_specs = (ParameterSpec("mass", "kg", 1e-3, 20.0, meaning="the added point mass"),)
     reaches = ("stick_modes", "slip_modes", "adams_run", "switch_run")   # no gravity: statics see no mass
 
     @property
@@ -93,12 +90,11 @@ class CompliantMount(_Mount):
 
     kind = "compliant_mount"
     story = _MOUNT_STORY
-    parameter_fields = ("stiffness", "rotational_stiffness", "damping")
-    units = {"stiffness": "N/m", "rotational_stiffness": "N*m/rad", "damping": "N*s/m"}
-    bounds = {"stiffness": (1e3, 1e12), "rotational_stiffness": (1e1, 1e10), "damping": (0.0, 1e6)}
-    scales = {"damping": "lin"}
-    meanings = {"stiffness": "translational mount stiffness per axis", "rotational_stiffness":
-                "rotational mount stiffness per axis", "damping": "translational mount damping per axis"}
+    parameter_specs = (
+        ParameterSpec("stiffness", "N/m", 1e3, 1e12, meaning="translational mount stiffness per axis"),
+        ParameterSpec("rotational_stiffness", "N*m/rad", 1e1, 1e10, meaning="rotational mount stiffness per axis"),
+        ParameterSpec("damping", "N*s/m", 0.0, 1e6, "lin", "translational mount damping per axis"),
+    )
 
     def transform_spec(self, spec):
         j = spec.joints[self.joint]
@@ -123,12 +119,11 @@ class FramedMount(_Mount):
 
     kind = "framed_mount"
     story = _MOUNT_STORY + "; the frame itself has mass that moves with the console"
-    parameter_fields = ("frame_mass", "stiffness", "rotational_stiffness")
-    units = {"frame_mass": "kg", "stiffness": "N/m", "rotational_stiffness": "N*m/rad"}
-    bounds = {"frame_mass": (1e-3, 200.0), "stiffness": (1e3, 1e12), "rotational_stiffness": (1e1, 1e10)}
-    meanings = {"frame_mass": "mass of the frame piece that moves with the console",
-                "stiffness": "translational frame stiffness to ground per axis",
-                "rotational_stiffness": "rotational frame stiffness to ground per axis"}
+    parameter_specs = (
+        ParameterSpec("frame_mass", "kg", 1e-3, 200.0, meaning="mass of the frame piece that moves with the console"),
+        ParameterSpec("stiffness", "N/m", 1e3, 1e12, meaning="translational frame stiffness to ground per axis"),
+        ParameterSpec("rotational_stiffness", "N*m/rad", 1e1, 1e10, meaning="rotational frame stiffness to ground per axis"),
+    )
 
     def transform_spec(self, spec):
         j = spec.joints[self.joint]
@@ -158,10 +153,7 @@ class StructuralStiffness(Effect):
     story = ("thesis sec. 5.1.2 and discussion B: the flexible bodies are reduced models of cast and forged parts "
              "(and here beam frames of estimated sections); sec. 5.2.1: joints and idealisations 'overvalue' the "
              "structural stiffness")
-    parameter_fields = ("scale",)
-    units = {"scale": ""}
-    bounds = {"scale": (0.1, 10.0)}
-    meanings = {"scale": "factor on the body's stiffness matrix"}
+    parameter_specs = (ParameterSpec("scale", "", 0.1, 10.0, meaning="factor on the body's stiffness matrix"),)
     reaches = _STRUCTURE
 
     @property
@@ -193,12 +185,11 @@ class CompliantFoundation(Effect):
     kind = "compliant_foundation"
     category = "compliant_mount"
     story = _MOUNT_STORY + "; the frame carries every console, the strut and the LCA bushings together"
-    parameter_fields = ("stiffness", "rotational_stiffness", "base_mass")
-    units = {"stiffness": "N/m", "rotational_stiffness": "N*m/rad", "base_mass": "kg"}
-    bounds = {"stiffness": (1e4, 1e12), "rotational_stiffness": (1e2, 1e12), "base_mass": (0.1, 1000.0)}
-    meanings = {"stiffness": "translational stiffness of the base to ground per axis",
-                "rotational_stiffness": "rotational stiffness of the base to ground per axis",
-                "base_mass": "mass of the base that moves with the suspension"}
+    parameter_specs = (
+        ParameterSpec("stiffness", "N/m", 1e4, 1e12, meaning="translational stiffness of the base to ground per axis"),
+        ParameterSpec("rotational_stiffness", "N*m/rad", 1e2, 1e12, meaning="rotational stiffness of the base to ground per axis"),
+        ParameterSpec("base_mass", "kg", 0.1, 1000.0, meaning="mass of the base that moves with the suspension"),
+    )
     reaches = _MOUNT
 
     @property
@@ -274,10 +265,7 @@ class MemberStiffness(Effect):
     category = "structural_stiffness"
     story = ("thesis sec. 5.1.2 and discussion B: the flexible bodies are reduced models of cast and forged parts; "
              "a beam frame's sections are estimates, and a cast arm, hub or carrier differs from its beam on its own")
-    parameter_fields = ("scale",)
-    units = {"scale": ""}
-    bounds = {"scale": (0.1, 10.0)}
-    meanings = {"scale": "factor on the member group's element stiffness"}
+    parameter_specs = (ParameterSpec("scale", "", 0.1, 10.0, meaning="factor on the member group's element stiffness"),)
     reaches = _STRUCTURE
 
     @property
@@ -317,11 +305,10 @@ class StructuralDamping(Effect):
     story = ("thesis Tables 5.4/6.2: the bushings' damping is ~1 % of critical at the primary modes (rubber's loss "
              "factor is 0.1-0.3); sec. 5.1.2: the flexible bodies' damping is a stiffness-proportional estimate; "
              "Table 6.1: mode B's damping ratio 0.033 in ADAMS")
-    parameter_fields = ("flex_scale", "bushing_scale")
-    units = {"flex_scale": "", "bushing_scale": ""}
-    bounds = {"flex_scale": (0.05, 20.0), "bushing_scale": (0.05, 20.0)}
-    meanings = {"flex_scale": "factor on the flexible bodies' stiffness-proportional damping",
-                "bushing_scale": "factor on every bushing's damping"}
+    parameter_specs = (
+        ParameterSpec("flex_scale", "", 0.05, 20.0, meaning="factor on the flexible bodies' stiffness-proportional damping"),
+        ParameterSpec("bushing_scale", "", 0.05, 20.0, meaning="factor on every bushing's damping"),
+    )
     reaches = ("stick_modes", "slip_modes", "adams_run", "switch_run")   # no damping in the statics
 
     @property

@@ -50,7 +50,7 @@ from core.errors import InputError
 from model.friction.shaped import StribeckStepLaw
 from model.rig.compile.assemble import perpendicular_pair
 from model.rig.effects import _edit
-from model.rig.effects.base import STRUCTURAL_PATHS, Effect, build_registered
+from model.rig.effects.base import STRUCTURAL_PATHS, Effect, ParameterSpec, build_registered
 from model.rig.spec import types as S
 from model.rig.spec.geometry import contact_directions, disc_joint
 
@@ -89,9 +89,11 @@ class BearingBody(Twin):
     category = "added_mass"
     answer = "added_mass"
     story = "thesis sec. 6.3 and discussion B: the ball bearings are not represented"
-    parameter_fields = ("mass", "radius", "stiffness")
-    units = {"mass": "kg", "radius": "m", "stiffness": "N/m"}
-    bounds = {"mass": (1e-3, 20.0), "radius": (1e-4, 0.3), "stiffness": (1e5, 1e12)}
+    parameter_specs = (
+        ParameterSpec("mass", "kg", 1e-3, 20.0),
+        ParameterSpec("radius", "m", 1e-4, 0.3),
+        ParameterSpec("stiffness", "N/m", 1e5, 1e12),
+    )
     reaches = ("stick_modes", "slip_modes", "adams_run", "switch_run")
 
     @property
@@ -131,10 +133,11 @@ class RigFrame(Twin):
     answer = "compliant_mount"
     story = ("thesis sec. 3.1: the suspension is mounted onto a rigid steel frame, fastened onto a heavy steel "
              "beam table with four clamps; sec. 6.3: the model fixes the consoles to inertial space")
-    parameter_fields = ("mass", "clamp_stiffness", "clamp_damping")
-    units = {"mass": "kg", "clamp_stiffness": "N/m", "clamp_damping": "N*s/m"}
-    bounds = {"mass": (1.0, 1000.0), "clamp_stiffness": (1e5, 1e12), "clamp_damping": (0.0, 1e6)}
-    scales = {"clamp_damping": "lin"}
+    parameter_specs = (
+        ParameterSpec("mass", "kg", 1.0, 1000.0),
+        ParameterSpec("clamp_stiffness", "N/m", 1e5, 1e12),
+        ParameterSpec("clamp_damping", "N*s/m", 0.0, 1e6, "lin"),
+    )
     reaches = ("stick_modes", "slip_modes", "adams_run", "switch_run")
 
     @property
@@ -178,10 +181,10 @@ class StribeckFriction(Twin):
     answer = "friction_law"
     story = ("thesis eq. 2.3 (a Stribeck curve with a viscous term) and sec. 5.2.3: eq. 5.2's v_s, v_d are "
              "numerical choices, not a measured curve")
-    parameter_fields = ("stribeck_speed", "viscous_slope")
-    units = {"stribeck_speed": "m/s", "viscous_slope": "s/m"}
-    bounds = {"stribeck_speed": (1e-4, 0.1), "viscous_slope": (0.0, 1.0)}
-    scales = {"viscous_slope": "lin"}
+    parameter_specs = (
+        ParameterSpec("stribeck_speed", "m/s", 1e-4, 0.1),
+        ParameterSpec("viscous_slope", "s/m", 0.0, 1.0, "lin"),
+    )
     reaches = ("slip_modes", "friction_law", "adams_run")
 
     @property
@@ -219,10 +222,11 @@ class PadLayer(Twin):
     answer = "pad_compliance"
     story = ("thesis sec. 5.2.3 and discussion D: the contact has no tangential compliance and the slip-to-stick "
              "transition is not described correctly; the friction material (11 mm) shears under the pad force")
-    parameter_fields = ("stiffness", "damping", "layer_mass")
-    units = {"stiffness": "N/m", "damping": "N*s/m", "layer_mass": "kg"}
-    bounds = {"stiffness": (1e5, 1e10), "damping": (0.0, 1e4), "layer_mass": (1e-3, 0.2)}
-    scales = {"damping": "lin"}
+    parameter_specs = (
+        ParameterSpec("stiffness", "N/m", 1e5, 1e10),
+        ParameterSpec("damping", "N*s/m", 0.0, 1e4, "lin"),
+        ParameterSpec("layer_mass", "kg", 1e-3, 0.2),
+    )
     reaches = _STRUCTURE
 
     @property
@@ -265,10 +269,10 @@ class BushingLossFactor(Twin):
     answer = "structural_damping"     # the library's structural_damping scales the bushings' damping (simpler form)
     story = ("thesis Tables 5.4/6.2: the bushings' damping is ~1 % of critical at the primary modes, rubber's loss "
              "factor is 0.1-0.3; Table 6.1: ADAMS's mode B damping ratio 0.033")
-    parameter_fields = ("loss_factor", "reference_frequency")
-    units = {"loss_factor": "", "reference_frequency": "Hz"}
-    bounds = {"loss_factor": (0.0, 1.0), "reference_frequency": (1.0, 1000.0)}
-    scales = {"loss_factor": "lin"}
+    parameter_specs = (
+        ParameterSpec("loss_factor", "", 0.0, 1.0, "lin"),
+        ParameterSpec("reference_frequency", "Hz", 1.0, 1000.0),
+    )
     reaches = ("stick_modes", "slip_modes", "adams_run", "switch_run")
 
     @property
@@ -298,9 +302,10 @@ class GuidePinCompliance(Twin):
     answer = "outside"
     story = ("thesis sec. 5.2.1: joints 'overvalue' the structural stiffness; the caliper (Table 5.2, JOINT_23/24) "
              "slides on guide pins in rubber sleeves")
-    parameter_fields = ("radial_stiffness", "tilt_stiffness")
-    units = {"radial_stiffness": "N/m", "tilt_stiffness": "N*m/rad"}
-    bounds = {"radial_stiffness": (1e5, 1e11), "tilt_stiffness": (1e1, 1e8)}
+    parameter_specs = (
+        ParameterSpec("radial_stiffness", "N/m", 1e5, 1e11),
+        ParameterSpec("tilt_stiffness", "N*m/rad", 1e1, 1e8),
+    )
     reaches = _STRUCTURE
 
     def _pins(self, spec) -> list[str]:
@@ -342,9 +347,7 @@ class DriveCompliance(Twin):
     answer = "outside"
     story = ("thesis sec. 3.2 and 4.2: the wire's stiffness was identified alone, hanging a 10 kg mass from a stiff "
              "beam; on the rig it is in series with the hydraulic cylinder's rod and the load cell (sec. 3.1)")
-    parameter_fields = ("series_stiffness",)
-    units = {"series_stiffness": "N/m"}
-    bounds = {"series_stiffness": (1e4, 1e10)}
+    parameter_specs = (ParameterSpec("series_stiffness", "N/m", 1e4, 1e10),)
     reaches = ("stick_modes", "slip_modes", "adams_run", "switch_run")   # the wire is in the stick state
 
     @property
@@ -375,9 +378,10 @@ class Resonator(Twin):
     category = "added_dof"
     answer = "outside"
     story = "thesis sec. 3.1: sensors, cables and brackets are bolted to the rig; none is in the model"
-    parameter_fields = ("mass", "frequency")
-    units = {"mass": "kg", "frequency": "Hz"}
-    bounds = {"mass": (1e-3, 20.0), "frequency": (1.0, 1e5)}
+    parameter_specs = (
+        ParameterSpec("mass", "kg", 1e-3, 20.0),
+        ParameterSpec("frequency", "Hz", 1.0, 1e5),
+    )
     reaches = ("stick_modes", "slip_modes", "adams_run", "switch_run")
 
     @property
@@ -409,9 +413,7 @@ class BallJointCompliance(Twin):
     category = "joint_compliance"
     answer = "outside"
     story = "thesis sec. 5.2.1: joints 'overvalue' the structural stiffness; the ball joints are ideal in the model"
-    parameter_fields = ("stiffness",)
-    units = {"stiffness": "N/m"}
-    bounds = {"stiffness": (1e5, 1e11)}
+    parameter_specs = (ParameterSpec("stiffness", "N/m", 1e5, 1e11),)
     # outside the loop that splits the wire load between the pads (the split moves by 9e-12, round-off)
     reaches = ("stick_modes", "slip_modes", "adams_run", "switch_run")
 
@@ -453,9 +455,7 @@ class SectionScale(Twin):
     category = "structural_stiffness"
     answer = "structural_stiffness"
     story = "thesis sec. 5.1.2: the flexible bodies come from CAD the thesis did not make"
-    parameter_fields = ("section_scale",)
-    units = {"section_scale": ""}
-    bounds = {"section_scale": (0.3, 2.0)}
+    parameter_specs = (ParameterSpec("section_scale", "", 0.3, 2.0),)
     reaches = _STRUCTURE
 
     @property
@@ -492,10 +492,7 @@ class SealDrag(Twin):
     category = "pressure_calibration"
     answer = "pressure_calibration"
     story = "thesis sec. 3.1: the pressure is set by screwing a pin into the brake pipe; the piston seal holds some back"
-    parameter_fields = ("drag",)
-    units = {"drag": "N"}
-    bounds = {"drag": (0.0, 1000.0)}
-    scales = {"drag": "lin"}
+    parameter_specs = (ParameterSpec("drag", "N", 0.0, 1000.0, "lin"),)
     reaches = ("stick_modes", "slip_modes", "break_away", "adams_run", "switch_run")
 
     @property

@@ -86,3 +86,30 @@ def test_bad_effects_are_input_errors(spec_calibrated):
         compile_rig(spec_calibrated, effects=(AddedMass("m", "wheel", 1.0),))
     with pytest.raises(InputError, match="names must be unique"):
         compile_rig(spec_calibrated, effects=(AddedMass("m", "disc", 1.0), AddedMass("m", "caliper", 1.0)))
+
+
+def test_every_parameter_is_declared_once_on_a_numeric_field():
+    """Each effect declares its parameters in one ParameterSpec tuple: every name is one of the
+    dataclass's fields, in field order; parameter_fields is derived from it; the parallel dicts
+    this replaced are refused when a class is defined."""
+    import dataclasses
+
+    from model.rig.effects import EFFECTS, ParameterSpec
+    from model.rig.effects.twins import TWINS
+
+    for kind, cls in {**EFFECTS, **TWINS}.items():
+        fields = [f.name for f in dataclasses.fields(cls)]
+        names = [p.name for p in cls.parameter_specs]
+        assert cls.parameter_fields == tuple(names), kind
+        assert names == [f for f in fields if f in names], kind       # declared fields, in field order
+        for p in cls.parameter_specs:
+            assert isinstance(p, ParameterSpec) and p.scale in ("log", "lin") and p.lower <= p.upper, (kind, p)
+            assert cls.parameter_spec(p.name) is p
+    assert CompliantMount.parameter_spec("damping").bounds == (0.0, 1e6)
+    with pytest.raises(TypeError, match="declare parameters in parameter_specs"):
+        @dataclasses.dataclass(frozen=True)
+        class OldStyle(Effect):
+            name: str
+            mass: float
+            parameter_fields = ("mass",)
+            units = {"mass": "kg"}
