@@ -274,6 +274,7 @@ def run_case(args) -> dict:
     """Steps 1-3 of one case (module docstring); every intermediate file under OUT/cases/<case>/."""
     case, out, index, fresh = args
     from calib.gap.diagnose import diagnose
+    from calib.inputs.rig_inputs import RigSelection
     from calib.tasks.emit_study import emit_study
     from calib.present.jsonout import to_json_ready
     from calib.study.spec import read_study_file
@@ -302,7 +303,7 @@ def run_case(args) -> dict:
     if (folder / "diagnosis.json").exists():     # a rerun after a later step failed: the diagnosis is kept
         doc = json.loads((folder / "diagnosis.json").read_text())
     else:
-        d = diagnose(train, holdout=hold, parameters=f"{case.name}_bushings", storage=storage,
+        d = diagnose(train, holdout=hold, selection=RigSelection(parameters=f"{case.name}_bushings", storage=storage),
                      candidates=list(CANDIDATES), workers=1, progress=False)
         doc = to_json_ready(d.to_dict())
         (folder / "diagnosis.json").write_text(json.dumps(doc, indent=1))

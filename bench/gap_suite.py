@@ -270,6 +270,7 @@ def equivalent_amount(case: Case, cand_name: str):
 def run_split(split: str, out: Path, workers: int, names=None, scheduler: str | None = None) -> dict:
     from calib.gap.diagnose import diagnose
     from calib.gap.jobs import Runner
+    from calib.inputs.rig_inputs import RigSelection
     from calib.present.jsonout import to_json_ready
 
     chosen = [c for c in draw_cases(split) if not names or c.name in names]
@@ -285,7 +286,7 @@ def run_split(split: str, out: Path, workers: int, names=None, scheduler: str | 
                 continue
             tr, ho = paths[case.name]
             t1 = time.perf_counter()
-            d = diagnose(tr, rig="thesis", bushings=case.bushings, friction=case.friction, holdout=ho, runner=runner,
+            d = diagnose(tr, selection=RigSelection("thesis", case.bushings), friction=case.friction, holdout=ho, runner=runner,
                          progress=False)
             doc = to_json_ready(d.to_dict())
             (out / "diagnoses" / split / f"{case.name}.json").write_text(json.dumps(doc, indent=1))

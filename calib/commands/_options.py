@@ -32,6 +32,14 @@ def rig_overrides(items: list[str]) -> dict[str, float | str]:
     return out
 
 
+def rig_selection(args):
+    """The :class:`calib.inputs.rig_inputs.RigSelection` of a command's ``rig`` argument and its
+    :func:`add_rig_value_options`, built once here and handed to the task."""
+    from calib.inputs.rig_inputs import RigSelection
+
+    return RigSelection(args.rig, args.bushings, args.parameters, rig_overrides(args.overrides), args.si, args.storage)
+
+
 def add_rig_value_options(p, default_bushings: str) -> None:
     """``--bushings``, ``--parameters``, ``--set``, ``--si`` and ``--storage`` of the commands that run a rig."""
     p.add_argument("--bushings", default=None,

@@ -11,7 +11,7 @@ import argparse
 from calib.common.baseline import BASELINE
 from calib.commands._options import emit
 from calib.common.progress import stderr_progress
-from calib.commands._options import add_output, add_rig_value_options, echo_applied, positive_quantity, quantity, rig_overrides, seed_option
+from calib.commands._options import add_output, add_rig_value_options, echo_applied, positive_quantity, quantity, rig_selection, seed_option
 from core.errors import InputError
 
 
@@ -359,10 +359,9 @@ def _generate_rig(args) -> int:
         pressure = positive_quantity(args.pressure, "Pa", "--pressure", args.si)
     condition = OperatingCondition(pressure, positive_quantity(args.speed, "m/s", "--speed", args.si))
     duration = positive_quantity(args.duration, "s", "--duration")
-    sim = simulate_rig_dataset(args.rig, condition, bushings=args.bushings, duration=duration, friction=args.friction,
-                               overrides=rig_overrides(args.overrides), cutoff_hz=quantity(args.cutoff, "Hz", "--cutoff"),
-                               out=args.out, seed=args.seed, parameters=args.parameters, si=args.si,
-                               storage=args.storage, progress=stderr_progress(), effects=effects)
+    sim = simulate_rig_dataset(rig_selection(args), condition, duration=duration, friction=args.friction,
+                               cutoff_hz=quantity(args.cutoff, "Hz", "--cutoff"), out=args.out, seed=args.seed,
+                               progress=stderr_progress(), effects=effects)
     out = {"dataset": sim.files["dataset"], "summary": sim.files["summary"],
            "parameter_set": sim.parameter_set, "applied": list(sim.applied),
            "brake_pressure_pa": condition.brake_pressure, "ramp_speed_m_per_s": condition.ramp_speed,

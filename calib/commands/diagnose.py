@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from calib.common.baseline import BASELINE
 from calib.commands._options import emit
-from calib.commands._options import add_output, add_rig_value_options, add_scheduler_option, integer, rig_overrides
+from calib.commands._options import add_output, add_rig_value_options, add_scheduler_option, integer, rig_selection
 from calib.common.limits import MAX_WORKERS, MAX_WORKERS_WHY
 
 
@@ -45,10 +45,9 @@ def run(args) -> int:
                              args.datasets or args.holdout or args.report, "give either datasets or --targets")
         from calib.gap.three_numbers import diagnose_targets, targets_text
 
-        res = diagnose_targets(args.targets, rig=args.rig, bushings=args.bushings, parameters=args.parameters,
-                               friction=args.friction, candidates=args.candidates, use=args.use,
-                               replicates=args.replicates, progress=not args.no_progress, storage=args.storage,
-                               overrides=rig_overrides(args.overrides), si=args.si)
+        res = diagnose_targets(args.targets, selection=rig_selection(args), friction=args.friction,
+                               candidates=args.candidates, use=args.use, replicates=args.replicates,
+                               progress=not args.no_progress)
         emit(args, res.to_dict(), targets_text(res))
         return 0
     if not args.datasets:
@@ -61,12 +60,11 @@ def run(args) -> int:
                          "use 3")
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", "must be >= 1", args.workers, "use 1 or 2")
-    overrides = rig_overrides(args.overrides)
-    stated = state_baseline(args, overrides)
-    result = diagnose(args.datasets, rig=args.rig, bushings=args.bushings, parameters=args.parameters,
-                      friction=args.friction, holdout=args.holdout, candidates=args.candidates, workers=args.workers,
-                      progress=not args.no_progress, settings=DiagnosisSettings(replicates=args.replicates),
-                      report=args.report, storage=args.storage, overrides=overrides, si=args.si,
+    selection = rig_selection(args)
+    stated = state_baseline(args, selection)
+    result = diagnose(args.datasets, selection=selection, friction=args.friction, holdout=args.holdout,
+                      candidates=args.candidates, workers=args.workers, progress=not args.no_progress,
+                      settings=DiagnosisSettings(replicates=args.replicates), report=args.report,
                       scheduler=args.scheduler)
     doc = {**result.to_dict(), **stated}
     text = summary_text(result)
@@ -94,7 +92,7 @@ def emitted_lines(made) -> list[str]:
     return lines
 
 
-def state_baseline(args, overrides) -> dict:
+def state_baseline(args, selection) -> dict:
     """The baseline a diagnosis uses, said before it starts (text: on stdout first; ``--json``: the
     ``baseline`` object), and a one-line warning on stderr per dataset whose provenance names another
     model setting (:func:`calib.common.baseline.provenance_warnings`). The inputs are checked first (bad input
@@ -105,7 +103,7 @@ def state_baseline(args, overrides) -> dict:
     from calib.gap.candidates import select_candidates
     from calib.gap.inputs import check_conditions, load_baseline, load_measurements
 
-    b = load_baseline(args.rig, args.bushings, args.parameters, args.friction, args.storage, overrides, args.si)
+    b = load_baseline(selection, args.friction)
     train = load_measurements(args.datasets, b.spec)
     hold = load_measurements(args.holdout, b.spec, holdout=True)
     check_conditions(train, hold)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import argparse
 
 from calib.common.progress import stderr_progress
-from calib.commands._options import add_output, add_rig_value_options, echo_applied, rig_overrides
+from calib.commands._options import add_output, add_rig_value_options, echo_applied, rig_selection
 from core.errors import InputError
 
 EXAMPLES = """examples:
@@ -48,8 +48,7 @@ def run_modes(args: argparse.Namespace) -> int:
 
     if not args.max_frequency > 0:
         raise InputError("--max-frequency", "must be > 0 Hz", args.max_frequency, "give e.g. --max-frequency 200")
-    table = rig_mode_table(args.rig, args.bushings, rig_overrides(args.overrides), args.state, args.max_frequency,
-                           plot=args.plot, parameters=args.parameters, si=args.si, storage=args.storage,
+    table = rig_mode_table(rig_selection(args), args.state, args.max_frequency, plot=args.plot,
                            progress=stderr_progress(), reference=args.reference)
     rows, result = table.rows(), table.result
     lines = echo_applied(table.applied)

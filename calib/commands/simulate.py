@@ -13,7 +13,7 @@ import argparse
 
 from calib.common.baseline import BASELINE
 from calib.common.progress import stderr_progress
-from calib.commands._options import add_output, add_rig_value_options, echo_applied, positive_quantity, rig_overrides, seed_option
+from calib.commands._options import add_output, add_rig_value_options, echo_applied, positive_quantity, rig_selection, seed_option
 
 # the friction laws of model.rig.friction.FRICTION_KINDS, written out so that registering the command
 # imports no model (tests/calib/test_startup.py checks they are the same)
@@ -49,9 +49,8 @@ def run_simulate(args: argparse.Namespace) -> int:
 
     duration = positive_quantity(args.duration, "s", "--duration", args.si)
     cutoff = positive_quantity(args.cutoff, "Hz", "--cutoff", args.si)
-    sim = run_rig_simulation(args.rig, args.bushings, duration, args.friction, rig_overrides(args.overrides), cutoff,
-                             args.out, seed=args.seed, pads=args.pads, parameters=args.parameters, si=args.si,
-                             storage=args.storage, progress=stderr_progress())
+    sim = run_rig_simulation(rig_selection(args), duration, args.friction, cutoff, args.out, seed=args.seed,
+                             pads=args.pads, progress=stderr_progress())
     ss, sf = sim.stick_slip["disc_vs_caliper"], sim.stick_slip["rod_force"]
     lines = echo_applied(sim.applied)
     lines.append(f"{sim.rig} ({sim.bushings} bushings" + (f", parameter set {sim.parameter_set}" if sim.parameter_set else "")

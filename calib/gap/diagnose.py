@@ -53,6 +53,7 @@ from calib.gap.inputs import CALIBRATED_PRIOR, check_conditions, load_baseline, 
 from calib.gap.jobs import Runner, SimJob
 from calib.gap.search import (CandidateModel, Predictor, fit, interval_95, modal_links, null_evidence, parse_modal,
                               time_emulator)
+from calib.inputs.rig_inputs import RigSelection
 
 VERDICTS = ("effect", "no_significant_gap", "unexplained")
 # kinds fitted on a fixed design of driven runs (their stick-mode signature is absent or ~1e-4: friction
@@ -378,18 +379,17 @@ def _survivors(fits: dict, gain_time: float, max_n: int) -> list:
 
 
 # ----------------------------------------------------------------------------- the front door
-def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, parameters: str | None = None,
-             friction: str = "switch", holdout=(), candidates=None, workers: int | None = None,
-             progress: bool = True, settings: DiagnosisSettings = DiagnosisSettings(), report: str | None = None,
-             runner: Runner | None = None, storage: str | None = None, overrides: dict | None = None,
-             si: bool = False, scheduler: str | None = None) -> Diagnosis:
+def diagnose(datasets, *, selection: RigSelection = RigSelection(), friction: str = "switch", holdout=(),
+             candidates=None, workers: int | None = None, progress: bool = True,
+             settings: DiagnosisSettings = DiagnosisSettings(), report: str | None = None,
+             runner: Runner | None = None, scheduler: str | None = None) -> Diagnosis:
     """Diagnose the gap between ``datasets`` and the baseline (module docstring).
 
     Parameters
     ----------
     datasets, holdout : dataset directories (one operating condition each), trained on / held out
-    rig : rig file or packaged name; bushings : its bushing set; parameters : a parameter-set file
-        or a stored study (excludes ``bushings``)
+    selection : the baseline's rig file or packaged name, its bushing set, a parameter-set file or
+        stored study, ``--set`` overrides, ``--si`` and storage (:class:`calib.inputs.rig_inputs.RigSelection`)
     friction : "switch" (exact closed-form path) or "adams" (eq. 5.2, CVODES)
     candidates : candidate names (default: every candidate of the rig)
     workers : simulation processes (default 2 on >= 2 cores)
@@ -414,7 +414,7 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
         from core.outputs import check_output_path
 
         check_output_path(report, "--report")      # refused before any work, nothing half-written
-    baseline = load_baseline(rig, bushings, parameters, friction, storage, overrides, si)
+    baseline = load_baseline(selection, friction)
     train = load_measurements(datasets, baseline.spec)
     hold = load_measurements(holdout, baseline.spec, holdout=True)
     check_conditions(train, hold)

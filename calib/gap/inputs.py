@@ -51,10 +51,10 @@ class Baseline:
                 "cutoff_hz": BASELINE.cutoff_hz, "overrides": self.overrides, "calibrated": list(self.calibrated)}
 
 
-def load_baseline(rig: str, bushings: str | None, parameters: str | None, friction: str,
-                  storage: str | None = None, overrides: dict | None = None, si: bool = False) -> Baseline:
-    """The baseline of a diagnosis (module docstring), through :func:`calib.inputs.rig_inputs.rig_inputs`
-    (``overrides`` {path: quantity string or SI float} as ``--set``, applied after the parameter set)."""
+def load_baseline(selection, friction: str) -> Baseline:
+    """The baseline of a diagnosis (module docstring) of ``selection`` (a
+    :class:`calib.inputs.rig_inputs.RigSelection`; its overrides {path: quantity string or SI float} as
+    ``--set``, applied after the parameter set), through :func:`calib.inputs.rig_inputs.rig_inputs`."""
     from calib.inputs.rig_inputs import rig_inputs
     from model.rig.friction import FRICTION_KINDS
     from model.rig.spec.params import get_parameter, with_values
@@ -62,8 +62,8 @@ def load_baseline(rig: str, bushings: str | None, parameters: str | None, fricti
     if friction not in ("adams", "switch"):
         raise InputError("--friction", f"must be one of ('adams', 'switch') of {FRICTION_KINDS}", friction,
                          'use "switch" (fast, exact) or "adams" (eq. 5.2)')
-    inputs = rig_inputs(rig, bushings, parameters, overrides, si=si, storage=storage,
-                        default_bushings=BASELINE.bushings)
+    parameters, overrides = selection.parameters, selection.overrides
+    inputs = rig_inputs(selection, default_bushings=BASELINE.bushings)
     base = inputs.spec
     values = dict(inputs.values)
     clash = sorted(set(values) & {"chamber.force", "chamber.pressure", "drive.speed"})

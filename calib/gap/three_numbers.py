@@ -31,6 +31,7 @@ from calib.gap import stats as ST
 from calib.gap.candidates import select_candidates
 from calib.gap.compare import floor
 from calib.gap.inputs import load_baseline
+from calib.inputs.rig_inputs import RigSelection
 from core.errors import EvaluationFailure, InputError
 
 MODE_FEATURES = ("mode_a_frequency", "mode_b_frequency")
@@ -151,16 +152,15 @@ def _time(spec, friction, effect, replicates, pressure=None, speed=None):
     return mean, sd
 
 
-def diagnose_targets(target_file, *, rig: str = "thesis", bushings: str | None = None, parameters: str | None = None,
-                     friction: str = "switch", candidates=None, use=None, replicates: int = 3,
-                     progress: bool = True, storage: str | None = None, overrides: dict | None = None,
-                     si: bool = False) -> TargetDiagnosis:
-    """The gap between published target numbers and the baseline model (module docstring)."""
+def diagnose_targets(target_file, *, selection: RigSelection = RigSelection(), friction: str = "switch",
+                     candidates=None, use=None, replicates: int = 3, progress: bool = True) -> TargetDiagnosis:
+    """The gap between published target numbers and the baseline model of ``selection`` (a
+    :class:`calib.inputs.rig_inputs.RigSelection`) (module docstring)."""
     from tqdm import tqdm
 
     from calib.problem.targets import bind_targets, load_targets
 
-    baseline = load_baseline(rig, bushings, parameters, friction, storage, overrides, si)
+    baseline = load_baseline(selection, friction)
     ts = load_targets(target_file)
     base_model = _model(baseline.spec, friction)
     bound = bind_targets(ts, base_model.features, use)

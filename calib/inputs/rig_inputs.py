@@ -1,6 +1,11 @@
 """The values a rig command runs with: a rig file, its bushing set, a parameter set
 (``--parameters FILE|STUDY``) and ``--set PATH=VALUE`` overrides on top, every one echoed.
 
+The six selectors (rig, bushings, parameters, overrides, si, storage) travel together as one
+:class:`RigSelection`, built once from the command line (:func:`calib.commands._options.rig_selection`)
+and handed to the tasks (``calib simulate``, ``calib data generate``, ``calib modes``, ``calib
+diagnose``), which resolve it with :func:`rig_inputs`.
+
 A ``--set`` value for a path with a unit must carry its unit (``--set bushing.B4.k.y="600 N/mm"``): a
 bare number for a dimensional path is refused (an ADAMS user means N/mm, SI means N/m, 1000x apart),
 unless the caller says bare numbers are SI (``--si``). Dimensionless paths (``friction.mu_s``) take
@@ -8,10 +13,33 @@ bare numbers.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+from calib.common.baseline import BASELINE
 from calib.present.display import display_units
 from core.errors import InputError
+
+
+@dataclass(frozen=True)
+class RigSelection:
+    """Which rig values a command runs with, as given (nothing loaded yet).
+
+    rig : rig TOML path or packaged rig name; bushings : bushing set (None: the parameter set's, else
+    the command's default); parameters : a parameter-set file or the name of a stored study (its best
+    trial), or None; overrides : {path: SI float or quantity string} from ``--set``, applied after the
+    parameter set; si : a bare number of a dimensional ``--set`` path is SI (else it is refused);
+    storage : URL of the storage holding a study named by ``parameters``.
+    """
+
+    rig: str = BASELINE.rig
+    bushings: str | None = None
+    parameters: str | None = None
+    overrides: dict = field(default_factory=dict)
+    si: bool = False
+    storage: str | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "overrides", dict(self.overrides or {}))   # a copy: the record does not change
 
 
 @dataclass(frozen=True)
@@ -31,23 +59,17 @@ class RigInputs:
         return [f"{r['origin']}: {r['path']} = {r['value_text']} (rig file: {r['was_text']})" for r in self.applied]
 
 
-def rig_inputs(rig, bushings: str | None, parameters: str | None = None, overrides: dict | None = None, *,
-               si: bool = False, storage: str | None = None, default_bushings: str = "nominal") -> RigInputs:
-    """Load ``rig`` and collect the values to run it with.
-
-    Parameters
-    ----------
-    rig : rig TOML path or packaged rig name
-    bushings : bushing set; None: the parameter set's (if it names one), else ``default_bushings``
-    parameters : a parameter-set file or the name of a stored study (its best trial), or None
-    overrides : {path: SI float or quantity string} from ``--set``, applied after the parameter set
-    si : a bare number of a dimensional ``--set`` path is SI (else it is refused)
-    storage : URL of the storage holding a study named by ``parameters``
-    """
+def rig_inputs(selection: RigSelection, *, default_bushings: str = "nominal") -> RigInputs:
+    """Load the rig of ``selection`` and collect the values to run it with: its bushing set (None:
+    the parameter set's, if it names one, else ``default_bushings``), the parameter set, then the
+    overrides (:class:`RigSelection`)."""
     from calib.study.parameter_sets import is_file_reference, parameter_set_info, read_parameter_set
     from calib.study.stored import study_parameter_set
     from model.rig.spec.load import load_rig
     from model.rig.spec.params import get_parameter
+
+    rig, bushings, parameters, overrides = selection.rig, selection.bushings, selection.parameters, selection.overrides
+    si, storage = selection.si, selection.storage
 
     pset = None
     if parameters is not None and not is_file_reference(parameters):

@@ -62,15 +62,15 @@ class RigModeTable:
         return doc
 
 
-def rig_mode_table(rig, bushings: str | None, overrides: dict, state: str = "stick", f_max_hz: float = 200.0,
-                   plot=None, *, parameters: str | None = None, si: bool = False,
-                   storage: str | None = None, progress=None, reference: str | None = None) -> RigModeTable:
-    """Load and compile ``rig`` (path or packaged name) with the parameter set ``parameters`` (file or
-    stored study, :func:`calib.inputs.rig_inputs.rig_inputs`) and ``overrides`` ({path: SI value or quantity
-    string}; bare numbers of dimensional paths only with ``si``), compute its modes in ``state``
-    (stick, slip, free) up to ``f_max_hz`` Hz, labelled against the base rig ``reference`` if given
-    (module docstring), and, if ``plot`` names a PNG file, draw the mode A/B shapes (side view) there.
-    ``bushings`` None: the parameter set's, else nominal."""
+def rig_mode_table(selection, state: str = "stick", f_max_hz: float = 200.0, plot=None, *, progress=None,
+                   reference: str | None = None) -> RigModeTable:
+    """Load and compile the rig of ``selection`` (a :class:`calib.inputs.rig_inputs.RigSelection`: rig
+    path or packaged name, bushing set, parameter set (file or stored study), ``--set`` overrides ({path:
+    SI value or quantity string}; bare numbers of dimensional paths only with ``si``), storage;
+    :func:`calib.inputs.rig_inputs.rig_inputs`), compute its modes in ``state`` (stick, slip, free) up to
+    ``f_max_hz`` Hz, labelled against the base rig ``reference`` if given (module docstring), and, if
+    ``plot`` names a PNG file, draw the mode A/B shapes (side view) there. Bushings None: the parameter
+    set's, else nominal."""
     from calib.inputs.rig_inputs import rig_inputs
     from model.rig.compile import compile_rig
     from model.rig.modes import modes
@@ -80,7 +80,7 @@ def rig_mode_table(rig, bushings: str | None, overrides: dict, state: str = "sti
 
     progress = quiet(progress)
     progress.stage(f"compiling the rig and its {state}-state modes")
-    inputs = rig_inputs(rig, bushings, parameters, overrides, si=si, storage=storage)
+    inputs = rig_inputs(selection)
     spec = inputs.spec
     model = compile_rig(spec, inputs.values)
     base, base_result, label_reference = None, None, None

@@ -89,27 +89,22 @@ class RigSimulation:
         return doc
 
 
-def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str, overrides: dict, cutoff_hz: float,
-                       out=None, *, seed: int = 0, plots: bool = True, pads: str = "separate",
-                       parameters: str | None = None, si: bool = False, storage: str | None = None,
-                       operating: dict | None = None, progress=None, effects: tuple = (),
-                       condition=None) -> RigSimulation:
-    """Simulate ``rig`` driven for ``duration`` s and analyse the run; write files into ``out`` if given.
+def run_rig_simulation(selection, duration: float, friction: str, cutoff_hz: float, out=None, *, seed: int = 0,
+                       plots: bool = True, pads: str = "separate", operating: dict | None = None, progress=None,
+                       effects: tuple = (), condition=None) -> RigSimulation:
+    """Simulate the selected rig driven for ``duration`` s and analyse the run; write files into ``out`` if given.
 
     Parameters
     ----------
-    rig : rig TOML path or packaged rig name (``thesis``)
-    bushings : bushing set (``nominal``, ``thesis-calibrated``); None: the parameter set's, else the
-        baseline's (:data:`calib.common.baseline.BASELINE`)
+    selection : a :class:`calib.inputs.rig_inputs.RigSelection` (rig file or packaged name, bushing set,
+        parameter set, ``--set`` overrides, ``--si``, storage; :func:`calib.inputs.rig_inputs.rig_inputs`);
+        bushings None: the parameter set's, else the baseline's (:data:`calib.common.baseline.BASELINE`)
     duration : s
     friction : a key of :data:`model.rig.friction.FRICTION_KINDS` (``adams``, ``regularized``, ``switch``)
-    overrides : {parameter path: SI value or quantity string}
     cutoff_hz : Hz, modal truncation of the free state
     out : output directory for ``dataset/``, the PNG plots (if ``plots``) and ``summary.json``
     seed : sensor noise seed of the dataset
     pads : ``separate`` or ``combined`` (one equivalent contact)
-    parameters, si, storage : a parameter-set file or stored study applied before ``overrides``, and
-        how bare ``--set`` numbers are read (:func:`calib.inputs.rig_inputs.rig_inputs`)
     operating : {path: SI} of the operating condition (chamber force, drive speed), applied last
     progress : a :class:`calib.common.progress.Progress` told of each stage
     effects : unmodelled effects (or twins) built into the simulated rig (:mod:`model.rig.effects`),
@@ -139,8 +134,7 @@ def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str
         check_output_path(out, "--out")
     progress = quiet(progress)
     progress.stage("loading and compiling the rig")
-    inputs = rig_inputs(rig, bushings, parameters, overrides, si=si, storage=storage,
-                        default_bushings=BASELINE.bushings)
+    inputs = rig_inputs(selection, default_bushings=BASELINE.bushings)
     spec = inputs.spec
     if condition is not None:
         from calib.data.rig_sim import operating_overrides
@@ -193,16 +187,15 @@ def run_rig_simulation(rig, bushings: str | None, duration: float, friction: str
     return result
 
 
-def simulate_rig_dataset(rig, condition, *, bushings: str | None, duration: float, friction: str, overrides: dict,
-                         cutoff_hz: float, out, seed: int = 0, parameters: str | None = None, si: bool = False,
-                         storage: str | None = None, progress=None, effects: tuple = ()) -> RigSimulation:
-    """:func:`run_rig_simulation` at ``condition`` (a :class:`~calib.data.dataset.OperatingCondition`:
-    brake pressure -> chamber force of the rig file's chamber, speed -> drive speed,
-    :func:`calib.data.rig_sim.operating_overrides`, over ``parameters`` and ``overrides``) with
-    ``effects``, writing the dataset and ``summary.json`` into ``out``, no plots."""
-    return run_rig_simulation(rig, bushings, duration, friction, overrides, cutoff_hz, out, seed=seed, plots=False,
-                              parameters=parameters, si=si, storage=storage, progress=progress, effects=effects,
-                              condition=condition)
+def simulate_rig_dataset(selection, condition, *, duration: float, friction: str, cutoff_hz: float, out,
+                         seed: int = 0, progress=None, effects: tuple = ()) -> RigSimulation:
+    """:func:`run_rig_simulation` of ``selection`` at ``condition`` (a
+    :class:`~calib.data.dataset.OperatingCondition`: brake pressure -> chamber force of the rig file's
+    chamber, speed -> drive speed, :func:`calib.data.rig_sim.operating_overrides`, over the selection's
+    parameter set and overrides) with ``effects``, writing the dataset and ``summary.json`` into ``out``,
+    no plots."""
+    return run_rig_simulation(selection, duration, friction, cutoff_hz, out, seed=seed, plots=False, progress=progress,
+                              effects=effects, condition=condition)
 
 
 def _write_dataset(traj, spec, directory: Path, seed: int, friction: str) -> float | None:

@@ -69,12 +69,13 @@ def test_a_measured_dataset_without_model_provenance_gets_no_warning():
 def test_diagnose_states_its_baseline_first_and_warns_about_the_dataset(tmp_path, capsys):
     """The statement and the warning come before any simulation (calib.commands.diagnose.state_baseline)."""
     from calib.commands.diagnose import state_baseline
+    from calib.inputs.rig_inputs import RigSelection
     from tests.calib.gap.conftest import simulated_dataset
 
     d = simulated_dataset(tmp_path / "tc", 8e5, 4e-3, bushings="thesis-calibrated", duration=1.0)
     args = argparse.Namespace(rig="thesis", bushings=None, parameters=None, friction="switch", storage=None, si=False,
                               datasets=[d], holdout=[], candidates=None, json=False)
-    stated = state_baseline(args, {})
+    stated = state_baseline(args, RigSelection("thesis"))
     out, err = capsys.readouterr()
     assert out.startswith("baseline: rig thesis_rig.toml, bushings nominal (Table 5.4), friction switch, cut-off 400 Hz")
     assert err.count("\n") == 1 and err.startswith(f"calib: warning: dataset {d} was simulated with bushings "
@@ -84,7 +85,7 @@ def test_diagnose_states_its_baseline_first_and_warns_about_the_dataset(tmp_path
     assert stated["baseline"]["cutoff_hz"] == BASELINE.cutoff_hz
     # --json: nothing printed before the document, the warning still on stderr
     args.json = True
-    state_baseline(args, {})
+    state_baseline(args, RigSelection("thesis"))
     out, err = capsys.readouterr()
     assert out == "" and "calib: warning: dataset" in err
 

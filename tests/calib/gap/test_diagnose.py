@@ -53,13 +53,14 @@ def test_gap_map_rows_name_the_mode_by_its_frequency_across_conditions():
 def test_a_withheld_bearing_is_named_an_added_mass(tmp_path):
     """Twin: a 3 kg ring (r 40 mm) on a 2e8 N/m seat at the hub node; the library candidate is a point mass."""
     from calib.gap.diagnose import DiagnosisSettings, diagnose
+    from calib.inputs.rig_inputs import RigSelection
     from model.rig.effects.twins import BearingBody
 
     twin = (BearingBody("hub_bearing", "knuckle.hub", 3.0, 0.04, 2e8),)
     tr = [simulated_dataset(tmp_path / f"t{i}", p, v, effects=twin, seed=20 + i)
           for i, (p, v) in enumerate(((6e5, 4e-3), (10e5, 4e-3), (8e5, 8e-3)))]
     ho = [simulated_dataset(tmp_path / "h", 12e5, 6e-3, effects=twin, seed=30)]
-    d = diagnose(tr, bushings="thesis-calibrated", holdout=ho, workers=1, progress=False,
+    d = diagnose(tr, selection=RigSelection(bushings="thesis-calibrated"), holdout=ho, workers=1, progress=False,
                  candidates=["mass@knuckle.hub", "mount@JOINT_13", "stiffness@knuckle", "pad_compliance"],
                  settings=DiagnosisSettings(replicates=2))
     assert d.ranking[0].candidate.category == "added_mass"

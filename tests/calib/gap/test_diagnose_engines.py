@@ -7,9 +7,10 @@ import json
 
 def _document(rig_datasets, **engine) -> dict:
     from calib.gap.diagnose import DiagnosisSettings, diagnose
+    from calib.inputs.rig_inputs import RigSelection
     from calib.present.jsonout import to_json_ready
 
-    d = diagnose([rig_datasets["p6"], rig_datasets["p10"]], bushings="thesis-calibrated",
+    d = diagnose([rig_datasets["p6"], rig_datasets["p10"]], selection=RigSelection(bushings="thesis-calibrated"),
                  candidates=["pressure_law"], progress=False, settings=DiagnosisSettings(replicates=2), **engine)
     doc = json.loads(json.dumps(to_json_ready(d.to_dict())))
     timing = doc.pop("timing")

@@ -71,9 +71,10 @@ def test_set_moves_the_baseline_and_counts_as_calibrated():
     """--set on a diagnosis: applied over the bushing set with its unit, echoed in the source, and a
     bushing stiffness moved by more than 1 % is regularized toward its value like a parameter set's."""
     from calib.gap.inputs import load_baseline
+    from calib.inputs.rig_inputs import RigSelection
     from model.rig.spec.params import get_parameter
 
-    b = load_baseline("thesis", "thesis-calibrated", None, "switch", overrides={"bushing.B4.k.y": "700 N/mm"})
+    b = load_baseline(RigSelection("thesis", "thesis-calibrated", overrides={"bushing.B4.k.y": "700 N/mm"}), "switch")
     assert get_parameter(b.spec, "bushing.B4.k.y")[0] == pytest.approx(7e5)   # 700 N/mm in SI, exact
     assert b.calibrated == ("bushing.B4.k.y",) and "--set bushing.B4.k.y" in b.source
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 import pytest
 
 from calib.gap.three_numbers import diagnose_targets, targets_text
+from calib.inputs.rig_inputs import RigSelection
 
 TRUE_MASS = 1.5   # kg at knuckle.hub: moves modes A/B by ~1-2 %, many sigma of 0.05 Hz targets
 
@@ -38,7 +39,7 @@ def test_the_known_mass_is_found_and_the_others_do_not_meet(tmp_path, truth):
     base, shifted = truth
     assert shifted["mode_a_frequency"] < base["mode_a_frequency"] * 0.995   # the truth is a real gap
     f = _target_file(tmp_path / "t.toml", shifted)
-    d = diagnose_targets(f, bushings="thesis-calibrated", candidates=["mass@knuckle.hub", "stiffness@uca", "wire_damping"],
+    d = diagnose_targets(f, selection=RigSelection(bushings="thesis-calibrated"), candidates=["mass@knuckle.hub", "stiffness@uca", "wire_damping"],
                          replicates=2, progress=False)
     assert d.verdict == "effect"
     best = d.ranking[0]
@@ -58,7 +59,7 @@ def test_the_known_mass_is_found_and_the_others_do_not_meet(tmp_path, truth):
 
 def test_no_gap_when_the_targets_are_the_model(tmp_path, truth):
     f = _target_file(tmp_path / "t0.toml", truth[0])
-    d = diagnose_targets(f, bushings="thesis-calibrated", candidates=["mass@knuckle.hub"], replicates=2, progress=False)
+    d = diagnose_targets(f, selection=RigSelection(bushings="thesis-calibrated"), candidates=["mass@knuckle.hub"], replicates=2, progress=False)
     assert d.verdict == "no_significant_gap"
     assert all(not r["significant"] for r in d.targets)
 
@@ -70,7 +71,7 @@ def test_none_meets_and_the_closest_are_told_apart(tmp_path, truth):
     base, _ = truth
     f = _target_file(tmp_path / "t1.toml", {"mode_a_frequency": base["mode_a_frequency"] * 0.9,
                                             "mode_b_frequency": base["mode_b_frequency"]})
-    d = diagnose_targets(f, bushings="thesis-calibrated", candidates=["mass@knuckle.hub", "wire_damping"],
+    d = diagnose_targets(f, selection=RigSelection(bushings="thesis-calibrated"), candidates=["mass@knuckle.hub", "wire_damping"],
                          replicates=2, progress=False)
     assert d.verdict == "unexplained" and not any(r.meets for r in d.ranking)
     assert set(d.shapes) == {"mass@knuckle.hub vs wire_damping"}
