@@ -164,9 +164,9 @@ def diagnose_targets(target_file, *, selection: RigSelection = RigSelection(), f
     ts = load_targets(target_file)
     base_model = _model(baseline.spec, friction)
     bound = bind_targets(ts, base_model.features, use)
-    if any("|" in k for k in bound.features):
+    if bound.at_condition():
         raise InputError("--targets", "must hold targets without a condition (those measured on datasets are "
-                         "diagnosed from the datasets)", [k for k in bound.features if "|" in k][:3],
+                         "diagnosed from the datasets)", [r.key for r in bound.at_condition()[:3]],
                          "give the datasets instead, or a file of published numbers")
     unknown = [f for f in bound.features if f not in MODE_FEATURES + TIME_FEATURES]
     if unknown:

@@ -160,7 +160,7 @@ class RigCalibrationModel:
     orbit_search: OrbitSearch = field(default_factory=OrbitSearch)
     name: str = "rig"
     dataset_features: bool = False
-    requests: tuple = ()
+    requests: tuple = ()          # FeatureRequest records of the targets measured at a condition (for_targets)
     modal_targets: bool = True    # a study fits mode_a/b features (else, with dataset requests, they are not computed)
     # orbits of the last few points evaluated, keyed by their values: a pure memo (an orbit is a
     # function of the values), so feature_jacobian does not repeat the search evaluate just did
@@ -285,10 +285,10 @@ class RigCalibrationModel:
 
     def for_targets(self, targets) -> "RigCalibrationModel":
         """The model that also computes the targets measured at a condition (dataset features)."""
-        requests = tuple(k for k in targets.features if "|" in k)
+        requests = targets.at_condition()
         if requests and not self.dataset_features:
             raise InputError("targets", "measured at an operating condition need the rig model's dataset features",
-                             requests[:3], "add dataset_features = true to [model] options")
+                             [r.key for r in requests[:3]], "add dataset_features = true to [model] options")
         modal = any(f in MODAL_FEATURES and f != "static_friction_coefficient" for f in targets.features)
         lost = [k for k in ("A", "B") if k not in self.reference_shapes]
         if modal and lost:

@@ -16,7 +16,6 @@ import numpy as np
 from calib.common.baseline import BASELINE
 from calib.data.features import (CYCLE_FEATURES, RESONANCE_FEATURES, STICK_MODE_FEATURES, FeatureSettings,
                                  extract_features)
-from calib.problem.targets import parse_target_key
 from core.errors import EvaluationFailure
 
 MATCH_RATIO = 1.3
@@ -44,15 +43,15 @@ def _mode_value(fe, feature: str, near: float, key: str) -> float:
 def dataset_feature_values(spec, effects, requests, friction: str, duration: float,
                            settings: FeatureSettings = FeatureSettings()) -> dict:
     """{request key: value} of the rig ``spec`` (parameter values applied) with ``effects`` for the
-    target keys ``requests`` (:func:`calib.problem.targets.target_key`), one simulation per condition."""
+    ``requests`` (:class:`calib.problem.targets.FeatureRequest`), one simulation per condition."""
     from calib.data.rig_sim import operating_overrides, trajectory_dataset
     from model.rig.compile import compile_rig
     from model.rig.friction import rig_friction_law
     from model.rig.sim.simulate import simulate_rig
 
     by_condition = {}
-    for key in requests:
-        feature, sensor, condition, near = parse_target_key(key)
+    for r in requests:
+        key, feature, sensor, condition, near = r.key, r.feature, r.sensor, r.condition, r.near
         if condition is None:
             raise EvaluationFailure(f"{key}: a dataset feature needs the condition it was measured at")
         by_condition.setdefault(condition, []).append((key, feature, sensor, near))
@@ -80,7 +79,8 @@ DIFFERENTIATED = ("stick_mode_frequency",)
 
 
 def stick_mode_derivatives(model, values: dict, directions: dict, requests, step_along) -> dict:
-    """{request key: {direction: d f / d t}} of the ``stick_mode_frequency`` requests of the rig adapter
+    """{request key: {direction: d f / d t}} of the ``stick_mode_frequency`` ``requests``
+    (:class:`calib.problem.targets.FeatureRequest`) of the rig adapter
     ``model`` at ``values`` ({path: SI}) along ``directions`` ({name: {path: d value / d t}});
     ``step_along(values, direction) -> h`` the step (the caller's,
     :func:`calib.models.rig_jacobian.step_along`: this module is below it, no import cycle).
@@ -101,8 +101,8 @@ def stick_mode_derivatives(model, values: dict, directions: dict, requests, step
     from model.rig.spec.params import with_values
 
     by_condition = {}
-    for key in requests:
-        feature, _sensor, condition, near = parse_target_key(key)
+    for r in requests:
+        key, feature, condition, near = r.key, r.feature, r.condition, r.near
         if feature in DIFFERENTIATED and condition is not None and near is not None:
             by_condition.setdefault(condition, []).append((key, near))
     out = {}

@@ -192,7 +192,7 @@ def rig_feature_jacobian(model, values: dict, directions: dict, features=None) -
                                                 "irregular run's rate (a model)")
         if recompiled:
             methods["stick_slip_frequency"] += f"; {recompiled} left to the caller (recompiled rig)"
-    dataset = [k for k in getattr(model, "requests", ()) if k in wanted]
+    dataset = [r for r in getattr(model, "requests", ()) if r.key in wanted]
     if dataset:   # the stick modes of simulated datasets (calib.models.rig_dataset.stick_mode_derivatives)
         from calib.models.rig_dataset import stick_mode_derivatives
 

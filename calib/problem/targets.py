@@ -26,7 +26,7 @@ them, :func:`calib.tasks.measured_targets.dataset_feature_targets`)::
     sensor = "ERA"                      # F (rod force), a1..a9, ERA (stick modes), FRF (resonances)
     near = "31.47 Hz"                   # a mode's frequency: the simulated mode nearest to it is compared
 
-Such a target binds to the key :func:`target_key` (``feature@sensor|p Pa|v m/s|~f Hz``); a model
+Such a target binds to the key of its :class:`FeatureRequest` (``feature@sensor|p Pa|v m/s|~f Hz``); a model
 evaluates it per condition (the rig model with ``options = { dataset_features = true }``, through
 :func:`calib.data.rig_sim.operating_overrides`).
 """
@@ -47,6 +47,67 @@ _TARGET = {"name", "feature", "value", "uncertainty", "weight", "group", "source
 
 
 @dataclass(frozen=True)
+class FeatureRequest:
+    """What a target asks a model for: ``feature``, and for a target measured on a rig dataset where:
+    ``sensor`` (F, a1..a9, ERA, FRF), the operating condition (``pressure`` Pa, ``speed`` m/s) and a
+    mode's frequency ``near`` (Hz).
+
+    Its :attr:`key` is the text a model's ``evaluate`` returns the value under and a stored study holds:
+    ``feature`` alone, or ``feature@sensor|<p> Pa|<v> m/s|~<f> Hz`` (an empty part where a field is
+    missing; numbers as ``repr`` writes them, so :meth:`parse` gives the same floats back).
+    """
+
+    feature: str
+    sensor: str = ""
+    pressure: float | None = None    # Pa, brake pressure of the condition
+    speed: float | None = None       # m/s, ramp speed of the condition
+    near: float | None = None        # Hz, a mode's frequency
+
+    def __post_init__(self):
+        if (self.pressure is None) != (self.speed is None):
+            raise ValueError(f"a condition needs both pressure and speed, not {self.pressure!r}, {self.speed!r}")
+
+    @property
+    def condition(self) -> tuple | None:
+        """(brake pressure Pa, ramp speed m/s), or None."""
+        return None if self.pressure is None else (self.pressure, self.speed)
+
+    @property
+    def at_condition(self) -> bool:
+        """Measured somewhere (a sensor, a condition or a mode): evaluated per condition by a model that
+        simulates conditions, never by a plain feature."""
+        return bool(self.sensor) or self.pressure is not None or self.near is not None
+
+    @property
+    def measured_key(self) -> str:
+        """``feature@sensor``, the key of the feature extracted from a dataset (:mod:`calib.data.features`)."""
+        return f"{self.feature}@{self.sensor}"
+
+    @property
+    def key(self) -> str:
+        """The key (class docstring)."""
+        if not self.at_condition:
+            return self.feature
+        parts = [self.measured_key]
+        parts += ["" if self.pressure is None else f"{self.pressure!r} Pa|{self.speed!r} m/s"]
+        parts += ["" if self.near is None else f"~{self.near!r} Hz"]
+        return "|".join(parts)
+
+    @classmethod
+    def parse(cls, key: str) -> "FeatureRequest":
+        """The request of a :attr:`key` (a stored study's key included)."""
+        if "|" not in key:
+            return cls(key)
+        head, *rest = key.split("|")
+        feature, _, sensor = head.partition("@")
+        pressure = speed = None
+        if len(rest) >= 2 and rest[0]:
+            pressure, speed = float(rest[0].split()[0]), float(rest[1].split()[0])
+        near = float(rest[-1][1:].split()[0]) if rest and rest[-1].startswith("~") else None
+        return cls(feature, sensor, pressure, speed, near)
+
+
+@dataclass(frozen=True)
 class Target:
     """One target as written (quantity strings) with the ``file:line`` it came from."""
 
@@ -64,32 +125,15 @@ class Target:
     near: float | None = None          # Hz, a mode's frequency
 
     @property
+    def request(self) -> FeatureRequest:
+        """What the target asks the model for (:class:`FeatureRequest`)."""
+        p, v = self.condition if self.condition is not None else (None, None)
+        return FeatureRequest(self.feature, self.sensor, p, v, self.near)
+
+    @property
     def key(self) -> str:
-        """The feature key the target binds to (:func:`target_key`)."""
-        return target_key(self.feature, self.sensor, self.condition, self.near)
-
-
-def target_key(feature: str, sensor: str = "", condition: tuple | None = None, near: float | None = None) -> str:
-    """``feature`` alone, or ``feature@sensor|<p> Pa|<v> m/s|~<f> Hz`` for a target measured somewhere."""
-    if not sensor and condition is None and near is None:
-        return feature
-    parts = [f"{feature}@{sensor}"]
-    parts += ["" if condition is None else f"{condition[0]!r} Pa|{condition[1]!r} m/s"]
-    parts += ["" if near is None else f"~{near!r} Hz"]
-    return "|".join(parts)
-
-
-def parse_target_key(key: str) -> tuple:
-    """(feature, sensor, condition (p Pa, v m/s) | None, near Hz | None) of a :func:`target_key`."""
-    if "|" not in key:
-        return key, "", None, None
-    head, *rest = key.split("|")
-    feature, _, sensor = head.partition("@")
-    cond = None
-    if len(rest) >= 2 and rest[0]:
-        cond = (float(rest[0].split()[0]), float(rest[1].split()[0]))
-    near = float(rest[-1][1:].split()[0]) if rest and rest[-1].startswith("~") else None
-    return feature, sensor, cond, near
+        """The feature key the target binds to (:attr:`FeatureRequest.key`)."""
+        return self.request.key
 
 
 @dataclass(frozen=True)
@@ -110,8 +154,8 @@ class BoundTargets:
     """Targets converted to the model's feature units (SI).
 
     names, features, groups : (n_targets,) (``features`` are the keys the model's ``evaluate`` returns:
-    the feature name, or :func:`target_key` for a target measured at a condition); values, sigmas :
-    (n_targets,) in each feature's unit; weights : (n_targets,) -.
+    the feature name, or :attr:`FeatureRequest.key` for a target measured at a condition); values,
+    sigmas : (n_targets,) in each feature's unit; weights : (n_targets,) -.
     """
 
     names: tuple[str, ...]
@@ -125,6 +169,15 @@ class BoundTargets:
     @property
     def group_names(self) -> tuple[str, ...]:
         return tuple(dict.fromkeys(self.groups))
+
+    @property
+    def requests(self) -> tuple[FeatureRequest, ...]:
+        """(n_targets,) the :class:`FeatureRequest` of each key of ``features``."""
+        return tuple(FeatureRequest.parse(k) for k in self.features)
+
+    def at_condition(self) -> tuple[FeatureRequest, ...]:
+        """The requests of the targets measured at a condition (a sensor, a condition or a mode), in order."""
+        return tuple(r for r in self.requests if r.at_condition)
 
 
 def load_targets(path) -> TargetSet:

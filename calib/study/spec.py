@@ -209,9 +209,9 @@ def parse_study(text: str, targets_text: str, *, path: str, targets_path: str, n
     if hasattr(model, "for_targets"):   # models that evaluate targets measured at an operating condition
         with at_source(where("targets")):
             model = model.for_targets(bound)
-    elif any("|" in k for k in bound.features):
+    elif bound.at_condition():
         raise InputError("targets", f"measured at an operating condition need a model that simulates conditions, not "
-                         f"'{md['name']}'", [k for k in bound.features if "|" in k][:3],
+                         f"'{md['name']}'", [r.key for r in bound.at_condition()[:3]],
                          'use [model] name = "rig" with options = { dataset_features = true }', where("targets"))
 
     space = _parameters(data["parameters"], data.get("ties", {}), model, where)

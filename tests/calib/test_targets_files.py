@@ -68,3 +68,47 @@ def test_adams_modes_are_far_from_the_rig_modes():
     gap_a = to_si(adams["adams_mode_17"].value, "Hz") - to_si(rig["ods_mode_a"].value, "Hz")
     gap_b = to_si(adams["adams_mode_19"].value, "Hz") - to_si(rig["ods_mode_b"].value, "Hz")
     assert gap_a / sigma > 9 and gap_b / sigma > 13
+
+
+def test_a_measured_targets_request_has_the_stored_key_and_parses_back():
+    """The key a target measured at a condition binds to is the text stored studies hold (written
+    out here as the format says, feature@sensor|<p> Pa|<v> m/s|~<f> Hz); FeatureRequest.parse gives
+    the same request, floats exact (repr round-trips)."""
+    from calib.problem.targets import FeatureRequest, parse_targets
+
+    text = """[target_set]
+name = "k"
+[[targets]]
+name = "f1"
+feature = "stick_mode_frequency"
+value = "31.5 Hz"
+uncertainty = "0.2 Hz"
+condition = { brake_pressure = "8 bar", ramp_speed = "4 mm/s" }
+sensor = "ERA"
+near = "31.47 Hz"
+[[targets]]
+name = "ss"
+feature = "stick_slip_frequency"
+value = "3.5 Hz"
+uncertainty = "0.1 Hz"
+condition = { brake_pressure = "6 bar", ramp_speed = "8 mm/s" }
+sensor = "F"
+[[targets]]
+name = "plain"
+feature = "mode_a_frequency"
+value = "25 Hz"
+uncertainty = "1 Hz"
+"""
+    ts = parse_targets(text, "k.toml")
+    keys = [t.key for t in ts.targets]
+    assert keys == ["stick_mode_frequency@ERA|800000.0 Pa|0.004 m/s|~31.47 Hz",
+                    "stick_slip_frequency@F|600000.0 Pa|0.008 m/s|", "mode_a_frequency"]
+    for t, key in zip(ts.targets, keys):
+        r = FeatureRequest.parse(key)
+        assert r == t.request and r.key == key
+    r = FeatureRequest.parse(keys[0])
+    assert (r.feature, r.sensor, r.condition, r.near, r.measured_key) == (
+        "stick_mode_frequency", "ERA", (8e5, 4e-3), 31.47, "stick_mode_frequency@ERA")
+    assert [x.at_condition for x in map(FeatureRequest.parse, keys)] == [True, True, False]
+    assert FeatureRequest.parse("resonance_frequency@FRF||~48.8 Hz") == FeatureRequest("resonance_frequency", "FRF",
+                                                                                      near=48.8)
