@@ -39,6 +39,10 @@ Features (all of the stick state, pads locked to the disc, as ADAMS's Table 6.1)
   ``stick_slip_periodic`` (1 stable orbit, 0 irregular run) (:mod:`calib.models.rig_orbit`; options
   ``pads``, ``duration`` (the orbit search's run), ``max_duration``, ``max_period``).
 
+The options choose feature groups (:mod:`calib.models.rig_groups`: modal always, dataset features,
+time domain or limit cycle; :func:`feature_groups`), composed in the adapter: its ``features``,
+``evaluate``, ``feature_uncertainties`` and Jacobian ask each group in order through the same hooks.
+
 Derivatives (optional hook :meth:`RigCalibrationModel.feature_jacobian`, used by the least-squares
 runner and the local sensitivity; :mod:`calib.models.rig_jacobian`): the modal features by eigenvalue
 perturbation, ``stick_slip_frequency`` of a stable orbit by the implicit function theorem on its
@@ -63,7 +67,9 @@ import numpy as np
 
 from calib.common.baseline import BASELINE
 from calib.problem.model import FeatureJacobian
-from calib.models.rig_orbit import PADS, Orbit, OrbitSearch, find_orbit, orbit_features
+from calib.models.rig_groups import (MODAL_FEATURES, DatasetGroup, FeatureGroup, LimitCycleGroup, ModalGroup,
+                                     TimeDomainGroup)
+from calib.models.rig_orbit import PADS, Orbit, OrbitSearch, find_orbit
 from calib.models.rig_time import TIME_LAWS, time_law
 from calib.problem.parameters import Parameter, ParameterSpace, Physical
 from core.errors import EvaluationFailure, InputError
@@ -77,12 +83,6 @@ from model.rig.spec.load import load_rig
 from model.rig.spec.params import get_parameter, physical_range, with_values
 
 PARAMETER_SETS = ("nominal", "thesis-calibrated")
-MODAL_FEATURES = {"mode_a_frequency": "Hz", "mode_b_frequency": "Hz", "mode_a_damping_ratio": "dimensionless",
-                  "mode_b_damping_ratio": "dimensionless", "static_friction_coefficient": "dimensionless"}
-TIME_DOMAIN_FEATURES = {"stick_slip_frequency": "Hz", "stick_slip_ratio": "dimensionless",
-                        "stick_fraction": "dimensionless", "peak_rod_force": "N"}
-# limit-cycle features only: how sure f_ss is (0 on a stable orbit) and which regime gave it
-ORBIT_FEATURES = {"stick_slip_frequency_uncertainty": "Hz", "stick_slip_periodic": "dimensionless"}
 STICK_SLIP_SOURCES = ("run", "limit_cycle")
 # option -> SI unit (None: not a quantity)
 OPTIONS = {"rig": None, "time_domain": bool, "mac_threshold": None, "truncate_hz": "Hz", "duration": "s",
@@ -140,7 +140,11 @@ class RigCalibrationModel:
     their sensor shapes and frequencies, and the bodies of the rig without its effects);
     structure : the compiled structure at nominal (reused while only bushing, contact-law and friction
     values change); space : every parameter path (:func:`default_space`); effects : the unmodelled
-    effects added to the rig (:mod:`model.rig.effects`), their parameters ``effect.<name>.<param>``.
+    effects added to the rig (:mod:`model.rig.effects`), their parameters ``effect.<name>.<param>``;
+    groups : the feature groups it computes, in order (:mod:`calib.models.rig_groups`: modal, dataset
+    features, time domain or limit cycle), built from the study options by :meth:`from_spec`;
+    duration, transient, friction, pads : the driven runs' settings (time domain, dataset features,
+    :meth:`spectra`).
     """
 
     spec: S.RigSpec
@@ -151,17 +155,12 @@ class RigCalibrationModel:
     effects: tuple = ()
     mac_threshold: float = DEFAULT_MAC_THRESHOLD
     truncate_hz: float | None = None
-    time_domain: bool = False
     duration: float = 3.0
     transient: float = 1.0
     friction: str = BASELINE.friction
-    stick_slip: str = "run"
     pads: str = "separate"
-    orbit_search: OrbitSearch = field(default_factory=OrbitSearch)
     name: str = "rig"
-    dataset_features: bool = False
-    requests: tuple = ()          # FeatureRequest records of the targets measured at a condition (for_targets)
-    modal_targets: bool = True    # a study fits mode_a/b features (else, with dataset requests, they are not computed)
+    groups: tuple = (ModalGroup(),)
     # orbits of the last few points evaluated, keyed by their values: a pure memo (an orbit is a
     # function of the values), so feature_jacobian does not repeat the search evaluate just did
     _memo: OrderedDict = field(default_factory=OrderedDict, init=False, repr=False, compare=False)
@@ -222,11 +221,15 @@ class RigCalibrationModel:
         return cls.from_spec(spec, effects=tuple(effects), **kw)
 
     @classmethod
-    def from_spec(cls, spec: S.RigSpec, effects=(), **kw) -> "RigCalibrationModel":
-        """The adapter for a loaded spec (and ``effects``); modes A/B at its own (nominal) values
-        (:func:`_nominal_reference`). A study of dataset features alone (``dataset_features`` option)
-        does not need them: where the labels are lost or ambiguous there, the adapter has no reference
-        (``reference`` None) and a study that fits modes A/B is refused by :meth:`for_targets`."""
+    def from_spec(cls, spec: S.RigSpec, effects=(), *, time_domain: bool = False, stick_slip: str = "run",
+                  dataset_features: bool = False, orbit_search: OrbitSearch | None = None,
+                  **kw) -> "RigCalibrationModel":
+        """The adapter for a loaded spec (and ``effects``) with the feature groups the options name
+        (:func:`feature_groups`); modes A/B at its own (nominal) values (:func:`_nominal_reference`). A
+        study of dataset features alone (``dataset_features`` option) does not need them: where the
+        labels are lost or ambiguous there, the adapter has no reference (``reference`` None) and a study
+        that fits modes A/B is refused by :meth:`for_targets`."""
+        kw["groups"] = feature_groups(time_domain, stick_slip, dataset_features, orbit_search)
         truncate = kw.get("truncate_hz")
         with blas_single():
             structure = compile_structure(spec, effects)
@@ -235,7 +238,7 @@ class RigCalibrationModel:
                 reference = _nominal_reference(spec, structure.effects, compiled, truncate, f"rig '{spec.name}'",
                                                spec.path)
             except InputError:
-                if not kw.get("dataset_features"):
+                if not dataset_features:
                     raise
                 reference = None   # only a study that fits modes A/B needs them (for_targets says so)
         return cls(spec, spec.bushing_set, reference, structure, default_space(spec, structure.effects),
@@ -277,16 +280,31 @@ class RigCalibrationModel:
 
     @property
     def features(self) -> dict[str, str]:
-        from calib.models.rig_dataset import dataset_feature_units
+        out = {}
+        for g in self.groups:
+            out.update(g.features())
+        return out
 
-        orbit = ORBIT_FEATURES if self.time_domain and self.stick_slip == "limit_cycle" else {}
-        return {**MODAL_FEATURES, **(TIME_DOMAIN_FEATURES if self.time_domain else {}), **orbit,
-                **(dataset_feature_units() if self.dataset_features else {})}
+    def group(self, kind: type) -> FeatureGroup | None:
+        """The adapter's group of type ``kind`` (:mod:`calib.models.rig_groups`), or None."""
+        return next((g for g in self.groups if isinstance(g, kind)), None)
+
+    @property
+    def requests(self) -> tuple:
+        """The :class:`~calib.problem.targets.FeatureRequest` records the dataset group evaluates (() without one)."""
+        g = self.group(DatasetGroup)
+        return () if g is None else g.requests
+
+    @property
+    def orbit_search(self) -> OrbitSearch:
+        """How the orbit is searched: the limit-cycle group's, else the default (the Jacobian's and tests' orbit)."""
+        g = self.group(LimitCycleGroup)
+        return OrbitSearch() if g is None else g.search
 
     def for_targets(self, targets) -> "RigCalibrationModel":
         """The model that also computes the targets measured at a condition (dataset features)."""
         requests = targets.at_condition()
-        if requests and not self.dataset_features:
+        if requests and self.group(DatasetGroup) is None:
             raise InputError("targets", "measured at an operating condition need the rig model's dataset features",
                              [r.key for r in requests[:3]], "add dataset_features = true to [model] options")
         modal = any(f in MODAL_FEATURES and f != "static_friction_coefficient" for f in targets.features)
@@ -295,15 +313,19 @@ class RigCalibrationModel:
             raise InputError(f"rig '{self.spec.name}'", f"needs modes A and B at its nominal values to track for the "
                              f"modal targets", f"no mode {lost[0]} found in the stick state", "fit dataset features "
                              "only, or start from values where the stick state has both modes", self.spec.path)
-        return dataclasses.replace(self, requests=requests, modal_targets=modal)
+        track = modal or not requests     # a study of dataset features alone does not track A/B
+        groups = tuple(ModalGroup(track) if isinstance(g, ModalGroup) else DatasetGroup(requests)
+                       if isinstance(g, DatasetGroup) else g for g in self.groups)
+        return dataclasses.replace(self, groups=groups)
 
     @property
     def feature_uncertainties(self) -> dict[str, str]:
         """{feature: the feature holding its own uncertainty} (same unit; the objective combines it with
         the target's, :func:`calib.problem.objective.target_residuals`)."""
-        if self.time_domain and self.stick_slip == "limit_cycle":
-            return {"stick_slip_frequency": "stick_slip_frequency_uncertainty"}
-        return {}
+        out = {}
+        for g in self.groups:
+            out.update(g.uncertainties())
+        return out
 
     def compiled(self, values: dict):
         """The compiled :class:`~model.rig.compile.RigModel` at ``values`` ({path: SI}).
@@ -352,27 +374,8 @@ class RigCalibrationModel:
         with blas_single():
             compiled = self.compiled(values)
         out = {}
-        if self.modal_targets or not self.requests:   # a study of dataset features alone does not track A/B
-            found = self.tracked_modes(values, compiled)
-            out = {"mode_a_frequency": found["A"].mode.frequency_hz, "mode_b_frequency": found["B"].mode.frequency_hz,
-                   "mode_a_damping_ratio": found["A"].mode.damping_ratio,
-                   "mode_b_damping_ratio": found["B"].mode.damping_ratio}
-        out["static_friction_coefficient"] = float(self.law(compiled).peak()[1])
-        if self.requests:
-            from calib.models.rig_dataset import dataset_feature_values
-
-            rig_values, effect_values = E.split_values({k: float(v) for k, v in values.items()})
-            with blas_single():
-                out.update(dataset_feature_values(with_values(self.spec, rig_values),
-                                                  E.with_effect_values(self.effects, effect_values), self.requests,
-                                                  self.friction, self.duration))
-        if self.time_domain and self.stick_slip == "limit_cycle":
-            out.update(orbit_features(self.orbit(values, compiled), self.orbit_search))
-        elif self.time_domain:
-            from calib.models.rig_time import time_domain_features
-
-            with blas_single():
-                out.update(time_domain_features(compiled, self.duration, self.transient, self.friction, self.pads))
+        for g in self.groups:   # in order: modal, dataset features, time domain or limit cycle
+            out.update(g.evaluate(self, values, compiled))
         return out
 
     def law(self, compiled, name: str | None = None):
@@ -504,6 +507,20 @@ def _certain(result, element: str, source) -> dict:
                              "check the rig file (bushings, masses), or start the study where the modes are clear",
                              source) from None
     return found
+
+
+def feature_groups(time_domain: bool = False, stick_slip: str = "run", dataset_features: bool = False,
+                   orbit_search: OrbitSearch | None = None) -> tuple[FeatureGroup, ...]:
+    """The feature groups of the study options (module docstring), in evaluation order: modes A/B and
+    the friction peak always, then the dataset features, then the stick-slip features of one run or
+    of the limit cycle."""
+    groups = [ModalGroup()]
+    if dataset_features:
+        groups.append(DatasetGroup())
+    if time_domain:
+        groups.append(LimitCycleGroup(orbit_search or OrbitSearch()) if stick_slip == "limit_cycle"
+                      else TimeDomainGroup())
+    return tuple(groups)
 
 
 def _orbit_options(kw: dict, options: dict) -> dict:

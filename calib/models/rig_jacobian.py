@@ -27,10 +27,12 @@ tied to it, per unit of ``ln p`` on a log scale. For each direction the rig is c
   mu_d = 0.05); the other columns the unstable orbit's derivative; zeros where the search found no
   orbit at all.
 
-``stick_mode_frequency`` of a simulated dataset (targets measured at a condition, ``dataset_features``):
-the stuck rig's eigenfrequency at that condition, differenced
-(:func:`calib.models.rig_dataset.stick_mode_derivatives`); the other dataset features are left to
-the caller.
+The modal features and f_ss are those of the adapter's modal and limit-cycle groups
+(:mod:`calib.models.rig_groups`, ``shared_jacobian``), computed here together because they share the
+two compiles. Every group's own hook adds the rest: ``stick_mode_frequency`` of a simulated dataset
+(the dataset group, targets measured at a condition): the stuck rig's eigenfrequency at that
+condition, differenced (:func:`calib.models.rig_dataset.stick_mode_derivatives`); the other dataset
+features are left to the caller.
 
 A direction that moves a structural path (masses, stiffness scales, effects: anything
 :func:`model.rig.compile.structure_paths` does not list) recompiles the rig in new coordinates, where
@@ -111,9 +113,10 @@ class TrackedEigen:
 def rig_feature_jacobian(model, values: dict, directions: dict, features=None) -> FeatureJacobian:
     """The hook's work for the rig adapter ``model`` (module docstring)."""
     wanted = set(model.features if features is None else features)
-    modal = [f for f in MODAL if f in wanted]
-    with_mu = "static_friction_coefficient" in wanted
-    with_fss = "stick_slip_frequency" in wanted and model.time_domain and model.stick_slip == "limit_cycle"
+    shared = {g.shared_jacobian for g in model.groups}   # what the shared compiled pair serves (rig_groups)
+    modal = [f for f in MODAL if f in wanted] if "modal" in shared else []
+    with_mu = "static_friction_coefficient" in wanted and "modal" in shared
+    with_fss = "stick_slip_frequency" in wanted and "limit_cycle" in shared
     derivs = {f: {} for f in modal + (["static_friction_coefficient"] if with_mu else [])
               + (["stick_slip_frequency"] if with_fss else [])}
     compiled0 = model.compiled(values)
@@ -192,14 +195,10 @@ def rig_feature_jacobian(model, values: dict, directions: dict, features=None) -
                                                 "irregular run's rate (a model)")
         if recompiled:
             methods["stick_slip_frequency"] += f"; {recompiled} left to the caller (recompiled rig)"
-    dataset = [r for r in getattr(model, "requests", ()) if r.key in wanted]
-    if dataset:   # the stick modes of simulated datasets (calib.models.rig_dataset.stick_mode_derivatives)
-        from calib.models.rig_dataset import stick_mode_derivatives
-
-        got = stick_mode_derivatives(model, values, directions, dataset, step_along)
+    for g in model.groups:   # the groups' own derivatives (the dataset group's stick modes)
+        got, how = g.jacobian(model, values, directions, wanted)
         derivs.update(got)
-        methods.update({k: f"exact: eigenvalue of the stuck rig at the target's condition, central differences "
-                           f"({step}); ERA measures these modes" for k in got})
+        methods.update(how)
     return FeatureJacobian(derivs, methods)
 
 

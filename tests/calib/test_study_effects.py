@@ -67,7 +67,9 @@ def test_a_study_names_effects_and_values(feature_targets):
     assert get_parameter(m.spec, "friction.mu_s")[0] == pytest.approx(0.33)
     p = spec.problem.space["effect.hub.mass"]
     assert (p.lower, p.upper, p.nominal, p.scale) == (0.001, 20.0, 0.9, "log")   # the effect's physical bounds
-    assert not m.modal_targets     # dataset features alone: modes A/B are not tracked
+    from calib.models.rig_groups import ModalGroup
+
+    assert not m.group(ModalGroup).track     # dataset features alone: modes A/B are not tracked
 
 
 @pytest.mark.parametrize("values, effects, rule", [
