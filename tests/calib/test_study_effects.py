@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from calib.models.rig_groups import ModalGroup
 from core.errors import InputError
 
 STUDY = """
@@ -67,8 +68,6 @@ def test_a_study_names_effects_and_values(feature_targets):
     assert get_parameter(m.spec, "friction.mu_s")[0] == pytest.approx(0.33)
     p = spec.problem.space["effect.hub.mass"]
     assert (p.lower, p.upper, p.nominal, p.scale) == (0.001, 20.0, 0.9, "log")   # the effect's physical bounds
-    from calib.models.rig_groups import ModalGroup
-
     assert not m.group(ModalGroup).track     # dataset features alone: modes A/B are not tracked
 
 
