@@ -12,7 +12,10 @@ Per case, with the product's own commands' functions:
 
 1. **bushings alone**: a study of the rig (baseline bushing set, dataset features) that frees every
    translational bushing stiffness (B2 tied to B1, as the shipped studies), fitted to the training
-   datasets' stick-mode frequencies (``calib data targets``): the bushings absorb the missing effect;
+   datasets' stick-mode frequencies (``calib data targets``) that the baseline can be compared with: a
+   measured mode the baseline's simulated run has no mode for (:func:`calib.problem.preflight.unmatched_targets`,
+   e.g. the low mode ERA finds in a softer knuckle) is left out, and the suite prints which (``calib study
+   run`` would refuse the study with it); the bushings absorb the missing effect;
 2. **diagnose** that calibration (``calib diagnose DATASET... --holdout ... --parameters STUDY``,
    ``--candidates`` :data:`CANDIDATES`);
 3. **recalibrate**: write the study the diagnosis implies (``--emit-study``: the effect found, the
@@ -152,18 +155,32 @@ def labels(chosen, out: Path) -> None:
 
 
 # ----------------------------------------------------------------------------- the three steps
-def bushings_study(case: Case, train: list, folder: Path, storage: str) -> Path:
-    """Step 1's study file: every translational bushing stiffness free, the stick modes as targets."""
+def bushings_study(case: Case, train: list, folder: Path, storage: str) -> tuple[Path, dict]:
+    """Step 1's study file: every translational bushing stiffness free, the stick modes the baseline can be
+    compared with as targets; returns (the file, {target name: why} of the measured modes left out)."""
     from calib.common.baseline import BASELINE
     from calib.tasks.measured_targets import dataset_feature_targets
-    from calib.present.display import display_units
-    from calib.tasks.emit_study import BUSHING_BOUNDS, _quantity
+    from calib.problem.preflight import unmatched_targets
+    from calib.study.spec import read_study_file
     from model.rig.spec.load import load_rig
-    from model.rig.spec.params import get_parameter
 
     spec = load_rig(BASELINE.rig, BUSHINGS)
     targets = dataset_feature_targets(train, folder / f"{case.name}_targets.toml", name=case.name)
     use = [t["name"] for t in targets.targets if t["feature"] == "stick_mode_frequency"]
+    f = folder / f"{case.name}_bushings.toml"
+    f.write_text(_bushings_text(case, storage, use, spec))
+    left_out = unmatched_targets(read_study_file(f).problem)
+    if left_out:
+        f.write_text(_bushings_text(case, storage, [u for u in use if u not in left_out], spec))
+    return f, left_out
+
+
+def _bushings_text(case: Case, storage: str, use: list, spec) -> str:
+    from calib.common.baseline import BASELINE
+    from calib.present.display import display_units
+    from calib.tasks.emit_study import BUSHING_BOUNDS, _quantity
+    from model.rig.spec.params import get_parameter
+
     d = display_units()
     lines = ["[study]", f'name = "{case.name}_bushings"', f'storage = "{storage}"', "seed = 1", "",
              "[model]", 'name = "rig"', f'parameter_set = "{BUSHINGS}"',
@@ -183,9 +200,7 @@ def bushings_study(case: Case, train: list, folder: Path, storage: str) -> Path:
     lines += ["", "[regularization]", "weight = 0.01", 'relative_sigma = "50 percent"', "",
               "[optimizer]", 'method = "least_squares"', "n_trials = 60",
               "settings = { multi_start = 1, diff_step = 1e-2, ftol = 1e-3 }"]
-    f = folder / f"{case.name}_bushings.toml"
-    f.write_text("\n".join(lines) + "\n")
-    return f
+    return "\n".join(lines) + "\n"
 
 
 @dataclass(frozen=True)
@@ -295,7 +310,8 @@ def run_case(args) -> dict:
     times["data_s"] = time.perf_counter() - t0
     # 1. bushings alone
     t = time.perf_counter()
-    step1, spec1, res1 = run_study_file(bushings_study(case, train, folder, storage))
+    study1, left_out1 = bushings_study(case, train, folder, storage)
+    step1, spec1, res1 = run_study_file(study1)
     times["bushings_only_s"] = time.perf_counter() - t
     # 2. diagnose that calibration
     t = time.perf_counter()
@@ -323,6 +339,7 @@ def run_case(args) -> dict:
            "ranking_top3": [(r["effect"], r["category"], r["evidence"], r["stage"]) for r in doc["ranking"][:3]],
            "effects_added": [e["effect"] for e in made.effects], "categories_added": [e["category"] for e in made.effects],
            "effects_from": made.source, "freed": list(made.freed),
+           "left_out_bushings_only": left_out1, "left_out_recalibration": dict(made.left_out),
            "identifiability": made.identifiability.to_dict() if made.identifiability else None,
            "bushings_only_si": step1, "recalibrated_si": step3, "intervals_si": ci,
            "holdout_error_before": err1, "holdout_error_after": err3,
@@ -400,6 +417,10 @@ def report(records: dict, lab: dict, wall: float) -> dict:
     print(f"held-out error down: median {summary['holdout_down_median'] or float('nan'):.2f}x, >= 3x in "
           f"{summary['holdout_down_ge3']}/{len(downs)} cases (target >= {TARGETS['holdout_down']:g}x)")
     print(f"effects added of the right categories: {right}/{n}")
+    for name, rec in records.items():
+        for step, key in (("bushings alone", "left_out_bushings_only"), ("recalibration", "left_out_recalibration")):
+            for target, why in (rec.get(key) or {}).items():
+                print(f"left out of {name}'s {step}: {target}: {why}")
     return summary
 
 

@@ -90,6 +90,9 @@ def emitted_lines(made) -> list[str]:
              "  freed: " + ", ".join(f"{p} (posterior/prior sd {ratio.get(p, float('nan')):.2f})" for p in made.freed)]
     if made.reverted:
         lines.append("  back to the bushing set (not identified): " + ", ".join(made.reverted))
+    if made.left_out:
+        lines.append("  left out of the targets (a measured mode the model has no simulated mode for): "
+                     + "; ".join(f"{n} ({why})" for n, why in made.left_out.items()))
     lines.append(f"next: calib study run {made.path}" + ("" if made.path.endswith(".toml") else ""))
     return lines
 

@@ -297,6 +297,19 @@ class RigCalibrationModel:
                              "only, or start from values where the stick state has both modes", self.spec.path)
         return dataclasses.replace(self, requests=requests, modal_targets=modal)
 
+    def unmatched_targets(self, values: dict) -> dict:
+        """{target key: reason} of the measured mode targets the model at ``values`` ({path: SI}) has no
+        simulated mode for (:func:`calib.models.rig_dataset.unmatched_mode_requests`); {} without any."""
+        if not self.requests:
+            return {}
+        from calib.models.rig_dataset import unmatched_mode_requests
+
+        rig_values, effect_values = E.split_values({k: float(v) for k, v in values.items()})
+        with blas_single():
+            return unmatched_mode_requests(with_values(self.spec, rig_values),
+                                           E.with_effect_values(self.effects, effect_values), self.requests,
+                                           self.friction, self.duration)
+
     @property
     def feature_uncertainties(self) -> dict[str, str]:
         """{feature: the feature holding its own uncertainty} (same unit; the objective combines it with

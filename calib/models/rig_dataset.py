@@ -8,6 +8,11 @@ friction law, passed through the virtual sensor chain and the same extraction as
 Scalar features are read by their ``feature@sensor`` key; a mode (``stick_mode_*``, ``resonance_*``)
 is the simulated one nearest in frequency to the target's ``near`` (within a factor 1.3). A feature
 the run does not show is an :class:`~core.errors.EvaluationFailure` with the reason.
+
+A measured mode the model has no simulated mode for (e.g. a low, heavily damped mode ERA picks out
+of a softer truth but not out of the model's own run) would fail every evaluation of a study;
+:func:`unmatched_mode_requests` finds such targets once, at the study's start
+(:func:`calib.problem.preflight.check_targets`), so the study is refused with their names instead.
 """
 from __future__ import annotations
 
@@ -29,39 +34,58 @@ def dataset_feature_units(settings: FeatureSettings = FeatureSettings()) -> dict
     return {**CYCLE_FEATURES, **STICK_MODE_FEATURES, **RESONANCE_FEATURES, **levels}
 
 
-def _mode_value(fe, feature: str, near: float, key: str) -> float:
+def _modes(fe, feature: str) -> list:
+    """[(frequency Hz, damping ratio)] of the extracted features ``fe``'s stick modes (ERA) or resonances (FRF)."""
     if feature.startswith("stick_mode"):
-        modes = [(m.frequency_hz, m.damping_ratio) for m in fe.stick_modes]
-    else:
-        modes = [(r.frequency_hz, r.damping_ratio) for r in fe.resonances]
-    modes = [m for m in modes if near / MATCH_RATIO <= m[0] <= near * MATCH_RATIO]
-    if not modes:
+        return [(m.frequency_hz, m.damping_ratio) for m in fe.stick_modes]
+    return [(r.frequency_hz, r.damping_ratio) for r in fe.resonances]
+
+
+def _nearest_mode(fe, feature: str, near: float):
+    """The (frequency Hz, damping ratio) of ``fe``'s mode nearest to ``near`` within the factor
+    :data:`MATCH_RATIO`, or None."""
+    modes = [m for m in _modes(fe, feature) if near / MATCH_RATIO <= m[0] <= near * MATCH_RATIO]
+    return min(modes, key=lambda m: abs(m[0] - near)) if modes else None
+
+
+def _mode_value(fe, feature: str, near: float, key: str) -> float:
+    m = _nearest_mode(fe, feature, near)
+    if m is None:
         raise EvaluationFailure(f"{key}: no simulated mode within a factor {MATCH_RATIO:g} of {near:.4g} Hz")
-    f, z = min(modes, key=lambda m: abs(m[0] - near))
-    return f if feature.endswith("frequency") else z
+    return m[0] if feature.endswith("frequency") else m[1]
 
 
-def dataset_feature_values(spec, effects, requests, friction: str, duration: float,
-                           settings: FeatureSettings = FeatureSettings()) -> dict:
-    """{request key: value} of the rig ``spec`` (parameter values applied) with ``effects`` for the
-    target keys ``requests`` (:func:`calib.problem.targets.target_key`), one simulation per condition."""
-    from calib.data.rig_sim import operating_overrides, trajectory_dataset
-    from model.rig.compile import compile_rig
-    from model.rig.friction import rig_friction_law
-    from model.rig.sim.simulate import simulate_rig
-
+def _by_condition(requests) -> dict:
+    """{(pressure Pa, speed m/s): [(key, feature, sensor, near Hz or None)]} of the target keys ``requests``."""
     by_condition = {}
     for key in requests:
         feature, sensor, condition, near = parse_target_key(key)
         if condition is None:
             raise EvaluationFailure(f"{key}: a dataset feature needs the condition it was measured at")
         by_condition.setdefault(condition, []).append((key, feature, sensor, near))
+    return by_condition
+
+
+def _simulated_features(spec, effects, p: float, v: float, friction: str, duration: float, settings: FeatureSettings):
+    """The features of the rig ``spec`` with ``effects`` simulated at ``p`` Pa, ``v`` m/s, as measured."""
+    from calib.data.rig_sim import operating_overrides, trajectory_dataset
+    from model.rig.compile import compile_rig
+    from model.rig.friction import rig_friction_law
+    from model.rig.sim.simulate import simulate_rig
+
+    model = compile_rig(spec, operating_overrides(spec, p, v), effects=effects)
+    traj = simulate_rig(model, duration, rig_friction_law(model.spec, friction, model.effects),
+                        sample_rate=BASELINE.sample_rate_hz, cutoff_hz=BASELINE.cutoff_hz)
+    return extract_features(trajectory_dataset(traj, model.spec), settings)
+
+
+def dataset_feature_values(spec, effects, requests, friction: str, duration: float,
+                           settings: FeatureSettings = FeatureSettings()) -> dict:
+    """{request key: value} of the rig ``spec`` (parameter values applied) with ``effects`` for the
+    target keys ``requests`` (:func:`calib.problem.targets.target_key`), one simulation per condition."""
     out = {}
-    for (p, v), items in by_condition.items():
-        model = compile_rig(spec, operating_overrides(spec, p, v), effects=effects)
-        traj = simulate_rig(model, duration, rig_friction_law(model.spec, friction, model.effects),
-                            sample_rate=BASELINE.sample_rate_hz, cutoff_hz=BASELINE.cutoff_hz)
-        fe = extract_features(trajectory_dataset(traj, model.spec), settings)
+    for (p, v), items in _by_condition(requests).items():
+        fe = _simulated_features(spec, effects, p, v, friction, duration, settings)
         have = fe.by_key()
         for key, feature, sensor, near in items:
             if near is not None:
@@ -72,6 +96,28 @@ def dataset_feature_values(spec, effects, requests, friction: str, duration: flo
                 reason = "; ".join(fe.notes) or "not extracted"
                 raise EvaluationFailure(f"{key}: the simulated run at {p / 1e5:g} bar, {v * 1e3:g} mm/s has no "
                                         f"{feature} at {sensor}: {reason}")
+    return out
+
+
+def unmatched_mode_requests(spec, effects, requests, friction: str, duration: float,
+                            settings: FeatureSettings = FeatureSettings()) -> dict:
+    """{request key: reason} of the mode requests (keys with a ``near``) among ``requests`` that the rig
+    ``spec`` with ``effects`` cannot be compared with: its simulated run at the request's condition,
+    extracted as the measurement was, has no mode of that kind within the factor :data:`MATCH_RATIO`
+    of ``near`` (the rule :func:`dataset_feature_values` evaluates by). The reason names the condition
+    and the modes the run has. One simulation per condition that has a mode request; {} when all match."""
+    out = {}
+    for (p, v), items in _by_condition(requests).items():
+        modal = [(key, feature, near) for key, feature, _sensor, near in items if near is not None]
+        if not modal:
+            continue
+        fe = _simulated_features(spec, effects, p, v, friction, duration, settings)
+        for key, feature, near in modal:
+            if _nearest_mode(fe, feature, near) is None:
+                kind = "stick mode (ERA)" if feature.startswith("stick_mode") else "resonance (FRF)"
+                have = ", ".join(f"{f:.4g}" for f, _ in sorted(_modes(fe, feature))) or "none"
+                out[key] = (f"no simulated {kind} within a factor {MATCH_RATIO:g} of {near:.4g} Hz at "
+                            f"{p / 1e5:g} bar, {v * 1e3:g} mm/s (the model's: {have} Hz)")
     return out
 
 

@@ -16,6 +16,7 @@ import optuna
 
 from calib.study.leases import driver_lease
 from calib.optimize import CalibrationResult, check_workers, is_pareto, is_sequential
+from calib.problem.preflight import check_targets
 from calib.study.calibrate import drive
 from calib.study.storage import create_study, half_created, open_storage, open_stored_study, record_driver
 from calib.study.spec import StudySpec, parse_study, read_study_file, storage_url
@@ -23,8 +24,11 @@ from core.errors import CalibError
 
 
 def run_study(spec: StudySpec, workers: int = 1, progress: bool = False) -> tuple[optuna.Study, CalibrationResult]:
-    """Create the study in ``spec.storage`` and run it to its budget (or until Ctrl-C)."""
+    """Create the study in ``spec.storage`` and run it to its budget (or until Ctrl-C). A target the
+    model cannot be compared with at the start is refused first (:func:`calib.problem.preflight.check_targets`;
+    nothing is created)."""
     check_workers(spec.method, workers)
+    check_targets(spec.problem, spec.path)
     storage = open_storage(spec.storage, create=True)
     study = create_study(storage, spec, spec.problem, is_pareto(spec.method))
     return study, _calibrate(spec, study, workers, progress, "run", None)

@@ -31,7 +31,10 @@ file (:mod:`calib.study.spec` format, units beside every number) that
    ``<study>_targets.toml``): every feature is in the file, the study fits the stick modes' frequencies
    (:data:`FITTED_FEATURES`; derivatives from the stuck rig's eigenvalues, so one evaluation per step)
    and, for effects that act through the contact and the loads (:data:`CYCLE_CATEGORIES`), the cycle
-   features too. The held-out datasets stay out (they check the recalibration).
+   features too, except a measured mode the model (with the effects, at the study's start) has no
+   simulated mode for (:func:`calib.problem.preflight.unmatched_targets`: it would fail every
+   evaluation; the file names each one left out and why). The held-out datasets stay out (they check
+   the recalibration).
 
 Running the study (``calib study run FILE``) is the recalibration.
 """
@@ -100,12 +103,13 @@ class EmittedStudy:
     kept: dict
     identifiability: Identifiability | None
     use: tuple
+    left_out: dict = field(default_factory=dict)   # {target name: why}: measured modes the model cannot be compared with
 
     def to_dict(self) -> dict:
         return {"study_file": self.path, "targets_file": self.targets_path, "study_name": self.name,
                 "effects": list(self.effects), "effects_from": self.source, "freed": list(self.freed),
                 "reverted_to_bushing_set": list(self.reverted), "kept_values_si": self.kept,
-                "fitted_targets": list(self.use),
+                "fitted_targets": list(self.use), "left_out_targets": dict(self.left_out),
                 "identifiability": None if self.identifiability is None else self.identifiability.to_dict()}
 
 
@@ -320,6 +324,7 @@ def emit_study(doc: dict, out, *, parameters: str | None = None, storage: str | 
     """
     from calib.tasks.measured_targets import dataset_feature_targets
     from calib.present.display import display_units
+    from calib.problem.preflight import unmatched_targets
     from calib.study.spec import read_study_file
     from model.rig.spec.load import load_rig
     from model.rig.spec.params import get_parameter
@@ -383,10 +388,21 @@ def emit_study(doc: dict, out, *, parameters: str | None = None, storage: str | 
     common = dict(description="", storage=None, bushings=base["bushings"], rig=_rig_name(spec.path), friction=base["friction"],
                   values=calibrated, effects=effects, targets_file=targets_file.name, use=use, ties=ties,
                   display=display, catalog=catalog_units)
-    probe.write_text(_study_text(name=study_name, header=["identifiability probe (temporary)"],
-                                 parameters=param_rows(list(fitted) + candidates, {}), **common), encoding="utf-8")
+    def write_probe():
+        probe.write_text(_study_text(name=study_name, header=["identifiability probe (temporary)"],
+                                     parameters=param_rows(list(fitted) + candidates, {}), **common), encoding="utf-8")
+        return read_study_file(probe)
+
     try:
-        pspec = read_study_file(probe)
+        pspec = write_probe()
+        left_out = unmatched_targets(pspec.problem)   # measured modes the model has none for: they would fail every step
+        if left_out:
+            use = tuple(u for u in use if u not in left_out)
+            if not use:
+                raise InputError("--emit-study", "needs a measured mode the model can be compared with",
+                                 left_out, "give datasets whose stick modes the model has")
+            common.update(use=use)
+            pspec = write_probe()
         prior = {}
         for prm in pspec.problem.space.parameters:
             if prm.path.startswith("effect."):
@@ -426,6 +442,8 @@ def emit_study(doc: dict, out, *, parameters: str | None = None, storage: str | 
               f"Targets: the features of the training datasets ({targets_file.name}); fitted: "
               f"{', '.join(use_features)} ({len(use)} targets). Held out: "
               + (", ".join(c["dataset"] for c in doc["conditions"] if c.get("holdout")) or "none") + ".",
+              "Left out (a measured mode the model at the start has no simulated mode for): "
+              + ("; ".join(f"{n}: {why}" for n, why in left_out.items()) or "none") + ".",
               "Run it: calib study run " + str(out) + " (the recalibration)."]
     if not fitted and not freed_b:
         raise InputError("--emit-study", "needs something to recalibrate: an effect or a bushing the data identify",
@@ -439,4 +457,4 @@ def emit_study(doc: dict, out, *, parameters: str | None = None, storage: str | 
     out.write_text(text, encoding="utf-8")
     read_study_file(out)     # what was written reads back as a study (else the InputError says where)
     return EmittedStudy(str(out), str(targets_file), study_name, tuple(e.describe() for e in effects), source,
-                        tuple(list(fitted) + freed_b), reverted, kept, ident, use)
+                        tuple(list(fitted) + freed_b), reverted, kept, ident, use, left_out)

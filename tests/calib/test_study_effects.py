@@ -119,3 +119,79 @@ def test_stick_mode_derivatives_match_differences_of_the_simulated_feature(featu
         hook = jac.matrix[:len(fd), j]
         assert np.allclose(hook, fd, rtol=tol, atol=0.02 * np.max(np.abs(fd))), (problem.space.paths[j], hook, fd)
     assert math.isfinite(float(ev0.cost))
+
+
+# ----------------------------------------------------------------------------- a measured mode the model lacks
+UPRIGHT = (("hub", "s_top"), ("s_top", "top"), ("hub", "s_bot"))
+
+
+@pytest.fixture(scope="module")
+def softer_knuckle(tmp_path_factory):
+    """Targets of one 3 s run at 8 bar, 4 mm/s of the nominal rig whose knuckle upright has 0.75 of its
+    section (a twin, bench/bias_suite.py's upright_strong), and the names of the two stick modes the
+    nominal model has no simulated mode for. Measured: ERA finds 19.86 Hz and 103.98 Hz in that run;
+    the nominal model's own runs (4 s, 6-10 bar) have ERA modes at 33.7, 52.6, 54.1, 66.3, 72.4, 140.2,
+    153.5, 181.4 Hz, none within the evaluation's factor 1.3 of those two (19.86 * 1.3 = 25.8 Hz;
+    103.98 / 1.3 = 80 Hz, 103.98 * 1.3 = 135 Hz), and one within it of every other mode of the run."""
+    from calib.tasks.measured_targets import dataset_feature_targets
+    from model.rig.effects.twins import SectionScale
+    from tests.calib.gap.conftest import simulated_dataset
+
+    root = tmp_path_factory.mktemp("soft")
+    d = simulated_dataset(root / "d", 8e5, 4e-3, bushings="nominal", duration=3.0, preload_change=0.0,
+                          effects=(SectionScale("upright", "knuckle", UPRIGHT, 0.75),))
+    t = dataset_feature_targets([d], root / "targets.toml", name="soft")
+    modes = {r["name"]: float(r["near"].split()[0]) for r in t.targets if r["feature"] == "stick_mode_frequency"}
+    lacking = sorted(n for n, f in modes.items() if f < 24.0 or 80.0 < f < 135.0)
+    assert len(lacking) == 2, modes    # the premise: the two modes the softer rig's run shows, measured above
+    return root, d, sorted(modes), lacking
+
+
+def test_a_measured_mode_the_model_has_no_simulated_mode_for_is_refused_when_the_study_starts(softer_knuckle, cli):
+    """``calib study run``: exit 2, one message naming the targets, the rule, the value and the fix,
+    before any storage exists; every other mode target of the run matches (the check names only those)."""
+    from calib.problem.preflight import unmatched_targets
+    from calib.study.spec import read_study_file
+
+    root, _, names, lacking = softer_knuckle
+    f = _study(root, effects="", free="bushing.B4.k.y", bounds='["324 N/mm", "3240 N/mm"]', use=names)
+    assert sorted(unmatched_targets(read_study_file(f).problem)) == lacking
+    db = root / "refused.db"
+    code, out, err = cli("study", "run", str(f), "--storage", f"sqlite:///{db}")
+    assert code == 2 and "Traceback" not in err, err
+    first = err.split("target '")[1].split("'")[0]
+    second, = set(lacking) - {first}
+    assert first in lacking and f"target '{first}' (and 1 more: ['{second}'])" in err, err
+    assert "must have a model mode to compare with at the study's start" in err
+    near = float(first.split("_ERA_")[1].split("hz")[0].replace("p", "."))
+    assert f"within a factor 1.3 of {near:.4g} Hz" in err and "at 8 bar, 4 mm/s (the model's: " in err
+    assert "remove them from [targets] use" in err and not db.exists()
+
+
+def test_the_recalibration_study_leaves_out_a_mode_the_model_lacks_and_says_so(softer_knuckle, tmp_path):
+    """``emit_study`` (no effect found): the low mode is not among the fitted targets, the file and
+    the record name it with the reason, and what was written is a study ``calib study run`` accepts."""
+    from calib.common.baseline import BASELINE
+    from calib.problem.preflight import check_targets
+    from calib.study.spec import read_study_file
+
+    root, d, names, lacking = softer_knuckle
+    doc = {"verdict": "no_significant_gap", "winner": None, "ranking": [],
+           "baseline": {"rig": BASELINE.rig, "bushings": "nominal", "friction": BASELINE.friction, "overrides": {},
+                        "parameters": None},
+           "conditions": [{"dataset": d, "holdout": False}]}
+    made = E_emit(doc, tmp_path / "re.toml")
+    assert sorted(made.left_out) == lacking
+    assert all("no simulated stick mode (ERA) within a factor 1.3" in why for why in made.left_out.values())
+    assert set(made.use) == set(names) - set(lacking)
+    text = (tmp_path / "re.toml").read_text()
+    assert "Left out (a measured mode the model at the start has no simulated mode for): " in text
+    assert all(n in text.split("Left out")[1].split("\n")[0] for n in lacking)
+    assert made.to_dict()["left_out_targets"] == made.left_out
+    check_targets(read_study_file(made.path).problem)     # nothing left that would be refused
+
+
+def E_emit(doc, out):
+    from calib.tasks.emit_study import emit_study
+
+    return emit_study(doc, out)
