@@ -114,7 +114,11 @@ def register(subparsers) -> None:
     frf.add_argument("--name", default="measured", help="name of the target set written (default measured)")
     frf.set_defaults(func=run_frf)
 
-    tg = sub.add_parser("targets", help="a target set of every feature of measured datasets, with condition and sensor")
+    tg = sub.add_parser("targets", help="a target set of every feature of measured datasets, with condition and sensor",
+                        description="Every feature of every dataset, each mode with its frequency (near). The file is "
+                                    "the measurement's: whether the model has a simulated mode for each measured one "
+                                    "is checked when a study that uses it starts (calib study run names the targets "
+                                    "to leave out).")
     tg.add_argument("datasets", nargs="+", metavar="DATASET", help="dataset directories, one operating condition each")
     add_output(tg, "--out", kind="file", suffix=".toml", required=True, help="target file to write (.toml)")
     tg.add_argument("--name", default="measured", help="name of the target set written (default measured)")
