@@ -26,7 +26,8 @@ Printed per case: the effect the diagnosis added, the identified bushings and th
 k_true|| / ||ln k_before - ln k_true|| over them, whether all of them are within 10 % of the truth
 after, the coverage of the recalibration's 95 % intervals (linearized, calib.sensitivity.local; the
 bushings, and the effect amounts whose truth the twin defines), and the held-out prediction error
-(RMS of the held-out stick-mode frequencies in their uncertainties) of step 1 and step 3. Then the
+(RMS of the held-out stick-mode frequencies in their uncertainties, over the targets both calibrations
+can be compared with) of step 1 and step 3. Then the
 acceptance numbers (median ratio <= 0.3; within 10 % in >= 80 % of cases; coverage >= 80 %;
 held-out error down >= 3x) with counts, wall and CPU times and the machine load.
 
@@ -214,7 +215,8 @@ class Done:
 
 def run_study_file(path: Path, reuse: bool = True):
     """(best values {path: SI}, the study spec, :class:`Done`) of a study run in this process (``calib
-    study run``); a study already complete in its storage is read back (``reuse``), else run again."""
+    study run``); a study already complete in its storage from the same file text is read back
+    (``reuse``), else run again."""
     import optuna
 
     from calib.study.runner import run_study
@@ -229,7 +231,8 @@ def run_study_file(path: Path, reuse: bool = True):
         study = None
     if study is not None:
         last = study.user_attrs.get("last_result")
-        if reuse and last and last.get("status") != "interrupted" and best_trial(study) is not None:
+        same = study.user_attrs.get("spec_text") == Path(path).read_text(encoding="utf-8")
+        if reuse and same and last and last.get("status") != "interrupted" and best_trial(study) is not None:
             return last["best_values"], spec, Done(last["best_values"], tuple(last["best_x"]), last["best_cost"],
                                                    tuple(last["best_residuals"]))
         optuna.delete_study(study_name=spec.name, storage=spec.storage)
@@ -262,9 +265,11 @@ def intervals(spec, result) -> dict:
     return out
 
 
-def holdout_error(values: dict, effects: tuple, holdout: list, folder: Path, tag: str) -> float:
-    """RMS of the held-out datasets' stick-mode frequencies against the model at ``values`` with
-    ``effects``, in their uncertainties (measured sigma (+) the model-form floor), one run per condition."""
+def holdout_z(values: dict, effects: tuple, holdout: list, folder: Path, tag: str) -> tuple[dict, dict]:
+    """({target name: (model - measured) / sigma}, {target name: why left out}) of the held-out datasets'
+    stick-mode frequencies against the model at ``values`` with ``effects``, in their uncertainties
+    (measured sigma (+) the model-form floor), one run per condition; a measured mode the model has no
+    simulated mode for (:func:`calib.problem.preflight.unmatched_targets`' rule) is left out with why."""
     from calib.common.baseline import BASELINE
     from calib.tasks.measured_targets import dataset_feature_targets
     from calib.models.rig import RigCalibrationModel
@@ -272,17 +277,32 @@ def holdout_error(values: dict, effects: tuple, holdout: list, folder: Path, tag
 
     t = dataset_feature_targets(holdout, folder / f"holdout_{tag}.toml", name=f"holdout_{tag}")
     rig_values = {k: v for k, v in values.items() if not k.startswith("effect.")}
+    eff_values = {k: v for k, v in values.items() if k.startswith("effect.")}
     model = RigCalibrationModel.from_parameter_set(BUSHINGS, {"dataset_features": True, "friction": BASELINE.friction,
                                                               "duration": f"{DURATION:g} s"},
                                                    effects=effects, values=rig_values)
     ts = load_targets(t.out)
     use = [r["name"] for r in t.targets if r["feature"] == "stick_mode_frequency"]
     bound = bind_targets(ts, model.features, use, None)
-    model = model.for_targets(bound)
-    eff_values = {k: v for k, v in values.items() if k.startswith("effect.")}
-    f = model.evaluate(eff_values)
-    z = [(f[k] - y) / s for k, y, s in zip(bound.features, bound.values, bound.sigmas) if k in f]
-    return float(math.sqrt(np.mean(np.square(z)))) if z else float("nan")
+    lacking = model.for_targets(bound).unmatched_targets(eff_values)
+    left_out = {n: lacking[k] for n, k in zip(bound.names, bound.features) if k in lacking}
+    bound = bind_targets(ts, model.features, [u for u in use if u not in left_out], None)
+    f = model.for_targets(bound).evaluate(eff_values)
+    z = {n: (f[k] - y) / s for n, k, y, s in zip(bound.names, bound.features, bound.values, bound.sigmas)}
+    return z, left_out
+
+
+def holdout_errors(before: tuple, after: tuple, hold: list, folder: Path) -> tuple[float, float, dict]:
+    """(RMS before, RMS after, {target: why} left out) of :func:`holdout_z` for the calibrations ``before``
+    and ``after`` ((values, effects) each), over the held-out targets both can be compared with."""
+    z1, out1 = holdout_z(*before, hold, folder, "before")
+    z3, out3 = holdout_z(*after, hold, folder, "after")
+    both = [n for n in z1 if n in z3]
+    left_out = {**{n: f"before: {w}" for n, w in out1.items()}, **{n: f"after: {w}" for n, w in out3.items()}}
+
+    def rms(z):
+        return float(math.sqrt(np.mean([z[n] ** 2 for n in both]))) if both else float("nan")
+    return rms(z1), rms(z3), left_out
 
 
 def run_case(args) -> dict:
@@ -326,12 +346,11 @@ def run_case(args) -> dict:
     # 3. the emitted study, run
     t = time.perf_counter()
     made = emit_study(doc, folder / f"{case.name}_with.toml", parameters=f"{case.name}_bushings", storage=storage)
-    step3, spec3, res3 = run_study_file(Path(made.path), reuse=False)
+    step3, spec3, res3 = run_study_file(Path(made.path))
     ci = intervals(spec3, res3)
     times["recalibration_s"] = time.perf_counter() - t
     effects3 = read_study_file(made.path).problem.model.effects
-    err1 = holdout_error(step1, (), hold, folder, "before")
-    err3 = holdout_error(step3, effects3, hold, folder, "after")
+    err1, err3, left_out_hold = holdout_errors((step1, ()), (step3, effects3), hold, folder)
     times["wall_s"] = time.perf_counter() - t0
     times["cpu_s"] = time.process_time() - c0
     rec = {"case": case.name, "verdict": doc["verdict"],
@@ -340,6 +359,7 @@ def run_case(args) -> dict:
            "effects_added": [e["effect"] for e in made.effects], "categories_added": [e["category"] for e in made.effects],
            "effects_from": made.source, "freed": list(made.freed),
            "left_out_bushings_only": left_out1, "left_out_recalibration": dict(made.left_out),
+           "left_out_holdout": left_out_hold,
            "identifiability": made.identifiability.to_dict() if made.identifiability else None,
            "bushings_only_si": step1, "recalibrated_si": step3, "intervals_si": ci,
            "holdout_error_before": err1, "holdout_error_after": err3,
@@ -418,7 +438,8 @@ def report(records: dict, lab: dict, wall: float) -> dict:
           f"{summary['holdout_down_ge3']}/{len(downs)} cases (target >= {TARGETS['holdout_down']:g}x)")
     print(f"effects added of the right categories: {right}/{n}")
     for name, rec in records.items():
-        for step, key in (("bushings alone", "left_out_bushings_only"), ("recalibration", "left_out_recalibration")):
+        for step, key in (("bushings alone", "left_out_bushings_only"), ("recalibration", "left_out_recalibration"),
+                          ("held-out error", "left_out_holdout")):
             for target, why in (rec.get(key) or {}).items():
                 print(f"left out of {name}'s {step}: {target}: {why}")
     return summary
