@@ -22,7 +22,7 @@ from calib.common.baseline import BASELINE
 from calib.data.features import (CYCLE_FEATURES, RESONANCE_FEATURES, STICK_MODE_FEATURES, FeatureSettings,
                                  extract_features)
 from calib.problem.targets import parse_target_key
-from core.errors import EvaluationFailure
+from core.errors import EvaluationFailure, InputError
 
 MATCH_RATIO = 1.3
 
@@ -138,8 +138,9 @@ def stick_mode_derivatives(model, values: dict, directions: dict, requests, step
     simulated one), its undamped frequency differenced at +-h (``h`` moves the paths by
     :data:`calib.models.rig_jacobian.JACOBIAN_STEP` relative), the mode followed to the one nearest in
     frequency. The compiled structure of a condition is reused for bushing, contact-law and friction
-    directions; any other path (an effect's, a mass) recompiles. A request whose mode the stick state
-    does not have is left out (the caller differences it)."""
+    directions; any other path (an effect's, a mass) recompiles. A value at its physical bound (an
+    effect's scale at 0.1, where a diagnosis may leave it) is differenced one-sided, on the side that
+    exists. A request whose mode the stick state does not have is left out (the caller differences it)."""
     from calib.data.rig_sim import operating_overrides
     from model.rig import effects as E
     from model.rig.compile import compile_rig, compile_structure, finish, structure_paths
@@ -180,8 +181,15 @@ def stick_mode_derivatives(model, values: dict, directions: dict, requests, step
             sides = []
             for sign in (1.0, -1.0):
                 moved = {**values, **{path: values[path] + sign * h * d for path, d in direction.items()}}
-                sides.append(freqs(moved, p, v, structure if reuse else None)[0])
+                try:
+                    sides.append(freqs(moved, p, v, structure if reuse else None)[0])
+                except InputError:     # a side beyond a physical bound (a value at its bound): one-sided
+                    sides.append(None)
+            plus, minus = sides
+            if plus is None and minus is None:
+                continue               # the caller differences what is left out
             for key, f in picked.items():
-                fp, fm = (s[np.argmin(np.abs(s - f))] for s in sides)
-                out.setdefault(key, {})[name] = float(fp - fm) / (2 * h)
+                fp = f if plus is None else plus[np.argmin(np.abs(plus - f))]
+                fm = f if minus is None else minus[np.argmin(np.abs(minus - f))]
+                out.setdefault(key, {})[name] = float(fp - fm) / ((1 if plus is None or minus is None else 2) * h)
     return out

@@ -195,3 +195,26 @@ def E_emit(doc, out):
     from calib.tasks.emit_study import emit_study
 
     return emit_study(doc, out)
+
+
+def test_a_stick_mode_derivative_at_a_physical_bound_is_one_sided(feature_targets):
+    """An effect parameter at its lower physical bound (a structural scale at 0.1, where the bias suite's
+    upright_strong diagnosis left stiffness@lca): the central step would leave the physical range (the
+    identifiability of the emitted study raised InputError); the hook differences on the side that
+    exists, and that agrees with the central derivative just inside the bound (scale 0.1 vs 0.1005, a
+    one-sided difference's error is first order in the step, 1e-4 relative: tolerance 2 %)."""
+    from calib.models.rig_dataset import stick_mode_derivatives
+    from calib.models.rig_jacobian import step_along
+    from calib.study.spec import read_study_file
+
+    root, names = feature_targets
+    lca = '[[effect]]\nkind = "structural_stiffness"\nname = "lca"\nbody = "lca"\nscale = 0.1\n'
+    problem = read_study_file(_study(root, effects=lca, free="effect.lca.scale", bounds="[0.1, 10]",
+                                     use=names, targets=names)).problem
+    model = problem.model
+    d = {"s": {"effect.lca.scale": 1.0}}
+    at = stick_mode_derivatives(model, {"effect.lca.scale": 0.1}, d, model.requests, step_along)
+    inside = stick_mode_derivatives(model, {"effect.lca.scale": 0.1005}, d, model.requests, step_along)
+    assert at and set(at) == set(inside)
+    for k in at:
+        assert at[k]["s"] == pytest.approx(inside[k]["s"], rel=0.02, abs=1e-3 * max(abs(v["s"]) for v in inside.values()))
