@@ -318,6 +318,19 @@ class RigCalibrationModel:
                        if isinstance(g, DatasetGroup) else g for g in self.groups)
         return dataclasses.replace(self, groups=groups)
 
+    def unmatched_targets(self, values: dict) -> dict:
+        """{target key: reason} of the measured mode targets the model at ``values`` ({path: SI}) has no
+        simulated mode for (:func:`calib.models.rig_dataset.unmatched_mode_requests`); {} without any."""
+        if not self.requests:
+            return {}
+        from calib.models.rig_dataset import unmatched_mode_requests
+
+        rig_values, effect_values = E.split_values({k: float(v) for k, v in values.items()})
+        with blas_single():
+            return unmatched_mode_requests(with_values(self.spec, rig_values),
+                                           E.with_effect_values(self.effects, effect_values), self.requests,
+                                           self.friction, self.duration)
+
     @property
     def feature_uncertainties(self) -> dict[str, str]:
         """{feature: the feature holding its own uncertainty} (same unit; the objective combines it with
