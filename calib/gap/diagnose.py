@@ -42,6 +42,7 @@ import numpy as np
 
 from calib.data.features import FRF_CHANNELS, FeatureSettings, extract_features
 from calib.gap import likelihood as LK
+from calib.gap import pairs as PR
 from calib.gap import stats as ST
 from calib.gap.candidates import Candidate, select_candidates
 from calib.gap.compare import (DETECTION_FRACTION, FLOORS, NEEDS_CYCLES, PRESENCE, RELATIVE_NAMES, SUPPORTING,
@@ -84,6 +85,7 @@ class DiagnosisSettings:
     variants: bool = True
     catch_all_prior: float = LK.CATCH_ALL_PRIOR
     claim: float = LK.CLAIM_PROBABILITY
+    pairs: bool = True               # forward selection of a second effect (calib.gap.pairs)
 
 
 @dataclass
@@ -180,6 +182,7 @@ class Diagnosis:
     measured: dict = field(default_factory=dict, repr=False)
     simulated: dict = field(default_factory=dict, repr=False)
     files: dict = field(default_factory=dict)
+    pairs: list = field(default_factory=list)
 
     def where(self) -> list:
         return self._rows(self.rows_train + self.rows_holdout, self.gap_train.z_crit)
@@ -211,7 +214,7 @@ class Diagnosis:
                 "separating_measurements": self.separating,
                 "residual": self.residual, "baseline": self.baseline, "conditions": self.conditions,
                 "floors": {k: {"kind": v[0], "value": v[1], "why": v[2]} for k, v in FLOORS.items()},
-                "thresholds": self.thresholds, "notes": self.notes, "timing": self.timing, "files": self.files}
+                "thresholds": self.thresholds, "pairs_tried": self.pairs, "notes": self.notes, "timing": self.timing, "files": self.files}
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -659,6 +662,21 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
             if name not in ranked:
                 ranked[name] = _ranked(models[name].candidate, "design" if d["designed"] else "modal", d["fit"],
                                        d["log_evidence"], log_e_base, lay_tr, baseline)
+        pairs_tried = []
+        if settings.pairs:      # 7b. two effects when one is not enough (calib.gap.pairs)
+            held = {} if lay_ho is None else dict(pred_ho=pred_ho, lay_ho=lay_ho, disc_ho=disc_ho, base_pred_ho=base_pred_ho)
+            ctx = PR.PairContext(
+                models, pred_tr, lay_tr, disc_tr, cal_sigma, cal_J, log_e_base, base_pred_tr, sel_tr, sel_ho, baseline.spec,
+                projection, train, hold, everything, base_ens, Rc, run=run, shrink=shrink, rows_of=rows_of, say=say,
+                job=lambda effs, m, ov, r: _job(baseline, m, effects=effs, overrides=ov, replicate=r, settings=settings,
+                                                seed=settings.seed + r),
+                ensembles=lambda res: _ensembles(res, mfeat, fs), overrides=lambda y: _calibrated_overrides(baseline, y),
+                presence=lambda ens, ms: _presence_ll(meas_present, ens, ms), holdout_margin=HOLDOUT_MARGIN,
+                floor_rows=lambda ens: [x for m in train for x in rows_for(m.label, mvals[m.label], ens[m.label], sigma_ens,
+                                                                           False, floor_fraction=1.0, dof=dof)], **held)
+            found, pairs_tried, pair_notes = PR.forward_selection(ctx, ranked, settings)
+            notes += pair_notes
+            ranked.update({p.candidate.name: p for p in found})
         for c in cands:
             if c.name not in ranked:
                 ranked[c.name] = Ranked(c, "not_reached", np.zeros(c.n_directions), np.full(c.n_directions, np.inf),
@@ -666,7 +684,7 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
                 ranked[c.name].tau = {}
 
         # 8. the catch-all, the category posterior, the verdict
-        fitted = [r for r in ranked.values() if r.stage != "not_reached"]
+        fitted = [r for r in ranked.values() if r.stage != "not_reached" and not PR.is_pair(r)]
         deltas = np.column_stack([z_base - r_z for r_z in (_zv(lay_tr, pred_tr.values(r.model or models[r.candidate.name],
                                                                                        r.s, r.y, r.assignment))
                                                            for r in fitted)]) if fitted else np.zeros((lay_tr.n, 0))
@@ -674,7 +692,7 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
         log_e_m0 = LK.catch_all_evidence(disc_tr, z_base, deltas) + base_presence
         spans = {c: le + base_presence for c, le in
                  LK.category_span_evidences(disc_tr, z_base, deltas, [r.candidate.category for r in fitted]).items()}
-        entries = [(r.candidate.category, r.log_evidence) for r in ranked.values()] + list(spans.items())
+        entries = [(r.candidate.category, PR.posterior_log_evidence(r)) for r in ranked.values()] + list(spans.items())
         posterior = LK.category_posterior(entries, log_e_m0, settings.catch_all_prior)
         for r in ranked.values():
             r.probability = posterior.get(r.candidate.category)
@@ -714,7 +732,7 @@ def diagnose(datasets, *, rig: str = "thesis", bushings: str | None = None, para
     result = Diagnosis(verdict, winner, ranking, shown_tr, shown_ho, gap_tr, gap_ho, baseline.describe(), conditions,
                        ambiguous, separating, residual, notes, timing(), category_posterior=posterior,
                        ambiguous_categories=amb_cats, log_evidence_baseline=log_e_base, log_evidence_catch_all=log_e_m0,
-                       log_evidence_spans=spans,
+                       log_evidence_spans=spans, pairs=pairs_tried,
                        thresholds=thresholds, measured=mfeat,
                        simulated={"baseline": base_ens, **{r.candidate.name: r.ensembles for r in ranking
                                                            if r.stage == "confirmed"}})
@@ -841,8 +859,8 @@ def separating_measurements(runner, baseline, a: Ranked, b: Ranked, train, mfeat
         ds = dataclasses.replace(ref.dataset, condition=OperatingCondition(p, v))
         mm = dataclasses.replace(ref, dataset=ds, label=condition_label(ds.condition))
         for r in (a, b):
-            eff = r.candidate.at(r.s)
-            pairs.append(_job(baseline, mm, effects=(eff,) if eff else (), settings=settings, seed=settings.seed))
+            pairs.append(_job(baseline, mm, effects=PR.effects_of(r.candidate, r.s), settings=settings,
+                              seed=settings.seed))
     res = runner.run(pairs, "separating measurement")
     out = []
     rel = {}

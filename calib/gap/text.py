@@ -13,7 +13,11 @@ def _fmt(v, unit=""):
 
 def amounts(r) -> str:
     """``mass 1.24 kg [1.18, 1.31] kg (at its bound)`` for every fitted parameter of ranked ``r``, in the
-    engineer's units; parameters the fit does not move (a mount's damping) are left out."""
+    engineer's units; parameters the fit does not move (a mount's damping) are left out. A pair
+    (:class:`calib.gap.pairs.RankedPair`): each member's, with its share of what the pair closes."""
+    if getattr(r, "members", None):
+        return "; ".join(f"{m.candidate.name}: {amounts(m)}" + ("" if m.share is None else f" (share {m.share:.0%})")
+                         for m in r.members)
     du = display_units()
     units = {f"effect.{r.candidate.name}.{p.name}": p.unit for p in r.candidate.effect.parameters()}
     moved = {a.parameter for axes in r.candidate.directions for a in axes}
