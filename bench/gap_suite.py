@@ -74,7 +74,13 @@ HOLDOUT = ((12e5, 6e-3),)
 DURATION = 6.0
 PRELOAD_SPREAD = 3e-4
 SPLITS = {"calibration": {"seed": 1000, "in_library": 5, "null": 20, "outside": 3},
-          "test": {"seed": 5000, "in_library": 3, "null": 10, "outside": 3}}
+          "test": {"seed": 5000, "in_library": 3, "null": 10, "outside": 3},
+          "pairs": {"seed": 7000}}
+# the pairs split (issue 17 item 3): two-effect twins, each pair of kinds of different categories drawn
+# from the split's seed, and single-effect cases reused from the test split (the same twins and data seeds)
+PAIR_KINDS = (("bearing", "section"), ("bearing", "console"), ("section", "frame"), ("bearing", "layer"),
+              ("layer", "section"), ("console", "section"), ("bearing", "seal"))
+PAIR_SINGLES = ("bearing_0", "section_0", "console_0", "frame_0", "layer_0")
 IN_LIBRARY = ("bearing", "frame", "console", "layer", "section", "seal", "loss")
 OUTSIDE = ("guide_pins", "drive", "ball_joints", "resonator")
 SECTIONS = {"knuckle_upright": ("knuckle", (("hub", "s_top"), ("s_top", "top"), ("hub", "s_bot"))),
@@ -99,6 +105,11 @@ class Case:
     cutoff_hz: float = 400.0
     seed: int = 0
     note: str = field(default="", compare=False)
+    second: Effect | None = None
+
+    @property
+    def effects(self) -> tuple:
+        return tuple(e for e in (self.twin, self.second) if e is not None)
 
 
 def _log_uniform(rng, lo, hi):
@@ -147,6 +158,15 @@ def draw_cases(split: str) -> tuple[Case, ...]:
     conf = SPLITS[split]
     rng = np.random.default_rng(conf["seed"])
     out = []
+    if split == "pairs":
+        for i, (ka, kb) in enumerate(PAIR_KINDS):
+            a, b = _twin(ka, rng), _twin(kb, rng)
+            b = type(b)(**{**{f: getattr(b, f) for f in b.__dataclass_fields__}, "name": f"{b.name}_2"}) \
+                if b.name == a.name else b
+            answer = "+".join(sorted((getattr(a, "answer", a.category), getattr(b, "answer", b.category))))
+            out.append(Case(f"pair_{ka}_{kb}", "thesis-calibrated", "switch", a, answer, seed=int(rng.integers(1 << 30)),
+                            second=b))
+        return tuple(out) + tuple(c for c in draw_cases("test") if c.name in PAIR_SINGLES)
     for kind in IN_LIBRARY:
         for i in range(conf["in_library"]):
             t = _twin(kind, rng)
@@ -191,7 +211,7 @@ def _simulate_case(case, p, v, seed, path):
     spec = load_rig("thesis", case.bushings)
     rng = np.random.default_rng(seed)
     ov = {**operating_overrides(spec, p, v), "wire.preload": spec.wire.preload * (1 + PRELOAD_SPREAD * rng.normal())}
-    model = compile_rig(spec, ov, effects=() if case.twin is None else (case.twin,))
+    model = compile_rig(spec, ov, effects=case.effects)
     traj = simulate_rig(model, DURATION, rig_friction_law(model.spec, case.friction, model.effects),
                         cutoff_hz=case.cutoff_hz)
     save_dataset(trajectory_dataset(traj, model.spec, seed=seed, provenance={"friction": case.friction}), path)
@@ -220,6 +240,7 @@ def generate(split: str, chosen, out: Path, workers: int) -> dict:
         print(f"{name}: skipped, its data could not be generated ({err})", flush=True)
         paths.pop(name, None)
     labels = {c.name: {"answer": c.answer, "twin": None if c.twin is None else c.twin.describe(), "note": c.note,
+                       "second": None if c.second is None else c.second.describe(),
                        "bushings": c.bushings, "friction": c.friction, "cutoff_hz": c.cutoff_hz} for c in chosen}
     (out / f"labels_{split}.json").write_text(json.dumps(labels, indent=2, default=str))
     return paths
@@ -301,9 +322,15 @@ def run_split(split: str, out: Path, workers: int, names=None, scheduler: str | 
                    "parameters": None if w is None else w["parameters"], "intervals_95": None if w is None else
                    w["intervals_95"], "gap": doc["gap"]["train"], "wall_s": time.perf_counter() - t1,
                    "simulated": doc["timing"]["simulated"], "note": case.note,
-                   "twin": None if case.twin is None else case.twin.describe()}
+                   "twin": None if case.twin is None else case.twin.describe(),
+                   "ranking_categories": [r.get("categories") or [r["category"]] for r in doc["ranking"][:5]],
+                   "ranking_locations": [[m["location"] for m in r.get("members", [r])] for r in doc["ranking"][:5]],
+                   "pairs_tried": [{k: t[k] for k in ("effects", "log_evidence_vs_best_single", "occam_cost",
+                                                      "closes_what_the_single_leaves", "shares", "reported", "why",
+                                                      "stage", "parameters")} for t in doc.get("pairs_tried", [])],
+                   "pair_reported": any(r.get("kind") == "pair" for r in doc["ranking"])}
             best = w or next((r for r in doc["ranking"] if r["stage"] == "confirmed"), None)
-            if case.twin is not None and best is not None and best["category"] == case.answer:
+            if case.second is None and case.twin is not None and best is not None and best["category"] == case.answer:
                 try:
                     eq = equivalent_amount(case, best["effect"])
                 except Exception as exc:     # the benchmark goes on; the reason is kept
@@ -412,6 +439,38 @@ def score(results: dict, prior: float, claim: float, quiet: bool = False) -> dic
     return s
 
 
+def _right_pair(answer: str, cats: list, locs: list) -> bool:
+    """A ranking entry of two categories is the answer's pair (each member right, :func:`_right`)."""
+    want = answer.split("+")
+    if len(cats) != 2 or len(want) != 2:
+        return False
+    return any(_right(want[0], cats[i], locs[i]) and _right(want[1], cats[1 - i], locs[1 - i]) for i in (0, 1))
+
+
+def score_pairs(results: dict) -> dict:
+    """The pairs split's acceptance (issue 17): the right pair of categories among the ranking's first
+    three entries (two-effect cases); no pair reported (single-effect cases). Prints counts."""
+    two = {k: r for k, r in results.items() if "+" in r["answer"]}
+    one = {k: r for k, r in results.items() if "+" not in r["answer"] and r["answer"] not in ("none", "outside")}
+    top3 = [k for k, r in two.items() if any(_right_pair(r["answer"], c, l) for c, l in
+                                             zip(r["ranking_categories"][:3], r["ranking_locations"][:3]))]
+    top1 = [k for k, r in two.items() if r["ranking_categories"] and _right_pair(r["answer"], r["ranking_categories"][0],
+                                                                                 r["ranking_locations"][0])]
+    reported = [k for k, r in two.items() if r["pair_reported"]]
+    single_ok = [k for k, r in one.items() if not r["pair_reported"]]
+    single_top1 = [k for k, r in one.items() if r["ranking_categories"] and len(r["ranking_categories"][0]) == 1
+                   and _right(r["answer"], r["ranking_categories"][0][0], r["ranking_locations"][0][0])]
+
+    def pct(a, b):
+        return f"{100 * len(a) / b:.0f} % ({len(a)}/{b})" if b else "- (0)"
+    print(f"  two-effect twins, the right pair of categories in the ranking's top 3: {pct(top3, len(two))} "
+          f"(target >= 70 %); first: {pct(top1, len(two))}; a pair reported: {pct(reported, len(two))}")
+    print(f"  single-effect twins not reported as pairs: {pct(single_ok, len(one))} (target >= 90 %); ranking "
+          f"first the right single: {pct(single_top1, len(one))}")
+    return {"top3": len(top3), "top1": len(top1), "n_two": len(two), "reported": len(reported),
+            "single_ok": len(single_ok), "n_one": len(one), "single_top1": len(single_top1)}
+
+
 def choose_thresholds(results: dict) -> tuple[float, float]:
     """(catch-all prior, claim probability) maximizing the smallest of the verdict's class accuracies
     relative to their targets (in-library 90 %, nulls 95 %, outside 80 %) on ``results``; ties: the
@@ -444,13 +503,18 @@ def main(argv=None) -> int:
                     help="the diagnoses' simulations on a dask scheduler (default $CALIB_SCHEDULER, else local)")
     args = ap.parse_args(argv)
     from calib.gap import likelihood as LK
+    from calib.gap import pairs as PR
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     chosen = None
     for split in args.split:
         results = run_split(split, out, args.workers, args.cases, args.scheduler)
-        if split == "calibration":
+        if split == "pairs":
+            print(f"pairs split ({len(results)} cases), the library's thresholds (calib.gap.pairs: prior odds "
+                  f"{PR.PAIR_PRIOR:g}, closes >= {PR.MIN_CLOSE:g}, share >= {PR.MIN_SHARE:g}; chosen before any case ran)")
+            score_pairs(results)
+        elif split == "calibration":
             prior, claim = choose_thresholds(results)
             chosen = (prior, claim)
             print(f"calibration split ({len(results)} cases): chosen catch-all prior {prior:g}, claim {claim:g}")

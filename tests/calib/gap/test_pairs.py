@@ -116,6 +116,15 @@ def test_a_hub_mass_and_a_softer_knuckle_are_found_as_the_pair_with_both_amounts
     assert doc["effects"] == [m.candidate.name for m in top.members] and doc["categories"] == top.candidate.categories
     assert {"effect", "category", "location", "parameters", "evidence", "shrink_train", "shrink_holdout"} <= set(doc)
     assert [m["effect"] for m in doc["members"]] == doc["effects"]
+    # --emit-study adds both members at their fitted amounts (calib.tasks.emit_study reads the record only)
+    from calib.tasks import emit_study as E
+
+    entry, why = E.chosen_entry({"verdict": "effect", "winner": doc, "ranking": [doc]})
+    built = [E.effect_of(m, spec) for m in E.members(entry)]
+    assert {e.name for e, _ in built} == {"mass@knuckle.hub", "stiffness@knuckle"}
+    assert {p for _, fitted in built for p in fitted} == {"effect.mass@knuckle.hub.mass", "effect.stiffness@knuckle.scale"}
+    got = {e.name: e for e, _ in built}
+    assert got["mass@knuckle.hub"].mass == pytest.approx(p["effect.mass@knuckle.hub.mass"])
 
 
 def test_a_single_hub_mass_is_not_reported_as_a_pair(rig):
@@ -138,3 +147,33 @@ def test_the_acceptance_rule_needs_each_of_its_three_conditions():
     assert not PR.accept(5.0, 4.1, 0.8, 0.95, 0.05)[0]        # the second member does (almost) nothing
     assert PR.closes(np.array([3.0, 3.0]), np.array([1.0, 1.0])) == pytest.approx(1.0)   # down to the noise
     assert PR.closes(np.array([0.5, 0.5]), np.array([0.1, 0.1])) is None                # nothing left to close
+
+
+@pytest.mark.slow
+def test_diagnose_names_a_two_effect_truth_as_the_pair_and_emits_both(tmp_path):
+    """Model to model: 3 s driven runs of the thesis rig with a 1.5 kg hub mass and the knuckle's stiffness
+    x 0.75 (the candidates' own form) at three training conditions and one held out. The ranking's first
+    entry is the pair, both 95 % intervals cover their truths, and --emit-study writes both effects."""
+    from calib.gap.diagnose import DiagnosisSettings, diagnose
+    from calib.tasks.emit_study import emit_study
+    from calib.present.jsonout import to_json_ready
+    from tests.calib.gap.conftest import simulated_dataset
+
+    spec = load_rig("thesis", "thesis-calibrated")
+    cands = {c.name: c for c in select_candidates(spec, list(NAMES))}
+    truth = (cands["mass@knuckle.hub"].effect.with_parameter("mass", 1.5),
+             cands["stiffness@knuckle"].effect.with_parameter("scale", 0.75))
+    tr = [simulated_dataset(tmp_path / f"t{i}", p, v, effects=truth, seed=40 + i)
+          for i, (p, v) in enumerate(((6e5, 4e-3), (10e5, 4e-3), (8e5, 8e-3)))]
+    ho = [simulated_dataset(tmp_path / "h", 12e5, 6e-3, effects=truth, seed=50)]
+    d = diagnose(tr, bushings="thesis-calibrated", holdout=ho, workers=1, progress=False, candidates=list(NAMES),
+                 settings=DiagnosisSettings(replicates=2))
+    top = d.ranking[0]
+    assert PR.is_pair(top), [r.candidate.name for r in d.ranking[:3]]
+    iv = top.intervals()
+    for path, true in (("effect.mass@knuckle.hub.mass", 1.5), ("effect.stiffness@knuckle.scale", 0.75)):
+        assert iv[path][0] <= true <= iv[path][1], (path, top.parameters()[path], iv[path])
+    doc = to_json_ready(d.to_dict())
+    assert doc["pairs_tried"] and doc["ranking"][0]["effects"] == [m.candidate.name for m in top.members]
+    made = emit_study(doc, tmp_path / "with.toml")
+    assert {e["name"] for e in made.effects} == {"mass@knuckle.hub", "stiffness@knuckle"}
