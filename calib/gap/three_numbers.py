@@ -325,3 +325,193 @@ def targets_text(d: TargetDiagnosis) -> str:
                   for s in d.separating[:6]]
     lines += [f"note: {n}" for n in d.notes]
     return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- two effects, shape labels (issue 17 item 5)
+LABEL_BAND_HZ = (10.0, 150.0)   # the band of the rig's A/B labels (model.rig.modes.modes)
+LABEL_MIN, LABEL_MARGIN = 0.5, 0.1   # a label needs a share >= 0.5, a rival within 0.1 makes it ambiguous (docs/mode_labels.md)
+AMBIGUOUS_PENALTY = 100.0        # chi-square added per ambiguous label in the pair search (fit_target_pairs)
+PAIR_POOL = ("mass@disc", "mass@caliper", "mass@knuckle.hub", "stiffness@lca", "stiffness@knuckle", "foundation",
+             "mount@JOINT_14")   # the closest singles of docs/gap_thesis_case.md, the foundation and a console mount
+
+
+def shape_labels(spec, effects=()) -> dict:
+    """{"A": (frequency Hz, translation share, ambiguous?, shape), "B": (frequency, rotation share, ...)} of
+    the stuck rig with ``effects``, labelled by the thesis's description of the ODS alone (mode A
+    translational, mode B rotational: the corner sensors' in-plane translation / rotation shares,
+    :func:`model.rig.modes._planar_fit`), no MAC against any reference: A is the mode in
+    :data:`LABEL_BAND_HZ` with the largest translation share (>= 0.5), B the other with the largest
+    rotation share; a rival within 0.1 makes the label ambiguous. Modes from
+    :func:`calib.gap.modal.stick_eigenmodes` (the truncated basis, 4e-5 of the full eigenvalues)."""
+    from calib.gap.modal import stick_eigenmodes
+    from model.rig.compile import compile_rig
+    from model.rig.modes import _planar_fit
+
+    m = compile_rig(spec, effects=tuple(effects))
+    ev = stick_eigenmodes(m, np.eye(len(m.sensor_channels)))
+    points = {s.name: np.array(s.at) for s in m.spec.sensors.values()}
+    scores = []
+    for f, y in zip(ev.frequency, ev.sensor_shape):
+        if LABEL_BAND_HZ[0] <= f <= LABEL_BAND_HZ[1]:
+            tr, rot, _ = _planar_fit(y, m.sensor_channels, points)
+            scores.append((float(f), tr, rot, y))
+    out = {}
+    for label, k in (("A", 1), ("B", 2)):
+        pool = sorted((s for s in scores if all(s[0] != v[0] for v in out.values())), key=lambda s: -s[k])
+        if not pool or pool[0][k] < LABEL_MIN:
+            continue
+        amb = len(pool) > 1 and pool[1][k] > pool[0][k] - LABEL_MARGIN
+        out[label] = (pool[0][0], pool[0][k], bool(amb), pool[0][3])
+    return out
+
+
+@dataclass
+class PairTargetFit:
+    """A pair of candidates fitted to the mode targets with shape labels (:func:`fit_target_pairs`)."""
+
+    names: tuple
+    categories: tuple
+    s: tuple
+    parameters: dict
+    features: dict
+    z: dict
+    chi2: float
+    at_bound: tuple
+    ambiguous: tuple
+    meets: bool
+    note: str = ""
+
+    def to_dict(self) -> dict:
+        return {"effects": list(self.names), "categories": list(self.categories), "s": list(self.s),
+                "parameters": self.parameters, "features": self.features, "z": self.z, "chi2": self.chi2,
+                "at_bound": list(self.at_bound), "ambiguous_labels": list(self.ambiguous),
+                "meets_every_target": self.meets, "note": self.note}
+
+
+def fit_target_pairs(target_file, *, bushings: str = "thesis-calibrated", names=PAIR_POOL, friction: str = "switch",
+                     replicates: int = 3, progress: bool = True) -> tuple[dict, list]:
+    """Every pair of different categories among ``names`` fitted jointly (first direction of each) to the
+    mode targets of ``target_file`` with :func:`shape_labels` (a 5 x 5 grid over both physical ranges,
+    then Nelder-Mead in the grid coordinates), f_ss checked at the optimum with ``replicates`` driven
+    runs. Returns ({"baseline": features}, [PairTargetFit] best first). A pair meets the numbers when
+    every target's |z| < :data:`MEET_Z` with both labels unambiguous; its amounts are physically
+    possible when neither is on its bound."""
+    import itertools
+
+    from tqdm import tqdm
+
+    from calib.problem.targets import load_targets
+    from model.rig.spec.load import load_rig
+
+    spec = load_rig("thesis", bushings)
+    ts = load_targets(target_file)
+    targets = {t["feature"]: (t["value"], t["sigma"]) for t in _target_rows(ts)}
+    cands = {c.name: c for c in select_candidates(spec, list(names))}
+    time0, spread0 = _time(spec, friction, None, replicates)
+
+    def sigma(f, value):
+        s_ens = spread0.get(f, 0.0) if f in TIME_FEATURES else 0.0
+        return math.sqrt(targets[f][1] ** 2 + np.nan_to_num(s_ens) ** 2 + floor(MODEL_FLOOR_NAMES[f], value) ** 2)
+
+    def mode_feats(effects):
+        lab = shape_labels(spec, effects)
+        feats = {k: lab[L][0] for L, k in (("A", "mode_a_frequency"), ("B", "mode_b_frequency")) if L in lab}
+        return feats, tuple(L for L in ("A", "B") if L in lab and lab[L][2]), lab
+
+    base_feats = {**mode_feats(())[0], **time0}
+    combos = [(a, b) for a, b in itertools.combinations(names, 2) if cands[a].category != cands[b].category]
+    out = []
+    for a, b in tqdm(combos, desc="pairs fitted to the numbers", disable=not progress):
+        ca, cb = cands[a], cands[b]
+        bounds = []
+        for c in (ca, cb):
+            lo, hi = c.s_bounds()[0]
+            bounds.append((math.log(max(lo, 1e-3, hi * 1e-4)), math.log(hi), True) if c.one_sided(0) else (lo, hi, False))
+
+        def s_of(u):
+            return [math.exp(x) if bd[2] else x for x, bd in zip(u, bounds)]
+
+        def effects_at(u):
+            s = s_of(u)
+            return tuple(e for e in (ca.at(np.r_[s[0], np.zeros(ca.n_directions - 1)]),
+                                     cb.at(np.r_[s[1], np.zeros(cb.n_directions - 1)])) if e is not None)
+
+        def chi2(u):
+            u = [min(max(x, bd[0]), bd[1]) for x, bd in zip(u, bounds)]
+            try:
+                feats, amb, _ = mode_feats(effects_at(u))
+            except (EvaluationFailure, ArithmeticError, ValueError, np.linalg.LinAlgError):
+                return 1e6
+            if len(feats) < 2:
+                return 1e6
+            # an ambiguous label is no fit (a calibration refuses it, docs/mode_labels.md): the search
+            # looks for the unambiguous points, an ambiguous one only wins where there is none
+            return sum(((targets[k][0] - feats[k]) / sigma(k, feats[k])) ** 2 for k in feats if k in targets) \
+                + AMBIGUOUS_PENALTY * len(amb)
+
+        grid = [np.linspace(bd[0], bd[1], 5) for bd in bounds]
+        pts = [(u0, u1) for u0 in grid[0] for u1 in grid[1]]
+        vals = [chi2(p) for p in pts]
+        u = np.array(pts[int(np.argmin(vals))])
+        res = optimize.minimize(chi2, u, method="Nelder-Mead",
+                                options={"xatol": 1e-3, "fatol": 1e-3, "maxfev": 50,
+                                         "initial_simplex": [u, u + [0.3 * (bounds[0][1] - bounds[0][0]) / 5, 0],
+                                                             u + [0, 0.3 * (bounds[1][1] - bounds[1][0]) / 5]]})
+        u = np.array([min(max(x, bd[0]), bd[1]) for x, bd in zip(res.x if res.fun <= min(vals) else u, bounds)])
+        effs = effects_at(u)
+        try:
+            feats, amb, _ = mode_feats(effs)
+        except (EvaluationFailure, ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+            out.append(PairTargetFit((a, b), (ca.category, cb.category), tuple(s_of(u)), {}, {}, {}, math.inf, (), (),
+                                     False, f"{type(exc).__name__}: {exc}"))
+            continue
+        s = s_of(u)
+        hit = tuple(n for n, x, bd in zip((a, b), u, bounds) if min(x - bd[0], bd[1] - x) < 1e-3 * (bd[1] - bd[0]))
+        params = {**ca.parameters_at(np.r_[s[0], np.zeros(ca.n_directions - 1)]),
+                  **cb.parameters_at(np.r_[s[1], np.zeros(cb.n_directions - 1)])}
+        c2m = sum(((targets[k][0] - feats[k]) / sigma(k, feats[k])) ** 2 for k in feats if k in targets)
+        note = ""
+        if "stick_slip_frequency" in targets and c2m < 4 * MEET_Z ** 2:      # f_ss only where the modes come close
+            ft, _ = _time_effects(spec, friction, effs, replicates)
+            feats.update(ft)
+        z = {k: (targets[k][0] - feats[k]) / sigma(k, feats[k]) for k in targets if k in feats}
+        meets = bool(len(z) == len(targets) and all(abs(v) < MEET_Z for v in z.values()) and not amb)
+        out.append(PairTargetFit((a, b), (ca.category, cb.category), tuple(s), params, feats, z,
+                                 float(sum(v * v for v in z.values())), hit, amb, meets, note))
+    out.sort(key=lambda r: (not r.meets, bool(r.at_bound), r.chi2))
+    return {"baseline": base_feats, "targets": targets}, out
+
+
+def _target_rows(ts) -> list:
+    """[{feature, value, sigma}] of a target set's mode and time targets (SI)."""
+    from core.units import to_si
+
+    rows = []
+    for t in ts.targets:
+        if t.feature in MODE_FEATURES + ("stick_slip_frequency",):
+            rows.append({"feature": t.feature, "value": to_si(t.value, "Hz", element=f"target {t.name}", source=t.location),
+                         "sigma": to_si(t.uncertainty, "Hz", element=f"target {t.name}", source=t.location)})
+    return rows
+
+
+def _time_effects(spec, friction, effects, replicates, pressure=None, speed=None):
+    """:func:`_time` with several effects."""
+    from calib.data.rig_sim import operating_overrides
+    from calib.gap.jobs import PERTURBATION
+    from calib.models.rig_time import time_domain_features
+    from model.rig.compile import compile_rig
+
+    vals = []
+    for r in range(replicates):
+        ov = {"wire.preload": spec.wire.preload * (1 + PERTURBATION * r)}
+        if pressure is not None:
+            ov.update(operating_overrides(spec, pressure, speed))
+        try:
+            vals.append(time_domain_features(compile_rig(spec, ov, effects=tuple(effects)), 4.0, 1.0, friction))
+        except EvaluationFailure:
+            continue
+    if not vals:
+        return {}, {}
+    keys = vals[0].keys()
+    return ({k: float(np.mean([v[k] for v in vals])) for k in keys},
+            {k: float(np.std([v[k] for v in vals], ddof=1)) if len(vals) > 1 else float("nan") for k in keys})
