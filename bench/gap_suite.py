@@ -166,7 +166,9 @@ def draw_cases(split: str) -> tuple[Case, ...]:
             answer = "+".join(sorted((getattr(a, "answer", a.category), getattr(b, "answer", b.category))))
             out.append(Case(f"pair_{ka}_{kb}", "thesis-calibrated", "switch", a, answer, seed=int(rng.integers(1 << 30)),
                             second=b))
-        return tuple(out) + tuple(c for c in draw_cases("test") if c.name in PAIR_SINGLES)
+        singles = [c for c in draw_cases("test") if c.name in PAIR_SINGLES]
+        mixed = [c for i in range(len(out)) for c in (out[i], singles[i] if i < len(singles) else None) if c]
+        return tuple(mixed)       # interleaved: a run stopped early has measured both kinds
     for kind in IN_LIBRARY:
         for i in range(conf["in_library"]):
             t = _twin(kind, rng)

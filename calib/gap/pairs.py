@@ -1,8 +1,12 @@
 """Two effects when one is not enough: forward selection of a second effect in a gap diagnosis (issue 17 item 3).
 
-After the single-effect ranking (:func:`calib.gap.diagnose.diagnose`, steps 1-7) the best single of
-each of the :data:`PAIR_SEEDS` best categories seeds the pairs: every two of them of different
-categories (at most :data:`MAX_PAIR_DIRECTIONS` fit directions together) are fitted **jointly**.
+After the single-effect ranking (:func:`calib.gap.diagnose.diagnose`, steps 1-7) the singles of the
+:data:`PAIR_SEEDS` best categories seed the pairs: the best single of each of the
+:data:`FIRST_MEMBERS` best categories (the first effect) with each of the :data:`SECOND_PER_CATEGORY`
+best singles of every other seed category (the second: the right location of a second effect is
+often not its category's best single while the first is missing -- a hub bearing's mass ranked third
+of the masses beside a softer knuckle, measured on the pairs split), at most
+:data:`MAX_PAIR_DIRECTIONS` fit directions together, are fitted **jointly**.
 
 - Modal first (the stuck rig is linear): a pair's stick-mode rows are its members' own predictions
   (:class:`calib.gap.search.Predictor`, each member on its modal curves with the assignment of its
@@ -26,7 +30,7 @@ A pair is **reported** (added to the ranking and to the category posterior as th
 
 1. its evidence beats the best single's by more than its Occam cost beyond Laplace's: the prior
    odds of "two effects" against "one", :data:`PAIR_PRIOR` split among the pairs tried
-   (``ln(n_pairs / PAIR_PRIOR)``: 4.1 nats for 6 pairs), fixed before any case was run (a model
+   (``ln(n_pairs / PAIR_PRIOR)``: 4.7 nats for 11 pairs), fixed before any case was run (a model
    prior, not tuned on the benchmark);
 2. it closes what the first leaves: on the rows of the quantities the training gap test found
    significant (the rows of ``shrink``), ``1 - sqrt(gap_pair / gap_single) >= MIN_CLOSE``, gap the
@@ -40,7 +44,6 @@ may ask for more (a third effect is not fitted). Every pair tried is reported in
 """
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -51,7 +54,9 @@ from calib.gap.candidates import Candidate
 from calib.gap.compare import decisive
 from calib.gap.search import CandidateModel, fit, interval_95, parse_modal, time_emulator
 
-PAIR_SEEDS = 4               # the best single of this many categories seed the pairs (6 pairs at most)
+PAIR_SEEDS = 4               # the best categories whose singles seed the pairs
+FIRST_MEMBERS = 2            # first members: the best single of each of this many best categories
+SECOND_PER_CATEGORY = 3      # second members: this many best singles of each other seed category
 MAX_PAIR_DIRECTIONS = 3      # fit directions of a pair (its starting grid is 9^p points)
 MAX_CONFIRMED = 2            # pairs run at their optimum
 PAIR_PRIOR = 0.1             # prior odds of "two effects" against "one" (module docstring, item 1)
@@ -463,11 +468,25 @@ def accept(d_log_e: float, prior_cost: float, close: float | None, share_a, shar
     return (not why), ("; ".join(why) or "evidence beyond its Occam cost and closes what the single leaves")
 
 
-def _seeds(singles: list) -> list:
-    best = {}
+def _combos(singles: list) -> list:
+    """[(first, second)] ranked singles to pair (module docstring)."""
+    by = {}
     for r in sorted(singles, key=lambda r: -r.log_evidence):
-        best.setdefault(r.candidate.category, r)
-    return list(best.values())[:PAIR_SEEDS]
+        by.setdefault(r.candidate.category, []).append(r)
+    cats = list(by)[:PAIR_SEEDS]
+    out, seen = [], set()
+    for c1 in cats[:FIRST_MEMBERS]:
+        a = by[c1][0]
+        for c2 in cats:
+            if c2 == c1:
+                continue
+            for b in by[c2][:SECOND_PER_CATEGORY]:
+                key = frozenset((a.candidate.name, b.candidate.name))
+                if key in seen or a.candidate.n_directions + b.candidate.n_directions > MAX_PAIR_DIRECTIONS:
+                    continue
+                seen.add(key)
+                out.append((a, b))
+    return out
 
 
 def _fit_pair(ctx: PairContext, pp: PairPredictor, model: PairModel, starts) -> object:
@@ -489,15 +508,12 @@ def forward_selection(ctx: PairContext, ranked: dict, settings) -> tuple[list, l
     if not singles:
         return [], [], []
     best = max(singles, key=lambda r: r.log_evidence)
-    seeds = _seeds(singles)
-    combos = [(a, b) for a, b in itertools.combinations(seeds, 2)
-              if a.candidate.category != b.candidate.category
-              and a.candidate.n_directions + b.candidate.n_directions <= MAX_PAIR_DIRECTIONS]
+    combos = _combos(singles)
     if not combos:
         return [], [], []
     prior_cost = math.log(len(combos) / PAIR_PRIOR)
     if ctx.say:
-        ctx.say(f"pairs: {len(combos)} pairs of the {len(seeds)} best categories fitted jointly")
+        ctx.say(f"pairs: {len(combos)} pairs of the {PAIR_SEEDS} best categories' singles fitted jointly")
     mdl_best = best.model or ctx.models[best.candidate.name]
     z1 = _z(ctx.lay_tr, ctx.pred_tr.values(mdl_best, best.s, best.y, best.assignment))[ctx.sel_tr]
     tried = []
