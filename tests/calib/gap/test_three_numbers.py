@@ -98,3 +98,23 @@ def test_a_fit_on_its_bound_is_flagged_and_amounts_carry_units():
     assert "mass 20 kg AT BOUND" in line and "28.7 Hz" in line
     _, hit = _bound_info(c, c.parameters_at([3.0]))
     assert hit == ()
+
+
+def test_the_shape_labels_are_the_rigs_own_rule_without_a_reference():
+    """Issue 17 item 5: modes A and B by the thesis's description alone (A translational, B rotational at the
+    corner sensors). On the truncated stick-state basis (calib.gap.modal, 4e-5 of the full eigenvalues) they
+    are the modes model.rig.modes labels without a reference (docs/mode_labels.md, rule 2), and the same
+    frequencies to 1e-4."""
+    from calib.gap.three_numbers import shape_labels
+    from model.rig.compile import compile_rig
+    from model.rig.modes import modes
+    from model.rig.spec.load import load_rig
+
+    spec = load_rig("thesis", "thesis-calibrated")
+    got = shape_labels(spec)
+    r = modes(compile_rig(spec), "stick")
+    for label in ("A", "B"):
+        assert got[label][0] == pytest.approx(r.labelled(label).frequency_hz, rel=1e-4)
+        assert not got[label][2]
+    assert got["A"][1] == pytest.approx(r.labelled("A").translation_score, abs=1e-3)
+    assert got["B"][1] == pytest.approx(r.labelled("B").rotation_score, abs=1e-3)
