@@ -42,6 +42,13 @@ bending modes; added after the calibration split named a rig frame by the tie ro
 rig-frame or console twin named by one of them is right; an ambiguous set that contains the answer
 counts as right for the verdict.
 
+The ``pairs`` split (issue 17 item 3, :data:`PAIR_KINDS`, seed 7000): seven two-effect twins, each two
+higher-fidelity twins of different categories drawn as above and applied together (answer "A+B"),
+interleaved with five single-effect twins of the test split (:data:`PAIR_SINGLES`, the same twins
+and data seeds). Printed (:func:`score_pairs`): the right pair of categories among the ranking's
+first three entries (each member right by :func:`_right`), and single-effect cases with no pair
+reported; the pair thresholds are :mod:`calib.gap.pairs`' (chosen before any case ran).
+
 Data go to ``OUT/data/<split>/<case>/<condition>``, the answers to ``OUT/labels_<split>.json``
 (apart from the data), results to ``OUT/results_<split>.json`` (a rerun resumes) and every
 diagnosis's JSON document to ``OUT/diagnoses/<split>/<case>.json``.
