@@ -10,7 +10,10 @@ of the masses beside a softer knuckle, measured on the pairs split), at most
 
 - Modal first (the stuck rig is linear): a pair's stick-mode rows are its members' own predictions
   (:class:`calib.gap.search.Predictor`, each member on its modal curves with the assignment of its
-  single fit) combined -- frequencies multiply (``ln f = ln f0 + l_a + l_b``), dampings add --
+  single fit, or the baseline's: both are tried, :func:`_assignments`) combined on the same
+  baseline mode -- the anchor member's own track of the measured mode times the other member's
+  change of the mode it continues (frequencies multiply, dampings add; each member tried as the
+  anchor) --
   plus a bilinear interaction ``kappa_r g_a(s) g_b(s)`` per row (``g`` a member's rms ln-frequency
   change over the stick-mode rows) whose ``kappa`` comes from the exact eigen-analysis of the
   stuck rig with both effects at the pair's optimum (:func:`exact_rows`; one compile, refitted
@@ -62,7 +65,7 @@ MAX_CONFIRMED = 2            # pairs run at their optimum
 PAIR_PRIOR = 0.1             # prior odds of "two effects" against "one" (module docstring, item 1)
 MIN_CLOSE = 0.5              # the pair closes at least half of what the best single leaves (shrink's scale)
 MIN_SHARE = 0.1              # each member closes at least this share of the pair's closure
-CORRECTIONS = 2              # exact joint eigen-analyses (and refits) at the modal optimum
+CORRECTIONS = 4              # exact joint eigen-analyses (and refits) at the modal optimum
 # g_a g_b below which no interaction is estimated: each member moving the modes by < 0.1 % rms (the
 # interaction, second order, is then below 1e-6 and its estimate a ratio of two rounding errors)
 MIN_INTERACTION = 1e-6
@@ -170,7 +173,8 @@ class PairPredictor:
     :class:`~calib.gap.search.Predictor`, ``assignments`` the members' (from their single fits);
     ``kappa`` (n,) the modal interaction, ``offset`` (n,) the runs' correction on the time rows."""
 
-    def __init__(self, pred, pair: PairCandidate, ma, mb, assignments):
+    def __init__(self, pred, pair: PairCandidate, ma, mb, assignments, anchor: int = 0):
+        self.anchor = anchor
         self.pred = pred
         self.pair = pair
         self.ma, self.mb = ma, mb
@@ -197,14 +201,53 @@ class PairPredictor:
         ok = np.isfinite(x) & np.isfinite(b) & (b > 0) & (x > 0)
         return float(np.sqrt(np.mean(np.log(x[ok] / b[ok]) ** 2))) if ok.any() else 0.0
 
+    def _null_mode(self, k: int, cond, i):
+        """The baseline mode member ``k``'s prediction of measured mode (cond, i) continues (None: unknown)."""
+        m, asg = (self.ma, self.mb)[k], self.assignments[k]
+        if asg is not None and len(m.curves) == 1 and m.curves[0] is not None:
+            t = asg.get((cond, i))
+            return None if t is None else m.curves[0].null_of(t)
+        return self.pred.links.assign.get((cond, i))
+
+    def _change(self, k: int, j, s_k):
+        """(frequency ratio, damping shift) member ``k`` makes at ``s_k`` on baseline mode ``j`` (its
+        separable directions), None when its curves do not continue that mode."""
+        ratio, shift = 1.0, 0.0
+        for d, c in enumerate((self.ma, self.mb)[k].curves):
+            if c is None or abs(s_k[d]) < 1e-300:
+                continue
+            t = c.null_tracks.get(j)
+            if t is None:
+                return None
+            f, z = c.predict(t, s_k[d])
+            f0, z0 = c.predict(t, 0.0)
+            if not (np.isfinite(f) and np.isfinite(f0) and f0 > 0):
+                return None
+            ratio *= f / f0
+            shift += z - z0
+        return ratio, shift
+
     def additive(self, s) -> tuple:
-        """(additive values (n,), g_a * g_b) at ``s`` (no interaction, no offset, no calibrated shift)."""
+        """(additive values (n,), g_a * g_b) at ``s`` (no interaction, no offset, no calibrated shift). On a
+        stick-mode row the anchor member's prediction (its own track of the measured mode) times the
+        other member's change of the *same* baseline mode (its continuation of that mode): the two
+        members' own assignments may follow different modes where a strong single fit moved modes past
+        each other."""
         va, vb = self.members_at(s)
         v0 = self.base
         out = v0 + (va - v0) + (vb - v0)
         for r in self.freq_rows:
             if v0[r] > 0 and va[r] > 0 and vb[r] > 0:
                 out[r] = va[r] * vb[r] / v0[r]
+        k0 = self.anchor
+        vk = (va, vb)[k0]
+        s_other = self.pair.parts(s)[1 - k0]
+        for r, cond, i, kind in self.pred.modal_rows:
+            j = self._null_mode(k0, cond, i)
+            ch = None if j is None else self._change(1 - k0, j, s_other)
+            if ch is None or not np.isfinite(vk[r]):
+                continue
+            out[r] = vk[r] * ch[0] if kind == "frequency" else vk[r] + ch[1]
         return out, self._strength(va) * self._strength(vb)
 
     def values(self, model, s, y=None, assignment=None) -> np.ndarray:
@@ -489,6 +532,16 @@ def _combos(singles: list) -> list:
     return out
 
 
+def _assignments(ctx: PairContext, ranked, models) -> list:
+    """The members' track assignments to try: those of their single fits, and the baseline's (a single
+    fitted far from the pair's amount -- a hub mass at its 20 kg bound while a softer knuckle is missing --
+    may hold an assignment of modes that have moved past each other there, wrong at the pair's point)."""
+    single = tuple(r.assignment for r in ranked)
+    base = tuple(ctx.pred_tr.base_assignment(m, 0) if (r.assignment is not None and m.curves and m.curves[0] is not None)
+                 else r.assignment for r, m in zip(ranked, models))
+    return [single] if base == single else [single, base]
+
+
 def _fit_pair(ctx: PairContext, pp: PairPredictor, model: PairModel, starts) -> object:
     f = fit(model, pp, ctx.lay_tr, ctx.disc_tr, ctx.cal_sigma, start_s=starts)
     for _ in range(CORRECTIONS):
@@ -521,10 +574,15 @@ def forward_selection(ctx: PairContext, ranked: dict, settings) -> tuple[list, l
         pair = PairCandidate(ra.candidate, rb.candidate)
         ma, mb = ctx.models[ra.candidate.name], ctx.models[rb.candidate.name]
         model = PairModel(pair, ma, mb)
-        pp = PairPredictor(ctx.pred_tr, pair, ma, mb, (ra.assignment, rb.assignment))
         za, zb = np.zeros(ra.candidate.n_directions), np.zeros(rb.candidate.n_directions)
         starts = [np.r_[ra.s, rb.s], np.r_[ra.s, zb], np.r_[za, rb.s]]
-        f = _fit_pair(ctx, pp, model, starts)
+        pp, f = None, None
+        for asg in _assignments(ctx, (ra, rb), (ma, mb)):
+            for anchor in (0, 1):
+                pp_k = PairPredictor(ctx.pred_tr, pair, ma, mb, asg, anchor)
+                f_k = _fit_pair(ctx, pp_k, model, starts)
+                if f is None or f_k.log_evidence > f.log_evidence:
+                    pp, f = pp_k, f_k
         le = f.log_evidence + ctx.presence(ctx.base_ens, ctx.train)
         tried.append({"pair": pair, "model": model, "pp": pp, "fit": f, "log_evidence": le, "ra": ra, "rb": rb,
                       "stage": "modal"})
@@ -588,7 +646,7 @@ def _confirm(ctx: PairContext, t: dict, settings) -> None:
     t["n_runs"] = len(res)
     if ctx.lay_ho is not None:
         ma, mb = pp.ma, pp.mb
-        ph = PairPredictor(ctx.pred_ho, pair, ma, mb, pp.assignments)
+        ph = PairPredictor(ctx.pred_ho, pair, ma, mb, pp.assignments, pp.anchor)
         v_ho = np.array([ens[cl].mean.get(k, np.nan) if cl in ens else np.nan for cl, k in ctx.lay_ho.entries])
         add_h, _ = ph.additive(f2.s)
         hr = ctx.pred_ho.time_rows
