@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from core.errors import InputError
 from model.rig.effects.base import ANALYSIS_PATHS, CATEGORIES, Effect, EffectParameter, build_registered
-from model.rig.effects.library import (LIBRARY, AddedMass, CompliantFoundation, CompliantMount, FramedMount,
+from model.rig.effects.library import (LIBRARY, AddedMass, BushingDamping, CompliantFoundation, CompliantMount, FramedMount,
                                        FrictionLawOverride, FrictionLevels, MemberStiffness, PadCompliance,
                                        PressureCalibration, PressureCentroid, PressureLaw, SlipVelocityDecay,
                                        StructuralDamping, StructuralStiffness, WireDamping)
@@ -75,7 +75,7 @@ def with_effect_values(effects, values: dict) -> tuple[Effect, ...]:
 
 
 __all__ = ["ANALYSIS_PATHS", "AddedMass", "CATEGORIES", "CompliantFoundation", "CompliantMount", "EFFECTS", "Effect",
-           "EffectParameter", "FramedMount", "FrictionLawOverride", "FrictionLevels", "MemberStiffness", "PadCompliance",
+           "BushingDamping", "EffectParameter", "FramedMount", "FrictionLawOverride", "FrictionLevels", "MemberStiffness", "PadCompliance",
            "PressureCalibration", "PressureCentroid", "PressureLaw", "SlipVelocityDecay", "StructuralDamping",
            "StructuralStiffness", "WireDamping", "apply_transforms",
            "build_effect", "check_effects", "effect_parameters", "split_values", "with_effect_values"]
