@@ -26,7 +26,7 @@ Every "measured" run starts from a static state with its wire preload perturbed 
 
 Printed per split: per case the answer, the ranking's top-1 category, the verdict and its claim,
 the winner's held-out shrink and whether its 95 % interval covers the truth's equivalent amount
-(:func:`equivalent_amount`); then the ranking's top-1 accuracy (in-library), the verdict's accuracy
+(:func:`equivalent_amount`, both directions of a two-direction candidate: :func:`joint_equivalent`); then the ranking's top-1 accuracy (in-library), the verdict's accuracy
 per class (in-library right, nulls ``no_significant_gap``, outside ``unexplained`` or an ambiguous
 set without a wrong single claim), held-out shrink and coverage of the right winners, with counts.
 The calibration split chooses the catch-all prior and the claim probability
@@ -47,7 +47,8 @@ Data go to ``OUT/data/<split>/<case>/<condition>``, the answers to ``OUT/labels_
 diagnosis's JSON document to ``OUT/diagnoses/<split>/<case>.json``.
 
 Run: ``python bench/gap_suite.py [--out out/gap_suite] [--split calibration test] [--cases NAME ...] [--workers 2]
-[--scheduler ADDRESS]`` (``--scheduler`` or ``$CALIB_SCHEDULER``: the diagnoses' simulations on a dask cluster,
+[--scheduler ADDRESS] [--refresh-equivalents]`` (a rerun with every case stored re-scores without runs;
+``--refresh-equivalents`` first recomputes the stored equivalent amounts, :func:`joint_equivalent`) (``--scheduler`` or ``$CALIB_SCHEDULER``: the diagnoses' simulations on a dask cluster,
 :mod:`calib.common.executor`; start its workers from the repository root with this checkout installed).
 """
 from __future__ import annotations
@@ -229,7 +230,8 @@ def equivalent_amount(case: Case, cand_name: str):
     """The truth's equivalent amount in candidate ``cand_name``'s parameters: the amount along its first
     direction whose stick-state modes (eigen-analysis at the rig file's pressure, noise-free) are
     closest to the twin's, least squares of ln f over the modes in 15-220 Hz the two share (matched by
-    MAC and frequency); {path: SI value}, or None when no mode matches."""
+    MAC and frequency); {path: SI value}, or None when no mode matches. A candidate of two directions:
+    :func:`joint_equivalent` (both directions at once; one alone holds the other at "no change")."""
     from calib.gap.candidates import select_candidates
     from calib.gap.compare import _assign
     from calib.gap.modal import modal_curve, ods_projection, stick_eigenmodes
@@ -264,6 +266,73 @@ def equivalent_amount(case: Case, cand_name: str):
     u = float(res.x) if res is not None and res.fun <= vals[i] else us[i]
     s = np.zeros(c.n_directions)
     s[0] = math.exp(u) if cur.log_grid else u
+    return c.parameters_at(s)
+
+
+PRESSURE_KINDS = ("pressure_law", "pressure_calibration")
+EQ_FREQUENCY = 1e-3      # ln f scale of the joint equivalent (a 0.1 % mode shift, the ERA's resolution on 6 s)
+EQ_DAMPING = (0.05, 1e-3)   # damping-ratio scale: 5 % of the twin's ratio + 1e-3 absolute
+
+
+def joint_equivalent(case: Case, cand_name: str):
+    """The truth's equivalent amount of a candidate with two fit directions, both fitted at once
+    (:func:`equivalent_amount` for one): a pressure law by the chamber force at the training pressures
+    (least squares, N: the stick modes hardly see the pressure), any other by the stick-state modes of
+    the twin in 15-220 Hz (ln f on :data:`EQ_FREQUENCY` and the damping ratio on :data:`EQ_DAMPING`:
+    a damping candidate moves the ratios, not the frequencies), Nelder-Mead from the best of a coarse
+    grid; {path: SI value}, or None when no mode matches."""
+    from calib.data.rig_sim import operating_overrides
+    from calib.gap.candidates import select_candidates
+    from calib.gap.compare import _assign
+    from calib.gap.modal import ods_projection, stick_eigenmodes
+    from model.rig.compile import compile_rig
+    from model.rig.spec.load import load_rig
+    from model.rig.spec.params import with_values
+    from scipy import optimize
+
+    spec = load_rig("thesis", case.bushings)
+    c = next(x for x in select_candidates(spec) if x.name == cand_name)
+    bounds = c.s_bounds()
+    if c.n_directions != 2:
+        return equivalent_amount(case, cand_name)
+
+    def clip(s):
+        return np.array([min(max(v, lo), hi) for v, (lo, hi) in zip(s, bounds)])
+
+    if c.effect.kind in PRESSURE_KINDS:
+        specs = [with_values(spec, operating_overrides(spec, p, v)) for p, v in TRAIN]
+        target = np.array([case.twin.transform_spec(sp).chamber.force for sp in specs])
+
+        def cost(s):
+            e = c.at(clip(s))
+            got = np.array([(sp if e is None else e.transform_spec(sp)).chamber.force for sp in specs])
+            return float(np.sum((got - target) ** 2))
+        grid = [np.array([a, b]) for a in np.linspace(*bounds[0], 21) for b in np.linspace(*bounds[1], 21)]
+    else:
+        proj = ods_projection(spec)
+        truth = stick_eigenmodes(compile_rig(spec, effects=(case.twin,)), proj)
+        band = [(f, sh, (f, z)) for f, z, sh in zip(truth.frequency, truth.damping, truth.ods_shape) if 15.0 <= f <= 220.0]
+        if not band:
+            return None
+
+        def cost(s):
+            e = c.at(clip(s))
+            m = stick_eigenmodes(compile_rig(spec, effects=() if e is None else (e,)), proj)
+            got = _assign([(f, sh, 0.0) for f, sh, _ in band], [(f, sh, (f, z)) for f, z, sh in
+                                                                 zip(m.frequency, m.damping, m.ods_shape)])
+            if not got:
+                return 1e9
+            out = 0.1 * (len(band) - len(got)) * 1e4
+            for i, ((f, z), _) in got.items():
+                ft, zt = band[i][2]
+                out += (math.log(f / ft) / EQ_FREQUENCY) ** 2 + ((z - zt) / (EQ_DAMPING[0] * zt + EQ_DAMPING[1])) ** 2
+            return out
+        grid = [np.array([a, b]) for a in np.linspace(*bounds[0], 7) for b in np.linspace(*bounds[1], 7)]
+        grid = [clip(g) for g in grid]
+    vals = [cost(g) for g in grid]
+    s0 = grid[int(np.argmin(vals))]
+    res = optimize.minimize(cost, s0, method="Nelder-Mead", options={"maxfev": 150, "xatol": 1e-3, "fatol": 1e-6})
+    s = clip(res.x if res.fun <= min(vals) else s0)
     return c.parameters_at(s)
 
 
@@ -305,7 +374,7 @@ def run_split(split: str, out: Path, workers: int, names=None, scheduler: str | 
             best = w or next((r for r in doc["ranking"] if r["stage"] == "confirmed"), None)
             if case.twin is not None and best is not None and best["category"] == case.answer:
                 try:
-                    eq = equivalent_amount(case, best["effect"])
+                    eq = joint_equivalent(case, best["effect"])
                 except Exception as exc:     # the benchmark goes on; the reason is kept
                     eq = {"error": f"{type(exc).__name__}: {exc}"}
                 rec["equivalent"] = {"effect": best["effect"], "amount": eq, "intervals_95": best["intervals_95"],
@@ -314,6 +383,25 @@ def run_split(split: str, out: Path, workers: int, names=None, scheduler: str | 
             print(_line(case.name, rec), flush=True)
             rfile.write_text(json.dumps(results, indent=1, default=str))
     print(f"{split}: datasets {t_gen:.0f} s, all {time.perf_counter() - t0:.0f} s", flush=True)
+    return results
+
+
+def refresh_equivalents(split: str, out: Path) -> dict:
+    """Recompute the stored equivalents of ``split``'s results (``OUT/results_<split>.json``) with
+    :func:`joint_equivalent`, no new runs (results stored before it held a two-direction candidate's
+    second direction at "no change"); writes them back and returns the results."""
+    rfile = out / f"results_{split}.json"
+    results = json.loads(rfile.read_text()) if rfile.exists() else {}
+    cases = {c.name: c for c in draw_cases(split)}
+    for name, r in results.items():
+        eq = r.get("equivalent")
+        if not eq or name not in cases:
+            continue
+        try:
+            eq["amount"] = joint_equivalent(cases[name], eq["effect"])
+        except Exception as exc:     # the benchmark goes on; the reason is kept
+            eq["amount"] = {"error": f"{type(exc).__name__}: {exc}"}
+    rfile.write_text(json.dumps(results, indent=1, default=str))
     return results
 
 
@@ -440,6 +528,8 @@ def main(argv=None) -> int:
     ap.add_argument("--split", nargs="+", default=["calibration", "test"], choices=list(SPLITS))
     ap.add_argument("--cases", nargs="+", help="run only these cases")
     ap.add_argument("--workers", type=int, default=2, help="local processes")
+    ap.add_argument("--refresh-equivalents", action="store_true",
+                    help="recompute the stored results' equivalent amounts (joint_equivalent) before scoring")
     ap.add_argument("--scheduler", metavar="ADDRESS",
                     help="the diagnoses' simulations on a dask scheduler (default $CALIB_SCHEDULER, else local)")
     args = ap.parse_args(argv)
@@ -449,6 +539,8 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     chosen = None
     for split in args.split:
+        if args.refresh_equivalents:
+            refresh_equivalents(split, out)
         results = run_split(split, out, args.workers, args.cases, args.scheduler)
         if split == "calibration":
             prior, claim = choose_thresholds(results)
