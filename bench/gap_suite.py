@@ -26,8 +26,8 @@ Every "measured" run starts from a static state with its wire preload perturbed 
 
 Printed per split: per case the answer, the ranking's top-1 category, the verdict and its claim,
 the winner's held-out shrink and whether its 95 % interval covers the truth's equivalent amount
-(:func:`equivalent_amount`, both directions of a two-direction candidate: :func:`joint_equivalent`); then the ranking's top-1 accuracy (in-library), the verdict's accuracy
-per class (in-library right, nulls ``no_significant_gap``, outside ``unexplained`` or an ambiguous
+(:func:`equivalent_amount`; both directions of a two-direction candidate: :func:`joint_equivalent`);
+then the ranking's top-1 accuracy (in-library), the verdict's accuracy per class (in-library right, nulls ``no_significant_gap``, outside ``unexplained`` or an ambiguous
 set without a wrong single claim), held-out shrink and coverage of the right winners, with counts.
 The calibration split chooses the catch-all prior and the claim probability
 (:func:`choose_thresholds`, re-scoring the stored evidences, no new runs) and prints the grid; the
@@ -48,7 +48,8 @@ diagnosis's JSON document to ``OUT/diagnoses/<split>/<case>.json``.
 
 Run: ``python bench/gap_suite.py [--out out/gap_suite] [--split calibration test] [--cases NAME ...] [--workers 2]
 [--scheduler ADDRESS] [--refresh-equivalents]`` (a rerun with every case stored re-scores without runs;
-``--refresh-equivalents`` first recomputes the stored equivalent amounts, :func:`joint_equivalent`) (``--scheduler`` or ``$CALIB_SCHEDULER``: the diagnoses' simulations on a dask cluster,
+``--refresh-equivalents`` first recomputes the stored equivalent amounts, :func:`joint_equivalent`)
+(``--scheduler`` or ``$CALIB_SCHEDULER``: the diagnoses' simulations on a dask cluster,
 :mod:`calib.common.executor`; start its workers from the repository root with this checkout installed).
 """
 from __future__ import annotations

@@ -14,13 +14,13 @@ from __future__ import annotations
 from model.rig.effects.contact import (FrictionLawOverride, FrictionLevels, PadCompliance, PressureCentroid,
                                        SlipVelocityDecay)
 from model.rig.effects.loads import PressureCalibration, PressureLaw, WireDamping
-from model.rig.effects.structural import (AddedMass, BushingDamping, CompliantFoundation, CompliantMount, FramedMount, MemberStiffness,
-                                          StructuralDamping, StructuralStiffness)
+from model.rig.effects.structural import (AddedMass, BushingDamping, CompliantFoundation, CompliantMount, FramedMount,
+                                          MemberStiffness, StructuralDamping, StructuralStiffness)
 
 LIBRARY = (AddedMass, CompliantMount, FramedMount, CompliantFoundation, StructuralStiffness, MemberStiffness,
-           StructuralDamping, BushingDamping, FrictionLevels, SlipVelocityDecay, FrictionLawOverride, PadCompliance, PressureCentroid,
-           WireDamping, PressureCalibration, PressureLaw)
+           StructuralDamping, BushingDamping, FrictionLevels, SlipVelocityDecay, FrictionLawOverride, PadCompliance,
+           PressureCentroid, WireDamping, PressureCalibration, PressureLaw)
 
-__all__ = ["AddedMass", "BushingDamping", "CompliantFoundation", "CompliantMount", "FramedMount", "FrictionLawOverride", "FrictionLevels",
-           "LIBRARY", "MemberStiffness", "PadCompliance", "PressureCalibration", "PressureCentroid", "PressureLaw",
-           "SlipVelocityDecay", "StructuralDamping", "StructuralStiffness", "WireDamping"]
+__all__ = ["AddedMass", "BushingDamping", "CompliantFoundation", "CompliantMount", "FramedMount", "FrictionLawOverride",
+           "FrictionLevels", "LIBRARY", "MemberStiffness", "PadCompliance", "PressureCalibration", "PressureCentroid",
+           "PressureLaw", "SlipVelocityDecay", "StructuralDamping", "StructuralStiffness", "WireDamping"]
