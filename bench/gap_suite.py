@@ -391,13 +391,18 @@ def refresh_equivalents(split: str, out: Path) -> dict:
     """Recompute the stored equivalents of ``split``'s results (``OUT/results_<split>.json``) with
     :func:`joint_equivalent`, no new runs (results stored before it held a two-direction candidate's
     second direction at "no change"); writes them back and returns the results."""
+    from calib.gap.candidates import select_candidates
+    from model.rig.spec.load import load_rig
+
     rfile = out / f"results_{split}.json"
     results = json.loads(rfile.read_text()) if rfile.exists() else {}
     cases = {c.name: c for c in draw_cases(split)}
+    two = {b: {c.name for c in select_candidates(load_rig("thesis", b)) if c.n_directions == 2}
+           for b in {c.bushings for c in cases.values()}}
     for name, r in results.items():
         eq = r.get("equivalent")
-        if not eq or name not in cases:
-            continue
+        if not eq or name not in cases or eq["effect"] not in two[cases[name].bushings]:
+            continue      # one direction: equivalent_amount's, unchanged
         try:
             eq["amount"] = joint_equivalent(cases[name], eq["effect"])
         except Exception as exc:     # the benchmark goes on; the reason is kept
