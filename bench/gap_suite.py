@@ -378,7 +378,7 @@ def joint_equivalent(case: Case, cand_name: str):
 
 
 def run_split(split: str, out: Path, workers: int, names=None, scheduler: str | None = None) -> dict:
-    from calib.gap.diagnose import diagnose
+    from calib.gap.diagnose import DiagnosisSettings, diagnose
     from calib.gap.jobs import Runner
     from calib.inputs.rig_inputs import RigSelection
     from calib.present.jsonout import to_json_ready
@@ -396,8 +396,10 @@ def run_split(split: str, out: Path, workers: int, names=None, scheduler: str | 
                 continue
             tr, ho = paths[case.name]
             t1 = time.perf_counter()
+            # forward selection of a second effect is opt-in in the product (calib diagnose --pairs); the pairs
+            # split measures it, the other splits measure the default diagnosis
             d = diagnose(tr, selection=RigSelection("thesis", case.bushings), friction=case.friction, holdout=ho, runner=runner,
-                         progress=False)
+                         progress=False, settings=DiagnosisSettings(pairs=split == "pairs"))
             doc = to_json_ready(d.to_dict())
             (out / "diagnoses" / split / f"{case.name}.json").write_text(json.dumps(doc, indent=1))
             w = doc["winner"]

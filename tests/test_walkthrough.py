@@ -75,6 +75,11 @@ def _clone(tmp: Path) -> Path:
 
 
 @pytest.mark.slow   # ~65 s of CPU end to end; .ci/run runs it after the default suite
+# a guard against a hang, not a speed test (benchmarks judge speed): the slowest step, the diagnosis,
+# measured 270 s wall at load 5 (README); ample margin for a loaded CI machine
+COMMAND_TIMEOUT = 1800
+
+
 def test_readme_walkthrough_end_to_end(tmp_path):
     clone = _clone(tmp_path)
     (clone / ".venv").symlink_to(Path(sys.prefix))      # the walkthrough calls .venv/bin/...
@@ -82,7 +87,7 @@ def test_readme_walkthrough_end_to_end(tmp_path):
     outputs = []
     for line in walkthrough_commands(clone / "README.md"):
         argv = shlex.split(line)
-        done = subprocess.run(argv, cwd=clone, env=env, capture_output=True, text=True, timeout=600)
+        done = subprocess.run(argv, cwd=clone, env=env, capture_output=True, text=True, timeout=COMMAND_TIMEOUT)
         assert done.returncode == 0, f"{line}\n{done.stdout[-2000:]}\n{done.stderr[-2000:]}"
         outputs.append((line, done.stdout))
     walk = clone / "out" / "walk"

@@ -24,6 +24,8 @@ def register(subparsers) -> None:
                    help="local simulation processes (default 2 on >= 2 cores)")
     add_scheduler_option(p, "the simulations")
     p.add_argument("--replicates", type=int, default=3, help="runs per condition for the model's spread (>= 2)")
+    p.add_argument("--pairs", action="store_true", help="also try two effects together (forward selection of a "
+                   "second effect, calib.gap.pairs; experimental, about doubles the run)")
     add_output(p, "--report", metavar="DIR", help="write the HTML report with its PNG figures to DIR")
     add_output(p, "--emit-study", kind="file", suffix=".toml", metavar="FILE.toml",
                help="write the recalibration study: the effect found added to the rig, its parameters and the "
@@ -64,7 +66,7 @@ def run(args) -> int:
     stated = state_baseline(args, selection)
     result = diagnose(args.datasets, selection=selection, friction=args.friction, holdout=args.holdout,
                       candidates=args.candidates, workers=args.workers, progress=not args.no_progress,
-                      settings=DiagnosisSettings(replicates=args.replicates), report=args.report,
+                      settings=DiagnosisSettings(replicates=args.replicates, pairs=args.pairs), report=args.report,
                       scheduler=args.scheduler)
     doc = {**result.to_dict(), **stated}
     text = summary_text(result)

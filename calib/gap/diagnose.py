@@ -86,7 +86,10 @@ class DiagnosisSettings:
     variants: bool = True
     catch_all_prior: float = LK.CATCH_ALL_PRIOR
     claim: float = LK.CLAIM_PROBABILITY
-    pairs: bool = True               # forward selection of a second effect (calib.gap.pairs)
+    # forward selection of a second effect (calib.gap.pairs), asked for with `calib diagnose --pairs`: off by
+    # default while it misses its acceptance (issue 17 item 3) and more than doubles a diagnosis (the README
+    # walkthrough's step 8 went from 270 s to beyond 600 s wall)
+    pairs: bool = False
 
 
 @dataclass

@@ -174,7 +174,7 @@ def test_diagnose_names_a_two_effect_truth_as_the_pair_and_emits_both(tmp_path):
           for i, (p, v) in enumerate(((6e5, 4e-3), (10e5, 4e-3), (8e5, 8e-3)))]
     ho = [simulated_dataset(tmp_path / "h", 12e5, 6e-3, effects=truth, seed=50)]
     d = diagnose(tr, bushings="thesis-calibrated", holdout=ho, workers=1, progress=False, candidates=list(NAMES),
-                 settings=DiagnosisSettings(replicates=2))
+                 settings=DiagnosisSettings(replicates=2, pairs=True))
     top = d.ranking[0]
     assert PR.is_pair(top), [r.candidate.name for r in d.ranking[:3]]
     iv = top.intervals()
