@@ -74,12 +74,12 @@ def _clone(tmp: Path) -> Path:
     return dest
 
 
-@pytest.mark.slow   # ~65 s of CPU end to end; .ci/run runs it after the default suite
 # a guard against a hang, not a speed test (benchmarks judge speed): the slowest step, the diagnosis,
 # measured 270 s wall at load 5 (README); ample margin for a loaded CI machine
 COMMAND_TIMEOUT = 1800
 
 
+@pytest.mark.slow   # ~65 s of CPU end to end; .ci/run runs it after the default suite
 def test_readme_walkthrough_end_to_end(tmp_path):
     clone = _clone(tmp_path)
     (clone / ".venv").symlink_to(Path(sys.prefix))      # the walkthrough calls .venv/bin/...
