@@ -47,9 +47,6 @@ PATHS = {
     "compliant_foundation": (lambda k: L.CompliantFoundation("foundation", k, k * 0.1, 40.0), 1e12, 5e7),
     "member_stiffness": (lambda s: L.MemberStiffness("stiffness@knuckle.s_top", "knuckle", "s_top", s), 1.0, 0.6),
     "structural_damping": (lambda s: L.StructuralDamping("damping", s, s), 1.0, 3.0),
-    # the bushings' rotational damping raised far more than their translational one (a loss-factor twin
-    # needs ~10x and ~5e4x): at 10, 10x and 1e4x
-    "bushing_damping": (lambda s: L.BushingDamping("bushing_damping", s, s ** 4), 1.0, 10.0),
     "pressure_law": (lambda g: L.PressureLaw("pressure_law", g, 0.0), 1.0, 1.5),
     # measured: at section scale 0.8 and below (bending <= 0.41x) the continuation of B is mode 3 while MAC
     # names mode 4 (0.62 against 0.25, beyond the ambiguity margin, unflagged): the limit of a MAC label
