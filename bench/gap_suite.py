@@ -26,8 +26,8 @@ Every "measured" run starts from a static state with its wire preload perturbed 
 
 Printed per split: per case the answer, the ranking's top-1 category, the verdict and its claim,
 the winner's held-out shrink and whether its 95 % interval covers the truth's equivalent amount
-(:func:`equivalent_amount`; both directions of a two-direction candidate: :func:`joint_equivalent`);
-then the ranking's top-1 accuracy (in-library), the verdict's accuracy per class (in-library right, nulls ``no_significant_gap``, outside ``unexplained`` or an ambiguous
+(:func:`equivalent_amount`); then the ranking's top-1 accuracy (in-library), the verdict's accuracy
+per class (in-library right, nulls ``no_significant_gap``, outside ``unexplained`` or an ambiguous
 set without a wrong single claim), held-out shrink and coverage of the right winners, with counts.
 The calibration split chooses the catch-all prior and the claim probability
 (:func:`choose_thresholds`, re-scoring the stored evidences, no new runs) and prints the grid; the
@@ -40,10 +40,7 @@ compliance between the suspension and ground that a compliant mount is, and the 
 with its console's mount (JOINT_9) on one load path to ground (the same physics below the rod's own
 bending modes; added after the calibration split named a rig frame by the tie rod's stiffness), so a
 rig-frame or console twin named by one of them is right; an ambiguous set that contains the answer
-counts as right for the verdict. Softer ball joints (an outside twin) named by the stiffness of a body
-one of the three spherical joints connects (tie rod, upper or lower arm, ball-joint bracket, the
-knuckle's steering arm: :data:`SAME_PHYSICS_OUTSIDE`) are a compliance in series on that body's load
-path, the same physics below the members' own modes: counted as no wrong claim, and printed apart.
+counts as right for the verdict.
 
 The ``pairs`` split (issue 17 item 3, :data:`PAIR_KINDS`, seed 7000): seven two-effect twins, each two
 higher-fidelity twins of different categories drawn as above and applied together (answer "A+B"),
@@ -57,9 +54,7 @@ Data go to ``OUT/data/<split>/<case>/<condition>``, the answers to ``OUT/labels_
 diagnosis's JSON document to ``OUT/diagnoses/<split>/<case>.json``.
 
 Run: ``python bench/gap_suite.py [--out out/gap_suite] [--split calibration test] [--cases NAME ...] [--workers 2]
-[--scheduler ADDRESS] [--refresh-equivalents]`` (a rerun with every case stored re-scores without runs;
-``--refresh-equivalents`` first recomputes the stored equivalent amounts, :func:`joint_equivalent`)
-(``--scheduler`` or ``$CALIB_SCHEDULER``: the diagnoses' simulations on a dask cluster,
+[--scheduler ADDRESS]`` (``--scheduler`` or ``$CALIB_SCHEDULER``: the diagnoses' simulations on a dask cluster,
 :mod:`calib.common.executor`; start its workers from the repository root with this checkout installed).
 """
 from __future__ import annotations
@@ -101,13 +96,6 @@ SECTIONS = {"knuckle_upright": ("knuckle", (("hub", "s_top"), ("s_top", "top"), 
             "uca": ("uca", (("b1", "arm"), ("arm", "bj"), ("b2", "bj")))}
 # categories that are the same physics for a given answer (module docstring): (answer, category, location prefix)
 SAME_PHYSICS = (("compliant_mount", "structural_stiffness", ("con1", "con2", "con3", "tierod")),)
-# an outside twin named by a library category that is the same physics (module docstring): (twin kind, category,
-# exact locations). Softer ball joints are a compliance in series on the load path of the bodies the three
-# spherical joints connect (JOINT_11 tierod-knuckle.steer, JOINT_12 knuckle.top-uca.bj, JOINT_17 bjb.bj-lca.bj):
-# below the members' own modes a softer tie rod, arm or bracket is that compliance (added after the calibration
-# split named all three of its ball-joint twins so: lca, tierod, bjb, P > 0.9999)
-SAME_PHYSICS_OUTSIDE = (("ball_joint_compliance", "structural_stiffness",
-                         ("tierod", "uca", "uca:bj", "lca", "lca:bj", "bjb", "knuckle:steer")),)
 PRIOR_GRID = (0.5, 0.1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-8, 1e-10)
 CLAIM_GRID = (0.5, 0.7, 0.8, 0.9, 0.95, 0.99)
 
@@ -271,8 +259,7 @@ def equivalent_amount(case: Case, cand_name: str):
     """The truth's equivalent amount in candidate ``cand_name``'s parameters: the amount along its first
     direction whose stick-state modes (eigen-analysis at the rig file's pressure, noise-free) are
     closest to the twin's, least squares of ln f over the modes in 15-220 Hz the two share (matched by
-    MAC and frequency); {path: SI value}, or None when no mode matches. A candidate of two directions:
-    :func:`joint_equivalent` (both directions at once; one alone holds the other at "no change")."""
+    MAC and frequency); {path: SI value}, or None when no mode matches."""
     from calib.gap.candidates import select_candidates
     from calib.gap.compare import _assign
     from calib.gap.modal import modal_curve, ods_projection, stick_eigenmodes
@@ -307,73 +294,6 @@ def equivalent_amount(case: Case, cand_name: str):
     u = float(res.x) if res is not None and res.fun <= vals[i] else us[i]
     s = np.zeros(c.n_directions)
     s[0] = math.exp(u) if cur.log_grid else u
-    return c.parameters_at(s)
-
-
-PRESSURE_KINDS = ("pressure_law", "pressure_calibration")
-EQ_FREQUENCY = 1e-3      # ln f scale of the joint equivalent (a 0.1 % mode shift, the ERA's resolution on 6 s)
-EQ_DAMPING = (0.05, 1e-3)   # damping-ratio scale: 5 % of the twin's ratio + 1e-3 absolute
-
-
-def joint_equivalent(case: Case, cand_name: str):
-    """The truth's equivalent amount of a candidate with two fit directions, both fitted at once
-    (:func:`equivalent_amount` for one): a pressure law by the chamber force at the training pressures
-    (least squares, N: the stick modes hardly see the pressure), any other by the stick-state modes of
-    the twin in 15-220 Hz (ln f on :data:`EQ_FREQUENCY` and the damping ratio on :data:`EQ_DAMPING`:
-    a damping candidate moves the ratios, not the frequencies), Nelder-Mead from the best of a coarse
-    grid; {path: SI value}, or None when no mode matches."""
-    from calib.data.rig_sim import operating_overrides
-    from calib.gap.candidates import select_candidates
-    from calib.gap.compare import _assign
-    from calib.gap.modal import ods_projection, stick_eigenmodes
-    from model.rig.compile import compile_rig
-    from model.rig.spec.load import load_rig
-    from model.rig.spec.params import with_values
-    from scipy import optimize
-
-    spec = load_rig("thesis", case.bushings)
-    c = next(x for x in select_candidates(spec) if x.name == cand_name)
-    bounds = c.s_bounds()
-    if c.n_directions != 2:
-        return equivalent_amount(case, cand_name)
-
-    def clip(s):
-        return np.array([min(max(v, lo), hi) for v, (lo, hi) in zip(s, bounds)])
-
-    if c.effect.kind in PRESSURE_KINDS:
-        specs = [with_values(spec, operating_overrides(spec, p, v)) for p, v in TRAIN]
-        target = np.array([case.twin.transform_spec(sp).chamber.force for sp in specs])
-
-        def cost(s):
-            e = c.at(clip(s))
-            got = np.array([(sp if e is None else e.transform_spec(sp)).chamber.force for sp in specs])
-            return float(np.sum((got - target) ** 2))
-        grid = [np.array([a, b]) for a in np.linspace(*bounds[0], 21) for b in np.linspace(*bounds[1], 21)]
-    else:
-        proj = ods_projection(spec)
-        truth = stick_eigenmodes(compile_rig(spec, effects=(case.twin,)), proj)
-        band = [(f, sh, (f, z)) for f, z, sh in zip(truth.frequency, truth.damping, truth.ods_shape) if 15.0 <= f <= 220.0]
-        if not band:
-            return None
-
-        def cost(s):
-            e = c.at(clip(s))
-            m = stick_eigenmodes(compile_rig(spec, effects=() if e is None else (e,)), proj)
-            got = _assign([(f, sh, 0.0) for f, sh, _ in band], [(f, sh, (f, z)) for f, z, sh in
-                                                                 zip(m.frequency, m.damping, m.ods_shape)])
-            if not got:
-                return 1e9
-            out = 0.1 * (len(band) - len(got)) * 1e4
-            for i, ((f, z), _) in got.items():
-                ft, zt = band[i][2]
-                out += (math.log(f / ft) / EQ_FREQUENCY) ** 2 + ((z - zt) / (EQ_DAMPING[0] * zt + EQ_DAMPING[1])) ** 2
-            return out
-        grid = [np.array([a, b]) for a in np.linspace(*bounds[0], 7) for b in np.linspace(*bounds[1], 7)]
-        grid = [clip(g) for g in grid]
-    vals = [cost(g) for g in grid]
-    s0 = grid[int(np.argmin(vals))]
-    res = optimize.minimize(cost, s0, method="Nelder-Mead", options={"maxfev": 150, "xatol": 1e-3, "fatol": 1e-6})
-    s = clip(res.x if res.fun <= min(vals) else s0)
     return c.parameters_at(s)
 
 
@@ -424,7 +344,7 @@ def run_split(split: str, out: Path, workers: int, names=None, scheduler: str | 
             best = w or next((r for r in doc["ranking"] if r["stage"] == "confirmed"), None)
             if case.second is None and case.twin is not None and best is not None and best["category"] == case.answer:
                 try:
-                    eq = joint_equivalent(case, best["effect"])
+                    eq = equivalent_amount(case, best["effect"])
                 except Exception as exc:     # the benchmark goes on; the reason is kept
                     eq = {"error": f"{type(exc).__name__}: {exc}"}
                 rec["equivalent"] = {"effect": best["effect"], "amount": eq, "intervals_95": best["intervals_95"],
@@ -433,30 +353,6 @@ def run_split(split: str, out: Path, workers: int, names=None, scheduler: str | 
             print(_line(case.name, rec), flush=True)
             rfile.write_text(json.dumps(results, indent=1, default=str))
     print(f"{split}: datasets {t_gen:.0f} s, all {time.perf_counter() - t0:.0f} s", flush=True)
-    return results
-
-
-def refresh_equivalents(split: str, out: Path) -> dict:
-    """Recompute the stored equivalents of ``split``'s results (``OUT/results_<split>.json``) with
-    :func:`joint_equivalent`, no new runs (results stored before it held a two-direction candidate's
-    second direction at "no change"); writes them back and returns the results."""
-    from calib.gap.candidates import select_candidates
-    from model.rig.spec.load import load_rig
-
-    rfile = out / f"results_{split}.json"
-    results = json.loads(rfile.read_text()) if rfile.exists() else {}
-    cases = {c.name: c for c in draw_cases(split)}
-    two = {b: {c.name for c in select_candidates(load_rig("thesis", b)) if c.n_directions == 2}
-           for b in {c.bushings for c in cases.values()}}
-    for name, r in results.items():
-        eq = r.get("equivalent")
-        if not eq or name not in cases or eq["effect"] not in two[cases[name].bushings]:
-            continue      # one direction: equivalent_amount's, unchanged
-        try:
-            eq["amount"] = joint_equivalent(cases[name], eq["effect"])
-        except Exception as exc:     # the benchmark goes on; the reason is kept
-            eq["amount"] = {"error": f"{type(exc).__name__}: {exc}"}
-    rfile.write_text(json.dumps(results, indent=1, default=str))
     return results
 
 
@@ -478,13 +374,6 @@ def _right(answer: str, category: str | None, location: str = "") -> bool:
         return True
     return any(a == answer and c == category and any(location.startswith(p) or location == p for p in locs)
                for a, c, locs in SAME_PHYSICS)
-
-
-def _same_outside(r, category: str) -> bool:
-    """An outside twin's single claim ``category`` is the same physics (:data:`SAME_PHYSICS_OUTSIDE`)."""
-    kind = (r.get("twin") or {}).get("kind")
-    loc = _location_of(r, category)
-    return any(kind == k and category == c and loc in locs for k, c, locs in SAME_PHYSICS_OUTSIDE)
 
 
 def _covers(r) -> bool | None:
@@ -538,18 +427,14 @@ def score(results: dict, prior: float, claim: float, quiet: bool = False) -> dic
             if cv is not None:
                 covers.append(cv)
     null_ok = [k for k, r in null.items() if rescore(r, prior, claim)[0] == "no_significant_gap"]
-    out_ok, out_same = [], []
+    out_ok = []
     for k, r in outside.items():
         v, cats = rescore(r, prior, claim)
         if v == "unexplained" or (v == "effect" and len(cats) > 1):
             out_ok.append(k)
-        elif v == "effect" and _same_outside(r, cats[0]):
-            out_ok.append(k)
-            out_same.append(k)
     s = {"top1": len(top1), "verdict_right": len(right), "n_in_library": len(inlib), "null_ok": len(null_ok),
          "n_null": len(null), "outside_ok": len(out_ok), "n_outside": len(outside),
          "outside_unexplained": sum(rescore(r, prior, claim)[0] == "unexplained" for r in outside.values()),
-         "outside_same_physics": len(out_same),
          "shrink_80": sum(x >= 0.8 for x in shrinks), "n_shrink": len(shrinks), "shrink_mean": float(np.mean(shrinks))
          if shrinks else None, "covered": sum(covers), "n_cover": len(covers)}
     if not quiet:
@@ -559,8 +444,7 @@ def score(results: dict, prior: float, claim: float, quiet: bool = False) -> dic
         print(f"  verdict names the right category, in-library: {pct(s['verdict_right'], s['n_in_library'])}")
         print(f"  nulls -> no_significant_gap: {pct(s['null_ok'], s['n_null'])} (target >= 95 %)")
         print(f"  outside -> unexplained or an ambiguous set: {pct(s['outside_ok'], s['n_outside'])} (strictly "
-              f"unexplained {s['outside_unexplained']}, named as the same physics {s['outside_same_physics']}; "
-              f"target >= 80 %)")
+              f"unexplained {s['outside_unexplained']}; target >= 80 %)")
         print(f"  held-out shrink >= 80 % of right winners: {pct(s['shrink_80'], s['n_shrink'])}"
               + (f", mean {s['shrink_mean']:.0%}" if s["shrink_mean"] is not None else "") + " (target >= 80 %)")
         print(f"  95 % interval covers the equivalent amount: {pct(s['covered'], s['n_cover'])} (target >= 80 %)")
@@ -627,8 +511,6 @@ def main(argv=None) -> int:
     ap.add_argument("--split", nargs="+", default=["calibration", "test"], choices=list(SPLITS))
     ap.add_argument("--cases", nargs="+", help="run only these cases")
     ap.add_argument("--workers", type=int, default=2, help="local processes")
-    ap.add_argument("--refresh-equivalents", action="store_true",
-                    help="recompute the stored results' equivalent amounts (joint_equivalent) before scoring")
     ap.add_argument("--scheduler", metavar="ADDRESS",
                     help="the diagnoses' simulations on a dask scheduler (default $CALIB_SCHEDULER, else local)")
     args = ap.parse_args(argv)
@@ -639,8 +521,6 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     chosen = None
     for split in args.split:
-        if args.refresh_equivalents:
-            refresh_equivalents(split, out)
         results = run_split(split, out, args.workers, args.cases, args.scheduler)
         if split == "pairs":
             print(f"pairs split ({len(results)} cases), the library's thresholds (calib.gap.pairs: prior odds "

@@ -43,14 +43,13 @@ DIRECTIONS = {
     "structural_stiffness": (("scale",),),
     "friction_levels": (("static_scale",), ("kinetic_ratio",)),
     "slip_velocity_decay": (("decay",),),
-    "pad_compliance": (("stiffness",), ("damping",)),
+    "pad_compliance": (("stiffness",),),
     "pressure_centroid": (("radial_offset",), ("circumferential_offset",)),
     "wire_damping": (("scale",),),
     "pressure_calibration": (("scale",),),
     "compliant_foundation": (("stiffness", "rotational_stiffness"),),
     "member_stiffness": (("scale",),),
     "structural_damping": (("flex_scale",), ("bushing_scale",)),
-    "bushing_damping": (("translational_scale",), ("rotational_scale",)),
     "pressure_law": (("gain",), ("offset",)),
 }
 
@@ -72,7 +71,7 @@ def null_value(effect: Effect, parameter: str, spec) -> float:
             return law.tangential_stiffness
         return law.tangential_damping
     if kind in ("structural_stiffness", "wire_damping", "pressure_calibration", "member_stiffness",
-                "structural_damping", "bushing_damping"):
+                "structural_damping"):
         return 1.0
     if kind == "pressure_law":
         return 1.0 if parameter == "gain" else 0.0

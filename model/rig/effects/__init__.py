@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from core.errors import InputError
 from model.rig.effects.base import ANALYSIS_PATHS, CATEGORIES, Effect, EffectParameter, ParameterSpec, build_registered
-from model.rig.effects.library import (LIBRARY, AddedMass, BushingDamping, CompliantFoundation, CompliantMount,
-                                       FramedMount, FrictionLawOverride, FrictionLevels, MemberStiffness, PadCompliance,
+from model.rig.effects.library import (LIBRARY, AddedMass, CompliantFoundation, CompliantMount, FramedMount,
+                                       FrictionLawOverride, FrictionLevels, MemberStiffness, PadCompliance,
                                        PressureCalibration, PressureCentroid, PressureLaw, SlipVelocityDecay,
                                        StructuralDamping, StructuralStiffness, WireDamping)
 
@@ -74,8 +74,8 @@ def with_effect_values(effects, values: dict) -> tuple[Effect, ...]:
     return tuple(effects)
 
 
-__all__ = ["ANALYSIS_PATHS", "AddedMass", "BushingDamping", "CATEGORIES", "CompliantFoundation", "CompliantMount",
-           "EFFECTS", "Effect", "EffectParameter", "FramedMount", "ParameterSpec", "FrictionLawOverride", "FrictionLevels",
-           "MemberStiffness", "PadCompliance", "PressureCalibration", "PressureCentroid", "PressureLaw",
-           "SlipVelocityDecay", "StructuralDamping", "StructuralStiffness", "WireDamping", "apply_transforms",
+__all__ = ["ANALYSIS_PATHS", "AddedMass", "CATEGORIES", "CompliantFoundation", "CompliantMount", "EFFECTS", "Effect",
+           "EffectParameter", "FramedMount", "ParameterSpec", "FrictionLawOverride", "FrictionLevels", "MemberStiffness", "PadCompliance",
+           "PressureCalibration", "PressureCentroid", "PressureLaw", "SlipVelocityDecay", "StructuralDamping",
+           "StructuralStiffness", "WireDamping", "apply_transforms",
            "build_effect", "check_effects", "effect_parameters", "split_values", "with_effect_values"]

@@ -23,9 +23,6 @@ name                             effect                        start (basis)
                                  group (:func:`member_groups`)
 ``damping``                      structural_damping (flexible   1, 1 (no change)
                                  bodies, bushings)
-``bushing_damping``              bushing_damping (the bushings' 1, 1 (no change)
-                                 translational and rotational
-                                 axes apart)
 ``friction_levels``              mu_s scale, mu_d/mu_s ratio    1, the file's mu_d/mu_s (no change)
 ``slip_decay``                   slip_velocity_decay            0 s/m (no change)
 ``pad_compliance``               pad tangential stiffness       the file's value, else :data:`PAD_STIFFNESS`
@@ -50,7 +47,7 @@ from model.rig.compile.assemble import merge_rigid
 from model.rig.effects.base import Effect
 from model.rig.effects.contact import FrictionLevels, PadCompliance, PressureCentroid, SlipVelocityDecay
 from model.rig.effects.loads import WIRE_DAMPING_EQ_4_7, PressureLaw, WireDamping
-from model.rig.effects.structural import (AddedMass, BushingDamping, CompliantFoundation, CompliantMount, MemberStiffness,
+from model.rig.effects.structural import (AddedMass, CompliantFoundation, CompliantMount, MemberStiffness,
                                           StructuralDamping, StructuralStiffness, member_groups)
 from model.rig.effects import _edit
 from model.rig.spec.geometry import disc_joint
@@ -107,7 +104,6 @@ def candidate_effects(spec) -> tuple[Effect, ...]:
     out += [StructuralStiffness(f"stiffness@{b}", b, 1.0) for b in spec.flex]
     out += [MemberStiffness(f"stiffness@{b}.{g}", b, g, 1.0) for b in spec.flex for g in member_groups(spec.flex[b])]
     out.append(StructuralDamping("damping", 1.0, 1.0))
-    out.append(BushingDamping("bushing_damping", 1.0, 1.0))
     f, law = spec.friction, spec.contact_law
     out.append(FrictionLevels("friction_levels", 1.0, _clip(FrictionLevels, "kinetic_ratio", f.mu_d / f.mu_s)))
     out.append(SlipVelocityDecay("slip_decay", 0.0))

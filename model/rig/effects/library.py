@@ -2,7 +2,7 @@
 
 - :mod:`.structural`: ``added_mass``, ``compliant_mount``, ``framed_mount``, ``compliant_foundation``
   (category compliant_mount), ``structural_stiffness``, ``member_stiffness`` (structural_stiffness),
-  ``structural_damping``, ``bushing_damping`` (structural_damping);
+  ``structural_damping``;
 - :mod:`.contact`: ``friction_levels``, ``slip_velocity_decay``, ``friction_law_override`` (category
   friction_law), ``pad_compliance``, ``pressure_centroid`` (pressure_distribution);
 - :mod:`.loads`: ``wire_damping``, ``pressure_calibration``, ``pressure_law`` (pressure_calibration).
@@ -14,13 +14,13 @@ from __future__ import annotations
 from model.rig.effects.contact import (FrictionLawOverride, FrictionLevels, PadCompliance, PressureCentroid,
                                        SlipVelocityDecay)
 from model.rig.effects.loads import PressureCalibration, PressureLaw, WireDamping
-from model.rig.effects.structural import (AddedMass, BushingDamping, CompliantFoundation, CompliantMount, FramedMount,
-                                          MemberStiffness, StructuralDamping, StructuralStiffness)
+from model.rig.effects.structural import (AddedMass, CompliantFoundation, CompliantMount, FramedMount, MemberStiffness,
+                                          StructuralDamping, StructuralStiffness)
 
 LIBRARY = (AddedMass, CompliantMount, FramedMount, CompliantFoundation, StructuralStiffness, MemberStiffness,
-           StructuralDamping, BushingDamping, FrictionLevels, SlipVelocityDecay, FrictionLawOverride, PadCompliance,
-           PressureCentroid, WireDamping, PressureCalibration, PressureLaw)
+           StructuralDamping, FrictionLevels, SlipVelocityDecay, FrictionLawOverride, PadCompliance, PressureCentroid,
+           WireDamping, PressureCalibration, PressureLaw)
 
-__all__ = ["AddedMass", "BushingDamping", "CompliantFoundation", "CompliantMount", "FramedMount", "FrictionLawOverride",
-           "FrictionLevels", "LIBRARY", "MemberStiffness", "PadCompliance", "PressureCalibration", "PressureCentroid",
-           "PressureLaw", "SlipVelocityDecay", "StructuralDamping", "StructuralStiffness", "WireDamping"]
+__all__ = ["AddedMass", "CompliantFoundation", "CompliantMount", "FramedMount", "FrictionLawOverride", "FrictionLevels",
+           "LIBRARY", "MemberStiffness", "PadCompliance", "PressureCalibration", "PressureCentroid", "PressureLaw",
+           "SlipVelocityDecay", "StructuralDamping", "StructuralStiffness", "WireDamping"]

@@ -61,25 +61,12 @@ class PressureCalibration(Effect):
         return dataclasses.replace(spec, chamber=dataclasses.replace(spec.chamber, force=spec.chamber.force * self.scale))
 
 
-# Pa, the pressure at which a pressure law's gain is read: the thesis's nominal condition (sec. 5.2.2: 8 bar,
-# the rig file's 2200 N); the law pivots there, so its gain and its seal drag move the data nearly independently
-PRESSURE_LAW_REFERENCE = 8e5
-
-
 @dataclass(frozen=True)
 class PressureLaw(Effect):
-    """The chamber (brake) force as an affine law of the pressure: ``gain * F - offset * (1 - p / p_ref)``
-    N, with ``F`` the rig file's force at the condition's pressure ``p`` and ``p_ref`` =
-    :data:`PRESSURE_LAW_REFERENCE`. ``gain``: the force at the reference pressure per the rig file's
-    (transducer calibration, effective piston area, the seal's drag there); ``offset`` N: the force the
-    law takes off at zero pressure (a piston seal's drag that grows less than in proportion to the
-    pressure, a transducer's zero), the law pivoting at ``p_ref``: it changes the force's slope over the
-    pressures, not its value at ``p_ref``. Any affine law ``a F - b`` is one (gain, offset) pair; this
-    one keeps the two directions of a fit nearly independent (the gain alone sets the level every row
-    sees at the reference, the offset only the trend across conditions). A rig file without a pressure
-    has ``p = p_ref`` (the offset then does nothing). The normal forces, the pads' contact stiffness and
-    the break-away follow it; a law that leaves no clamp force at a condition makes its static
-    equilibrium fail there."""
+    """The chamber (brake) force as an affine law of the rig file's: ``gain * F - offset`` N (``offset``
+    N: a piston seal's drag, a transducer's zero; ``gain``: its calibration and the effective piston
+    area). The normal forces, the pads' contact stiffness and the break-away follow it; a law that
+    leaves no clamp force at a condition makes its static equilibrium fail there."""
     name: str
     gain: float
     offset: float = 0.0
@@ -90,8 +77,8 @@ class PressureLaw(Effect):
              "transducer; the piston seal holds some of the force back, and 8 bar on r_p = 30 mm is 2262 N where "
              "the model uses 2200 N")
     parameter_specs = (
-        ParameterSpec("gain", "", 0.5, 1.5, "lin", "chamber force per rig-file force at the reference pressure (8 bar)"),
-        ParameterSpec("offset", "N", -1000.0, 1000.0, "lin", "force taken off at zero pressure, the law pivoting at 8 bar"),
+        ParameterSpec("gain", "", 0.5, 1.5, "lin", "chamber force per rig-file force"),
+        ParameterSpec("offset", "N", -1000.0, 1000.0, "lin", "force taken off at every pressure"),
     )
     reaches = ("stick_modes", "slip_modes", "break_away", "adams_run", "switch_run")
 
@@ -101,6 +88,4 @@ class PressureLaw(Effect):
 
     def transform_spec(self, spec):
         ch = spec.chamber
-        p = ch.pressure if ch.pressure else PRESSURE_LAW_REFERENCE
-        force = self.gain * ch.force - self.offset * (1.0 - p / PRESSURE_LAW_REFERENCE)
-        return dataclasses.replace(spec, chamber=dataclasses.replace(ch, force=force))
+        return dataclasses.replace(spec, chamber=dataclasses.replace(ch, force=self.gain * ch.force - self.offset))

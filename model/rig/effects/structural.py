@@ -323,39 +323,3 @@ class StructuralDamping(Effect):
             spec = _edit.with_bushing_values(spec, n, S.BushingValues(v.k, tuple(self.bushing_scale * c for c in v.c),
                                                                       v.source))
         return spec
-
-
-@dataclass(frozen=True)
-class BushingDamping(Effect):
-    """The bushings' damping at two places of their axes: every bushing's translational dampings
-    (three axes) multiplied by ``translational_scale``, its rotational dampings (three axes) by
-    ``rotational_scale``. Stiffness and statics unchanged. The thesis's tables give the rotational
-    dampings 1e-3 to 1e-2 of the translational ones relative to stiffness (a loss of ~1e-5 to 1e-4 at
-    40 Hz, where rubber in torsion and tilt loses about as much as in shear, 0.1-0.3): one scale for
-    all six axes (``structural_damping``) cannot raise the one without overdamping the other."""
-    name: str
-    translational_scale: float
-    rotational_scale: float
-
-    kind = "bushing_damping"
-    category = "structural_damping"
-    story = ("thesis Tables 5.4/6.2: the bushings' translational damping is ~1 % of critical at the primary modes, "
-             "their rotational damping orders of magnitude less; rubber's loss factor is 0.1-0.3 on every axis")
-    # rotational: up to 1e5 x the table's (a loss of 0.1-0.3 on axes the table gives ~1e-5 to 1e-4)
-    parameter_specs = (
-        ParameterSpec("translational_scale", "", 0.05, 50.0, "log",
-                      "factor on every bushing's translational damping (3 axes)"),
-        ParameterSpec("rotational_scale", "", 0.05, 1e5, "log", "factor on every bushing's rotational damping (3 axes)"),
-    )
-    reaches = ("stick_modes", "slip_modes", "adams_run", "switch_run")   # no damping in the statics
-
-    @property
-    def location(self) -> str:
-        return "bushings"
-
-    def transform_spec(self, spec):
-        for n in spec.bushings:
-            v = spec.bushing_values(n)
-            c = tuple((self.translational_scale if i < 3 else self.rotational_scale) * x for i, x in enumerate(v.c))
-            spec = _edit.with_bushing_values(spec, n, S.BushingValues(v.k, c, v.source))
-        return spec

@@ -17,9 +17,8 @@ THESIS_CANDIDATES = [
     # issue 16: member-group stiffness scales of the flexible bodies' named groups
     "stiffness@uca.b1", "stiffness@uca.bj", "stiffness@knuckle.s_top", "stiffness@knuckle.steer",
     "stiffness@knuckle.pin_top", "stiffness@knuckle.s_bot", "stiffness@lca.b3", "stiffness@lca.b4", "stiffness@lca.bj",
-    "damping", "bushing_damping",
-    "friction_levels", "slip_decay", "pad_compliance", "pressure_centroid", "wire_damping", "pressure_law"]
-NO_CHANGE = ("stiffness@", "damping", "bushing_damping", "friction_levels", "slip_decay", "pad_compliance", "pressure_centroid",
+    "damping", "friction_levels", "slip_decay", "pad_compliance", "pressure_centroid", "wire_damping", "pressure_law"]
+NO_CHANGE = ("stiffness@", "damping", "friction_levels", "slip_decay", "pad_compliance", "pressure_centroid",
              "pressure_law")
 
 
@@ -45,7 +44,7 @@ def test_thesis_rig_candidates(spec_calibrated):
 def test_all_candidates_compile_in_one_model_and_their_paths_address_them(spec_calibrated, model_calibrated):
     c = candidate_effects(spec_calibrated)
     m = compile_rig(spec_calibrated, effects=c)
-    assert len(m.effects) == len(THESIS_CANDIDATES) == 36 and "JOINT_13" not in m.spec.joints
+    assert len(m.effects) == len(THESIS_CANDIDATES) == 35 and "JOINT_13" not in m.spec.joints
     # dotted names stay addressable: effect.<name>.<parameter> splits at the last dot
     moved = with_effect_values(c, {"effect.mass@knuckle.hub.mass": 2.0})
     assert next(e for e in moved if e.name == "mass@knuckle.hub").mass == 2.0
@@ -60,7 +59,7 @@ def test_no_change_candidates_start_at_the_rig_file(spec_calibrated, model_calib
     # no centroid offset, pressure gain 1 and offset 0:
     # the base model up to round-off (mu_d = (mu_d/mu_s) mu_s, the contact points re-formed)
     c = tuple(e for e in candidate_effects(spec_calibrated) if e.name.startswith(NO_CHANGE))
-    assert len(c) == 9 + 9 + 7     # 9 body scales, 9 member groups, two dampings and the five contact/load ones
+    assert len(c) == 9 + 9 + 6     # 9 body scales, 9 member groups, damping and the five contact/load ones
     m = compile_rig(spec_calibrated, effects=c)
     assert _frequencies(m.stick) == pytest.approx(_frequencies(model_calibrated.stick), rel=1e-12)
     assert m.friction_law.mu_d == pytest.approx(0.26, rel=1e-15)

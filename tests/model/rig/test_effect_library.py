@@ -14,9 +14,8 @@ from model.friction.shaped import VelocityDecayLaw
 from model.rig.compile import compile_rig, compile_structure
 from model.rig.compile.pipeline import LOCK_STIFFNESS
 from model.rig.compile.statics import breakaway_wire_force
-from model.rig.effects import (AddedMass, BushingDamping, CompliantMount, FramedMount, FrictionLevels, PadCompliance,
-                               PressureCalibration, PressureCentroid, PressureLaw, SlipVelocityDecay, StructuralDamping,
-                               StructuralStiffness, WireDamping)
+from model.rig.effects import (AddedMass, CompliantMount, FramedMount, FrictionLevels, PadCompliance, PressureCalibration,
+                               PressureCentroid, SlipVelocityDecay, StructuralStiffness, WireDamping)
 from model.rig.effects.loads import WIRE_DAMPING_EQ_4_7
 from model.rig.friction import rig_friction_law
 from model.rig.spec.params import with_values
@@ -200,30 +199,6 @@ def test_pressure_calibration_scales_the_normal_forces_and_the_break_away(spec_c
                                                           rel=1e-12)
     same = compile_rig(with_values(spec_calibrated, {"chamber.force": 2200.0 * (2262.0 / 2200.0)}))
     np.testing.assert_array_equal(m.stick.K, same.stick.K)
-
-
-def test_pressure_law_pivots_at_the_reference_pressure(spec_calibrated):
-    # F = gain F_file - offset (1 - p / 8 bar) (the law's definition): at 8 bar the gain alone; at 6 bar
-    # (the file's force scaled to 1650 N by the operating pressure) a quarter of the offset is taken off
-    e = PressureLaw("pressure_law", 0.9, 200.0)
-    at_8 = compile_rig(spec_calibrated, effects=(e,))
-    assert [c.normal_force for c in at_8.contacts] == pytest.approx([0.9 * 2200.0] * 2, rel=1e-12)
-    six = with_values(spec_calibrated, {"chamber.force": 1650.0, "chamber.pressure": 6e5})
-    at_6 = compile_rig(six, effects=(e,))
-    assert [c.normal_force for c in at_6.contacts] == pytest.approx([0.9 * 1650.0 - 200.0 * 0.25] * 2, rel=1e-12)
-
-
-def test_bushing_damping_scales_the_translational_and_rotational_axes_apart(spec_calibrated):
-    # the six damping values of every bushing: the first three (translations) by one factor, the rest by the other
-    out = BushingDamping("bushing_damping", 2.0, 300.0).transform_spec(spec_calibrated)
-    for n in spec_calibrated.bushings:
-        c0, c1 = spec_calibrated.bushing_values(n).c, out.bushing_values(n).c
-        assert c1 == pytest.approx(tuple(2.0 * x for x in c0[:3]) + tuple(300.0 * x for x in c0[3:]), rel=1e-12)
-        assert out.bushing_values(n).k == spec_calibrated.bushing_values(n).k
-    # at equal factors it is structural_damping's bushing half
-    same = StructuralDamping("damping", 1.0, 3.0).transform_spec(spec_calibrated)
-    two = BushingDamping("bushing_damping", 3.0, 3.0).transform_spec(spec_calibrated)
-    assert all(same.bushing_values(n).c == pytest.approx(two.bushing_values(n).c, rel=1e-12) for n in spec_calibrated.bushings)
 
 
 def test_friction_effects_reach_both_driven_runs_as_their_laws_say(spec_calibrated):

@@ -18,7 +18,7 @@ import pytest
 from model.friction import ExponentialLaw
 from model.rig.compile import compile_rig
 from model.rig.compile.statics import breakaway_wire_force
-from model.rig.effects import (ANALYSIS_PATHS, EFFECTS, AddedMass, BushingDamping, CompliantFoundation, CompliantMount, FramedMount,
+from model.rig.effects import (ANALYSIS_PATHS, EFFECTS, AddedMass, CompliantFoundation, CompliantMount, FramedMount,
                                FrictionLawOverride, FrictionLevels, MemberStiffness, PadCompliance, PressureCalibration,
                                PressureCentroid, PressureLaw, SlipVelocityDecay, StructuralDamping, StructuralStiffness,
                                WireDamping)
@@ -43,7 +43,6 @@ EXAMPLES = (
     CompliantFoundation("foundation", 1e7, 1e6, 40.0),
     MemberStiffness("stiffness@knuckle.pin_top", "knuckle", "pin_top", 0.5),
     StructuralDamping("damping", 2.0, 3.0),
-    BushingDamping("bushing_damping", 2.0, 100.0),
     PressureLaw("pressure_law", 1.05, 100.0),
 )
 
