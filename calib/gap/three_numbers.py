@@ -129,27 +129,7 @@ def _modes(base_model, spec, effect):
 
 def _time(spec, friction, effect, replicates, pressure=None, speed=None):
     """Mean and spread of the time-domain features over ``replicates`` runs (preload perturbed)."""
-    from calib.data.rig_sim import operating_overrides
-    from calib.gap.jobs import PERTURBATION
-    from calib.models.rig_time import time_domain_features
-    from model.rig.compile import compile_rig
-
-    vals = []
-    for r in range(replicates):
-        ov = {"wire.preload": spec.wire.preload * (1 + PERTURBATION * r)}
-        if pressure is not None:
-            ov.update(operating_overrides(spec, pressure, speed))
-        try:
-            m = compile_rig(spec, ov, effects=() if effect is None else (effect,))
-            vals.append(time_domain_features(m, 4.0, 1.0, friction))
-        except EvaluationFailure:
-            continue
-    if not vals:
-        return {}, {}
-    keys = vals[0].keys()
-    mean = {k: float(np.mean([v[k] for v in vals])) for k in keys}
-    sd = {k: float(np.std([v[k] for v in vals], ddof=1)) if len(vals) > 1 else float("nan") for k in keys}
-    return mean, sd
+    return _time_effects(spec, friction, () if effect is None else (effect,), replicates, pressure, speed)
 
 
 def diagnose_targets(target_file, *, selection: RigSelection = RigSelection(), friction: str = "switch",
@@ -495,7 +475,8 @@ def _target_rows(ts) -> list:
 
 
 def _time_effects(spec, friction, effects, replicates, pressure=None, speed=None):
-    """:func:`_time` with several effects."""
+    """Mean and spread of the time-domain features of the rig with ``effects`` over ``replicates`` runs
+    (preload perturbed); runs that fail are left out, ({}, {}) when all do."""
     from calib.data.rig_sim import operating_overrides
     from calib.gap.jobs import PERTURBATION
     from calib.models.rig_time import time_domain_features
