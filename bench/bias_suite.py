@@ -68,7 +68,6 @@ def KnuckleUpright(name: str, section_scale: float) -> SectionScale:
 TRAIN = ((6e5, 4e-3), (8e5, 4e-3), (10e5, 4e-3))
 HOLDOUT = ((12e5, 6e-3),)
 DURATION = 4.0          # s per dataset: ~10 stick phases at the nominal rig's 2.7 Hz, enough for ERA
-PRELOAD_SPREAD = 3e-4
 BUSHINGS = "nominal"
 # the diagnosis' candidates: the right kind of every twin below and as many that are not
 CANDIDATES = ("mass@knuckle.hub", "mass@caliper", "mount@JOINT_13", "stiffness@knuckle", "stiffness@lca",
@@ -113,21 +112,11 @@ def _cond(p, v) -> str:
 
 # ----------------------------------------------------------------------------- data (labels apart)
 def _simulate(case: Case, p: float, v: float, seed: int, path: Path) -> None:
-    from calib.data.dataset import save_dataset
-    from calib.data.rig_sim import operating_overrides, trajectory_dataset
-    from model.rig.compile import compile_rig
-    from model.rig.friction import rig_friction_law
-    from model.rig.sim.simulate import simulate_rig
-    from model.rig.spec.load import load_rig
     from calib.common.baseline import BASELINE
+    from gap_suite import simulate_twin_dataset
 
-    spec = load_rig(BASELINE.rig, BUSHINGS)
-    rng = np.random.default_rng(seed)
-    ov = {**operating_overrides(spec, p, v), "wire.preload": spec.wire.preload * (1 + PRELOAD_SPREAD * rng.normal())}
-    model = compile_rig(spec, ov, effects=case.twins)
-    traj = simulate_rig(model, DURATION, rig_friction_law(model.spec, BASELINE.friction, model.effects),
-                        cutoff_hz=BASELINE.cutoff_hz)
-    save_dataset(trajectory_dataset(traj, model.spec, seed=seed, provenance={"friction": BASELINE.friction}), path)
+    simulate_twin_dataset(path, p, v, seed, bushings=BUSHINGS, effects=case.twins, friction=BASELINE.friction,
+                          cutoff_hz=BASELINE.cutoff_hz, duration=DURATION, rig=BASELINE.rig)
 
 
 def generate(case: Case, out: Path, index: int) -> tuple[list, list]:

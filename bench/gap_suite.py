@@ -210,6 +210,15 @@ def _generate(args):
 
 
 def _simulate_case(case, p, v, seed, path):
+    simulate_twin_dataset(path, p, v, seed, bushings=case.bushings, effects=case.effects, friction=case.friction,
+                          cutoff_hz=case.cutoff_hz)
+
+
+def simulate_twin_dataset(path, p, v, seed, *, bushings, effects, friction, cutoff_hz, duration=DURATION,
+                          rig="thesis"):
+    """A "measured" dataset at ``path``: the ``rig`` with ``bushings`` and the withheld ``effects`` at ``p``
+    Pa, ``v`` m/s, its wire preload perturbed by a seeded :data:`PRELOAD_SPREAD`, through the sensor chain
+    (the parameter-bias benchmark's data too, bench/bias_suite.py)."""
     from calib.data.dataset import save_dataset
     from calib.data.rig_sim import operating_overrides, trajectory_dataset
     from model.rig.compile import compile_rig
@@ -217,13 +226,12 @@ def _simulate_case(case, p, v, seed, path):
     from model.rig.sim.simulate import simulate_rig
     from model.rig.spec.load import load_rig
 
-    spec = load_rig("thesis", case.bushings)
+    spec = load_rig(rig, bushings)
     rng = np.random.default_rng(seed)
     ov = {**operating_overrides(spec, p, v), "wire.preload": spec.wire.preload * (1 + PRELOAD_SPREAD * rng.normal())}
-    model = compile_rig(spec, ov, effects=case.effects)
-    traj = simulate_rig(model, DURATION, rig_friction_law(model.spec, case.friction, model.effects),
-                        cutoff_hz=case.cutoff_hz)
-    save_dataset(trajectory_dataset(traj, model.spec, seed=seed, provenance={"friction": case.friction}), path)
+    model = compile_rig(spec, ov, effects=effects)
+    traj = simulate_rig(model, duration, rig_friction_law(model.spec, friction, model.effects), cutoff_hz=cutoff_hz)
+    save_dataset(trajectory_dataset(traj, model.spec, seed=seed, provenance={"friction": friction}), path)
 
 
 def generate(split: str, chosen, out: Path, workers: int) -> dict:
