@@ -62,6 +62,12 @@ def require_new_name(effect, spec, what: str = "an element") -> None:
                          "bushing or spring of the rig", effect.name, "rename the effect")
 
 
+def require_flex_body(spec, body: str, element: str) -> None:
+    """InputError (on ``element``) unless ``body`` is one of the rig's flexible bodies."""
+    if body not in spec.flex:
+        raise InputError(element, "must name a flexible body", body, f"use one of {sorted(spec.flex)}")
+
+
 def with_rigid(spec, body: S.RigidBody):
     return dataclasses.replace(spec, rigid=_mp(spec.rigid, body.name, body))
 

@@ -161,9 +161,7 @@ class StructuralStiffness(Effect):
         return self.body
 
     def check(self, spec) -> None:
-        if self.body not in spec.flex:
-            raise InputError(f"effect '{self.name}' (structural_stiffness) on '{self.body}'", "must name a flexible "
-                             "body", self.body, f"use one of {sorted(spec.flex)}")
+        _edit.require_flex_body(spec, self.body, f"effect '{self.name}' (structural_stiffness) on '{self.body}'")
 
     def transform_spec(self, spec):
         return _edit.with_flex(spec, self.body, stiffness_scale=spec.flex[self.body].stiffness_scale * self.scale)
@@ -273,9 +271,7 @@ class MemberStiffness(Effect):
         return f"{self.body}:{self.group}"
 
     def check(self, spec) -> None:
-        if self.body not in spec.flex:
-            raise InputError(f"effect '{self.name}' (member_stiffness) on '{self.body}'", "must name a flexible body",
-                             self.body, f"use one of {sorted(spec.flex)}")
+        _edit.require_flex_body(spec, self.body, f"effect '{self.name}' (member_stiffness) on '{self.body}'")
         groups = member_groups(spec.flex[self.body])
         if self.group not in groups:
             raise InputError(f"effect '{self.name}' (member_stiffness) on '{self.body}'", "group must be one of the "

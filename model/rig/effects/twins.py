@@ -463,9 +463,7 @@ class SectionScale(Twin):
         return self.body
 
     def check(self, spec) -> None:
-        if self.body not in spec.flex:
-            raise InputError(f"twin '{self.name}' (section_scale)", "must name a flexible body", self.body,
-                             f"use one of {sorted(spec.flex)}")
+        _edit.require_flex_body(spec, self.body, f"twin '{self.name}' (section_scale)")
         have = {(m.a, m.b) for m in spec.flex[self.body].members}
         missing = [m for m in self.members if tuple(m) not in have]
         if missing:
